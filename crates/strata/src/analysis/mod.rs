@@ -1,0 +1,7 @@
+//! Model analysis: steady states, linearisation, step responses.
+
+mod steady_state;
+mod step_response;
+
+pub use steady_state::{NewtonSettings, SteadyState, steady_state};
+pub use step_response::{discrete_step_response, zoh_step_response};

@@ -1,0 +1,96 @@
+//! The interface between the closed-loop simulator and every controller.
+
+use crate::error::ControlError;
+
+/// What the controller sees at sample `k`.
+#[derive(Debug, Clone, Copy)]
+pub struct Observation<'a> {
+    /// Sample index `k`.
+    pub step: usize,
+    /// Time `t = k·Ts` in seconds.
+    pub time: f64,
+    /// Measured outputs `y(k)` (with measurement noise, if any).
+    pub outputs: &'a [f64],
+    /// The plant's true state `x(k)`, for state-feedback controllers and estimators' tests.
+    pub state: &'a [f64],
+    /// The input applied at the previous sample, `u(k−1)`.
+    pub previous_input: &'a [f64],
+    /// Current output references `w(k)` (NaN where an output has none).
+    pub reference: &'a [f64],
+    /// Current values of measured disturbances named in the scenario (for example `theta0`),
+    /// as `(parameter name, value)`.
+    pub measured_disturbances: &'a [(String, f64)],
+}
+
+/// Outcome of a control step that produced an input. Anything but
+/// [`ControlStatus::Solved`] still comes with a safe input.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum ControlStatus {
+    /// The optimiser finished normally.
+    Solved,
+    /// The iteration limit was reached; the best iterate is applied.
+    MaxIterations,
+    /// An iterative scheme did not converge; the last iterate is applied.
+    NotConverged,
+    /// No candidate satisfied the constraints; the safest feasible input is applied.
+    NoFeasibleCandidate,
+    /// The optimisation problem was infeasible; a fallback input is applied.
+    Infeasible,
+    /// A numerical failure (non-finite values, solver breakdown); a fallback input is applied.
+    NumericalFailure,
+    /// The controller holds or schedules inputs and optimises nothing.
+    Open,
+}
+
+impl ControlStatus {
+    /// Lower-case name for CSV and JSON.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Solved => "solved",
+            Self::MaxIterations => "max_iterations",
+            Self::NotConverged => "not_converged",
+            Self::NoFeasibleCandidate => "no_feasible_candidate",
+            Self::Infeasible => "infeasible",
+            Self::NumericalFailure => "numerical_failure",
+            Self::Open => "open",
+        }
+    }
+}
+
+/// The input computed at one sample, with diagnostics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlOutput {
+    /// Input `u(k)` to apply.
+    pub input: Vec<f64>,
+    /// How the step ended.
+    pub status: ControlStatus,
+    /// Iterations (generations, SQP or EPSAC iterations) used.
+    pub iterations: usize,
+    /// Further named diagnostics (for example the final `Σδu²` or the best fitness), written as
+    /// `diag.NAME` columns of the trajectory.
+    pub diagnostics: Vec<(&'static str, f64)>,
+}
+
+impl ControlOutput {
+    /// An output with no diagnostics.
+    pub fn new(input: Vec<f64>, status: ControlStatus, iterations: usize) -> Self {
+        Self {
+            input,
+            status,
+            iterations,
+            diagnostics: Vec::new(),
+        }
+    }
+}
+
+/// A feedback controller, called once per sample by the simulator.
+///
+/// Numerical trouble is reported through [`ControlOutput::status`] with a safe input; an `Err`
+/// is for what no input can answer (wrong dimensions, invalid settings).
+pub trait Controller: Send {
+    /// Short name for reports.
+    fn name(&self) -> &str;
+    /// Computes `u(k)`.
+    fn compute(&mut self, observation: &Observation<'_>) -> Result<ControlOutput, ControlError>;
+}

@@ -1,0 +1,65 @@
+//! The discrete-time model every controller and the simulator work with.
+
+use nalgebra::DMatrix;
+
+use super::{ModelInfo, Parameter, finite_difference_jacobians, finite_difference_output_jacobian};
+use crate::error::ModelError;
+
+/// A discrete-time model `x(k+1) = F(x(k), u(k))`, `y(k) = g(x(k))`, evaluated in `f64`.
+///
+/// This trait is object safe: the simulator holds the plant and the controllers hold their
+/// prediction models as `Box<dyn DiscreteModel>`, so a plant and a controller's model may differ
+/// (parameters, substeps, integrator) to simulate model mismatch.
+///
+/// `step` and `output` are required; the Jacobians default to central finite differences and
+/// are overridden with exact forward-mode derivatives by [`Discretized`](super::Discretized)
+/// and [`ExactDiscrete`](super::ExactDiscrete).
+pub trait DiscreteModel: Send + Sync {
+    /// Names, units and dimensions.
+    fn info(&self) -> &ModelInfo;
+    /// Sample time `Ts` in seconds.
+    fn sample_time(&self) -> f64;
+    /// Writes `F(x, u)` into `x_next`.
+    fn step(&self, x: &[f64], u: &[f64], x_next: &mut [f64]);
+    /// Writes `g(x)` into `y`.
+    fn output(&self, x: &[f64], y: &mut [f64]);
+    /// Writes `A = ∂F/∂x` (n×n) and `B = ∂F/∂u` (n×m) at `(x, u)`.
+    fn jacobians(&self, x: &[f64], u: &[f64], a: &mut DMatrix<f64>, b: &mut DMatrix<f64>) {
+        finite_difference_jacobians(self, x, u, a, b);
+    }
+    /// Writes `C = ∂g/∂x` (p×n) at `x`.
+    fn output_jacobian(&self, x: &[f64], c: &mut DMatrix<f64>) {
+        finite_difference_output_jacobian(self, x, c);
+    }
+    /// Current parameter values.
+    fn parameters(&self) -> Vec<Parameter>;
+    /// Sets a parameter by name; unknown names and invalid values are errors.
+    fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), ModelError>;
+    /// A boxed copy (models are cloned to give a controller its own prediction model).
+    fn clone_box(&self) -> Box<dyn DiscreteModel>;
+
+    /// Allocating convenience for [`step`](Self::step).
+    fn next_state(&self, x: &[f64], u: &[f64]) -> Vec<f64> {
+        let mut next = vec![0.0; x.len()];
+        self.step(x, u, &mut next);
+        next
+    }
+    /// Allocating convenience for [`output`](Self::output).
+    fn output_vec(&self, x: &[f64]) -> Vec<f64> {
+        let mut y = vec![0.0; self.info().output_dim()];
+        self.output(x, &mut y);
+        y
+    }
+}
+
+impl Clone for Box<dyn DiscreteModel> {
+    fn clone(&self) -> Self {
+        self.clone_box()
+    }
+}
+
+impl std::fmt::Debug for dyn DiscreteModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "DiscreteModel({}, Ts = {} s)", self.info().name, self.sample_time())
+    }
+}

@@ -1,0 +1,38 @@
+//! Model equations written once, generic over the scalar type.
+
+use super::{ModelInfo, Parameter, Scalar};
+use crate::error::ModelError;
+
+/// Continuous-time dynamics `ẋ = f(x, u)`, `y = g(x)`, with named parameters.
+///
+/// Turn it into a [`DiscreteModel`](super::DiscreteModel) with
+/// [`Discretized`](super::Discretized) (an integrator, a sample time and a substep count).
+pub trait ContinuousDynamics: Clone + Send + Sync + 'static {
+    /// Names, units and dimensions.
+    fn info(&self) -> &ModelInfo;
+    /// Writes `f(x, u)` into `dx` (in the model's own time unit).
+    fn rhs<S: Scalar>(&self, x: &[S], u: &[S], dx: &mut [S]);
+    /// Writes `g(x)` into `y`.
+    fn output<S: Scalar>(&self, x: &[S], y: &mut [S]);
+    /// Current parameter values.
+    fn parameters(&self) -> Vec<Parameter>;
+    /// Sets a parameter by name; unknown names and invalid values are errors.
+    fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), ModelError>;
+}
+
+/// Discrete-time dynamics `x(k+1) = F(x(k), u(k))`, `y = g(x)`, stated directly as a difference
+/// equation (the two-tank plant is published this way).
+pub trait DiscreteDynamics: Clone + Send + Sync + 'static {
+    /// Names, units and dimensions.
+    fn info(&self) -> &ModelInfo;
+    /// Sample time of the difference equation in seconds.
+    fn sample_time(&self) -> f64;
+    /// Writes `F(x, u)` into `x_next`.
+    fn step<S: Scalar>(&self, x: &[S], u: &[S], x_next: &mut [S]);
+    /// Writes `g(x)` into `y`.
+    fn output<S: Scalar>(&self, x: &[S], y: &mut [S]);
+    /// Current parameter values.
+    fn parameters(&self) -> Vec<Parameter>;
+    /// Sets a parameter by name; unknown names and invalid values are errors.
+    fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), ModelError>;
+}

@@ -1,0 +1,76 @@
+//! A difference equation used directly as a discrete model.
+
+use nalgebra::DMatrix;
+use num_dual::Dual64;
+
+use super::jacobian::dual_jacobian;
+use super::{DiscreteDynamics, DiscreteModel, ModelInfo, Parameter};
+use crate::error::ModelError;
+
+/// Wraps [`DiscreteDynamics`] as a [`DiscreteModel`] with exact dual-number Jacobians.
+#[derive(Debug, Clone)]
+pub struct ExactDiscrete<M: DiscreteDynamics> {
+    model: M,
+}
+
+impl<M: DiscreteDynamics> ExactDiscrete<M> {
+    /// Wraps the difference equation.
+    pub fn new(model: M) -> Self {
+        Self { model }
+    }
+
+    /// The wrapped equations.
+    pub fn model(&self) -> &M {
+        &self.model
+    }
+}
+
+impl<M: DiscreteDynamics> DiscreteModel for ExactDiscrete<M> {
+    fn info(&self) -> &ModelInfo {
+        self.model.info()
+    }
+
+    fn sample_time(&self) -> f64 {
+        self.model.sample_time()
+    }
+
+    fn step(&self, x: &[f64], u: &[f64], x_next: &mut [f64]) {
+        self.model.step(x, u, x_next);
+    }
+
+    fn output(&self, x: &[f64], y: &mut [f64]) {
+        self.model.output(x, y);
+    }
+
+    fn jacobians(&self, x: &[f64], u: &[f64], a: &mut DMatrix<f64>, b: &mut DMatrix<f64>) {
+        let n = x.len();
+        let m = u.len();
+        let mut point = x.to_vec();
+        point.extend_from_slice(u);
+        let mut jac = DMatrix::zeros(n, n + m);
+        dual_jacobian(&point, n, &mut jac, |z: &[Dual64], out: &mut [Dual64]| {
+            self.model.step(&z[..n], &z[n..], out)
+        });
+        a.copy_from(&jac.columns(0, n));
+        b.copy_from(&jac.columns(n, m));
+    }
+
+    fn output_jacobian(&self, x: &[f64], c: &mut DMatrix<f64>) {
+        let p = self.model.info().output_dim();
+        dual_jacobian(x, p, c, |z: &[Dual64], out: &mut [Dual64]| {
+            self.model.output(z, out)
+        });
+    }
+
+    fn parameters(&self) -> Vec<Parameter> {
+        self.model.parameters()
+    }
+
+    fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), ModelError> {
+        self.model.set_parameter(name, value)
+    }
+
+    fn clone_box(&self) -> Box<dyn DiscreteModel> {
+        Box::new(self.clone())
+    }
+}

@@ -1,0 +1,21 @@
+//! Model layer: continuous and discrete dynamics, discretisation, Jacobians.
+
+mod discrete;
+mod discretized;
+mod dynamics;
+mod exact;
+mod info;
+mod integrator;
+mod jacobian;
+mod scalar;
+
+pub use discrete::DiscreteModel;
+pub use discretized::Discretized;
+pub use dynamics::{ContinuousDynamics, DiscreteDynamics};
+pub use exact::ExactDiscrete;
+pub use info::{ModelInfo, Parameter, Signal};
+pub use integrator::Integrator;
+pub use jacobian::{
+    continuous_jacobians, finite_difference_jacobians, finite_difference_output_jacobian,
+};
+pub use scalar::Scalar;

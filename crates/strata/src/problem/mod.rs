@@ -1,0 +1,5 @@
+//! The control problem: bounds on inputs, input moves and outputs.
+
+mod bounds;
+
+pub use bounds::{Bounds, Interval};
