@@ -42,5 +42,6 @@ pub mod plants;
 pub mod problem;
 pub mod scenario;
 pub mod sim;
+pub mod solve;
 
 pub use error::{ControlError, ModelError, SimError, StrataError};

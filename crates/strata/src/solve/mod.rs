@@ -1,0 +1,3 @@
+//! Numerical solvers used by the controllers: the quadratic-programming layer.
+
+pub mod qp;

@@ -1,0 +1,592 @@
+//! Dense dual active-set QP solver after Goldfarb & Idnani (1983), "A numerically stable dual
+//! method for solving strictly convex quadratic programs", Math. Programming 27.
+//!
+//! Written in the project rather than taken from a crate: the only pure-Rust implementation
+//! (`quadprog`) is licensed GPL-2.0, which this MIT/Apache-2.0 library cannot depend on.
+//!
+//! The method starts at the unconstrained minimum `−H⁻¹f` and adds violated constraints one
+//! at a time, keeping the iterate optimal for the current active set with non-negative
+//! multipliers (dual feasibility); a constraint whose multiplier would turn negative is dropped.
+//! `H⁻¹ = J·Jᵀ` is carried as `J = L⁻ᵀ·Q` with `H = L·Lᵀ` and the QR factor `R` of the
+//! transformed active normals, both updated with Givens rotations.
+//!
+//! Robustness: a constraint whose normal is (numerically) in the span of the active normals
+//! (duplicated rows, zero rows) never enters the factorisation; it is handled by a pure dual
+//! step, and when no dual step is possible the QP is infeasible. Warm start: violated
+//! constraints that were active in the previous solve are added first.
+
+use super::problem::{QpProblem, QpSettings, QpSolution, QpStatus};
+
+/// One side of one constraint row, written as `σ·M_row·U ≥ β`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Side {
+    row: usize,
+    /// `+1` for the lower side, `−1` for the upper side.
+    sign: f64,
+    /// `σ·bound`: `l` or `−u`.
+    bound: f64,
+    equality: bool,
+}
+
+/// Workspace of the dense solver, sized once per problem size and reused.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct ActiveSetSolver {
+    n: usize,
+    sides: Vec<Side>,
+    /// `J` (n×n, row-major).
+    j: Vec<f64>,
+    /// `R` (n×n upper triangular, row-major; columns `0..iq` used).
+    r: Vec<f64>,
+    /// Cholesky factor `L` of `H` (row-major, lower).
+    l: Vec<f64>,
+    d: Vec<f64>,
+    z: Vec<f64>,
+    rv: Vec<f64>,
+    np: Vec<f64>,
+    /// Multipliers of the active sides.
+    u: Vec<f64>,
+    /// Active side indices (into `sides`).
+    active: Vec<usize>,
+    is_active: Vec<bool>,
+    slack: Vec<f64>,
+    x: Vec<f64>,
+    /// Rows (with side sign) active at the end of the previous solve, for the warm start.
+    previous: Vec<(usize, bool)>,
+    preferred: Vec<bool>,
+    iq: usize,
+    r_norm: f64,
+}
+
+impl ActiveSetSolver {
+    /// Solves `problem` (assumed validated) into `solution`.
+    pub(crate) fn solve(
+        &mut self,
+        problem: &QpProblem,
+        settings: &QpSettings,
+        solution: &mut QpSolution,
+    ) {
+        let n = problem.variables;
+        self.prepare(problem, settings);
+        solution.point.resize(n, 0.0);
+        solution.multipliers.clear();
+        solution.multipliers.resize(problem.rows, 0.0);
+        solution.iterations = 0;
+        if !self.factorise(problem, settings) {
+            solution.status = QpStatus::NotConvex;
+            solution.point.iter_mut().for_each(|v| *v = 0.0);
+            solution.objective = f64::NAN;
+            return;
+        }
+        let status = self.iterate(problem, settings, &mut solution.iterations);
+        solution.status = status;
+        solution.point.copy_from_slice(&self.x);
+        for k in 0..self.iq {
+            let side = self.sides[self.active[k]];
+            solution.multipliers[side.row] -= side.sign * self.u[k];
+        }
+        solution.objective = problem.objective(&self.x);
+        self.previous.clear();
+        if status == QpStatus::Solved {
+            for k in 0..self.iq {
+                let side = self.sides[self.active[k]];
+                self.previous.push((side.row, side.sign > 0.0));
+            }
+        }
+    }
+
+    /// Forgets the previous active set.
+    pub(crate) fn clear_warm_start(&mut self) {
+        self.previous.clear();
+    }
+
+    fn prepare(&mut self, problem: &QpProblem, settings: &QpSettings) {
+        let n = problem.variables;
+        if self.n != n || self.j.len() != n * n {
+            self.n = n;
+            self.j = vec![0.0; n * n];
+            self.r = vec![0.0; n * n];
+            self.l = vec![0.0; n * n];
+            self.d = vec![0.0; n];
+            self.z = vec![0.0; n];
+            self.rv = vec![0.0; n];
+            self.np = vec![0.0; n];
+            self.u = vec![0.0; n + 1];
+            self.active = vec![0; n + 1];
+            self.x = vec![0.0; n];
+            self.previous.clear();
+        }
+        self.sides.clear();
+        for i in 0..problem.rows {
+            let (lo, hi) = (problem.lower[i], problem.upper[i]);
+            let scale = 1.0 + lo.abs().max(hi.abs());
+            if lo.is_finite() && hi.is_finite() && hi - lo <= settings.feasibility_tolerance * scale
+            {
+                self.sides.push(Side {
+                    row: i,
+                    sign: 1.0,
+                    bound: 0.5 * (lo + hi),
+                    equality: true,
+                });
+                continue;
+            }
+            if lo.is_finite() {
+                self.sides.push(Side {
+                    row: i,
+                    sign: 1.0,
+                    bound: lo,
+                    equality: false,
+                });
+            }
+            if hi.is_finite() {
+                self.sides.push(Side {
+                    row: i,
+                    sign: -1.0,
+                    bound: -hi,
+                    equality: false,
+                });
+            }
+        }
+        let count = self.sides.len();
+        self.is_active.clear();
+        self.is_active.resize(count, false);
+        self.slack.clear();
+        self.slack.resize(count, 0.0);
+        self.preferred.clear();
+        self.preferred.resize(count, false);
+        if settings.warm_start {
+            for (s, side) in self.sides.iter().enumerate() {
+                let key = (side.row, side.sign > 0.0);
+                self.preferred[s] = !side.equality && self.previous.contains(&key);
+            }
+        }
+    }
+
+    /// Cholesky `H + ρI = L·Lᵀ`, `J = L⁻ᵀ`, `x = −H⁻¹f`. False when `H` is not positive
+    /// definite.
+    fn factorise(&mut self, problem: &QpProblem, settings: &QpSettings) -> bool {
+        let n = self.n;
+        let max_diag = (0..n).map(|i| problem.h(i, i).abs()).fold(0.0, f64::max);
+        let shift = settings.regularisation * max_diag.max(f64::MIN_POSITIVE);
+        let l = &mut self.l;
+        for i in 0..n {
+            for k in 0..=i {
+                let mut sum = problem.h(i, k);
+                if i == k {
+                    sum += shift;
+                }
+                for p in 0..k {
+                    sum -= l[i * n + p] * l[k * n + p];
+                }
+                if i == k {
+                    // A pivot below this fraction of the largest diagonal entry means H is
+                    // singular to working precision.
+                    if !sum.is_finite() || sum <= PIVOT_TOLERANCE * max_diag {
+                        return false;
+                    }
+                    l[i * n + i] = sum.sqrt();
+                } else {
+                    l[i * n + k] = sum / l[k * n + k];
+                }
+            }
+            for k in i + 1..n {
+                l[i * n + k] = 0.0;
+            }
+        }
+        // J = L⁻ᵀ: column c of L⁻¹ by forward substitution, stored as row c of J... J is upper
+        // triangular with J[c][i] = (L⁻¹)[i][c].
+        self.j.iter_mut().for_each(|v| *v = 0.0);
+        for c in 0..n {
+            // Solve L·w = e_c; w_i = 0 for i < c.
+            for i in c..n {
+                let mut sum = if i == c { 1.0 } else { 0.0 };
+                for p in c..i {
+                    sum -= l[i * n + p] * self.j[p * n + c];
+                }
+                // store w_i at J[i][c] temporarily (lower), transpose below
+                self.j[i * n + c] = sum / l[i * n + i];
+            }
+        }
+        // transpose in place: J := (L⁻¹)ᵀ
+        for i in 0..n {
+            for k in 0..i {
+                self.j.swap(i * n + k, k * n + i);
+            }
+        }
+        // x = −J·Jᵀ·f
+        for i in 0..n {
+            self.d[i] = (0..n).map(|k| self.j[k * n + i] * problem.linear[k]).sum();
+        }
+        for i in 0..n {
+            self.x[i] = -(0..n).map(|k| self.j[i * n + k] * self.d[k]).sum::<f64>();
+        }
+        self.r.iter_mut().for_each(|v| *v = 0.0);
+        self.iq = 0;
+        self.r_norm = 1.0;
+        true
+    }
+
+    fn load_normal(&mut self, problem: &QpProblem, s: usize) {
+        let side = self.sides[s];
+        let row = problem.row(side.row);
+        for (np, m) in self.np.iter_mut().zip(row) {
+            *np = side.sign * m;
+        }
+    }
+
+    fn side_slack(&self, problem: &QpProblem, s: usize) -> f64 {
+        let side = self.sides[s];
+        let v: f64 = problem
+            .row(side.row)
+            .iter()
+            .zip(&self.x)
+            .map(|(a, b)| a * b)
+            .sum();
+        side.sign * v - side.bound
+    }
+
+    /// `d = Jᵀ·np`, `z = J₂·d₂` (primal step direction), `r = R⁻¹·d₁` (negative dual step);
+    /// returns whether `np` is independent of the active normals.
+    fn directions(&mut self, settings: &QpSettings) -> bool {
+        let n = self.n;
+        let iq = self.iq;
+        for i in 0..n {
+            self.d[i] = (0..n).map(|k| self.j[k * n + i] * self.np[k]).sum();
+        }
+        let full: f64 = self.d.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let outside: f64 = self.d[iq..].iter().map(|v| v * v).sum::<f64>().sqrt();
+        let independent = outside > settings.dependence_tolerance * full && full > 0.0;
+        for i in 0..n {
+            self.z[i] = if independent {
+                (iq..n).map(|k| self.j[i * n + k] * self.d[k]).sum()
+            } else {
+                0.0
+            };
+        }
+        for i in (0..iq).rev() {
+            let mut sum = self.d[i];
+            for k in i + 1..iq {
+                sum -= self.r[i * n + k] * self.rv[k];
+            }
+            self.rv[i] = sum / self.r[i * n + i];
+        }
+        independent
+    }
+
+    /// Appends the constraint whose `d` is loaded to the factorisation (Givens rotations).
+    fn add_to_factorisation(&mut self) {
+        let n = self.n;
+        let iq = self.iq;
+        for jj in (iq + 1..n).rev() {
+            let (mut cc, mut ss) = (self.d[jj - 1], self.d[jj]);
+            let h = cc.hypot(ss);
+            if h == 0.0 {
+                continue;
+            }
+            self.d[jj] = 0.0;
+            ss /= h;
+            cc /= h;
+            if cc < 0.0 {
+                cc = -cc;
+                ss = -ss;
+                self.d[jj - 1] = -h;
+            } else {
+                self.d[jj - 1] = h;
+            }
+            let xny = ss / (1.0 + cc);
+            for k in 0..n {
+                let t1 = self.j[k * n + jj - 1];
+                let t2 = self.j[k * n + jj];
+                let new = t1 * cc + t2 * ss;
+                self.j[k * n + jj - 1] = new;
+                self.j[k * n + jj] = xny * (t1 + new) - t2;
+            }
+        }
+        for i in 0..=iq {
+            self.r[i * n + iq] = self.d[i];
+        }
+        self.r_norm = self.r_norm.max(self.d[iq].abs());
+        self.iq += 1;
+    }
+
+    /// Removes the active entry at position `qq` and restores the triangular `R`.
+    fn drop_active(&mut self, qq: usize) {
+        let n = self.n;
+        let iq = self.iq;
+        self.is_active[self.active[qq]] = false;
+        for i in qq..iq - 1 {
+            self.active[i] = self.active[i + 1];
+            self.u[i] = self.u[i + 1];
+            for jj in 0..n {
+                self.r[jj * n + i] = self.r[jj * n + i + 1];
+            }
+        }
+        self.active[iq - 1] = self.active[iq];
+        self.u[iq - 1] = self.u[iq];
+        self.active[iq] = 0;
+        self.u[iq] = 0.0;
+        for jj in 0..iq {
+            self.r[jj * n + iq - 1] = 0.0;
+        }
+        self.iq -= 1;
+        let iq = self.iq;
+        if iq == 0 {
+            return;
+        }
+        for jj in qq..iq {
+            let (mut cc, mut ss) = (self.r[jj * n + jj], self.r[(jj + 1) * n + jj]);
+            let h = cc.hypot(ss);
+            if h == 0.0 {
+                continue;
+            }
+            cc /= h;
+            ss /= h;
+            self.r[(jj + 1) * n + jj] = 0.0;
+            if cc < 0.0 {
+                self.r[jj * n + jj] = -h;
+                cc = -cc;
+                ss = -ss;
+            } else {
+                self.r[jj * n + jj] = h;
+            }
+            let xny = ss / (1.0 + cc);
+            for k in jj + 1..iq {
+                let t1 = self.r[jj * n + k];
+                let t2 = self.r[(jj + 1) * n + k];
+                let new = t1 * cc + t2 * ss;
+                self.r[jj * n + k] = new;
+                self.r[(jj + 1) * n + k] = xny * (t1 + new) - t2;
+            }
+            for k in 0..n {
+                let t1 = self.j[k * n + jj];
+                let t2 = self.j[k * n + jj + 1];
+                let new = t1 * cc + t2 * ss;
+                self.j[k * n + jj] = new;
+                self.j[k * n + jj + 1] = xny * (new + t1) - t2;
+            }
+        }
+    }
+
+    fn iterate(
+        &mut self,
+        problem: &QpProblem,
+        settings: &QpSettings,
+        iterations: &mut usize,
+    ) -> QpStatus {
+        let n = self.n;
+        // Equalities first; they are never dropped.
+        let mut equalities = 0;
+        for s in 0..self.sides.len() {
+            if !self.sides[s].equality {
+                continue;
+            }
+            self.load_normal(problem, s);
+            let residual = self.side_slack(problem, s);
+            let scale = 1.0 + self.sides[s].bound.abs();
+            if !self.directions(settings) {
+                if residual.abs() > settings.feasibility_tolerance * scale {
+                    return QpStatus::Infeasible;
+                }
+                continue;
+            }
+            if self.iq >= n {
+                return QpStatus::Infeasible;
+            }
+            let zn: f64 = self.z.iter().zip(&self.np).map(|(a, b)| a * b).sum();
+            let t = -residual / zn;
+            for i in 0..n {
+                self.x[i] += t * self.z[i];
+            }
+            for k in 0..self.iq {
+                self.u[k] -= t * self.rv[k];
+            }
+            self.u[self.iq] = t;
+            self.active[self.iq] = s;
+            self.is_active[s] = true;
+            self.add_to_factorisation();
+            equalities += 1;
+        }
+        let meq = equalities;
+        loop {
+            // Step 1: pick a violated inequality (previously active ones first).
+            let mut chosen = None;
+            let mut worst = 0.0;
+            let mut chosen_preferred = false;
+            for s in 0..self.sides.len() {
+                if self.is_active[s] || self.sides[s].equality {
+                    continue;
+                }
+                let slack = self.side_slack(problem, s);
+                self.slack[s] = slack;
+                let scale = 1.0 + self.sides[s].bound.abs();
+                if slack >= -settings.feasibility_tolerance * scale {
+                    continue;
+                }
+                let preferred = self.preferred[s];
+                let better = match chosen {
+                    None => true,
+                    Some(_) => {
+                        (preferred && !chosen_preferred)
+                            || (preferred == chosen_preferred && slack < worst)
+                    }
+                };
+                if better {
+                    chosen = Some(s);
+                    worst = slack;
+                    chosen_preferred = preferred;
+                }
+            }
+            let Some(p) = chosen else {
+                return QpStatus::Solved;
+            };
+            self.preferred[p] = false;
+            self.load_normal(problem, p);
+            self.u[self.iq] = 0.0;
+            // Step 2: move until p is satisfied, dropping blocking constraints.
+            loop {
+                *iterations += 1;
+                if *iterations > settings.max_iterations {
+                    return QpStatus::MaxIterations;
+                }
+                let independent = self.directions(settings);
+                let mut t1 = f64::INFINITY;
+                let mut blocking = None;
+                for k in meq..self.iq {
+                    if self.rv[k] > 0.0 {
+                        let ratio = self.u[k] / self.rv[k];
+                        if ratio < t1 {
+                            t1 = ratio;
+                            blocking = Some(k);
+                        }
+                    }
+                }
+                let t2 = if independent {
+                    let zn: f64 = self.z.iter().zip(&self.np).map(|(a, b)| a * b).sum();
+                    if zn > 0.0 {
+                        // Never negative: rounding can leave p marginally satisfied.
+                        (-self.slack[p] / zn).max(0.0)
+                    } else {
+                        f64::INFINITY
+                    }
+                } else {
+                    f64::INFINITY
+                };
+                let t = t1.min(t2);
+                if !t.is_finite() {
+                    return if t.is_nan() {
+                        QpStatus::NumericalFailure
+                    } else {
+                        QpStatus::Infeasible
+                    };
+                }
+                if t2.is_finite() {
+                    for i in 0..n {
+                        self.x[i] += t * self.z[i];
+                    }
+                }
+                for k in 0..self.iq {
+                    self.u[k] -= t * self.rv[k];
+                }
+                self.u[self.iq] += t;
+                if t2.is_finite() && t2 <= t1 {
+                    if self.iq >= n {
+                        return QpStatus::NumericalFailure;
+                    }
+                    self.active[self.iq] = p;
+                    self.is_active[p] = true;
+                    self.add_to_factorisation();
+                    break;
+                }
+                // Partial step: drop the blocking constraint and keep going with p.
+                let Some(qq) = blocking else {
+                    return QpStatus::NumericalFailure;
+                };
+                let up = self.u[self.iq];
+                self.drop_active(qq);
+                self.u[self.iq] = up;
+                self.slack[p] = self.side_slack(problem, p);
+            }
+        }
+    }
+}
+
+/// Smallest accepted Cholesky pivot relative to the largest diagonal entry of `H`.
+const PIVOT_TOLERANCE: f64 = 1e-14;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn solve(problem: &QpProblem) -> QpSolution {
+        let mut solver = ActiveSetSolver::default();
+        let mut solution = QpSolution::new(problem.variables, problem.rows);
+        solver.solve(problem, &QpSettings::default(), &mut solution);
+        solution
+    }
+
+    #[test]
+    fn unconstrained_minimum() {
+        let mut p = QpProblem::new(2, 0);
+        p.hessian = vec![2.0, 0.0, 0.0, 4.0];
+        p.linear = vec![-2.0, -4.0];
+        let s = solve(&p);
+        assert_eq!(s.status, QpStatus::Solved);
+        assert!((s.point[0] - 1.0).abs() < 1e-12 && (s.point[1] - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn box_constraint_active() {
+        // min (x−3)² s.t. x ≤ 1 → x = 1, multiplier 4 on the upper side.
+        let mut p = QpProblem::new(1, 1);
+        p.hessian = vec![2.0];
+        p.linear = vec![-6.0];
+        p.constraints = vec![1.0];
+        p.upper = vec![1.0];
+        let s = solve(&p);
+        assert_eq!(s.status, QpStatus::Solved);
+        assert!((s.point[0] - 1.0).abs() < 1e-12);
+        assert!((s.multipliers[0] - 4.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn equality_row() {
+        // min x² + y² s.t. x + y = 2 → (1, 1).
+        let mut p = QpProblem::new(2, 1);
+        p.hessian = vec![2.0, 0.0, 0.0, 2.0];
+        p.constraints = vec![1.0, 1.0];
+        p.lower = vec![2.0];
+        p.upper = vec![2.0];
+        let s = solve(&p);
+        assert_eq!(s.status, QpStatus::Solved);
+        assert!((s.point[0] - 1.0).abs() < 1e-12 && (s.point[1] - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn contradictory_rows_are_infeasible() {
+        let mut p = QpProblem::new(1, 2);
+        p.hessian = vec![1.0];
+        p.constraints = vec![1.0, 1.0];
+        p.lower = vec![1.0, f64::NEG_INFINITY];
+        p.upper = vec![f64::INFINITY, 0.0];
+        assert_eq!(solve(&p).status, QpStatus::Infeasible);
+    }
+
+    #[test]
+    fn violated_zero_row_is_infeasible_and_satisfied_zero_row_is_ignored() {
+        let mut p = QpProblem::new(1, 1);
+        p.hessian = vec![1.0];
+        p.linear = vec![-1.0];
+        p.lower = vec![1.0];
+        assert_eq!(solve(&p).status, QpStatus::Infeasible);
+        p.lower = vec![-1.0];
+        let s = solve(&p);
+        assert_eq!(s.status, QpStatus::Solved);
+        assert!((s.point[0] - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn semidefinite_hessian_is_not_convex_for_the_dense_solver() {
+        let mut p = QpProblem::new(2, 0);
+        p.hessian = vec![1.0, 1.0, 1.0, 1.0];
+        assert_eq!(solve(&p).status, QpStatus::NotConvex);
+    }
+}

@@ -1,0 +1,11 @@
+//! Convex quadratic programs `min ½UᵀHU + fᵀU  s.t.  l ≤ M·U ≤ u`, with two backends behind
+//! one type: a dense dual active-set solver (Goldfarb–Idnani) for the small dense QPs of MPC,
+//! and the interior-point solver Clarabel for large or badly conditioned ones.
+
+mod active_set;
+mod clarabel_backend;
+mod problem;
+mod solver;
+
+pub use problem::{QpError, QpProblem, QpSettings, QpSolution, QpStatus};
+pub use solver::{QpBackend, QpSolver};
