@@ -38,7 +38,10 @@ impl ScheduleController {
         }
         for (t, u) in &points {
             if !t.is_finite() || u.iter().any(|v| !v.is_finite()) {
-                return Err(invalid(format!("point at t = {t}"), "finite times and inputs"));
+                return Err(invalid(
+                    format!("point at t = {t}"),
+                    "finite times and inputs",
+                ));
             }
             if u.len() != first.1.len() {
                 return Err(ControlError::DimensionMismatch {

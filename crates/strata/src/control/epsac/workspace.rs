@@ -1,0 +1,225 @@
+//! Buffers of the EPSAC controller, allocated once per problem size, and the assembly of the
+//! QP in the scaled moves `Ũ = D⁻¹·U` plus one slack per bounded output.
+
+use super::response::{Dims, SensitivityBuffers};
+use crate::problem::{Bounds, TrackingCost};
+use crate::solve::qp::QpProblem;
+
+/// Reusable buffers of one EPSAC controller: the base plan and response, `G`, the QP.
+#[derive(Debug, Clone)]
+pub struct EpsacWorkspace {
+    pub(crate) dims: Dims,
+    /// Input scales `s_l`.
+    pub(crate) scales: Vec<f64>,
+    /// Base plan `u_base(t+k|t)`, `k = 0..N2−1`.
+    pub(crate) plan: Vec<f64>,
+    /// The shifted previous plan clipped to the input bounds (the fallback).
+    pub(crate) fallback: Vec<f64>,
+    /// Base states `x(t+k|t)`, `k = 0..N2`.
+    pub(crate) states: Vec<f64>,
+    /// Base outputs `y_base(t+k|t)`, `k = 1..N2` (without the disturbance).
+    pub(crate) outputs: Vec<f64>,
+    /// `G` (row-major, input units).
+    pub(crate) g: Vec<f64>,
+    /// `G̃ = G·D` (scaled moves).
+    pub(crate) g_scaled: Vec<f64>,
+    pub(crate) buffers: SensitivityBuffers,
+    /// Perturbation sizes per input.
+    pub(crate) steps: Vec<f64>,
+    /// Outputs with at least one finite bound, in slack order.
+    pub(crate) bounded_outputs: Vec<usize>,
+    pub(crate) qp: QpProblem,
+}
+
+impl EpsacWorkspace {
+    pub(crate) fn new(
+        dims: Dims,
+        cost: &TrackingCost,
+        bounds: &Bounds,
+        relative_step: f64,
+    ) -> Self {
+        let scales = cost.input_scales(bounds);
+        let steps = scales.iter().map(|s| relative_step * s).collect();
+        let bounded_outputs = (0..dims.p)
+            .filter(|i| !bounds.output[*i].is_unbounded())
+            .collect();
+        Self {
+            dims,
+            scales,
+            plan: vec![0.0; dims.n2 * dims.m],
+            fallback: vec![0.0; dims.n2 * dims.m],
+            states: vec![0.0; (dims.n2 + 1) * dims.n],
+            outputs: vec![0.0; dims.n2 * dims.p],
+            g: vec![0.0; dims.rows() * dims.cols()],
+            g_scaled: vec![0.0; dims.rows() * dims.cols()],
+            buffers: SensitivityBuffers::new(dims),
+            steps,
+            bounded_outputs,
+            qp: QpProblem::new(0, 0),
+        }
+    }
+
+    /// The current base plan (`m` values per sample, `N2` samples).
+    pub fn plan(&self) -> &[f64] {
+        &self.plan
+    }
+
+    /// Fills the QP from the base response, `G`, the references `w`, the disturbance
+    /// prediction `n̂` and the previous input.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn assemble(
+        &mut self,
+        cost: &TrackingCost,
+        bounds: &Bounds,
+        reference: &[f64],
+        disturbance: &[f64],
+        previous_input: &[f64],
+        slack_weight: f64,
+        slack_linear_weight: f64,
+        regularisation: f64,
+    ) {
+        let d = self.dims;
+        let (m, p, cols) = (d.m, d.p, d.cols());
+        let ns = self.bounded_outputs.len();
+        let nv = cols + ns;
+        let finite_inputs = (0..m).filter(|l| !bounds.input[*l].is_unbounded()).count();
+        let finite_rates = (0..m)
+            .filter(|l| !bounds.input_rate[*l].is_unbounded())
+            .count();
+        let mut output_rows = 0;
+        for &i in &self.bounded_outputs {
+            let b = bounds.output[i];
+            output_rows += usize::from(b.low.is_finite()) + usize::from(b.high.is_finite());
+        }
+        let cost_samples = d.n2 + 1 - d.n1;
+        let rows = d.nu * (finite_inputs + finite_rates) + cost_samples * output_rows + ns;
+        let qp = &mut self.qp;
+        qp.reset(nv, rows);
+        // G̃ = G·D.
+        for r in 0..d.rows() {
+            for c in 0..cols {
+                self.g_scaled[r * cols + c] = self.g[r * cols + c] * self.scales[c % m];
+            }
+        }
+        let g = &self.g_scaled;
+        // Tracking term.
+        for k in d.n1..=d.n2 {
+            for i in 0..p {
+                let w = reference.get(i).copied().unwrap_or(f64::NAN);
+                let gamma = cost.output_weight(i);
+                if !w.is_finite() || gamma <= 0.0 {
+                    continue;
+                }
+                let row = (k - d.n1) * p + i;
+                let error = w - (self.outputs[(k - 1) * p + i] + disturbance[i]);
+                let gr = &g[row * cols..(row + 1) * cols];
+                for a in 0..cols {
+                    qp.linear[a] -= 2.0 * gamma * gr[a] * error;
+                    for b in 0..cols {
+                        qp.hessian[a * nv + b] += 2.0 * gamma * gr[a] * gr[b];
+                    }
+                }
+            }
+        }
+        // Move term, Δu = A·U + b in scaled units.
+        for l in 0..m {
+            let lambda = cost.move_weight(l) * self.scales[l] * self.scales[l];
+            if lambda <= 0.0 {
+                continue;
+            }
+            for j in 0..d.nu {
+                let before = if j == 0 {
+                    previous_input[l]
+                } else {
+                    self.plan[(j - 1) * m + l]
+                };
+                let b = (self.plan[j * m + l] - before) / self.scales[l];
+                let c = j * m + l;
+                qp.hessian[c * nv + c] += 2.0 * lambda;
+                qp.linear[c] += 2.0 * lambda * b;
+                if j > 0 {
+                    let e = c - m;
+                    qp.hessian[e * nv + e] += 2.0 * lambda;
+                    qp.hessian[c * nv + e] -= 2.0 * lambda;
+                    qp.hessian[e * nv + c] -= 2.0 * lambda;
+                    qp.linear[e] -= 2.0 * lambda * b;
+                }
+            }
+        }
+        let largest = (0..cols)
+            .map(|c| qp.hessian[c * nv + c])
+            .fold(0.0, f64::max);
+        let shift = regularisation * if largest > 0.0 { largest } else { 1.0 };
+        for c in 0..cols {
+            qp.hessian[c * nv + c] += shift;
+        }
+        for s in 0..ns {
+            let c = cols + s;
+            qp.hessian[c * nv + c] = 2.0 * slack_weight;
+            qp.linear[c] = slack_linear_weight;
+        }
+        // Constraint rows.
+        let mut row = 0;
+        for l in 0..m {
+            let b = bounds.input[l];
+            if b.is_unbounded() {
+                continue;
+            }
+            for j in 0..d.nu {
+                let base = self.plan[j * m + l];
+                qp.constraints[row * nv + j * m + l] = 1.0;
+                qp.lower[row] = (b.low - base) / self.scales[l];
+                qp.upper[row] = (b.high - base) / self.scales[l];
+                row += 1;
+            }
+        }
+        for l in 0..m {
+            let b = bounds.input_rate[l];
+            if b.is_unbounded() {
+                continue;
+            }
+            for j in 0..d.nu {
+                let before = if j == 0 {
+                    previous_input[l]
+                } else {
+                    self.plan[(j - 1) * m + l]
+                };
+                let base_move = self.plan[j * m + l] - before;
+                qp.constraints[row * nv + j * m + l] = 1.0;
+                if j > 0 {
+                    qp.constraints[row * nv + (j - 1) * m + l] = -1.0;
+                }
+                qp.lower[row] = (b.low - base_move) / self.scales[l];
+                qp.upper[row] = (b.high - base_move) / self.scales[l];
+                row += 1;
+            }
+        }
+        for (s, &i) in self.bounded_outputs.iter().enumerate() {
+            let b = bounds.output[i];
+            for k in d.n1..=d.n2 {
+                let gr = (k - d.n1) * p + i;
+                let predicted = self.outputs[(k - 1) * p + i] + disturbance[i];
+                for (side, finite) in [(1.0, b.low.is_finite()), (-1.0, b.high.is_finite())] {
+                    if !finite {
+                        continue;
+                    }
+                    qp.constraints[row * nv..row * nv + cols]
+                        .copy_from_slice(&g[gr * cols..(gr + 1) * cols]);
+                    qp.constraints[row * nv + cols + s] = side;
+                    if side > 0.0 {
+                        qp.lower[row] = b.low - predicted;
+                    } else {
+                        qp.upper[row] = b.high - predicted;
+                    }
+                    row += 1;
+                }
+            }
+        }
+        for s in 0..ns {
+            qp.constraints[row * nv + cols + s] = 1.0;
+            qp.lower[row] = 0.0;
+            row += 1;
+        }
+        debug_assert_eq!(row, rows);
+    }
+}
