@@ -37,6 +37,7 @@ pub mod analysis;
 pub mod catalogue;
 pub mod control;
 pub mod error;
+pub mod figure;
 pub mod model;
 pub mod plants;
 pub mod problem;

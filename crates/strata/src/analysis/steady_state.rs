@@ -49,7 +49,7 @@ pub fn steady_state<M: ContinuousDynamics>(
     };
     let mut r = residual(&x, &mut f);
     let mut iterations = 0;
-    while iterations < settings.max_iterations && !(r < settings.residual_tolerance) {
+    while iterations < settings.max_iterations && r.partial_cmp(&settings.residual_tolerance) != Some(std::cmp::Ordering::Less) {
         let (a, _) = continuous_jacobians(model, &x, input);
         let rhs = nalgebra::DVector::from_column_slice(&f);
         let Some(dx) = a.lu().solve(&rhs) else {

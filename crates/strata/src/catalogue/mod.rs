@@ -1,1 +1,18 @@
-//! The papers' experiments as data.
+//! The papers' experiments as data: each experiment runs, measures and compares with the
+//! published numbers. `strata reproduce` runs every entry of [`experiments`].
+
+mod check;
+mod experiment;
+mod model_checks;
+
+pub use check::Check;
+pub use experiment::{Experiment, ExperimentResult};
+
+/// Every registered experiment, in report order.
+pub fn experiments() -> Vec<Experiment> {
+    vec![
+        model_checks::CSTR,
+        model_checks::TWO_TANK,
+        model_checks::ROBOT,
+    ]
+}

@@ -36,6 +36,10 @@ impl Controller for HoldController {
                 found: self.input.len(),
             });
         }
-        Ok(ControlOutput::new(self.input.clone(), ControlStatus::Open, 0))
+        Ok(ControlOutput::new(
+            self.input.clone(),
+            ControlStatus::Open,
+            0,
+        ))
     }
 }

@@ -29,7 +29,7 @@ impl ScheduleController {
             ));
         }
         for w in points.windows(2) {
-            if !(w[1].0 > w[0].0) {
+            if w[1].0.partial_cmp(&w[0].0) != Some(std::cmp::Ordering::Greater) {
                 return Err(invalid(
                     format!("times {} then {}", w[0].0, w[1].0),
                     "strictly increasing times",
@@ -38,7 +38,10 @@ impl ScheduleController {
         }
         for (t, u) in &points {
             if !t.is_finite() || u.iter().any(|v| !v.is_finite()) {
-                return Err(invalid(format!("point at t = {t}"), "finite times and inputs"));
+                return Err(invalid(
+                    format!("point at t = {t}"),
+                    "finite times and inputs",
+                ));
             }
             if u.len() != first.1.len() {
                 return Err(ControlError::DimensionMismatch {

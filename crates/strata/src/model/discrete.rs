@@ -60,6 +60,11 @@ impl Clone for Box<dyn DiscreteModel> {
 
 impl std::fmt::Debug for dyn DiscreteModel {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "DiscreteModel({}, Ts = {} s)", self.info().name, self.sample_time())
+        write!(
+            f,
+            "DiscreteModel({}, Ts = {} s)",
+            self.info().name,
+            self.sample_time()
+        )
     }
 }

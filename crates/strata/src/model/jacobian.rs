@@ -105,7 +105,9 @@ pub fn continuous_jacobians<M: ContinuousDynamics>(
     let mut point = x.to_vec();
     point.extend_from_slice(u);
     let mut jac = DMatrix::zeros(n, n + m);
-    dual_jacobian(&point, n, &mut jac, |z, out| model.rhs(&z[..n], &z[n..], out));
+    dual_jacobian(&point, n, &mut jac, |z, out| {
+        model.rhs(&z[..n], &z[n..], out)
+    });
     let a = jac.columns(0, n).into_owned();
     let b = jac.columns(n, m).into_owned();
     (a, b)

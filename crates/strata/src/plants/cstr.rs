@@ -178,24 +178,62 @@ impl ContinuousDynamics for Cstr {
     fn parameters(&self) -> Vec<Parameter> {
         let p = Parameter::new;
         vec![
-            p("k10", self.k10, "1/h", "pre-exponential factor k10").with_nominal(1.287e12).with_uncertainty(0.04e12),
-            p("k20", self.k20, "1/h", "pre-exponential factor k20").with_nominal(1.287e12).with_uncertainty(0.04e12),
-            p("k30", self.k30, "l/(mol h)", "pre-exponential factor k30").with_nominal(9.043e9).with_uncertainty(0.27e9),
+            p("k10", self.k10, "1/h", "pre-exponential factor k10")
+                .with_nominal(1.287e12)
+                .with_uncertainty(0.04e12),
+            p("k20", self.k20, "1/h", "pre-exponential factor k20")
+                .with_nominal(1.287e12)
+                .with_uncertainty(0.04e12),
+            p("k30", self.k30, "l/(mol h)", "pre-exponential factor k30")
+                .with_nominal(9.043e9)
+                .with_uncertainty(0.27e9),
             p("e1", self.e1, "K", "activation temperature E1").with_nominal(-9758.3),
             p("e2", self.e2, "K", "activation temperature E2").with_nominal(-9758.3),
             p("e3", self.e3, "K", "activation temperature E3").with_nominal(-8560.0),
-            p("dh_ab", self.dh_ab, "kJ/mol", "reaction enthalpy ΔH_AB").with_nominal(4.2).with_uncertainty(2.36),
-            p("dh_bc", self.dh_bc, "kJ/mol", "reaction enthalpy ΔH_BC").with_nominal(-11.0).with_uncertainty(1.92),
-            p("dh_ad", self.dh_ad, "kJ/mol", "reaction enthalpy ΔH_AD").with_nominal(-41.85).with_uncertainty(1.41),
+            p("dh_ab", self.dh_ab, "kJ/mol", "reaction enthalpy ΔH_AB")
+                .with_nominal(4.2)
+                .with_uncertainty(2.36),
+            p("dh_bc", self.dh_bc, "kJ/mol", "reaction enthalpy ΔH_BC")
+                .with_nominal(-11.0)
+                .with_uncertainty(1.92),
+            p("dh_ad", self.dh_ad, "kJ/mol", "reaction enthalpy ΔH_AD")
+                .with_nominal(-41.85)
+                .with_uncertainty(1.41),
             p("rho", self.rho, "kg/l", "density ρ").with_nominal(0.9342),
             p("cp", self.cp, "kJ/(kg K)", "heat capacity C_p").with_nominal(3.01),
-            p("kw", self.kw, "kJ/(h m^2 K)", "heat transfer coefficient k_w (k_w A_R = 866.88 ± 25.8)").with_nominal(4032.0).with_uncertainty(120.0),
+            p(
+                "kw",
+                self.kw,
+                "kJ/(h m^2 K)",
+                "heat transfer coefficient k_w (k_w A_R = 866.88 ± 25.8)",
+            )
+            .with_nominal(4032.0)
+            .with_uncertainty(120.0),
             p("area", self.area, "m^2", "jacket surface A_R").with_nominal(0.215),
             p("volume", self.volume, "l", "reactor volume V_R").with_nominal(10.0),
             p("m_k", self.coolant_mass, "kg", "coolant mass m_K").with_nominal(5.0),
-            p("cp_k", self.coolant_cp, "kJ/(kg K)", "coolant heat capacity C_PK").with_nominal(2.0).with_uncertainty(0.05),
-            p("c_a0", self.feed_concentration, "mol/l", "feed concentration c_A0 (unmeasured disturbance)").with_nominal(5.10),
-            p("theta0", self.feed_temperature, "°C", "feed temperature ϑ0 (measured disturbance)").with_nominal(104.9),
+            p(
+                "cp_k",
+                self.coolant_cp,
+                "kJ/(kg K)",
+                "coolant heat capacity C_PK",
+            )
+            .with_nominal(2.0)
+            .with_uncertainty(0.05),
+            p(
+                "c_a0",
+                self.feed_concentration,
+                "mol/l",
+                "feed concentration c_A0 (unmeasured disturbance)",
+            )
+            .with_nominal(5.10),
+            p(
+                "theta0",
+                self.feed_temperature,
+                "°C",
+                "feed temperature ϑ0 (measured disturbance)",
+            )
+            .with_nominal(104.9),
         ]
     }
 

@@ -81,8 +81,13 @@ impl ContinuousDynamics for Robot {
     fn parameters(&self) -> Vec<Parameter> {
         vec![
             Parameter::new("m", self.mass, "kg", "mass m of the sliding link").with_nominal(1.0),
-            Parameter::new("J", self.inertia, "kg m^2", "inertia J of the rotating link")
-                .with_nominal(6.4314),
+            Parameter::new(
+                "J",
+                self.inertia,
+                "kg m^2",
+                "inertia J of the rotating link",
+            )
+            .with_nominal(6.4314),
             Parameter::new("rho", self.rho, "m", "length constant ρ").with_nominal(1.0),
             Parameter::new(
                 "printed_coriolis",

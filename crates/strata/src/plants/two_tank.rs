@@ -114,7 +114,8 @@ impl DiscreteDynamics for TwoTank {
 
     fn parameters(&self) -> Vec<Parameter> {
         vec![
-            Parameter::new("c", self.inflow_gain, "%/(% s)", "inflow gain (0.01573)").with_nominal(0.01573),
+            Parameter::new("c", self.inflow_gain, "%/(% s)", "inflow gain (0.01573)")
+                .with_nominal(0.01573),
             Parameter::new(
                 "a",
                 self.outflow_coefficient,

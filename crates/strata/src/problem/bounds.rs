@@ -23,7 +23,9 @@ impl Interval {
     /// `[low, high]`, checked: no NaN and `low ≤ high`.
     pub fn new(low: f64, high: f64) -> Result<Self, String> {
         if low.is_nan() || high.is_nan() {
-            return Err(format!("[{low}, {high}] contains NaN; accepted: numbers, ±inf"));
+            return Err(format!(
+                "[{low}, {high}] contains NaN; accepted: numbers, ±inf"
+            ));
         }
         if low > high {
             return Err(format!(

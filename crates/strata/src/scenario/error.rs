@@ -26,7 +26,11 @@ pub enum ScenarioError {
 
 impl ScenarioError {
     /// Shorthand for [`ScenarioError::Invalid`].
-    pub fn invalid(field: impl Into<String>, problem: impl Into<String>, accepted: impl Into<String>) -> Self {
+    pub fn invalid(
+        field: impl Into<String>,
+        problem: impl Into<String>,
+        accepted: impl Into<String>,
+    ) -> Self {
         Self::Invalid {
             field: field.into(),
             problem: problem.into(),

@@ -74,13 +74,18 @@ fn count(
     if interval.low.is_finite() {
         out.push(Violation {
             bound: format!("{prefix}.{name}.low"),
-            count: values.clone().filter(|&v| v < interval.low - slack(interval.low)).count(),
+            count: values
+                .clone()
+                .filter(|&v| v < interval.low - slack(interval.low))
+                .count(),
         });
     }
     if interval.high.is_finite() {
         out.push(Violation {
             bound: format!("{prefix}.{name}.high"),
-            count: values.filter(|&v| v > interval.high + slack(interval.high)).count(),
+            count: values
+                .filter(|&v| v > interval.high + slack(interval.high))
+                .count(),
         });
     }
 }

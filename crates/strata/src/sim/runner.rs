@@ -55,7 +55,11 @@ impl Simulation {
         let dims = [
             ("initial_state", self.initial_state.len(), info.state_dim()),
             ("initial_input", self.initial_input.len(), info.input_dim()),
-            ("initial_reference", self.initial_reference.len(), info.output_dim()),
+            (
+                "initial_reference",
+                self.initial_reference.len(),
+                info.output_dim(),
+            ),
         ];
         for (what, found, expected) in dims {
             if found != expected {
@@ -175,7 +179,12 @@ impl Simulation {
                     },
                 );
             }
-            if let Some((i, v)) = output.input.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            if let Some((i, v)) = output
+                .input
+                .iter()
+                .enumerate()
+                .find(|(_, v)| !v.is_finite())
+            {
                 return fail(
                     trajectory,
                     SimError::NonFiniteInput {

@@ -85,13 +85,23 @@ impl Trajectory {
     /// window is empty or the output unknown.
     pub fn output_mean(&self, name: &str, from: f64, to: f64) -> Option<f64> {
         let i = self.info.output_index(name)?;
-        mean(self.steps.iter().filter(|s| s.time >= from && s.time < to).map(|s| s.outputs[i]))
+        mean(
+            self.steps
+                .iter()
+                .filter(|s| s.time >= from && s.time < to)
+                .map(|s| s.outputs[i]),
+        )
     }
 
     /// Mean of input `name` over samples with `from ≤ t < to` (seconds).
     pub fn input_mean(&self, name: &str, from: f64, to: f64) -> Option<f64> {
         let i = self.info.input_index(name)?;
-        mean(self.steps.iter().filter(|s| s.time >= from && s.time < to).map(|s| s.input[i]))
+        mean(
+            self.steps
+                .iter()
+                .filter(|s| s.time >= from && s.time < to)
+                .map(|s| s.input[i]),
+        )
     }
 
     /// Whether two trajectories are bit-identical in every state, output, input and reference

@@ -1,0 +1,116 @@
+//! Exact (dual-number) Jacobians equal finite differences at random points for every plant, and
+//! RK4 is fourth order.
+
+use nalgebra::DMatrix;
+use proptest::prelude::*;
+use strata::model::DiscreteModel;
+use strata::plants::{PlantKind, PlantSpec};
+
+/// Central differences with a relative step of 6e-6 leave an error of order h² ≈ 4e-11 times the
+/// third derivative plus rounding ε/h ≈ 4e-11 relative; 1e-6 relative (plus an absolute floor of
+/// 1e-7 times the column scale) leaves a wide margin while still catching any wrong derivative.
+const JACOBIAN_RELATIVE_TOLERANCE: f64 = 1e-6;
+
+fn compare(model: &dyn DiscreteModel, x: &[f64], u: &[f64]) -> Result<(), TestCaseError> {
+    let n = x.len();
+    let m = u.len();
+    let (mut a, mut b) = (DMatrix::zeros(n, n), DMatrix::zeros(n, m));
+    let (mut a_fd, mut b_fd) = (DMatrix::zeros(n, n), DMatrix::zeros(n, m));
+    model.jacobians(x, u, &mut a, &mut b);
+    strata::model::finite_difference_jacobians(model, x, u, &mut a_fd, &mut b_fd);
+    for (exact, fd) in [(&a, &a_fd), (&b, &b_fd)] {
+        for j in 0..exact.ncols() {
+            let scale = exact.column(j).amax().max(1e-300);
+            for i in 0..exact.nrows() {
+                let (e, f) = (exact[(i, j)], fd[(i, j)]);
+                prop_assert!(e.is_finite());
+                prop_assert!(
+                    (e - f).abs() <= JACOBIAN_RELATIVE_TOLERANCE * e.abs() + 1e-7 * scale,
+                    "entry ({}, {}) exact {} vs finite differences {}",
+                    i,
+                    j,
+                    e,
+                    f
+                );
+            }
+        }
+    }
+    let p = model.info().output_dim();
+    let (mut c, mut c_fd) = (DMatrix::zeros(p, n), DMatrix::zeros(p, n));
+    model.output_jacobian(x, &mut c);
+    strata::model::finite_difference_output_jacobian(model, x, &mut c_fd);
+    prop_assert!((c - c_fd).amax() <= 1e-8);
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn two_tank_jacobians(y1 in 5.0..95.0f64, gap in 1.0..40.0f64, below in any::<bool>(), u in 20.0..80.0f64) {
+        let y2 = if below { (y1 - gap).max(0.5) } else { (y1 + gap).min(99.0) };
+        prop_assume!((y1 - y2).abs() > 0.5);
+        let model = PlantSpec::new(PlantKind::TwoTank).build().unwrap();
+        compare(model.as_ref(), &[y1, y2], &[u])?;
+        let sequential = PlantSpec::new(PlantKind::TwoTank).with_parameter("sequential_update", 1.0).build().unwrap();
+        let mut next = [0.0; 2];
+        sequential.step(&[y1, y2], &[u], &mut next);
+        prop_assume!((next[0] - y2).abs() > 0.5);
+        compare(sequential.as_ref(), &[y1, y2], &[u])?;
+    }
+
+    #[test]
+    fn robot_jacobians(phi in 0.0..4.7f64, r in 0.27..1.0f64, dphi in -2.0..2.0f64, dr in -1.0..1.0f64,
+                       t1 in -20.0..20.0f64, t2 in -10.0..10.0f64) {
+        let model = PlantSpec::new(PlantKind::Robot).build().unwrap();
+        compare(model.as_ref(), &[phi, r, dphi, dr], &[t1, t2])?;
+    }
+
+    #[test]
+    fn cstr_jacobians(ca in 1.0..4.0f64, cb in 0.5..1.2f64, theta in 95.0..120.0f64, theta_k in 90.0..115.0f64,
+                      dilution in 3.0..35.0f64, q in -9000.0..0.0f64) {
+        let model = PlantSpec::new(PlantKind::Cstr).build().unwrap();
+        compare(model.as_ref(), &[ca, cb, theta, theta_k], &[dilution, q])?;
+    }
+}
+
+fn one_sample_error(kind: PlantKind, x: &[f64], u: &[f64], substeps: usize) -> f64 {
+    let reference = PlantSpec::new(kind).with_substeps(1024).build().unwrap();
+    let model = PlantSpec::new(kind)
+        .with_substeps(substeps)
+        .build()
+        .unwrap();
+    let exact = reference.next_state(x, u);
+    let approx = model.next_state(x, u);
+    exact
+        .iter()
+        .zip(&approx)
+        .map(|(e, a)| (e - a).abs())
+        .fold(0.0, f64::max)
+}
+
+/// Halving the RK4 step divides the one-sample error by 2⁴ = 16 in the asymptotic range; 12 to
+/// 20 allows for the next term of the error expansion.
+fn assert_fourth_order(kind: PlantKind, x: &[f64], u: &[f64]) {
+    let errors: Vec<f64> = [1, 2, 4, 8]
+        .iter()
+        .map(|&s| one_sample_error(kind, x, u, s))
+        .collect();
+    for w in errors.windows(2).skip(1) {
+        let ratio = w[0] / w[1];
+        assert!(
+            (12.0..20.0).contains(&ratio),
+            "{kind:?}: error ratio {ratio} for halved step (errors {errors:?})"
+        );
+    }
+}
+
+#[test]
+fn rk4_is_fourth_order_on_the_robot() {
+    assert_fourth_order(PlantKind::Robot, &[0.3, 0.6, 1.5, -0.4], &[15.0, -5.0]);
+}
+
+#[test]
+fn rk4_is_fourth_order_on_the_cstr() {
+    assert_fourth_order(PlantKind::Cstr, &[2.5, 0.9, 110.0, 105.0], &[20.0, -3000.0]);
+}
