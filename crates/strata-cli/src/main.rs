@@ -1,1 +1,65 @@
-fn main() {}
+//! `strata`: run scenario files, reproduce the published experiments, list the plants.
+//!
+//! Exit status: 0 success; 1 a reproduction check failed; 2 bad input (the message names the
+//! file, the field and what is accepted; nothing is written); 3 a simulation stopped early
+//! (what was simulated is written).
+
+mod error;
+mod output;
+mod plants_cmd;
+mod reproduce;
+mod run;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Nonlinear model predictive control: prioritised goals, GA-based NMPC, stair-like control and
+/// nonlinear EPSAC, in closed-loop simulation.
+#[derive(Debug, Parser)]
+#[command(name = "strata", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run one scenario file and write trajectory.csv, summary.json and plot.svg.
+    Run {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Output directory (created if missing).
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+    },
+    /// Rerun every published experiment, compare with the papers, write report.md and
+    /// checks.json; exit status 1 if any check fails.
+    Reproduce {
+        /// Output directory (created if missing).
+        #[arg(long, default_value = "report")]
+        out: PathBuf,
+        /// Run only the experiments whose id contains this text.
+        #[arg(long)]
+        only: Option<String>,
+    },
+    /// List the built-in plants with their signals and parameters.
+    Plants,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run { scenario, out } => run::run(&scenario, &out),
+        Command::Reproduce { out, only } => reproduce::reproduce(&out, only.as_deref()),
+        Command::Plants => plants_cmd::plants(),
+    };
+    match result {
+        Ok(code) => code,
+        Err(error) => {
+            eprintln!("error: {error}");
+            ExitCode::from(error.exit_code())
+        }
+    }
+}

@@ -49,7 +49,9 @@ pub fn steady_state<M: ContinuousDynamics>(
     };
     let mut r = residual(&x, &mut f);
     let mut iterations = 0;
-    while iterations < settings.max_iterations && r.partial_cmp(&settings.residual_tolerance) != Some(std::cmp::Ordering::Less) {
+    while iterations < settings.max_iterations
+        && r.partial_cmp(&settings.residual_tolerance) != Some(std::cmp::Ordering::Less)
+    {
         let (a, _) = continuous_jacobians(model, &x, input);
         let rhs = nalgebra::DVector::from_column_slice(&f);
         let Some(dx) = a.lu().solve(&rhs) else {

@@ -94,3 +94,9 @@ pub trait Controller: Send {
     /// Computes `u(k)`.
     fn compute(&mut self, observation: &Observation<'_>) -> Result<ControlOutput, ControlError>;
 }
+
+impl std::fmt::Debug for dyn Controller + '_ {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Controller({})", self.name())
+    }
+}

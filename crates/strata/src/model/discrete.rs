@@ -58,7 +58,7 @@ impl Clone for Box<dyn DiscreteModel> {
     }
 }
 
-impl std::fmt::Debug for dyn DiscreteModel {
+impl std::fmt::Debug for dyn DiscreteModel + '_ {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,

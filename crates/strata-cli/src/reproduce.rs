@@ -1,0 +1,202 @@
+//! `strata reproduce --out DIR`: every registered experiment, compared with the papers.
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use serde_json::{Value, json};
+use strata::catalogue::{Check, ExperimentResult, experiments};
+
+use crate::error::CliError;
+use crate::output::{write_atomic, write_figure};
+use crate::run::progress_bar;
+
+fn number(v: f64) -> Value {
+    if v.is_finite() { json!(v) } else { Value::Null }
+}
+
+fn fmt_number(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        format!("{v:.4e}")
+    } else {
+        format!("{v:.6}")
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string()
+    }
+}
+
+struct Section {
+    id: String,
+    title: String,
+    seconds: f64,
+    result: ExperimentResult,
+    figure_files: Vec<(String, String)>,
+}
+
+pub fn reproduce(out: &Path, only: Option<&str>) -> Result<ExitCode, CliError> {
+    std::fs::create_dir_all(out).map_err(|source| CliError::Write {
+        path: out.to_path_buf(),
+        source,
+    })?;
+    let list: Vec<_> = experiments()
+        .into_iter()
+        .filter(|e| only.is_none_or(|o| e.id.contains(o)))
+        .collect();
+    if list.is_empty() {
+        return Err(CliError::Experiment {
+            id: only.unwrap_or("").to_string(),
+            message: "no registered experiment matches".into(),
+        });
+    }
+    let bar = progress_bar(list.len() as u64, "reproducing");
+    let mut sections = Vec::new();
+    for experiment in &list {
+        bar.set_message(experiment.id.to_string());
+        let started = Instant::now();
+        let mut result = match (experiment.run)() {
+            Ok(result) => result,
+            Err(error) => ExperimentResult {
+                checks: vec![
+                    Check::holds(&format!("{}/runs", experiment.id), false)
+                        .with_detail(error.to_string()),
+                ],
+                ..ExperimentResult::default()
+            },
+        };
+        let seconds = started.elapsed().as_secs_f64();
+        let mut figure_files = Vec::new();
+        for figure in &result.figures {
+            let file = format!("{}.svg", figure.name);
+            match write_figure(&out.join(&file), figure) {
+                Ok(()) => figure_files.push((figure.title.clone(), file)),
+                Err(error) => result.notes.push(format!("Figure not drawn: {error}")),
+            }
+        }
+        sections.push(Section {
+            id: experiment.id.to_string(),
+            title: experiment.title.to_string(),
+            seconds,
+            result,
+            figure_files,
+        });
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+
+    let checks: Vec<Value> = sections
+        .iter()
+        .flat_map(|s| {
+            s.result.checks.iter().map(|c| {
+                json!({
+                    "name": c.name,
+                    "expected": number(c.expected),
+                    "measured": number(c.measured),
+                    "tolerance": number(c.tolerance),
+                    "pass": c.pass,
+                    "comparison": c.comparison,
+                    "detail": c.detail,
+                    "experiment": s.id,
+                })
+            })
+        })
+        .collect();
+    let total = checks.len();
+    let failed: Vec<&Check> = sections
+        .iter()
+        .flat_map(|s| s.result.checks.iter())
+        .filter(|c| !c.pass)
+        .collect();
+    let text = serde_json::to_string_pretty(&Value::Array(checks)).unwrap_or_else(|_| "[]".into());
+    write_atomic(&out.join("checks.json"), text.as_bytes())?;
+    write_atomic(
+        &out.join("report.md"),
+        report(&sections, total, failed.len()).as_bytes(),
+    )?;
+    println!(
+        "{total} checks, {} failed; wrote {1}/report.md and {1}/checks.json",
+        failed.len(),
+        out.display()
+    );
+    for c in &failed {
+        println!(
+            "FAILED {}: expected {} measured {} (tolerance {}, {}) {}",
+            c.name,
+            fmt_number(c.expected),
+            fmt_number(c.measured),
+            fmt_number(c.tolerance),
+            c.comparison,
+            c.detail
+        );
+    }
+    Ok(if failed.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+fn report(sections: &[Section], total: usize, failed: usize) -> String {
+    let mut md = String::new();
+    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+    let _ = writeln!(md, "# strata reproduction report\n");
+    let _ = writeln!(
+        md,
+        "strata {}, {} checks, **{} failed**. Machine: {} logical cores, {} {}. Computation times in the figures are wall-clock times of this run.\n",
+        env!("CARGO_PKG_VERSION"),
+        total,
+        failed,
+        cores,
+        std::env::consts::OS,
+        std::env::consts::ARCH
+    );
+    let _ = writeln!(
+        md,
+        "Comparisons: `abs` |measured − expected| ≤ tolerance; `rel` |measured − expected| ≤ tolerance·|expected|; `at_most` measured ≤ expected; `at_least` measured ≥ expected; `holds` a condition (1 = true).\n"
+    );
+    for s in sections {
+        let bad = s.result.checks.iter().filter(|c| !c.pass).count();
+        let _ = writeln!(md, "## {} (`{}`)\n", s.title, s.id);
+        let _ = writeln!(
+            md,
+            "{} checks, {} failed, {:.2} s.\n",
+            s.result.checks.len(),
+            bad,
+            s.seconds
+        );
+        let _ = writeln!(
+            md,
+            "| check | published / expected | measured | tolerance | comparison | pass | detail |"
+        );
+        let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+        for c in &s.result.checks {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {} | {} |",
+                c.name,
+                fmt_number(c.expected),
+                fmt_number(c.measured),
+                fmt_number(c.tolerance),
+                c.comparison,
+                if c.pass { "yes" } else { "**NO**" },
+                c.detail.replace('|', "\\|")
+            );
+        }
+        md.push('\n');
+        for note in &s.result.notes {
+            let _ = writeln!(md, "- {note}");
+        }
+        if !s.result.notes.is_empty() {
+            md.push('\n');
+        }
+        for (title, file) in &s.figure_files {
+            let _ = writeln!(md, "![{title}]({file})\n");
+        }
+    }
+    md
+}

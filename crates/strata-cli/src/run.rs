@@ -1,0 +1,94 @@
+//! `strata run SCENARIO --out DIR`.
+
+use std::path::Path;
+use std::process::ExitCode;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use strata::scenario::Scenario;
+use strata::sim::Summary;
+
+use crate::error::CliError;
+use crate::output::{summary_json, write_atomic, write_figure, write_trajectory};
+
+/// Samples between progress-bar updates.
+const PROGRESS_EVERY: usize = 25;
+
+pub fn progress_bar(total: u64, message: &str) -> ProgressBar {
+    let bar = ProgressBar::new(total);
+    if let Ok(style) =
+        ProgressStyle::with_template("{msg:40!} [{bar:30}] {pos}/{len} ({elapsed}, eta {eta})")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_message(message.to_string());
+    bar
+}
+
+pub fn run(path: &Path, out: &Path) -> Result<ExitCode, CliError> {
+    let text = std::fs::read_to_string(path).map_err(|source| CliError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let scenario_error = |source| CliError::Scenario {
+        path: path.to_path_buf(),
+        source,
+    };
+    let scenario =
+        Scenario::from_toml_str(&text, &path.display().to_string()).map_err(scenario_error)?;
+    let mut built = scenario.build().map_err(scenario_error)?;
+    std::fs::create_dir_all(out).map_err(|source| CliError::Write {
+        path: out.to_path_buf(),
+        source,
+    })?;
+    let steps = built.simulation.steps;
+    let bar = progress_bar(steps as u64, &built.name);
+    let outcome = built.run(&mut |done, _| {
+        if done % PROGRESS_EVERY == 0 {
+            bar.set_position(done as u64);
+        }
+    });
+    bar.finish_and_clear();
+    let trajectory = &outcome.trajectory;
+    let summary = Summary::of(trajectory, &built.bounds);
+    write_trajectory(&out.join("trajectory.csv"), trajectory)?;
+    let json = summary_json(
+        &built.name,
+        &built.description,
+        built.controller.name(),
+        trajectory,
+        &summary,
+        outcome.error.as_ref().map(|e| e.to_string()),
+    );
+    let text = serde_json::to_string_pretty(&json).unwrap_or_else(|_| "{}".into());
+    write_atomic(&out.join("summary.json"), text.as_bytes())?;
+    write_figure(&out.join("plot.svg"), &built.figure("plot", &outcome))?;
+    if let Some(source) = outcome.error {
+        return Err(CliError::Simulation {
+            scenario: path.to_path_buf(),
+            out: out.to_path_buf(),
+            steps: trajectory.len(),
+            source: Box::new(source),
+        });
+    }
+    println!(
+        "{}: {} samples, controller `{}`, median {:.1} µs per step (p95 {:.1}, max {:.1}), {} bound violations",
+        built.name,
+        summary.steps,
+        built.controller.name(),
+        summary.compute_time_us.median,
+        summary.compute_time_us.p95,
+        summary.compute_time_us.max,
+        summary.total_violations()
+    );
+    let finals: Vec<String> = summary
+        .final_outputs
+        .iter()
+        .map(|(n, v)| format!("{n} = {v:.4}"))
+        .collect();
+    println!("final outputs: {}", finals.join(", "));
+    println!(
+        "wrote {0}/trajectory.csv, {0}/summary.json, {0}/plot.svg",
+        out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,91 @@
+//! The raw TOML layout of a scenario file (deserialised, not yet validated).
+
+use std::collections::BTreeMap;
+
+use serde::Deserialize;
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct ScenarioFile {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub duration: f64,
+    pub plant: PlantSection,
+    pub model: Option<ModelSection>,
+    pub initial: InitialSection,
+    #[serde(default)]
+    pub bounds: BoundsSection,
+    pub noise: Option<NoiseSection>,
+    #[serde(default)]
+    pub events: Vec<EventSection>,
+    pub controller: toml::Table,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct PlantSection {
+    pub kind: String,
+    pub sample_time: Option<f64>,
+    pub substeps: Option<i64>,
+    pub integrator: Option<String>,
+    #[serde(default)]
+    pub parameters: BTreeMap<String, ParameterValue>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct ModelSection {
+    pub substeps: Option<i64>,
+    pub integrator: Option<String>,
+    #[serde(default)]
+    pub parameters: BTreeMap<String, ParameterValue>,
+}
+
+/// A parameter value: a number, or `"+"`, `"-"`, `"nominal"` for a parameter with a published
+/// uncertainty.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub(crate) enum ParameterValue {
+    Number(f64),
+    Text(String),
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct InitialSection {
+    pub state: BTreeMap<String, f64>,
+    pub input: BTreeMap<String, f64>,
+    #[serde(default)]
+    pub reference: BTreeMap<String, f64>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct BoundsSection {
+    #[serde(default)]
+    pub input: BTreeMap<String, [f64; 2]>,
+    #[serde(default)]
+    pub input_rate: BTreeMap<String, [f64; 2]>,
+    #[serde(default)]
+    pub output: BTreeMap<String, [f64; 2]>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct NoiseSection {
+    pub seed: u64,
+    pub std: BTreeMap<String, f64>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct EventSection {
+    pub t: f64,
+    #[serde(default)]
+    pub reference: BTreeMap<String, f64>,
+    #[serde(default)]
+    pub plant: BTreeMap<String, ParameterValue>,
+    #[serde(default)]
+    pub measured: bool,
+}
