@@ -44,4 +44,9 @@ pub mod problem;
 pub mod scenario;
 pub mod sim;
 
+/// The README's code blocks, compiled and run as documentation tests.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+mod readme {}
+
 pub use error::{ControlError, ModelError, SimError, StrataError};

@@ -1,0 +1,325 @@
+//! End-to-end tests of the `strata` binary: outputs of `run`, the `reproduce` contract, and the
+//! bad-input paths (clear message, exit status 2, nothing written).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn strata(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_strata"))
+        .args(args)
+        .output()
+        .expect("the strata binary runs")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("strata-cli-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temporary directory");
+    dir
+}
+
+fn repo_file(relative: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(relative)
+        .display()
+        .to_string()
+}
+
+const VALID: &str = r#"
+name = "tank"
+duration = 20.0
+[plant]
+kind = "two_tank"
+[initial]
+state = { y1 = 80.0, y2 = 0.0 }
+input = { u = 20.0 }
+[bounds.input]
+u = [20.0, 80.0]
+[controller]
+kind = "hold"
+"#;
+
+/// Writes a scenario, runs it, and returns (exit code, stderr, whether the out dir exists).
+fn run_text(name: &str, text: &str) -> (i32, String, bool) {
+    let dir = temp_dir(name);
+    let file = dir.join("scenario.toml");
+    std::fs::write(&file, text).expect("scenario written");
+    let out = dir.join("out");
+    let output = strata(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    (
+        output.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&output.stderr).to_string(),
+        out.exists(),
+    )
+}
+
+fn assert_bad_input(name: &str, text: &str, must_mention: &[&str]) {
+    let (code, stderr, out_exists) = run_text(name, text);
+    assert_eq!(code, 2, "{name}: exit status 2 expected, stderr: {stderr}");
+    assert!(!stderr.contains("panicked"), "{name}: panic: {stderr}");
+    assert!(
+        stderr.contains("scenario.toml"),
+        "{name}: names the file: {stderr}"
+    );
+    for m in must_mention {
+        assert!(
+            stderr.contains(m),
+            "{name}: message should mention `{m}`: {stderr}"
+        );
+    }
+    assert!(!out_exists, "{name}: nothing may be written on bad input");
+}
+
+#[test]
+fn run_writes_the_three_outputs() {
+    let dir = temp_dir("valid");
+    let file = dir.join("scenario.toml");
+    std::fs::write(&file, VALID).unwrap();
+    let out = dir.join("out");
+    let output = strata(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t,x.y1,x.y2,y.y1,y.y2,u.u,ref.y1,ref.y2,status,iterations,compute_us"
+    );
+    assert_eq!(lines.count(), 20);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["scenario"], "tank");
+    assert_eq!(summary["steps"], 20);
+    assert_eq!(summary["final_inputs"]["u"], 20.0);
+    assert!(summary["final_outputs"]["y1"].as_f64().unwrap() < 80.0);
+    for key in ["median", "p95", "max"] {
+        assert!(summary["compute_time_us"][key].as_f64().is_some());
+    }
+    assert_eq!(summary["violations"]["u.u.low"], 0);
+    let svg = std::fs::read_to_string(out.join("plot.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("y1 [%]") && svg.contains("u [%]"));
+}
+
+#[test]
+fn every_shipped_open_loop_scenario_runs() {
+    for file in [
+        "scenarios/two_tank/open_loop.toml",
+        "scenarios/robot/open_loop.toml",
+        "scenarios/cstr/hold_disturbances.toml",
+    ] {
+        let out = temp_dir(&file.replace('/', "_"));
+        let output = strata(&["run", &repo_file(file), "--out", out.to_str().unwrap()]);
+        assert!(
+            output.status.success(),
+            "{file}: {}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        assert!(out.join("plot.svg").exists());
+    }
+}
+
+#[test]
+fn missing_file() {
+    let dir = temp_dir("missing");
+    let out = dir.join("out");
+    let output = strata(&[
+        "run",
+        "/nonexistent/scenario.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("/nonexistent/scenario.toml"), "{stderr}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn unknown_plant() {
+    assert_bad_input(
+        "unknown-plant",
+        &VALID.replace("two_tank", "three_tank"),
+        &["plant.kind", "three_tank", "two_tank, robot, cstr"],
+    );
+}
+
+#[test]
+fn unknown_field_names_the_line() {
+    assert_bad_input(
+        "unknown-field",
+        &VALID.replace("duration = 20.0", "duration = 20.0\nspeed = 3"),
+        &["speed", "line 4"],
+    );
+}
+
+#[test]
+fn wrong_dimension_of_a_bound() {
+    assert_bad_input(
+        "wrong-dimension",
+        &VALID.replace("u = [20.0, 80.0]", "u = [20.0]"),
+        &["line"],
+    );
+}
+
+#[test]
+fn missing_state() {
+    assert_bad_input(
+        "missing-state",
+        &VALID.replace("y1 = 80.0, ", ""),
+        &["initial.state.y1", "missing"],
+    );
+}
+
+#[test]
+fn nan_initial_state() {
+    assert_bad_input(
+        "nan",
+        &VALID.replace("y1 = 80.0", "y1 = nan"),
+        &["initial.state.y1", "finite"],
+    );
+}
+
+#[test]
+fn lower_bound_above_upper_bound() {
+    assert_bad_input(
+        "low-above-high",
+        &VALID.replace("u = [20.0, 80.0]", "u = [80.0, 20.0]"),
+        &["bounds.input.u", "low ≤ high"],
+    );
+}
+
+#[test]
+fn negative_sample_time() {
+    assert_bad_input(
+        "negative-ts",
+        &VALID.replace(
+            "kind = \"two_tank\"",
+            "kind = \"robot\"\nsample_time = -0.1",
+        ),
+        &["plant.sample_time", "> 0"],
+    );
+}
+
+#[test]
+fn unknown_parameter_and_signal() {
+    assert_bad_input(
+        "unknown-parameter",
+        &VALID.replace("[initial]", "[plant.parameters]\nzeta = 1.0\n[initial]"),
+        &["plant.parameters", "zeta", "a, b"],
+    );
+    assert_bad_input(
+        "unknown-signal",
+        &VALID.replace("u = [20.0, 80.0]", "v = [20.0, 80.0]"),
+        &["bounds.input.v", "u"],
+    );
+}
+
+#[test]
+fn unknown_controller() {
+    assert_bad_input(
+        "unknown-controller",
+        &VALID.replace("kind = \"hold\"", "kind = \"pid\""),
+        &["controller.kind", "pid", "hold"],
+    );
+}
+
+#[test]
+fn non_finite_plant_state_keeps_what_was_simulated() {
+    // A dilution rate far outside the physical range makes one RK4 step per sample unstable:
+    // the state overflows after some samples.
+    let text = r#"
+name = "blow-up"
+duration = 3600.0
+[plant]
+kind = "cstr"
+substeps = 1
+[initial]
+state = { c_A = 2.14, c_B = 1.09, theta = 114.2, theta_K = 112.9 }
+input = { dilution = 100000.0, Q_K = -1113.5 }
+[controller]
+kind = "hold"
+"#;
+    let dir = temp_dir("blow-up");
+    let file = dir.join("scenario.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join("out");
+    let output = strata(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(3));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("at step") && stderr.contains("plant state `"),
+        "{stderr}"
+    );
+    let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let rows = csv.lines().count() - 1;
+    assert!(rows > 0 && rows < 180, "{rows} rows");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["completed"], false);
+    assert!(out.join("plot.svg").exists());
+}
+
+#[test]
+fn reproduce_writes_report_and_checks() {
+    let out = temp_dir("reproduce");
+    let output = strata(&[
+        "reproduce",
+        "--out",
+        out.to_str().unwrap(),
+        "--only",
+        "model",
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stdout)
+    );
+    let checks: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("checks.json")).unwrap()).unwrap();
+    let list = checks.as_array().unwrap();
+    assert!(list.len() >= 15);
+    for c in list {
+        for key in ["name", "expected", "measured", "tolerance", "pass"] {
+            assert!(c.get(key).is_some(), "{key} missing in {c}");
+        }
+        assert_eq!(c["pass"], true, "{c}");
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("| check | published / expected | measured | tolerance |"));
+}
+
+#[test]
+fn plants_lists_every_plant() {
+    let output = strata(&["plants"]);
+    assert!(output.status.success());
+    let text = String::from_utf8_lossy(&output.stdout);
+    for name in [
+        "two_tank",
+        "robot",
+        "cstr",
+        "k30",
+        "9.043e9",
+        "printed_coriolis",
+    ] {
+        assert!(text.contains(name), "{name} missing");
+    }
+}

@@ -1,0 +1,160 @@
+//! Closed-loop simulator: event timing, seeded noise, recorded signals, violation counts.
+
+use strata::control::{HoldController, ScheduleController};
+use strata::plants::{PlantKind, PlantSpec};
+use strata::problem::{Bounds, Interval};
+use strata::sim::{Event, EventAction, MeasurementNoise, Simulation, Summary};
+
+fn two_tank(steps: usize) -> Simulation {
+    let plant = PlantSpec::new(PlantKind::TwoTank).build().unwrap();
+    let bounds = Bounds::unbounded(plant.info());
+    Simulation {
+        plant,
+        initial_state: vec![80.0, 0.0],
+        initial_input: vec![20.0],
+        initial_reference: vec![f64::NAN, 30.0],
+        steps,
+        events: vec![],
+        bounds,
+        noise: None,
+    }
+}
+
+#[test]
+fn events_apply_at_the_first_sample_at_or_after_their_time() {
+    let mut sim = two_tank(10);
+    sim.events.push(Event {
+        time: 3.0,
+        action: EventAction::SetReference {
+            output: 1,
+            value: 25.0,
+        },
+    });
+    sim.events.push(Event {
+        time: 5.5,
+        action: EventAction::SetPlantParameter {
+            name: "b".into(),
+            value: 0.25,
+            measured: false,
+        },
+    });
+    let mut hold = HoldController::new(vec![20.0]).unwrap();
+    let outcome = sim.run(&mut hold, &mut |_, _| {});
+    assert!(outcome.error.is_none());
+    let r = outcome.trajectory.reference("y2").unwrap();
+    assert!((r[2] - 30.0).abs() < 1e-12 && (r[3] - 25.0).abs() < 1e-12);
+    // The parameter change applies at k = 6: the step from x(6) uses b = 0.25.
+    let mut reference = two_tank(7);
+    reference.plant.set_parameter("b", 0.25).unwrap();
+    let x6 = outcome.trajectory.steps[6].state.clone();
+    let x7_expected = reference.plant.next_state(&x6, &[20.0]);
+    let x7 = &outcome.trajectory.steps[7].state;
+    assert!(
+        x7.iter()
+            .zip(&x7_expected)
+            .all(|(a, b)| (a - b).abs() < 1e-12)
+    );
+    let x6_nominal = two_tank(1)
+        .plant
+        .next_state(&outcome.trajectory.steps[5].state, &[20.0]);
+    assert!(
+        x6.iter()
+            .zip(&x6_nominal)
+            .all(|(a, b)| (a - b).abs() < 1e-12)
+    );
+}
+
+#[test]
+fn a_bad_event_stops_the_run_and_keeps_the_samples() {
+    let mut sim = two_tank(10);
+    sim.events.push(Event {
+        time: 4.0,
+        action: EventAction::SetPlantParameter {
+            name: "nope".into(),
+            value: 1.0,
+            measured: false,
+        },
+    });
+    let mut hold = HoldController::new(vec![20.0]).unwrap();
+    let outcome = sim.run(&mut hold, &mut |_, _| {});
+    assert!(matches!(
+        outcome.error,
+        Some(strata::SimError::Event { .. })
+    ));
+    assert_eq!(outcome.trajectory.len(), 4);
+}
+
+#[test]
+fn seeded_noise_is_reproducible_and_seed_dependent() {
+    let run = |seed: u64| {
+        let mut sim = two_tank(50);
+        sim.noise = Some(MeasurementNoise {
+            standard_deviation: vec![0.5, 0.0],
+            seed,
+        });
+        let mut hold = HoldController::new(vec![40.0]).unwrap();
+        sim.run(&mut hold, &mut |_, _| {}).trajectory
+    };
+    let (a, b, c) = (run(7), run(7), run(8));
+    assert!(a.same_signals(&b));
+    assert!(!a.same_signals(&c));
+    // Noise enters the measurement only: the states agree across seeds, y2 is noise-free.
+    for (sa, sc) in a.steps.iter().zip(&c.steps) {
+        assert_eq!(sa.state[0].to_bits(), sc.state[0].to_bits());
+        assert_eq!(sa.outputs[1].to_bits(), sc.outputs[1].to_bits());
+    }
+    let deviation: f64 = a
+        .steps
+        .iter()
+        .map(|s| (s.outputs[0] - s.state[0]).powi(2))
+        .sum::<f64>()
+        / 50.0;
+    assert!(deviation > 0.05 && deviation < 1.0, "variance {deviation}");
+}
+
+#[test]
+fn violations_are_counted_per_bound() {
+    let mut sim = two_tank(6);
+    sim.bounds.input[0] = Interval::new(20.0, 80.0).unwrap();
+    sim.bounds.input_rate[0] = Interval::new(-5.0, 5.0).unwrap();
+    let mut schedule = ScheduleController::new(vec![
+        (0.0, vec![20.0]),
+        (2.0, vec![90.0]),
+        (4.0, vec![85.0]),
+    ])
+    .unwrap();
+    let outcome = sim.run(&mut schedule, &mut |_, _| {});
+    let summary = Summary::of(&outcome.trajectory, &sim.bounds);
+    let count = |name: &str| {
+        summary
+            .violations
+            .iter()
+            .find(|v| v.bound == name)
+            .unwrap()
+            .count
+    };
+    assert_eq!(count("u.u.high"), 4);
+    assert_eq!(count("u.u.low"), 0);
+    assert_eq!(count("du.u.high"), 1);
+    assert_eq!(count("du.u.low"), 0);
+    assert_eq!(summary.total_violations(), 5);
+}
+
+#[test]
+fn validate_rejects_wrong_dimensions() {
+    let mut sim = two_tank(3);
+    sim.initial_state.push(1.0);
+    assert!(sim.validate().is_err());
+    let mut sim = two_tank(3);
+    sim.bounds.input_rate[0] = Interval::new(1.0, 2.0).unwrap();
+    assert!(sim.validate().is_err());
+    assert!(two_tank(3).validate().is_ok());
+}
+
+#[test]
+fn interval_rejects_nan_and_reversed_ends() {
+    assert!(Interval::new(f64::NAN, 1.0).is_err());
+    assert!(Interval::new(2.0, 1.0).is_err());
+    let i = Interval::new(-1.0, 1.0).unwrap();
+    assert!((i.clamp(3.0) - 1.0).abs() < 1e-15 && i.contains(1.0, 0.0) && !i.contains(1.1, 0.0));
+}
