@@ -7,7 +7,7 @@ mod robot;
 mod two_tank;
 
 pub use catalogue::{PlantKind, PlantSpec};
-pub use cstr::{Cstr, CstrExtreme};
+pub use cstr::{Cstr, CstrExtreme, UNCERTAIN_PARAMETERS};
 pub use robot::Robot;
 pub use two_tank::{OUTFLOW_COEFFICIENT, OUTFLOW_COEFFICIENT_AS_PRINTED, TwoTank};
 
