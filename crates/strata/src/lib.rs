@@ -38,11 +38,17 @@ pub mod catalogue;
 pub mod control;
 pub mod error;
 pub mod estimate;
+pub mod figure;
 pub mod model;
 pub mod plants;
 pub mod problem;
 pub mod scenario;
 pub mod sim;
 pub mod solve;
+
+/// The README's code blocks, compiled and run as documentation tests.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+mod readme {}
 
 pub use error::{ControlError, ModelError, SimError, StrataError};

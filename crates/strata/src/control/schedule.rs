@@ -29,7 +29,7 @@ impl ScheduleController {
             ));
         }
         for w in points.windows(2) {
-            if !(w[1].0 > w[0].0) {
+            if w[1].0.partial_cmp(&w[0].0) != Some(std::cmp::Ordering::Greater) {
                 return Err(invalid(
                     format!("times {} then {}", w[0].0, w[1].0),
                     "strictly increasing times",
