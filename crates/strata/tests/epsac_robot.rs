@@ -1,9 +1,14 @@
 //! EPSAC on the 1R-1P robot (SPEC B.5): settling, bounds, convergence of the iteration.
 
+use std::f64::consts::FRAC_PI_2;
+
 use strata::control::{ControlStatus, EpsacController, EpsacSettings, SensitivityMethod};
 use strata::plants::{PlantKind, PlantSpec};
 use strata::problem::{Bounds, Interval, TrackingCost};
-use strata::sim::Simulation;
+use strata::sim::{SimOutcome, Simulation, Summary};
+
+/// The settling requirement: within 1 % of the setpoint at the end of 10 s.
+const SETTLING: f64 = 0.01;
 
 fn robot_bounds() -> Bounds {
     Bounds {
@@ -44,41 +49,98 @@ fn robot_settings(method: SensitivityMethod) -> EpsacSettings {
     }
 }
 
-fn run(method: SensitivityMethod, r0: f64, steps: usize) -> strata::sim::SimOutcome {
+fn run(method: SensitivityMethod, r0: f64, steps: usize) -> (SimOutcome, Bounds) {
     let plant = PlantSpec::new(PlantKind::Robot).build().expect("robot");
     let bounds = robot_bounds();
     let sim = Simulation {
         plant: plant.clone(),
         initial_state: vec![0.0, r0, 0.0, 0.0],
         initial_input: vec![0.0, 0.0],
-        initial_reference: vec![std::f64::consts::FRAC_PI_2, 0.8],
+        initial_reference: vec![FRAC_PI_2, 0.8],
         steps,
         events: vec![],
         bounds: bounds.clone(),
         noise: None,
     };
-    let mut c = EpsacController::new(plant, bounds, robot_settings(method)).expect("valid");
-    sim.run(&mut c, &mut |_, _| {})
+    let mut c = EpsacController::new(plant, bounds.clone(), robot_settings(method)).expect("valid");
+    (sim.run(&mut c, &mut |_, _| {}), bounds)
 }
 
-#[test]
-fn robot_settles_from_rest() {
-    let out = run(SensitivityMethod::Lti, 0.5, 100);
+fn check_settles(method: SensitivityMethod, r0: f64) {
+    let (out, bounds) = run(method, r0, 100);
     assert!(out.error.is_none(), "{:?}", out.error);
     let t = &out.trajectory;
     let last = &t.steps[t.len() - 1];
-    for s in t.steps.iter().step_by(5) {
-        eprintln!(
-            "{:5.1} y {:?} u {:?} {:?} it {}",
-            s.time, s.outputs, s.input, s.status, s.iterations
-        );
-    }
-    let phi = last.outputs[0];
-    let r = last.outputs[1];
+    let (phi, r) = (last.outputs[0], last.outputs[1]);
     assert!(
-        (phi - std::f64::consts::FRAC_PI_2).abs() <= 0.01 * std::f64::consts::FRAC_PI_2,
-        "phi {phi}"
+        (phi - FRAC_PI_2).abs() <= SETTLING * FRAC_PI_2,
+        "{method:?}, r0 = {r0}: phi {phi}"
     );
-    assert!((r - 0.8).abs() <= 0.01 * 0.8, "r {r}");
-    let _ = ControlStatus::Solved;
+    assert!(
+        (r - 0.8).abs() <= SETTLING * 0.8,
+        "{method:?}, r0 = {r0}: r {r}"
+    );
+    let summary = Summary::of(t, &bounds);
+    assert_eq!(summary.total_violations(), 0, "{:?}", summary.violations);
+}
+
+#[test]
+fn robot_settles_from_rest_lti() {
+    check_settles(SensitivityMethod::Lti, 0.5);
+}
+
+#[test]
+fn robot_settles_from_rest_ltv() {
+    check_settles(SensitivityMethod::Ltv, 0.5);
+}
+
+#[test]
+fn robot_settles_from_rest_perturbation() {
+    check_settles(SensitivityMethod::Perturbation, 0.5);
+}
+
+#[test]
+fn robot_settles_from_the_inner_end_of_the_slide() {
+    check_settles(SensitivityMethod::Ltv, 0.27);
+}
+
+#[test]
+fn the_iteration_converges_on_the_robot() {
+    // With the exact sensitivity (LTV) the iteration is a Gauss–Newton-like scheme: it should
+    // converge at every sample within the default cap of 10 iterations.
+    let (out, _) = run(SensitivityMethod::Ltv, 0.5, 100);
+    let t = &out.trajectory;
+    for s in &t.steps {
+        assert_eq!(
+            s.status,
+            ControlStatus::Solved,
+            "t = {}: {:?} after {} iterations",
+            s.time,
+            s.status,
+            s.iterations
+        );
+        let du2 = s
+            .diagnostics
+            .iter()
+            .find(|(n, _)| *n == "final_du2")
+            .map(|d| d.1)
+            .expect("diagnostic");
+        assert!(du2 < 1e-8);
+    }
+    let max = t.steps.iter().map(|s| s.iterations).max().unwrap_or(0);
+    assert!(max <= 10);
+    // Near the setpoint the shifted plan is already (almost) optimal: one iteration.
+    let late = &t.steps[90..];
+    assert!(
+        late.iter().all(|s| s.iterations <= 2),
+        "{:?}",
+        late.iter().map(|s| s.iterations).collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn identical_runs_give_identical_trajectories() {
+    let (a, _) = run(SensitivityMethod::Lti, 0.5, 30);
+    let (b, _) = run(SensitivityMethod::Lti, 0.5, 30);
+    assert!(a.trajectory.same_signals(&b.trajectory));
 }

@@ -2,6 +2,8 @@
 //! and Clarabel agree and satisfy the KKT conditions; infeasible QPs are reported infeasible;
 //! duplicated and zero rows do not change the answer.
 
+#![allow(clippy::needless_range_loop)]
+
 use proptest::prelude::*;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;

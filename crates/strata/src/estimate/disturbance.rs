@@ -6,9 +6,10 @@ use crate::error::ControlError;
 use crate::model::DiscreteModel;
 
 /// The noise model `C/D` of the disturbance `n`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum DisturbanceFilter {
     /// `C/D = 1/(1 − q⁻¹)`: `n(t+k|t) = y(t) − x(t)` for every `k` (offset-free, as in DMC).
+    #[default]
     Integrating,
     /// `C/D = (1 − c·q⁻¹)/(1 − q⁻¹)`, `0 ≤ c < 1`: `n(t+k|t) = n(t) − c·e(t)`, which is the
     /// first-order filter `n̂(t) = (1 − c)·n(t) + c·n̂(t−1)` of the measured disturbance;
@@ -17,12 +18,6 @@ pub enum DisturbanceFilter {
         /// Filter coefficient `c` of `C(q⁻¹) = 1 − c·q⁻¹`.
         c: f64,
     },
-}
-
-impl Default for DisturbanceFilter {
-    fn default() -> Self {
-        Self::Integrating
-    }
 }
 
 impl DisturbanceFilter {

@@ -1,5 +1,8 @@
 //! The nonlinear EPSAC controller (De Keyser 1998; SPEC B.3).
 
+// Dense linear algebra with index arithmetic across several arrays reads clearer as loops.
+#![allow(clippy::needless_range_loop)]
+
 use super::response::{Dims, base_response, linearised_matrix, perturbation_matrix};
 use super::settings::{EpsacSettings, SensitivityMethod};
 use super::workspace::EpsacWorkspace;
@@ -278,7 +281,14 @@ impl EpsacController {
             for k in 0..d.n2 {
                 let block = d.block(k);
                 for l in 0..d.m {
-                    ws.plan[k * d.m + l] += scaled[block * d.m + l] * ws.scales[l];
+                    // The QP meets the bounds up to rounding; the projection removes it.
+                    let bound = if k == 0 {
+                        self.bounds.feasible_input(l, obs.previous_input[l])
+                    } else {
+                        self.bounds.input[l]
+                    };
+                    let v = &mut ws.plan[k * d.m + l];
+                    *v = bound.clamp(*v + scaled[block * d.m + l] * ws.scales[l]);
                 }
             }
             result.final_du2 = du2;

@@ -6,6 +6,9 @@
 //! move `δu_l(t+j|t)`, `j = 0..Nu−1`. Columns `j < Nu−1` are impulse responses (the move acts
 //! at `t+j` only), the last column block is a step response (held from `t+Nu−1` on).
 
+// Dense linear algebra with index arithmetic across several arrays reads clearer as loops.
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::DMatrix;
 
 use super::settings::SensitivityMethod;

@@ -1,6 +1,9 @@
 //! Buffers of the EPSAC controller, allocated once per problem size, and the assembly of the
 //! QP in the scaled moves `Ũ = D⁻¹·U` plus one slack per bounded output.
 
+// Dense linear algebra with index arithmetic across several arrays reads clearer as loops.
+#![allow(clippy::needless_range_loop)]
+
 use super::response::{Dims, SensitivityBuffers};
 use crate::problem::{Bounds, TrackingCost};
 use crate::solve::qp::QpProblem;

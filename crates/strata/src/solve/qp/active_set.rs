@@ -15,6 +15,9 @@
 //! step, and when no dual step is possible the QP is infeasible. Warm start: violated
 //! constraints that were active in the previous solve are added first.
 
+// Dense linear algebra with index arithmetic across several arrays reads clearer as loops.
+#![allow(clippy::needless_range_loop)]
+
 use super::problem::{QpProblem, QpSettings, QpSolution, QpStatus};
 
 /// One side of one constraint row, written as `σ·M_row·U ≥ β`.

@@ -1,0 +1,139 @@
+//! EPSAC LTV on the van de Vusse CSTR, the study's Fig. 2 scenario (SPEC B.6).
+
+use strata::control::{EpsacController, EpsacSettings, SensitivityMethod};
+use strata::plants::{CstrExtreme, PlantKind, PlantSpec, UNCERTAIN_PARAMETERS};
+use strata::problem::{Bounds, Interval, TrackingCost};
+use strata::sim::{Event, EventAction, Simulation};
+
+/// The study's requirement on c_B (SPEC B.6).
+const C_B_TOLERANCE: f64 = 0.02;
+
+fn extreme_value(name: &str, extreme: CstrExtreme) -> f64 {
+    let p = PlantKind::Cstr
+        .parameters()
+        .into_iter()
+        .find(|p| p.name == name)
+        .expect("known parameter");
+    let delta = p.uncertainty.expect("uncertain parameter");
+    match extreme {
+        CstrExtreme::Plus => p.nominal + delta,
+        CstrExtreme::Minus => p.nominal - delta,
+        CstrExtreme::Nominal => p.nominal,
+    }
+}
+
+#[test]
+fn fig2_scenario_meets_the_tolerance_after_every_event() {
+    let mut spec = PlantSpec::new(PlantKind::Cstr).with_substeps(10);
+    for name in UNCERTAIN_PARAMETERS {
+        spec = spec.with_parameter(name, extreme_value(name, CstrExtreme::Plus));
+    }
+    let plant = spec.build().expect("plant");
+    let model = PlantSpec::new(PlantKind::Cstr).build().expect("model");
+    let info = model.info().clone();
+    let mut bounds = Bounds::unbounded(&info);
+    bounds.input = vec![
+        Interval {
+            low: 3.0,
+            high: 35.0,
+        },
+        Interval {
+            low: -9000.0,
+            high: 0.0,
+        },
+    ];
+    let mut events = vec![
+        Event {
+            time: 400.0,
+            action: EventAction::SetReference {
+                output: 1,
+                value: 0.8,
+            },
+        },
+        Event {
+            time: 1100.0,
+            action: EventAction::SetPlantParameter {
+                name: "theta0".into(),
+                value: 100.0,
+                measured: true,
+            },
+        },
+        Event {
+            time: 2300.0,
+            action: EventAction::SetReference {
+                output: 1,
+                value: 1.09,
+            },
+        },
+        Event {
+            time: 3000.0,
+            action: EventAction::SetPlantParameter {
+                name: "theta0".into(),
+                value: 115.0,
+                measured: true,
+            },
+        },
+    ];
+    for name in UNCERTAIN_PARAMETERS {
+        events.push(Event {
+            time: 1800.0,
+            action: EventAction::SetPlantParameter {
+                name: name.into(),
+                value: extreme_value(name, CstrExtreme::Minus),
+                measured: false,
+            },
+        });
+    }
+    let sim = Simulation {
+        plant,
+        initial_state: vec![
+            2.140210530131945,
+            1.0903043613295518,
+            114.1910844205971,
+            112.90659291081488,
+        ],
+        initial_input: vec![14.19, -1113.5],
+        initial_reference: vec![f64::NAN, 1.09, f64::NAN, f64::NAN],
+        steps: 180,
+        events,
+        bounds: bounds.clone(),
+        noise: None,
+    };
+    let settings = EpsacSettings {
+        cost: TrackingCost {
+            prediction_horizon: 3,
+            control_horizon: 1,
+            ..TrackingCost::default()
+        },
+        sensitivity: SensitivityMethod::Ltv,
+        ..EpsacSettings::default()
+    };
+    let mut c = EpsacController::new(model, bounds.clone(), settings).expect("valid");
+    let out = sim.run(&mut c, &mut |_, _| {});
+    assert!(out.error.is_none(), "{:?}", out.error);
+    let t = &out.trajectory;
+    for s in &t.steps {
+        for (l, u) in s.input.iter().enumerate() {
+            assert!(
+                bounds.input[l].contains(*u, 0.0),
+                "t = {}: input {l} = {u}",
+                s.time
+            );
+        }
+    }
+    for end in [400.0, 1100.0, 1800.0, 2300.0, 3000.0, 3600.0] {
+        let last = t
+            .steps
+            .iter()
+            .rev()
+            .find(|s| s.time < end - 1.0)
+            .expect("sample");
+        let error = (last.outputs[1] - last.reference[1]).abs();
+        assert!(
+            error <= C_B_TOLERANCE,
+            "before t = {end}: c_B = {}, reference {}",
+            last.outputs[1],
+            last.reference[1]
+        );
+    }
+}
