@@ -5,6 +5,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use strata::solve::qp::{QpBackend, QpProblem, QpSettings, QpSolver, QpStatus};
@@ -99,7 +100,12 @@ fn kkt_residuals(p: &QpProblem, x: &[f64], y: &[f64]) -> (f64, f64, f64) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(200))]
+    #![proptest_config(ProptestConfig {
+        cases: 300,
+        rng_seed: RngSeed::Fixed(0x5eed_2026),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn backends_agree_and_satisfy_kkt(seed in 0u64..1_000_000, n in 1usize..9, rows in 0usize..16) {

@@ -10,10 +10,12 @@
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
+use super::polish::polish;
 use super::problem::{QpProblem, QpSettings, QpSolution, QpStatus};
 
-/// Clarabel's gap and feasibility tolerances, tighter than its defaults (1e-8) so that its
-/// solutions agree with the active-set solver's to about 1e-7.
+/// Clarabel's gap and feasibility tolerances, tighter than its defaults (1e-8); tighter still
+/// (1e-12) makes it stop for lack of progress on some small QPs. The remaining error of
+/// about 1e-7 in the point is removed by polishing (see `polish.rs`).
 const CLARABEL_TOLERANCE: f64 = 1e-10;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -145,6 +147,9 @@ impl ClarabelBackend {
             solution.multipliers[*row] += sign * z;
         }
         solution.objective = problem.objective(&solution.point);
+        if solution.status == QpStatus::Solved && settings.polish {
+            polish(problem, settings, solution);
+        }
     }
 
     fn fill_values(&mut self, problem: &QpProblem) {

@@ -4,6 +4,7 @@
 
 mod active_set;
 mod clarabel_backend;
+mod polish;
 mod problem;
 mod solver;
 

@@ -160,6 +160,9 @@ pub struct QpSettings {
     pub regularisation: f64,
     /// Try the previous solve's active set first (dense backend).
     pub warm_start: bool,
+    /// Polish Clarabel's solution: solve the equality-constrained QP on the active set it
+    /// identified and keep that point when it is feasible with correctly signed multipliers.
+    pub polish: bool,
 }
 
 impl Default for QpSettings {
@@ -170,6 +173,7 @@ impl Default for QpSettings {
             dependence_tolerance: 1e-10,
             regularisation: 0.0,
             warm_start: true,
+            polish: true,
         }
     }
 }
