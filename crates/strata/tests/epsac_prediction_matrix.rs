@@ -101,9 +101,23 @@ fn cstr_lti_ltv_and_perturbation_g_agree_at_steady_state() {
         1e-6,
     )
     .expect("pert");
+    let directional = prediction_matrix(
+        model.as_ref(),
+        &CSTR_STATE,
+        &CSTR_INPUT,
+        &cost,
+        SensitivityMethod::LtvDirectional,
+        1e-6,
+    )
+    .expect("directional");
     let scale = lti.abs().max();
     for (idx, a) in lti.iter().enumerate() {
         let (b, c) = (ltv[idx], pert[idx]);
+        let e = directional[idx];
+        assert!(
+            (a - e).abs() <= RELATIVE * a.abs().max(1e-6 * scale),
+            "directional entry {idx}: {a} vs {e}"
+        );
         // Entries below 1e-6 of the largest are compared absolutely.
         let tol = RELATIVE * a.abs().max(1e-6 * scale);
         assert!((a - b).abs() <= 1e-9 * scale, "LTV entry {idx}: {a} vs {b}");

@@ -100,6 +100,11 @@ fn robot_settles_from_rest_perturbation() {
 }
 
 #[test]
+fn robot_settles_from_rest_ltv_directional() {
+    check_settles(SensitivityMethod::LtvDirectional, 0.5);
+}
+
+#[test]
 fn robot_settles_from_the_inner_end_of_the_slide() {
     check_settles(SensitivityMethod::Ltv, 0.27);
 }

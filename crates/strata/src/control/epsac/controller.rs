@@ -3,7 +3,9 @@
 // Dense linear algebra with index arithmetic across several arrays reads clearer as loops.
 #![allow(clippy::needless_range_loop)]
 
-use super::response::{Dims, base_response, linearised_matrix, perturbation_matrix};
+use super::response::{
+    Dims, base_response, directional_matrix, linearised_matrix, perturbation_matrix,
+};
 use super::settings::{EpsacSettings, SensitivityMethod};
 use super::workspace::EpsacWorkspace;
 use crate::control::{ControlOutput, ControlStatus, Controller, Observation};
@@ -33,7 +35,7 @@ use crate::solve::qp::{QpSolver, QpStatus};
 /// [`EpsacController::with_model_state`]) and is then driven by the applied inputs only.
 /// Measured disturbances of the observation (for example `theta0`) are written into the
 /// controller's model when it has a parameter of that name.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub struct EpsacController {
     model: Box<dyn DiscreteModel>,
     bounds: Bounds,
@@ -228,6 +230,15 @@ impl EpsacController {
                     true,
                     &ws.states,
                     &ws.plan,
+                    &mut ws.buffers,
+                    &mut ws.g,
+                ),
+                SensitivityMethod::LtvDirectional => directional_matrix(
+                    model,
+                    d,
+                    &ws.states,
+                    &ws.plan,
+                    &ws.steps,
                     &mut ws.buffers,
                     &mut ws.g,
                 ),

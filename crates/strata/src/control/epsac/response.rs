@@ -169,6 +169,69 @@ pub(crate) fn linearised_matrix(
     g.iter().all(|v| v.is_finite())
 }
 
+/// `G` of the LTV model with `S_{k+1}·e_c = (F(x_k + h·S_k·e_c, u_k + h·E_k·e_c) − x_{k+1})/h`
+/// (forward differences along the base trajectory, `h` the perturbation of the column's
+/// input) and rows `C_{k+1}·S_{k+1}`. False when a value is not finite.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn directional_matrix(
+    model: &dyn DiscreteModel,
+    d: Dims,
+    states: &[f64],
+    plan: &[f64],
+    steps: &[f64],
+    buffers: &mut SensitivityBuffers,
+    g: &mut [f64],
+) -> bool {
+    let (n, m, p) = (d.n, d.m, d.p);
+    let cols = d.cols();
+    let SensitivityBuffers {
+        c,
+        s,
+        s_next,
+        u,
+        x,
+        x_next,
+        ..
+    } = buffers;
+    s.iter_mut().for_each(|v| *v = 0.0);
+    for k in 0..d.n2 {
+        let block = d.block(k);
+        let xk = &states[k * n..(k + 1) * n];
+        let x_base_next = &states[(k + 1) * n..(k + 2) * n];
+        for col in 0..cols {
+            let l = col % m;
+            let h = steps[l];
+            for i in 0..n {
+                x[i] = xk[i] + h * s[i * cols + col];
+            }
+            u[..m].copy_from_slice(&plan[k * m..(k + 1) * m]);
+            if col / m == block {
+                u[l] += h;
+            }
+            model.step(x, &u[..m], x_next);
+            for i in 0..n {
+                s_next[i * cols + col] = (x_next[i] - x_base_next[i]) / h;
+            }
+        }
+        std::mem::swap(s, s_next);
+        let sample = k + 1;
+        if sample >= d.n1 {
+            model.output_jacobian(x_base_next, c);
+            let row0 = (sample - d.n1) * p;
+            for i in 0..p {
+                for col in 0..cols {
+                    let mut v = 0.0;
+                    for q in 0..n {
+                        v += c[(i, q)] * s[q * cols + col];
+                    }
+                    g[(row0 + i) * cols + col] = v;
+                }
+            }
+        }
+    }
+    g.iter().all(|v| v.is_finite())
+}
+
 /// `G` by perturbing the nonlinear model: one simulation per column with the move
 /// `δu_l(t+j) = h_l` (forward differences, `h_l = steps[l]`). False when a value is not finite.
 #[allow(clippy::too_many_arguments)]
@@ -263,21 +326,25 @@ pub fn prediction_matrix(
         SensitivityMethod::Ltv => {
             linearised_matrix(model, d, true, &states, &plan, &mut buffers, &mut g)
         }
-        SensitivityMethod::Perturbation => {
+        SensitivityMethod::Perturbation | SensitivityMethod::LtvDirectional => {
             let steps: Vec<f64> = base_input
                 .iter()
                 .map(|u| perturbation_step * u.abs().max(1.0))
                 .collect();
-            perturbation_matrix(
-                model,
-                d,
-                state,
-                &plan,
-                &outputs,
-                &steps,
-                &mut buffers,
-                &mut g,
-            )
+            if method == SensitivityMethod::Perturbation {
+                perturbation_matrix(
+                    model,
+                    d,
+                    state,
+                    &plan,
+                    &outputs,
+                    &steps,
+                    &mut buffers,
+                    &mut g,
+                )
+            } else {
+                directional_matrix(model, d, &states, &plan, &steps, &mut buffers, &mut g)
+            }
         }
     };
     if !ok {

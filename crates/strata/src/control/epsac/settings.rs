@@ -16,6 +16,11 @@ pub enum SensitivityMethod {
     /// exact sensitivity of the base response, as in the study's CSTR experiment.
     #[default]
     Ltv,
+    /// LTV with the Jacobian–vector products `A_k·S_k + B_k·E_k` taken by forward differences
+    /// of the model along the base trajectory: `Nu·m` model steps per sample instead of
+    /// `n + m` derivative passes; agrees with [`SensitivityMethod::Ltv`] to about the
+    /// perturbation step.
+    LtvDirectional,
     /// Perturb the nonlinear model, one extra simulation per column of `G` (De Keyser's
     /// original; forward differences).
     Perturbation,
@@ -27,15 +32,21 @@ impl SensitivityMethod {
         match self {
             Self::Lti => "lti",
             Self::Ltv => "ltv",
+            Self::LtvDirectional => "ltv_directional",
             Self::Perturbation => "perturbation",
         }
     }
 
     /// Parses [`as_str`](Self::as_str) names.
     pub fn from_name(name: &str) -> Option<Self> {
-        [Self::Lti, Self::Ltv, Self::Perturbation]
-            .into_iter()
-            .find(|m| m.as_str() == name)
+        [
+            Self::Lti,
+            Self::Ltv,
+            Self::LtvDirectional,
+            Self::Perturbation,
+        ]
+        .into_iter()
+        .find(|m| m.as_str() == name)
     }
 }
 
@@ -58,8 +69,8 @@ pub struct EpsacSettings {
     pub slack_weight: f64,
     /// Weight of the linear slack term (makes the penalty exact for small violations).
     pub slack_linear_weight: f64,
-    /// Relative size of the input perturbation of [`SensitivityMethod::Perturbation`], times
-    /// the input scale.
+    /// Relative size of the input perturbation of [`SensitivityMethod::Perturbation`] and
+    /// [`SensitivityMethod::LtvDirectional`], times the input scale.
     pub perturbation_step: f64,
     /// Added to the diagonal of the move block of the QP Hessian, relative to its largest
     /// diagonal entry: with `λ = 0` (the study's CSTR) `H = GᵀΓG` may be nearly singular.

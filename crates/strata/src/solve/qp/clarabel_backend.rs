@@ -42,6 +42,13 @@ pub(crate) struct ClarabelBackend {
     conic_rows: Vec<(usize, f64)>,
 }
 
+impl Clone for ClarabelBackend {
+    /// A copy that builds its own Clarabel solver at its first solve.
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
+
 impl std::fmt::Debug for ClarabelBackend {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("ClarabelBackend")

@@ -42,8 +42,9 @@ impl QpBackend {
 }
 
 /// Solves a sequence of QPs, reusing allocations, the previous active set (dense backend)
-/// and the built Clarabel solver (same structure: data updated in place).
-#[derive(Debug)]
+/// and the built Clarabel solver (same structure: data updated in place). A clone keeps the
+/// warm start of the dense backend and builds its own Clarabel solver.
+#[derive(Debug, Clone)]
 pub struct QpSolver {
     settings: QpSettings,
     backend: QpBackend,
