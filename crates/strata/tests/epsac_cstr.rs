@@ -137,3 +137,27 @@ fn fig2_scenario_meets_the_tolerance_after_every_event() {
         );
     }
 }
+
+#[test]
+fn catalogue_experiments_pass() {
+    for id in ["epsac-g-vectors", "epsac-robot", "epsac-cstr-fig2"] {
+        let experiment = strata::catalogue::experiments()
+            .into_iter()
+            .find(|e| e.id == id)
+            .unwrap_or_else(|| panic!("experiment {id} is registered"));
+        let result = (experiment.run)().unwrap_or_else(|e| panic!("{id} runs: {e}"));
+        assert!(!result.checks.is_empty());
+        for c in &result.checks {
+            eprintln!(
+                "{}: expected {} measured {} pass {} ({})",
+                c.name, c.expected, c.measured, c.pass, c.detail
+            );
+        }
+        for n in &result.notes {
+            eprintln!("note: {n}");
+        }
+        let failed: Vec<_> = result.checks.iter().filter(|c| !c.pass).collect();
+        assert!(failed.is_empty(), "{id}: failed checks {failed:#?}");
+        assert!(!result.figures.is_empty() || id == "epsac-g-vectors");
+    }
+}

@@ -2,6 +2,7 @@
 //! published numbers. `strata reproduce` runs every entry of [`experiments`].
 
 mod check;
+mod epsac_study;
 mod experiment;
 mod model_checks;
 
@@ -14,5 +15,8 @@ pub fn experiments() -> Vec<Experiment> {
         model_checks::CSTR,
         model_checks::TWO_TANK,
         model_checks::ROBOT,
+        epsac_study::PREDICTION_MATRIX,
+        epsac_study::ROBOT,
+        epsac_study::CSTR,
     ]
 }

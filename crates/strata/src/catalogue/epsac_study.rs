@@ -1,0 +1,310 @@
+//! Nonlinear EPSAC experiments of the NMPC-vs-EPSAC study: the robot setpoint (SPEC B.5), the
+//! CSTR Fig. 2 scenario (SPEC B.6), and the test vectors of the `G` construction.
+
+use std::f64::consts::FRAC_PI_2;
+
+use super::{Check, Experiment, ExperimentResult};
+use crate::control::epsac::prediction_matrix;
+use crate::control::{ControlStatus, SensitivityMethod};
+use crate::error::StrataError;
+use crate::plants::{PlantKind, PlantSpec};
+use crate::problem::TrackingCost;
+use crate::scenario::Scenario;
+use crate::sim::{EventAction, SimOutcome, Summary};
+
+/// The robot setpoint experiment.
+pub(super) const ROBOT: Experiment = Experiment {
+    id: "epsac-robot",
+    title: "Nonlinear EPSAC on the 1R-1P robot: setpoint phi = pi/2, r = 0.8, N2 = 10, Nu = 2",
+    run: run_robot,
+};
+
+/// The CSTR Fig. 2 experiment.
+pub(super) const CSTR: Experiment = Experiment {
+    id: "epsac-cstr-fig2",
+    title: "Nonlinear EPSAC (LTV, N2 = 3, Nu = 1) on the CSTR: the study's Fig. 2 scenario",
+    run: run_cstr,
+};
+
+/// The `G` test vectors.
+pub(super) const PREDICTION_MATRIX: Experiment = Experiment {
+    id: "epsac-g-vectors",
+    title: "EPSAC G matrix: CSTR step coefficients from the LTI linearisation; LTI vs LTV vs perturbation",
+    run: run_prediction_matrix,
+};
+
+const ROBOT_SCENARIOS: [(&str, &str); 2] = [
+    (
+        "epsac_setpoint.toml",
+        include_str!("../../../../scenarios/robot/epsac_setpoint.toml"),
+    ),
+    (
+        "epsac_setpoint_r027.toml",
+        include_str!("../../../../scenarios/robot/epsac_setpoint_r027.toml"),
+    ),
+];
+
+const CSTR_SCENARIO: &str = include_str!("../../../../scenarios/cstr/epsac_fig2.toml");
+
+/// The settling requirement on the robot: within 1 % of the setpoint after 10 s.
+const ROBOT_SETTLING: f64 = 0.01;
+/// The study's steady-state requirement on c_B, mol/l.
+const C_B_TOLERANCE: f64 = 0.02;
+/// The SPEC's step coefficients are printed to 4 significant digits.
+const STEP_COEFFICIENT_TOLERANCE: f64 = 1e-3;
+
+fn iteration_note(name: &str, outcome: &SimOutcome) -> String {
+    let steps = &outcome.trajectory.steps;
+    let mut iterations: Vec<usize> = steps.iter().map(|s| s.iterations).collect();
+    iterations.sort_unstable();
+    let converged = steps
+        .iter()
+        .filter(|s| s.status == ControlStatus::Solved)
+        .count();
+    let median = iterations.get(iterations.len() / 2).copied().unwrap_or(0);
+    let max = iterations.last().copied().unwrap_or(0);
+    format!(
+        "{name}: EPSAC iterations per sample median {median}, max {max}; converged (Σδu² < ε) at {converged} of {} samples",
+        steps.len()
+    )
+}
+
+fn run_robot() -> Result<ExperimentResult, StrataError> {
+    let mut result = ExperimentResult::default();
+    for (file, text) in ROBOT_SCENARIOS {
+        let mut built = Scenario::from_toml_str(text, file)?.build()?;
+        let outcome = built.run(&mut |_, _| {});
+        let name = built.name.clone();
+        if let Some(error) = &outcome.error {
+            result
+                .checks
+                .push(Check::holds(&format!("{name}/runs"), false).with_detail(error.to_string()));
+            continue;
+        }
+        let last = outcome.trajectory.steps.last();
+        let phi = last.map_or(f64::NAN, |s| s.outputs[0]);
+        let r = last.map_or(f64::NAN, |s| s.outputs[1]);
+        let time = last.map_or(f64::NAN, |s| s.time);
+        result.checks.push(
+            Check::relative(&format!("{name}/phi-final"), FRAC_PI_2, phi, ROBOT_SETTLING)
+                .with_detail(format!(
+                    "φ at the last sample (t = {time:.1} s) within 1 % of π/2"
+                )),
+        );
+        result.checks.push(
+            Check::relative(&format!("{name}/r-final"), 0.8, r, ROBOT_SETTLING).with_detail(
+                format!("r at the last sample (t = {time:.1} s) within 1 % of 0.8 m"),
+            ),
+        );
+        let summary = Summary::of(&outcome.trajectory, &built.bounds);
+        result.checks.push(
+            Check::at_most(
+                &format!("{name}/bound-violations"),
+                0.0,
+                summary.total_violations() as f64,
+            )
+            .with_detail(
+                "samples outside the torque bounds or the φ, r ranges (counted by the simulator)",
+            ),
+        );
+        result.notes.push(iteration_note(&name, &outcome));
+        result.figures.push(built.figure(&name, &outcome));
+    }
+    Ok(result)
+}
+
+fn run_cstr() -> Result<ExperimentResult, StrataError> {
+    let mut result = ExperimentResult::default();
+    let mut built = Scenario::from_toml_str(CSTR_SCENARIO, "epsac_fig2.toml")?.build()?;
+    let outcome = built.run(&mut |_, _| {});
+    let name = built.name.clone();
+    if let Some(error) = &outcome.error {
+        result
+            .checks
+            .push(Check::holds(&format!("{name}/runs"), false).with_detail(error.to_string()));
+        return Ok(result);
+    }
+    let trajectory = &outcome.trajectory;
+    // The CSTR's outputs are its states (c_A, c_B, ϑ, ϑ_K).
+    let c_b = trajectory.info.output_index("c_B").unwrap_or(1);
+    // Segment ends: every event time after 0, and the end of the run.
+    let mut ends: Vec<(f64, String)> = Vec::new();
+    for event in &built.simulation.events {
+        if event.time <= 0.0 {
+            continue;
+        }
+        let label = match &event.action {
+            EventAction::SetReference { value, .. } => format!("reference → {value}"),
+            EventAction::SetPlantParameter { name, value, .. } => format!("{name} → {value}"),
+        };
+        match ends.iter_mut().find(|(t, _)| (t - event.time).abs() < 1e-9) {
+            Some(entry) => entry.1 = format!("{}, {label}", entry.1),
+            None => ends.push((event.time, label)),
+        }
+    }
+    ends.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let end_time = trajectory.len() as f64 * trajectory.sample_time;
+    ends.push((end_time, "end of run".into()));
+    let mut start = 0.0;
+    for (end, label) in &ends {
+        let last = trajectory
+            .steps
+            .iter()
+            .rev()
+            .find(|s| s.time < *end - 1e-9 && s.time >= start);
+        if let Some(sample) = last {
+            let error = (sample.outputs[c_b] - sample.reference[c_b]).abs();
+            // First time from which c_B stays within the tolerance until the segment ends.
+            let segment: Vec<_> = trajectory
+                .steps
+                .iter()
+                .filter(|s| s.time >= start && s.time < *end - 1e-9)
+                .collect();
+            let settled = segment
+                .iter()
+                .rposition(|s| (s.outputs[c_b] - s.reference[c_b]).abs() > C_B_TOLERANCE)
+                .map_or(Some(start), |i| segment.get(i + 1).map(|s| s.time));
+            let settled = settled.map_or("never".to_string(), |t| format!("{:.0} s", t - start));
+            result.checks.push(
+                Check::at_most(
+                    &format!("{name}/c_B-error-before-{end:.0}s"),
+                    C_B_TOLERANCE,
+                    error,
+                )
+                .with_detail(format!(
+                    "|c_B − reference| at t = {:.0} s, the last sample before the next event ({label}); segment from {start:.0} s, reference {}, within 0.02 mol/l from {settled} after the segment start on",
+                    sample.time, sample.reference[c_b]
+                )),
+            );
+        }
+        start = *end;
+    }
+    let summary = Summary::of(trajectory, &built.bounds);
+    let input_violations: usize = summary
+        .violations
+        .iter()
+        .filter(|v| v.bound.starts_with("u."))
+        .map(|v| v.count)
+        .sum();
+    result.checks.push(
+        Check::at_most(
+            &format!("{name}/input-bound-violations"),
+            0.0,
+            input_violations as f64,
+        )
+        .with_detail("samples with V̇/V_R outside [3, 35] 1/h or Q̇_K outside [−9000, 0] kJ/h"),
+    );
+    result.notes.push(iteration_note(&name, &outcome));
+    let q_k = trajectory.info.input_index("Q_K").unwrap_or(1);
+    let q_bounds = built.bounds.input[q_k];
+    let at_bound = trajectory
+        .steps
+        .iter()
+        .filter(|s| {
+            let q = s.input[q_k];
+            (q - q_bounds.low).abs() < 1e-6 || (q - q_bounds.high).abs() < 1e-6
+        })
+        .count();
+    result.notes.push(format!(
+        "{name}: with λ = 0 and Nu = 1 (the study's settings) Q̇_K sits on one of its bounds at {at_bound} of {} samples (after setpoint changes and disturbances).",
+        trajectory.len()
+    ));
+    result
+        .figures
+        .push(built.figure(&name, &outcome).with_panels(&[
+            "y.c_B",
+            "y.theta",
+            "u.dilution",
+            "u.Q_K",
+        ]));
+    Ok(result)
+}
+
+/// CSTR operating point (SPEC B.6, Newton solution) at u = (14.19, −1113.5).
+const CSTR_STATE: [f64; 4] = [
+    2.140210530131945,
+    1.0903043613295518,
+    114.1910844205971,
+    112.90659291081488,
+];
+const CSTR_INPUT: [f64; 2] = [14.19, -1113.5];
+/// Unit-step response coefficients of c_B at Ts = 20 s, k = 1..5 (SPEC B.6).
+const STEP_DILUTION: [f64; 5] = [-0.005114, -0.008611, -0.010848, -0.012124, -0.012679];
+const STEP_COOLING: [f64; 5] = [6.849e-08, 4.275e-07, 1.136e-06, 2.138e-06, 3.340e-06];
+
+fn run_prediction_matrix() -> Result<ExperimentResult, StrataError> {
+    let mut result = ExperimentResult::default();
+    let model = PlantSpec::new(PlantKind::Cstr).build()?;
+    let step_cost = TrackingCost {
+        prediction_horizon: 5,
+        control_horizon: 1,
+        ..TrackingCost::default()
+    };
+    let relative_step = 1e-6;
+    let g = prediction_matrix(
+        model.as_ref(),
+        &CSTR_STATE,
+        &CSTR_INPUT,
+        &step_cost,
+        SensitivityMethod::Lti,
+        relative_step,
+    )?;
+    let p = model.info().output_dim();
+    let c_b = 1;
+    for k in 0..5 {
+        let row = k * p + c_b;
+        for (input, published, column) in [
+            ("dilution", STEP_DILUTION[k], 0),
+            ("Q_K", STEP_COOLING[k], 1),
+        ] {
+            result.checks.push(
+                Check::relative(
+                    &format!("cstr/g-lti/c_B-{input}/g{}", k + 1),
+                    published,
+                    g[(row, column)],
+                    STEP_COEFFICIENT_TOLERANCE,
+                )
+                .with_detail("G column of the LTI linearisation (RK4, 4 substeps) at the operating point, N1 = 1, Nu = 1: unit-step coefficients of c_B (SPEC B.6, printed to 4 digits)"),
+            );
+        }
+    }
+    let cost = TrackingCost {
+        prediction_horizon: 5,
+        control_horizon: 2,
+        ..TrackingCost::default()
+    };
+    let lti = prediction_matrix(
+        model.as_ref(),
+        &CSTR_STATE,
+        &CSTR_INPUT,
+        &cost,
+        SensitivityMethod::Lti,
+        relative_step,
+    )?;
+    let scale = lti.abs().max();
+    for (method, label) in [
+        (SensitivityMethod::Perturbation, "perturbation"),
+        (SensitivityMethod::Ltv, "ltv"),
+        (SensitivityMethod::LtvDirectional, "ltv-directional"),
+    ] {
+        let other = prediction_matrix(
+            model.as_ref(),
+            &CSTR_STATE,
+            &CSTR_INPUT,
+            &cost,
+            method,
+            relative_step,
+        )?;
+        // Relative deviation, entries below 1e-6 of the largest compared against that floor.
+        let deviation = lti
+            .iter()
+            .zip(other.iter())
+            .map(|(a, b)| (a - b).abs() / a.abs().max(1e-6 * scale))
+            .fold(0.0, f64::max);
+        result.checks.push(
+            Check::at_most(&format!("cstr/g-lti-vs-{label}"), STEP_COEFFICIENT_TOLERANCE, deviation)
+                .with_detail("max relative deviation over all entries of G (every output, N2 = 5, Nu = 2) at the operating point with the input held"),
+        );
+    }
+    Ok(result)
+}
