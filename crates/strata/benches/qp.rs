@@ -44,12 +44,15 @@ fn bench(c: &mut Criterion) {
             let first = solver.solve(&p).expect("valid").clone();
             assert_eq!(first.status, QpStatus::Solved);
             let active = first.multipliers.iter().filter(|y| y.abs() > 1e-9).count();
+            let warm = solver.solve(&p).expect("valid").iterations;
             let name = format!(
-                "qp/{}/n{}_rows{}_active{}",
+                "qp/{}/n{}_rows{}_active{}_iterations{}_warm{}",
                 backend.as_str(),
                 n,
                 4 * n,
-                active
+                active,
+                first.iterations,
+                warm
             );
             c.bench_function(&name, |b| {
                 b.iter(|| black_box(solver.solve(black_box(&p)).map(|s| s.point[0]).ok()))

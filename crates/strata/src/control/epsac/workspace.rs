@@ -31,6 +31,10 @@ pub struct EpsacWorkspace {
     pub(crate) steps: Vec<f64>,
     /// Outputs with at least one finite bound, in slack order.
     pub(crate) bounded_outputs: Vec<usize>,
+    /// Output-bound rows of the current QP: `(k, output, side (+1 lower, −1 upper), slack)`.
+    output_rows: Vec<(usize, usize, f64, usize)>,
+    /// Outputs with a slack variable in the current QP.
+    slack_outputs: Vec<usize>,
     pub(crate) qp: QpProblem,
 }
 
@@ -58,6 +62,8 @@ impl EpsacWorkspace {
             buffers: SensitivityBuffers::new(dims),
             steps,
             bounded_outputs,
+            output_rows: Vec::new(),
+            slack_outputs: Vec::new(),
             qp: QpProblem::new(0, 0),
         }
     }
@@ -65,6 +71,58 @@ impl EpsacWorkspace {
     /// The current base plan (`m` values per sample, `N2` samples).
     pub fn plan(&self) -> &[f64] {
         &self.plan
+    }
+
+    /// Chooses the output-bound rows of the QP. A row enters only if the bound can be reached
+    /// by some move inside the input bounds: with every input bounded, `ȳ + G̃·Ũ` ranges over
+    /// an interval computable from the box of `Ũ`; a bound outside that interval can never be
+    /// active, and leaving its row out changes nothing but the size of the QP. Returns the
+    /// number of rows.
+    fn select_output_rows(&mut self, bounds: &Bounds, disturbance: &[f64]) -> usize {
+        let d = self.dims;
+        let (m, p, cols) = (d.m, d.p, d.cols());
+        self.output_rows.clear();
+        self.slack_outputs.clear();
+        let all_bounded = bounds
+            .input
+            .iter()
+            .all(|b| b.low.is_finite() && b.high.is_finite());
+        for &i in &self.bounded_outputs {
+            let b = bounds.output[i];
+            let slack = self.slack_outputs.len();
+            let mut used = false;
+            for k in d.n1..=d.n2 {
+                let row = (k - d.n1) * p + i;
+                let predicted = self.outputs[(k - 1) * p + i] + disturbance[i];
+                let (mut low, mut high) = (predicted, predicted);
+                if all_bounded {
+                    for c in 0..cols {
+                        let (l, j) = (c % m, c / m);
+                        let base = self.plan[j * m + l];
+                        let lo = (bounds.input[l].low - base) / self.scales[l];
+                        let hi = (bounds.input[l].high - base) / self.scales[l];
+                        let gc = self.g_scaled[row * cols + c];
+                        low += (gc * lo).min(gc * hi);
+                        high += (gc * lo).max(gc * hi);
+                    }
+                } else {
+                    low = f64::NEG_INFINITY;
+                    high = f64::INFINITY;
+                }
+                if b.low.is_finite() && low <= b.low {
+                    self.output_rows.push((k, i, 1.0, slack));
+                    used = true;
+                }
+                if b.high.is_finite() && high >= b.high {
+                    self.output_rows.push((k, i, -1.0, slack));
+                    used = true;
+                }
+            }
+            if used {
+                self.slack_outputs.push(i);
+            }
+        }
+        self.output_rows.len()
     }
 
     /// Fills the QP from the base response, `G`, the references `w`, the disturbance
@@ -83,27 +141,22 @@ impl EpsacWorkspace {
     ) {
         let d = self.dims;
         let (m, p, cols) = (d.m, d.p, d.cols());
-        let ns = self.bounded_outputs.len();
-        let nv = cols + ns;
-        let finite_inputs = (0..m).filter(|l| !bounds.input[*l].is_unbounded()).count();
-        let finite_rates = (0..m)
-            .filter(|l| !bounds.input_rate[*l].is_unbounded())
-            .count();
-        let mut output_rows = 0;
-        for &i in &self.bounded_outputs {
-            let b = bounds.output[i];
-            output_rows += usize::from(b.low.is_finite()) + usize::from(b.high.is_finite());
-        }
-        let cost_samples = d.n2 + 1 - d.n1;
-        let rows = d.nu * (finite_inputs + finite_rates) + cost_samples * output_rows + ns;
-        let qp = &mut self.qp;
-        qp.reset(nv, rows);
         // G̃ = G·D.
         for r in 0..d.rows() {
             for c in 0..cols {
                 self.g_scaled[r * cols + c] = self.g[r * cols + c] * self.scales[c % m];
             }
         }
+        let finite_inputs = (0..m).filter(|l| !bounds.input[*l].is_unbounded()).count();
+        let finite_rates = (0..m)
+            .filter(|l| !bounds.input_rate[*l].is_unbounded())
+            .count();
+        let output_rows = self.select_output_rows(bounds, disturbance);
+        let ns = self.slack_outputs.len();
+        let nv = cols + ns;
+        let rows = d.nu * (finite_inputs + finite_rates) + output_rows + ns;
+        let qp = &mut self.qp;
+        qp.reset(nv, rows);
         let g = &self.g_scaled;
         // Tracking term.
         for k in d.n1..=d.n2 {
@@ -197,26 +250,19 @@ impl EpsacWorkspace {
                 row += 1;
             }
         }
-        for (s, &i) in self.bounded_outputs.iter().enumerate() {
+        for &(k, i, side, s) in &self.output_rows {
             let b = bounds.output[i];
-            for k in d.n1..=d.n2 {
-                let gr = (k - d.n1) * p + i;
-                let predicted = self.outputs[(k - 1) * p + i] + disturbance[i];
-                for (side, finite) in [(1.0, b.low.is_finite()), (-1.0, b.high.is_finite())] {
-                    if !finite {
-                        continue;
-                    }
-                    qp.constraints[row * nv..row * nv + cols]
-                        .copy_from_slice(&g[gr * cols..(gr + 1) * cols]);
-                    qp.constraints[row * nv + cols + s] = side;
-                    if side > 0.0 {
-                        qp.lower[row] = b.low - predicted;
-                    } else {
-                        qp.upper[row] = b.high - predicted;
-                    }
-                    row += 1;
-                }
+            let gr = (k - d.n1) * p + i;
+            let predicted = self.outputs[(k - 1) * p + i] + disturbance[i];
+            qp.constraints[row * nv..row * nv + cols]
+                .copy_from_slice(&g[gr * cols..(gr + 1) * cols]);
+            qp.constraints[row * nv + cols + s] = side;
+            if side > 0.0 {
+                qp.lower[row] = b.low - predicted;
+            } else {
+                qp.upper[row] = b.high - predicted;
             }
+            row += 1;
         }
         for s in 0..ns {
             qp.constraints[row * nv + cols + s] = 1.0;

@@ -52,6 +52,8 @@ pub(crate) struct ActiveSetSolver {
     active: Vec<usize>,
     is_active: Vec<bool>,
     slack: Vec<f64>,
+    /// `M_r·x` per row, refreshed once per outer pass.
+    row_values: Vec<f64>,
     x: Vec<f64>,
     /// Rows (with side sign) active at the end of the previous solve, for the warm start.
     previous: Vec<(usize, bool)>,
@@ -154,6 +156,8 @@ impl ActiveSetSolver {
         self.is_active.resize(count, false);
         self.slack.clear();
         self.slack.resize(count, 0.0);
+        self.row_values.clear();
+        self.row_values.resize(problem.rows, 0.0);
         self.preferred.clear();
         self.preferred.resize(count, false);
         if settings.warm_start {
@@ -238,13 +242,7 @@ impl ActiveSetSolver {
 
     fn side_slack(&self, problem: &QpProblem, s: usize) -> f64 {
         let side = self.sides[s];
-        let v: f64 = problem
-            .row(side.row)
-            .iter()
-            .zip(&self.x)
-            .map(|(a, b)| a * b)
-            .sum();
-        side.sign * v - side.bound
+        side.sign * dot(problem.row(side.row), &self.x) - side.bound
     }
 
     /// `d = Jᵀ·np`, `z = J₂·d₂` (primal step direction), `r = R⁻¹·d₁` (negative dual step);
@@ -414,11 +412,15 @@ impl ActiveSetSolver {
             let mut chosen = None;
             let mut worst = 0.0;
             let mut chosen_preferred = false;
+            for (r, v) in self.row_values.iter_mut().enumerate() {
+                *v = dot(problem.row(r), &self.x);
+            }
             for s in 0..self.sides.len() {
                 if self.is_active[s] || self.sides[s].equality {
                     continue;
                 }
-                let slack = self.side_slack(problem, s);
+                let side = self.sides[s];
+                let slack = side.sign * self.row_values[side.row] - side.bound;
                 self.slack[s] = slack;
                 let scale = 1.0 + self.sides[s].bound.abs();
                 if slack >= -settings.feasibility_tolerance * scale {
@@ -510,6 +512,20 @@ impl ActiveSetSolver {
             }
         }
     }
+}
+
+/// `a·b` with four partial sums (shorter dependency chains than a single running sum).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (a4, a_rest) = a.split_at(a.len() - a.len() % 4);
+    let (b4, b_rest) = b.split_at(a4.len());
+    for (x, y) in a4.chunks_exact(4).zip(b4.chunks_exact(4)) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let tail: f64 = a_rest.iter().zip(b_rest).map(|(x, y)| x * y).sum();
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// Smallest accepted Cholesky pivot relative to the largest diagonal entry of `H`.
