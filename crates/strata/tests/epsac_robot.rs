@@ -149,3 +149,88 @@ fn identical_runs_give_identical_trajectories() {
     let (b, _) = run(SensitivityMethod::Lti, 0.5, 30);
     assert!(a.trajectory.same_signals(&b.trajectory));
 }
+
+fn run_with_output_bounds(output: Vec<Interval>, reference_r: f64, steps: usize) -> SimOutcome {
+    let plant = PlantSpec::new(PlantKind::Robot).build().expect("robot");
+    let bounds = Bounds {
+        output,
+        ..robot_bounds()
+    };
+    let sim = Simulation {
+        plant: plant.clone(),
+        initial_state: vec![0.0, 0.5, 0.0, 0.0],
+        initial_input: vec![0.0, 0.0],
+        initial_reference: vec![FRAC_PI_2, reference_r],
+        steps,
+        events: vec![],
+        bounds: bounds.clone(),
+        noise: None,
+    };
+    let mut c =
+        EpsacController::new(plant, bounds, robot_settings(SensitivityMethod::Lti)).expect("valid");
+    sim.run(&mut c, &mut |_, _| {})
+}
+
+#[test]
+fn unreachable_output_bounds_leave_the_qp_unchanged() {
+    // Bounds no torque sequence inside the input box can reach are left out of the QP, so
+    // the run is bit-identical to one without output bounds.
+    let far = run_with_output_bounds(
+        vec![
+            Interval {
+                low: -100.0,
+                high: 100.0
+            };
+            2
+        ],
+        0.8,
+        30,
+    );
+    let none = run_with_output_bounds(vec![Interval::UNBOUNDED; 2], 0.8, 30);
+    assert!(far.trajectory.same_signals(&none.trajectory));
+}
+
+#[test]
+fn a_reachable_output_bound_is_respected() {
+    // Reference r = 0.95 beyond the bound r ≤ 0.85: the softened bound holds r near 0.85.
+    let bounds = vec![
+        Interval {
+            low: 0.0,
+            high: 270f64.to_radians(),
+        },
+        Interval {
+            low: 0.27,
+            high: 0.85,
+        },
+    ];
+    let out = run_with_output_bounds(bounds, 0.95, 60);
+    assert!(out.error.is_none());
+    let r_max = out
+        .trajectory
+        .steps
+        .iter()
+        .map(|s| s.outputs[1])
+        .fold(f64::NEG_INFINITY, f64::max);
+    // The slack penalty (ρ = 1e6) allows violations of order 1e-4 m at most here.
+    assert!(r_max <= 0.85 + 1e-3, "r reached {r_max}");
+    let last = out
+        .trajectory
+        .steps
+        .last()
+        .map_or(f64::NAN, |s| s.outputs[1]);
+    assert!(
+        (last - 0.85).abs() < 5e-3,
+        "r settles at the bound, not at {last}"
+    );
+    let unconstrained = run_with_output_bounds(vec![Interval::UNBOUNDED; 2], 0.95, 60);
+    let r_free = unconstrained
+        .trajectory
+        .steps
+        .iter()
+        .map(|s| s.outputs[1])
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(
+        r_free > 0.9,
+        "without the bound r goes to the reference ({r_free})"
+    );
+}

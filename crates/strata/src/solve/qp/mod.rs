@@ -9,4 +9,4 @@ mod problem;
 mod solver;
 
 pub use problem::{QpError, QpProblem, QpSettings, QpSolution, QpStatus};
-pub use solver::{QpBackend, QpSolver};
+pub use solver::{DENSE_VARIABLE_LIMIT, QpBackend, QpSolver};
