@@ -213,3 +213,55 @@ fn invalid_data_is_an_error_not_a_status() {
     p.linear[0] = f64::NAN;
     assert!(solver(QpBackend::Clarabel).solve(&p).is_err());
 }
+
+#[test]
+fn clarabel_updates_in_place_give_the_same_answers_as_fresh_solvers() {
+    // Same structure (size, finite sides) with new data: the cached solver is updated with
+    // update_P/q/A/b; a structure change rebuilds it.
+    let mut cached = solver(QpBackend::Clarabel);
+    let base = random_qp(11, 5, 10);
+    for seed in 0..6u64 {
+        let mut p = random_qp(100 + seed, 5, 10);
+        for r in 0..p.rows {
+            // keep the pattern of finite sides of `base`, widened around the new data
+            let v = 0.5 * (p.lower[r].max(-3.0) + p.upper[r].min(3.0));
+            p.lower[r] = if base.lower[r].is_finite() {
+                v - 1.0
+            } else {
+                f64::NEG_INFINITY
+            };
+            p.upper[r] = if base.upper[r].is_finite() {
+                v + 1.0
+            } else {
+                f64::INFINITY
+            };
+        }
+        let fresh = solver(QpBackend::Clarabel)
+            .solve(&p)
+            .expect("valid")
+            .clone();
+        let updated = cached.solve(&p).expect("valid").clone();
+        let dense = solver(QpBackend::ActiveSet)
+            .solve(&p)
+            .expect("valid")
+            .clone();
+        assert_eq!(fresh.status, updated.status);
+        assert_eq!(dense.status, updated.status);
+        if dense.status == QpStatus::Solved {
+            for (a, b) in updated.point.iter().zip(&dense.point) {
+                assert!((a - b).abs() <= AGREEMENT, "seed {seed}: {a} vs {b}");
+            }
+        }
+    }
+    // A different structure: rebuilt, still right.
+    let q = random_qp(5, 3, 4);
+    let a = cached.solve(&q).expect("valid").clone();
+    let b = solver(QpBackend::ActiveSet)
+        .solve(&q)
+        .expect("valid")
+        .clone();
+    assert_eq!(a.status, QpStatus::Solved);
+    for (x, y) in a.point.iter().zip(&b.point) {
+        assert!((x - y).abs() <= AGREEMENT);
+    }
+}
