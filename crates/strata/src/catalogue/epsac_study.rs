@@ -134,8 +134,8 @@ fn run_cstr() -> Result<ExperimentResult, StrataError> {
             continue;
         }
         let label = match &event.action {
-            EventAction::SetReference { value, .. } => format!("reference → {value}"),
-            EventAction::SetPlantParameter { name, value, .. } => format!("{name} → {value}"),
+            EventAction::SetReference { value, .. } => format!("c_B reference → {value}"),
+            EventAction::SetPlantParameter { name, value, .. } => format!("{name} → {value:.5e}"),
         };
         match ends.iter_mut().find(|(t, _)| (t - event.time).abs() < 1e-9) {
             Some(entry) => entry.1 = format!("{}, {label}", entry.1),
