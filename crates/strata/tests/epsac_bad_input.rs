@@ -248,4 +248,8 @@ fn wrong_dimensions_are_errors() {
     let x = [0.0, 0.5, 0.0, 0.0];
     let err = c.compute(&observe(&[0.0], &x, &[0.0, 0.0], &[1.0, 0.8], 0));
     assert!(matches!(err, Err(ControlError::DimensionMismatch { .. })));
+    let err = c.compute(&observe(&[0.0, 0.5], &x, &[f64::NAN, 0.0], &[1.0, 0.8], 0));
+    assert!(
+        matches!(err, Err(ControlError::InvalidSetting { ref field, .. }) if field == "previous_input")
+    );
 }

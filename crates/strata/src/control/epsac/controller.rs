@@ -29,7 +29,8 @@ use crate::solve::qp::{QpSolver, QpStatus};
 /// `Infeasible` / `NumericalFailure` when a QP fails or the model gives non-finite values
 /// during the base response: the shifted previous plan clipped to the bounds is applied.
 /// A non-finite measurement gives `NumericalFailure` with the previous input held (clipped
-/// to the input bounds) and leaves the disturbance estimate unchanged.
+/// to the input bounds) and leaves the disturbance estimate unchanged. Wrong dimensions and a
+/// non-finite previous input are errors.
 ///
 /// The model in parallel starts from the plant state of the first observation (or from
 /// [`EpsacController::with_model_state`]) and is then driven by the applied inputs only.
@@ -132,6 +133,13 @@ impl EpsacController {
                     found,
                 });
             }
+        }
+        if let Some(v) = obs.previous_input.iter().find(|v| !v.is_finite()) {
+            return Err(ControlError::InvalidSetting {
+                field: "previous_input".into(),
+                value: v.to_string(),
+                accepted: "finite inputs u(k−1) (the input applied at the previous sample)".into(),
+            });
         }
         Ok(())
     }
