@@ -3,6 +3,8 @@
 //! and the interior-point solver Clarabel for large or badly conditioned ones.
 
 mod active_set;
+#[cfg(test)]
+mod active_set_tests;
 mod clarabel_backend;
 mod polish;
 mod problem;
