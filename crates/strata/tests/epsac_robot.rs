@@ -234,3 +234,43 @@ fn a_reachable_output_bound_is_respected() {
         "without the bound r goes to the reference ({r_free})"
     );
 }
+
+#[test]
+fn both_qp_backends_give_the_same_closed_loop() {
+    use strata::solve::qp::QpBackend;
+    let plant = PlantSpec::new(PlantKind::Robot).build().expect("robot");
+    let bounds = robot_bounds();
+    let sim = Simulation {
+        plant: plant.clone(),
+        initial_state: vec![0.0, 0.5, 0.0, 0.0],
+        initial_input: vec![0.0, 0.0],
+        initial_reference: vec![FRAC_PI_2, 0.8],
+        steps: 20,
+        events: vec![],
+        bounds: bounds.clone(),
+        noise: None,
+    };
+    let mut runs = Vec::new();
+    for backend in [QpBackend::ActiveSet, QpBackend::Clarabel] {
+        let settings = EpsacSettings {
+            qp_backend: backend,
+            ..robot_settings(SensitivityMethod::Ltv)
+        };
+        let mut c = EpsacController::new(plant.clone(), bounds.clone(), settings).expect("valid");
+        let out = sim.run(&mut c, &mut |_, _| {});
+        assert!(out.error.is_none());
+        assert!(
+            out.trajectory
+                .steps
+                .iter()
+                .all(|s| s.status == ControlStatus::Solved)
+        );
+        runs.push(out.trajectory);
+    }
+    // The QPs agree to about 1e-7 in scaled moves (40 N m and 20 N m per unit).
+    for (a, b) in runs[0].steps.iter().zip(&runs[1].steps) {
+        for (u, v) in a.input.iter().zip(&b.input) {
+            assert!((u - v).abs() < 1e-4, "t = {}: {u} vs {v}", a.time);
+        }
+    }
+}
