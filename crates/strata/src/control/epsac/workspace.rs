@@ -96,14 +96,16 @@ impl EpsacWorkspace {
                 let predicted = self.outputs[(k - 1) * p + i] + disturbance[i];
                 let (mut low, mut high) = (predicted, predicted);
                 if all_bounded {
-                    for c in 0..cols {
-                        let (l, j) = (c % m, c / m);
-                        let base = self.plan[j * m + l];
-                        let lo = (bounds.input[l].low - base) / self.scales[l];
-                        let hi = (bounds.input[l].high - base) / self.scales[l];
-                        let gc = self.g_scaled[row * cols + c];
-                        low += (gc * lo).min(gc * hi);
-                        high += (gc * lo).max(gc * hi);
+                    for j in 0..d.nu {
+                        for l in 0..m {
+                            let c = j * m + l;
+                            let base = self.plan[c];
+                            let lo = (bounds.input[l].low - base) / self.scales[l];
+                            let hi = (bounds.input[l].high - base) / self.scales[l];
+                            let gc = self.g_scaled[row * cols + c];
+                            low += (gc * lo).min(gc * hi);
+                            high += (gc * lo).max(gc * hi);
+                        }
                     }
                 } else {
                     low = f64::NEG_INFINITY;
@@ -143,8 +145,11 @@ impl EpsacWorkspace {
         let (m, p, cols) = (d.m, d.p, d.cols());
         // G̃ = G·D.
         for r in 0..d.rows() {
-            for c in 0..cols {
-                self.g_scaled[r * cols + c] = self.g[r * cols + c] * self.scales[c % m];
+            for j in 0..d.nu {
+                for l in 0..m {
+                    let c = r * cols + j * m + l;
+                    self.g_scaled[c] = self.g[c] * self.scales[l];
+                }
             }
         }
         let finite_inputs = (0..m).filter(|l| !bounds.input[*l].is_unbounded()).count();
