@@ -3,6 +3,7 @@
 
 use nalgebra::DMatrix;
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 use strata::model::DiscreteModel;
 use strata::plants::{PlantKind, PlantSpec};
 
@@ -11,13 +12,22 @@ use strata::plants::{PlantKind, PlantSpec};
 /// 1e-7 times the column scale) leaves a wide margin while still catching any wrong derivative.
 const JACOBIAN_RELATIVE_TOLERANCE: f64 = 1e-6;
 
-fn compare(model: &dyn DiscreteModel, x: &[f64], u: &[f64]) -> Result<(), TestCaseError> {
+/// `scale`: typical magnitudes of the states then the inputs, for the finite-difference steps.
+fn compare(
+    model: &dyn DiscreteModel,
+    x: &[f64],
+    u: &[f64],
+    scale: &[f64],
+) -> Result<(), TestCaseError> {
     let n = x.len();
     let m = u.len();
     let (mut a, mut b) = (DMatrix::zeros(n, n), DMatrix::zeros(n, m));
     let (mut a_fd, mut b_fd) = (DMatrix::zeros(n, n), DMatrix::zeros(n, m));
     model.jacobians(x, u, &mut a, &mut b);
-    strata::model::finite_difference_jacobians(model, x, u, &mut a_fd, &mut b_fd);
+    let (x_scale, u_scale) = scale.split_at(n);
+    strata::model::finite_difference_jacobians_scaled(
+        model, x, u, x_scale, u_scale, &mut a_fd, &mut b_fd,
+    );
     for (exact, fd) in [(&a, &a_fd), (&b, &b_fd)] {
         for j in 0..exact.ncols() {
             let scale = exact.column(j).amax().max(1e-300);
@@ -44,33 +54,38 @@ fn compare(model: &dyn DiscreteModel, x: &[f64], u: &[f64]) -> Result<(), TestCa
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    #![proptest_config(ProptestConfig {
+        cases: 256,
+        rng_seed: RngSeed::Fixed(20021),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn two_tank_jacobians(y1 in 5.0..95.0f64, gap in 1.0..40.0f64, below in any::<bool>(), u in 20.0..80.0f64) {
         let y2 = if below { (y1 - gap).max(0.5) } else { (y1 + gap).min(99.0) };
         prop_assume!((y1 - y2).abs() > 0.5);
         let model = PlantSpec::new(PlantKind::TwoTank).build().unwrap();
-        compare(model.as_ref(), &[y1, y2], &[u])?;
+        compare(model.as_ref(), &[y1, y2], &[u], &[100.0, 100.0, 100.0])?;
         let sequential = PlantSpec::new(PlantKind::TwoTank).with_parameter("sequential_update", 1.0).build().unwrap();
         let mut next = [0.0; 2];
         sequential.step(&[y1, y2], &[u], &mut next);
         prop_assume!((next[0] - y2).abs() > 0.5);
-        compare(sequential.as_ref(), &[y1, y2], &[u])?;
+        compare(sequential.as_ref(), &[y1, y2], &[u], &[100.0, 100.0, 100.0])?;
     }
 
     #[test]
     fn robot_jacobians(phi in 0.0..4.7f64, r in 0.27..1.0f64, dphi in -2.0..2.0f64, dr in -1.0..1.0f64,
                        t1 in -20.0..20.0f64, t2 in -10.0..10.0f64) {
         let model = PlantSpec::new(PlantKind::Robot).build().unwrap();
-        compare(model.as_ref(), &[phi, r, dphi, dr], &[t1, t2])?;
+        compare(model.as_ref(), &[phi, r, dphi, dr], &[t1, t2], &[1.0, 1.0, 1.0, 1.0, 20.0, 10.0])?;
     }
 
     #[test]
     fn cstr_jacobians(ca in 1.0..4.0f64, cb in 0.5..1.2f64, theta in 95.0..120.0f64, theta_k in 90.0..115.0f64,
                       dilution in 3.0..35.0f64, q in -9000.0..0.0f64) {
         let model = PlantSpec::new(PlantKind::Cstr).build().unwrap();
-        compare(model.as_ref(), &[ca, cb, theta, theta_k], &[dilution, q])?;
+        compare(model.as_ref(), &[ca, cb, theta, theta_k], &[dilution, q], &[4.0, 1.2, 120.0, 115.0, 35.0, 9000.0])?;
     }
 }
 

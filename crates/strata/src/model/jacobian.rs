@@ -33,11 +33,30 @@ where
     }
 }
 
-/// Central finite-difference `A = ∂F/∂x`, `B = ∂F/∂u` of a discrete model.
+/// Central finite-difference `A = ∂F/∂x`, `B = ∂F/∂u` of a discrete model, with steps relative
+/// to `max(|v|, 1)`.
 pub fn finite_difference_jacobians<M: DiscreteModel + ?Sized>(
     model: &M,
     x: &[f64],
     u: &[f64],
+    a: &mut DMatrix<f64>,
+    b: &mut DMatrix<f64>,
+) {
+    let x_scale = vec![1.0; x.len()];
+    let u_scale = vec![1.0; u.len()];
+    finite_difference_jacobians_scaled(model, x, u, &x_scale, &u_scale, a, b);
+}
+
+/// Central finite differences with steps relative to `max(|v|, scale)`, where `scale` is the
+/// typical magnitude of each state and input. Near zero a variable whose typical magnitude is
+/// large (the CSTR's jacket heat flow, thousands of kJ/h) needs a step of its own scale, or the
+/// difference quotient is dominated by rounding.
+pub fn finite_difference_jacobians_scaled<M: DiscreteModel + ?Sized>(
+    model: &M,
+    x: &[f64],
+    u: &[f64],
+    x_scale: &[f64],
+    u_scale: &[f64],
     a: &mut DMatrix<f64>,
     b: &mut DMatrix<f64>,
 ) {
@@ -47,7 +66,7 @@ pub fn finite_difference_jacobians<M: DiscreteModel + ?Sized>(
     let mut fp = vec![0.0; n];
     let mut fm = vec![0.0; n];
     for j in 0..n {
-        let h = fd_step(x[j]);
+        let h = FD_RELATIVE_STEP * x[j].abs().max(x_scale[j]);
         xp[j] = x[j] + h;
         model.step(&xp, u, &mut fp);
         xp[j] = x[j] - h;
@@ -58,7 +77,7 @@ pub fn finite_difference_jacobians<M: DiscreteModel + ?Sized>(
         }
     }
     for j in 0..u.len() {
-        let h = fd_step(u[j]);
+        let h = FD_RELATIVE_STEP * u[j].abs().max(u_scale[j]);
         up[j] = u[j] + h;
         model.step(x, &up, &mut fp);
         up[j] = u[j] - h;

@@ -16,6 +16,7 @@ pub use exact::ExactDiscrete;
 pub use info::{ModelInfo, Parameter, Signal};
 pub use integrator::Integrator;
 pub use jacobian::{
-    continuous_jacobians, finite_difference_jacobians, finite_difference_output_jacobian,
+    continuous_jacobians, finite_difference_jacobians, finite_difference_jacobians_scaled,
+    finite_difference_output_jacobian,
 };
 pub use scalar::Scalar;
