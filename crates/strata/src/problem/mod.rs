@@ -1,5 +1,11 @@
-//! The control problem: bounds on inputs, input moves and outputs.
+//! The control problem: bounds on inputs, input moves and outputs; goals and their priorities.
 
 mod bounds;
+mod goal;
+mod priority;
 
 pub use bounds::{Bounds, Interval};
+pub use goal::{ExtremumSense, Goal, GoalKind, GoalSignal, HorizonView, Setpoint, fitness};
+pub use priority::{
+    InLevelRule, Priorities, PriorityLevel, WeightedGoal, combined_fitness, is_met, level_fitness,
+};

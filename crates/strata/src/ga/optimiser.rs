@@ -1,0 +1,220 @@
+//! One GA run (Steps 1–5 of SPEC A.4) over a [`GaProblem`].
+
+use rand_chacha::ChaCha8Rng;
+
+use super::operators::{crossover, shuffle, uniform};
+use super::{GaSettings, Population};
+use crate::problem::Interval;
+
+/// What the GA optimises: a fitness to maximise over real vectors.
+pub trait GaProblem {
+    /// Interval from which gene `gene` of a new individual is drawn, given the genes already
+    /// drawn for it (`drawn = genes[..gene]`); `None` when no feasible value exists.
+    fn initial_interval(&self, gene: usize, drawn: &[f64]) -> Option<Interval>;
+    /// Fitness of an individual, `None` when it is infeasible (the lethal penalty).
+    fn fitness(&mut self, genes: &[f64]) -> Option<f64>;
+}
+
+/// Result of one run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GaOutcome {
+    /// Fitness of the best individual (`NEG_INFINITY` when none was feasible).
+    pub fitness: f64,
+    /// Whether a feasible individual was found.
+    pub feasible: bool,
+    /// Fitness evaluations made.
+    pub evaluations: usize,
+    /// Generations run.
+    pub generations: usize,
+}
+
+/// The GA with its preallocated population; reuse one per problem size.
+#[derive(Debug, Clone)]
+pub struct GeneticOptimiser {
+    settings: GaSettings,
+    population: Population,
+    pairing: Vec<usize>,
+}
+
+impl GeneticOptimiser {
+    /// A GA with these settings (validate them first with [`GaSettings::validate`]).
+    pub fn new(settings: GaSettings) -> Self {
+        Self {
+            settings,
+            population: Population::default(),
+            pairing: Vec::new(),
+        }
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &GaSettings {
+        &self.settings
+    }
+
+    /// The population after the last run (parents first, best in slot 0).
+    pub fn population(&self) -> &Population {
+        &self.population
+    }
+
+    /// Genes of the best individual of the last run.
+    pub fn best(&self) -> &[f64] {
+        self.population.individual(0)
+    }
+
+    /// Runs Steps 1–5 on `problem` with `dim` genes and mutation standard deviations `std_dev`
+    /// (one per gene), drawing from `rng`.
+    pub fn run<P: GaProblem + ?Sized>(
+        &mut self,
+        problem: &mut P,
+        dim: usize,
+        std_dev: &[f64],
+        rng: &mut ChaCha8Rng,
+    ) -> GaOutcome {
+        let m = self.settings.population;
+        let lambda = self.settings.crossover;
+        let pop = &mut self.population;
+        pop.reset(m, dim);
+        let mut evaluations = 0;
+        // Step 1: M individuals uniformly inside the feasible set.
+        for s in 0..m {
+            let genes = &mut pop.genes[s * dim..(s + 1) * dim];
+            for g in 0..dim {
+                let Some(interval) = problem.initial_interval(g, &genes[..g]) else {
+                    return GaOutcome {
+                        fitness: f64::NEG_INFINITY,
+                        feasible: false,
+                        evaluations,
+                        generations: 0,
+                    };
+                };
+                genes[g] = uniform(rng, interval.low, interval.high);
+            }
+            pop.fitness[s] = evaluate(problem, &pop.genes[s * dim..(s + 1) * dim]);
+            evaluations += 1;
+        }
+        self.pairing.clear();
+        self.pairing.extend(0..m);
+        for _ in 0..self.settings.generations {
+            // Step 2: M offspring by linear crossover and Gaussian mutation.
+            shuffle(rng, &mut self.pairing);
+            let (parents, offspring) = pop.genes.split_at_mut(m * dim);
+            let parent = |s: usize| &parents[s * dim..(s + 1) * dim];
+            let mut q = 0;
+            while q + 1 < m {
+                let (o1, rest) = offspring[q * dim..].split_at_mut(dim);
+                crossover(
+                    rng,
+                    lambda,
+                    std_dev,
+                    parent(self.pairing[q]),
+                    parent(self.pairing[q + 1]),
+                    o1,
+                    Some(&mut rest[..dim]),
+                );
+                q += 2;
+            }
+            if q < m {
+                crossover(
+                    rng,
+                    lambda,
+                    std_dev,
+                    parent(self.pairing[q]),
+                    parent(self.pairing[0]),
+                    &mut offspring[q * dim..(q + 1) * dim],
+                    None,
+                );
+            }
+            // Step 3: evaluate; infeasible offspring die.
+            for s in m..2 * m {
+                pop.fitness[s] = evaluate(problem, &pop.genes[s * dim..(s + 1) * dim]);
+                evaluations += 1;
+            }
+            // Step 4: best M of 2M.
+            pop.select_best();
+        }
+        let best = pop.fitness[0];
+        GaOutcome {
+            fitness: best,
+            feasible: best > f64::NEG_INFINITY,
+            evaluations,
+            generations: self.settings.generations,
+        }
+    }
+}
+
+fn evaluate<P: GaProblem + ?Sized>(problem: &mut P, genes: &[f64]) -> f64 {
+    match problem.fitness(genes) {
+        Some(f) if f.is_finite() => f,
+        _ => f64::NEG_INFINITY,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// Maximise `−(x − 3)²` on `[−5, 5]`, infeasible outside.
+    struct Parabola;
+
+    impl GaProblem for Parabola {
+        fn initial_interval(&self, _: usize, _: &[f64]) -> Option<Interval> {
+            Some(Interval {
+                low: -5.0,
+                high: 5.0,
+            })
+        }
+        fn fitness(&mut self, genes: &[f64]) -> Option<f64> {
+            let x = genes[0];
+            (-5.0..=5.0).contains(&x).then(|| -(x - 3.0) * (x - 3.0))
+        }
+    }
+
+    #[test]
+    fn finds_the_maximum_and_counts_evaluations() {
+        let mut ga = GeneticOptimiser::new(GaSettings::default());
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let out = ga.run(&mut Parabola, 1, &[5f64.sqrt()], &mut rng);
+        assert!(out.feasible);
+        assert_eq!(out.evaluations, 210);
+        assert!((ga.best()[0] - 3.0).abs() < 0.05, "best {}", ga.best()[0]);
+        // The population holds only feasible parents, sorted.
+        let f = &ga.population().fitness[..10];
+        assert!(f.windows(2).all(|w| w[0] >= w[1]));
+        assert!(f.iter().all(|v| v.is_finite()));
+    }
+
+    #[test]
+    fn odd_population_works_and_same_seed_is_bit_identical() {
+        let settings = GaSettings {
+            population: 5,
+            ..Default::default()
+        };
+        let run = |seed| {
+            let mut ga = GeneticOptimiser::new(settings.clone());
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            ga.run(&mut Parabola, 1, &[1.0], &mut rng);
+            ga.best()[0].to_bits()
+        };
+        assert_eq!(run(4), run(4));
+        assert_ne!(run(4), run(5));
+    }
+
+    struct Empty;
+    impl GaProblem for Empty {
+        fn initial_interval(&self, _: usize, _: &[f64]) -> Option<Interval> {
+            None
+        }
+        fn fitness(&mut self, _: &[f64]) -> Option<f64> {
+            None
+        }
+    }
+
+    #[test]
+    fn no_feasible_individual_is_reported() {
+        let mut ga = GeneticOptimiser::new(GaSettings::default());
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let out = ga.run(&mut Empty, 1, &[1.0], &mut rng);
+        assert!(!out.feasible);
+    }
+}

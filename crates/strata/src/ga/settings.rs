@@ -1,0 +1,159 @@
+//! Settings of the genetic algorithm.
+
+use crate::error::ControlError;
+
+/// Settings of the GA, with the chapter's values as defaults (SPEC A.4).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GaSettings {
+    /// Population size `M ≥ 2` (default 10).
+    pub population: usize,
+    /// Generations per control step, ≥ 1 (default 20).
+    pub generations: usize,
+    /// Linear-crossover coefficient `λ ∈ [0, 1]` of eq. (10) (default 0.9).
+    pub crossover: f64,
+    /// Variance `σ²` of the Gaussian mutation `ξ`, in squared input units, one value for all
+    /// inputs or one per input (default `[5.0]`, the chapter's "variance is 5").
+    pub mutation_variance: Vec<f64>,
+    /// Seed of the random stream (ChaCha8).
+    pub seed: u64,
+}
+
+impl Default for GaSettings {
+    fn default() -> Self {
+        Self {
+            population: 10,
+            generations: 20,
+            crossover: 0.9,
+            mutation_variance: vec![5.0],
+            seed: 0,
+        }
+    }
+}
+
+fn invalid(field: &str, value: String, accepted: &str) -> ControlError {
+    ControlError::InvalidSetting {
+        field: field.into(),
+        value,
+        accepted: accepted.into(),
+    }
+}
+
+impl GaSettings {
+    /// Checks every field; `inputs` is the number of inputs the mutation variances refer to.
+    pub fn validate(&self, inputs: usize) -> Result<(), ControlError> {
+        if self.population < 2 {
+            return Err(invalid(
+                "population",
+                self.population.to_string(),
+                "M ≥ 2 (crossover needs two parents)",
+            ));
+        }
+        if self.generations == 0 {
+            return Err(invalid("generations", "0".into(), "at least 1 generation"));
+        }
+        if !(0.0..=1.0).contains(&self.crossover) {
+            return Err(invalid(
+                "crossover",
+                self.crossover.to_string(),
+                "λ in [0, 1]",
+            ));
+        }
+        let n = self.mutation_variance.len();
+        if n != 1 && n != inputs {
+            return Err(invalid(
+                "mutation_variance",
+                format!("{n} values"),
+                &format!("one value or one per input ({inputs})"),
+            ));
+        }
+        if let Some(v) = self
+            .mutation_variance
+            .iter()
+            .find(|v| !(v.is_finite() && **v >= 0.0))
+        {
+            return Err(invalid(
+                "mutation_variance",
+                v.to_string(),
+                "a finite variance σ² ≥ 0",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Mutation standard deviation `σ` for input `i`.
+    pub fn mutation_std_dev(&self, i: usize) -> f64 {
+        let v = if self.mutation_variance.len() == 1 {
+            self.mutation_variance[0]
+        } else {
+            self.mutation_variance[i]
+        };
+        v.sqrt()
+    }
+
+    /// Fitness evaluations per run: `M` initial individuals plus `M` offspring per generation.
+    pub fn evaluations_per_run(&self) -> usize {
+        self.population * (1 + self.generations)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_chapters_and_valid() {
+        let s = GaSettings::default();
+        assert_eq!((s.population, s.generations), (10, 20));
+        assert!((s.crossover - 0.9).abs() < 1e-15);
+        assert!((s.mutation_std_dev(0) - 5f64.sqrt()).abs() < 1e-15);
+        assert!(s.validate(1).is_ok());
+        assert_eq!(s.evaluations_per_run(), 210);
+    }
+
+    #[test]
+    fn bad_settings_name_the_field() {
+        let cases: [(GaSettings, &str); 5] = [
+            (
+                GaSettings {
+                    population: 1,
+                    ..Default::default()
+                },
+                "population",
+            ),
+            (
+                GaSettings {
+                    generations: 0,
+                    ..Default::default()
+                },
+                "generations",
+            ),
+            (
+                GaSettings {
+                    crossover: 1.5,
+                    ..Default::default()
+                },
+                "crossover",
+            ),
+            (
+                GaSettings {
+                    crossover: -0.1,
+                    ..Default::default()
+                },
+                "crossover",
+            ),
+            (
+                GaSettings {
+                    mutation_variance: vec![-1.0],
+                    ..Default::default()
+                },
+                "mutation_variance",
+            ),
+        ];
+        for (s, field) in cases {
+            match s.validate(1) {
+                Err(ControlError::InvalidSetting { field: f, .. }) => assert_eq!(f, field),
+                other => panic!("{field}: {other:?}"),
+            }
+        }
+    }
+}

@@ -1,0 +1,146 @@
+//! Stair-like control strategy, eq. (9) of the lexicographic chapter.
+
+use super::clipped_step;
+use crate::error::ControlError;
+use crate::problem::Bounds;
+
+/// `u(k) = u(k−1) + Δu(k)`, `u(k+j) = u(k+j−1) + β^j·Δu(k)`, `1 ≤ j ≤ p−1`: a single decision
+/// `Δu(k)` per input fixes the whole planned sequence, and every planned move has the sign of
+/// the first (no chattering).
+///
+/// **Clipping** (the chapter is silent; SPEC A.3): each future move `β^j·Δu(k)` is first
+/// clipped to the rate bounds (it can exceed them when β > 1), then the input to the input
+/// bounds. The plan is monotone, so once it reaches a bound it stays there. The first move
+/// itself is a decision: the GA's lethal penalty keeps it feasible, and the plan clips it too.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StairLike {
+    /// Stair constant `β > 0` of eq. (9), one per input, or a single value for all inputs.
+    /// Default `[0.85]` (SPEC A.4).
+    pub stair_constant: Vec<f64>,
+}
+
+impl Default for StairLike {
+    fn default() -> Self {
+        Self {
+            stair_constant: vec![0.85],
+        }
+    }
+}
+
+impl StairLike {
+    /// β of input `i`.
+    pub fn beta(&self, i: usize) -> f64 {
+        if self.stair_constant.len() == 1 {
+            self.stair_constant[0]
+        } else {
+            self.stair_constant[i]
+        }
+    }
+
+    /// Checks `β > 0` (finite) and that there is one β or one per input.
+    pub fn validate(&self, inputs: usize) -> Result<(), ControlError> {
+        if self.stair_constant.len() != 1 && self.stair_constant.len() != inputs {
+            return Err(ControlError::InvalidSetting {
+                field: "stair_constant".into(),
+                value: format!("{} values", self.stair_constant.len()),
+                accepted: format!("one value or one per input ({inputs})"),
+            });
+        }
+        if let Some(b) = self
+            .stair_constant
+            .iter()
+            .find(|b| !(b.is_finite() && **b > 0.0))
+        {
+            return Err(ControlError::InvalidSetting {
+                field: "stair_constant".into(),
+                value: b.to_string(),
+                accepted: "β > 0 (finite)".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Writes `out[j·nu + i] = u_i(k+j)`, see [`Parametrization::plan`](super::Parametrization::plan).
+    pub fn plan(
+        &self,
+        decision: &[f64],
+        previous: &[f64],
+        bounds: &Bounds,
+        horizon: usize,
+        out: &mut [f64],
+    ) {
+        let nu = previous.len();
+        for i in 0..nu {
+            let beta = self.beta(i);
+            let first = decision[i];
+            let mut u = clipped_step(bounds, i, previous[i], first);
+            out[i] = u;
+            let mut factor = 1.0;
+            for j in 1..horizon {
+                factor *= beta;
+                u = clipped_step(bounds, i, u, factor * first);
+                out[j * nu + i] = u;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::Interval;
+
+    fn bounds() -> Bounds {
+        Bounds {
+            input: vec![Interval {
+                low: 20.0,
+                high: 80.0,
+            }],
+            input_rate: vec![Interval {
+                low: -5.0,
+                high: 5.0,
+            }],
+            output: vec![],
+        }
+    }
+
+    #[test]
+    fn geometric_moves() {
+        let s = StairLike {
+            stair_constant: vec![0.5],
+        };
+        let mut out = [0.0; 4];
+        s.plan(&[4.0], &[30.0], &bounds(), 4, &mut out);
+        let expected = [34.0, 36.0, 37.0, 37.5];
+        for (a, b) in out.iter().zip(expected) {
+            assert!((a - b).abs() < 1e-12, "{out:?}");
+        }
+    }
+
+    #[test]
+    fn clipped_at_the_input_bound_and_rate() {
+        let s = StairLike {
+            stair_constant: vec![2.0],
+        };
+        let mut out = [0.0; 4];
+        s.plan(&[3.0], &[70.0], &bounds(), 4, &mut out);
+        // 73, 73 + min(6, 5) = 78, then 80 (clipped), 80.
+        let expected = [73.0, 78.0, 80.0, 80.0];
+        for (a, b) in out.iter().zip(expected) {
+            assert!((a - b).abs() < 1e-12, "{out:?}");
+        }
+    }
+
+    #[test]
+    fn bad_beta_is_rejected() {
+        for beta in [0.0, -1.0, f64::NAN] {
+            let s = StairLike {
+                stair_constant: vec![beta],
+            };
+            assert!(matches!(
+                s.validate(1),
+                Err(ControlError::InvalidSetting { field, .. }) if field == "stair_constant"
+            ));
+        }
+    }
+}

@@ -1,0 +1,301 @@
+//! Goals of a prioritised control problem (the lexicographic chapter's `g_i`): range goals,
+//! setpoint goals with an exponential reference trajectory, and extremum goals. Each goal gives
+//! an objective `J ≥ 0` over the prediction horizon and a fitness `F = 1/(1 + J)`, eq. (11);
+//! `F = 1` means the goal is completely met.
+//!
+//! Goals are independent of the optimiser: they read a predicted horizon
+//! ([`HorizonView`]) and nothing else.
+
+use super::Interval;
+
+/// The signal a goal is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GoalSignal {
+    /// Predicted output `ŷ_i(k+j|k)`, `j = 1..p`, by index.
+    Output(usize),
+    /// Planned input `u_i(k+j)`, `j = 0..p−1`, by index.
+    Input(usize),
+}
+
+/// Where a setpoint goal takes its setpoint from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Setpoint {
+    /// A fixed value `set_i`.
+    Fixed(f64),
+    /// The current reference of the output in the closed loop (changed by reference events);
+    /// while it is NaN the goal counts as met.
+    FollowReference,
+}
+
+/// Whether an extremum goal minimises or maximises its signal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExtremumSense {
+    /// Make the signal small.
+    Minimize,
+    /// Make the signal large.
+    Maximize,
+}
+
+/// What a goal asks for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GoalKind {
+    /// `g_i: y_i ∈ [low_i, high_i]`, eq. (6):
+    /// `J = Σ_j [pos(ŷ − high) + neg(ŷ − low)]²`.
+    Range(Interval),
+    /// `g_i: y_i = set_i` along the reference trajectory of eq. (7),
+    /// `w(k) = y(k)`, `w(k+j) = α·w(k+j−1) + (1 − α)·set`, with `J = Σ_j (ŷ − w)²`, eq. (8).
+    Setpoint {
+        /// The setpoint `set_i`.
+        setpoint: Setpoint,
+        /// Smoothing `α_i ∈ [0, 1)` of the reference trajectory (0: a step to the setpoint).
+        smoothing: f64,
+    },
+    /// Minimise or maximise the signal; values beyond `threshold` count as met (the chapter's
+    /// "slack": satisfying a threshold instead of an extremum). Minimise:
+    /// `J = Σ_j pos(v_j − threshold)`; maximise: `J = Σ_j pos(threshold − v_j)` (linear, as a
+    /// cost). Without a threshold the signal's bound is used (lower bound when minimising,
+    /// upper bound when maximising), so the goal is met only at that bound; see
+    /// [`Priorities::resolve`](super::Priorities::resolve).
+    Extremum {
+        /// Minimise or maximise.
+        sense: ExtremumSense,
+        /// The value that counts as met; `None` until resolved against the bounds.
+        threshold: Option<f64>,
+    },
+}
+
+/// One goal: a signal and what is asked of it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Goal {
+    /// Name for reports (for example `g1`).
+    pub name: String,
+    /// The signal.
+    pub signal: GoalSignal,
+    /// The requirement.
+    pub kind: GoalKind,
+}
+
+/// A predicted horizon as goals read it: outputs `ŷ(k+1..k+p|k)` (already feedback
+/// compensated) and planned inputs `u(k..k+p−1)`, both time-major.
+#[derive(Debug, Clone, Copy)]
+pub struct HorizonView<'a> {
+    /// `outputs[(j−1)·ny + i] = ŷ_i(k+j|k)`, `j = 1..p`.
+    pub outputs: &'a [f64],
+    /// `inputs[j·nu + i] = u_i(k+j)`, `j = 0..p−1`.
+    pub inputs: &'a [f64],
+    /// Number of outputs `ny`.
+    pub output_dim: usize,
+    /// Number of inputs `nu`.
+    pub input_dim: usize,
+}
+
+impl HorizonView<'_> {
+    /// The values of `signal` over the horizon.
+    pub fn values(&self, signal: GoalSignal) -> impl Iterator<Item = f64> + '_ {
+        let (data, stride, index) = match signal {
+            GoalSignal::Output(i) => (self.outputs, self.output_dim, i),
+            GoalSignal::Input(i) => (self.inputs, self.input_dim, i),
+        };
+        data.iter().skip(index).step_by(stride.max(1)).copied()
+    }
+}
+
+/// `pos(x) = max(x, 0)`.
+fn pos(x: f64) -> f64 {
+    x.max(0.0)
+}
+
+/// `neg(x) = min(x, 0)`.
+fn neg(x: f64) -> f64 {
+    x.min(0.0)
+}
+
+/// Fitness of one goal, eq. (11): `F = 1/(1 + J)`.
+pub fn fitness(objective: f64) -> f64 {
+    1.0 / (1.0 + objective)
+}
+
+impl Goal {
+    /// `signal ∈ [low, high]`.
+    pub fn range(name: &str, signal: GoalSignal, low: f64, high: f64) -> Self {
+        Self {
+            name: name.to_string(),
+            signal,
+            kind: GoalKind::Range(Interval { low, high }),
+        }
+    }
+
+    /// `signal = setpoint` along a reference trajectory with smoothing `α`.
+    pub fn setpoint(name: &str, signal: GoalSignal, setpoint: f64, smoothing: f64) -> Self {
+        Self {
+            name: name.to_string(),
+            signal,
+            kind: GoalKind::Setpoint {
+                setpoint: Setpoint::Fixed(setpoint),
+                smoothing,
+            },
+        }
+    }
+
+    /// Minimise or maximise `signal`, met beyond `threshold` (or at the bound when `None`).
+    pub fn extremum(
+        name: &str,
+        signal: GoalSignal,
+        sense: ExtremumSense,
+        threshold: Option<f64>,
+    ) -> Self {
+        Self {
+            name: name.to_string(),
+            signal,
+            kind: GoalKind::Extremum { sense, threshold },
+        }
+    }
+
+    /// Whether the goal needs a reference trajectory (setpoint goals).
+    pub fn uses_reference(&self) -> bool {
+        matches!(self.kind, GoalKind::Setpoint { .. })
+    }
+
+    /// Writes the reference trajectory `w(k+1..k+p)` of eq. (7) from the current value
+    /// `w(k) = current` into `out` (length p). Non-setpoint goals and a NaN setpoint write NaN.
+    pub fn reference_trajectory(&self, current: f64, reference: f64, out: &mut [f64]) {
+        let GoalKind::Setpoint {
+            setpoint,
+            smoothing,
+        } = self.kind
+        else {
+            out.fill(f64::NAN);
+            return;
+        };
+        let target = match setpoint {
+            Setpoint::Fixed(v) => v,
+            Setpoint::FollowReference => reference,
+        };
+        let mut w = current;
+        for slot in out.iter_mut() {
+            w = smoothing * w + (1.0 - smoothing) * target;
+            *slot = w;
+        }
+    }
+
+    /// The objective `J ≥ 0` over the horizon; `reference` is the trajectory written by
+    /// [`reference_trajectory`](Self::reference_trajectory) (read by setpoint goals only).
+    pub fn objective(&self, horizon: &HorizonView<'_>, reference: &[f64]) -> f64 {
+        let values = horizon.values(self.signal);
+        match self.kind {
+            GoalKind::Range(band) => values
+                .map(|v| {
+                    let e = pos(v - band.high) + neg(v - band.low);
+                    e * e
+                })
+                .sum(),
+            GoalKind::Setpoint { .. } => values
+                .zip(reference)
+                .map(|(v, w)| {
+                    if w.is_nan() {
+                        0.0
+                    } else {
+                        let e = v - w;
+                        e * e
+                    }
+                })
+                .sum(),
+            GoalKind::Extremum { sense, threshold } => {
+                let t = threshold.unwrap_or(0.0);
+                match sense {
+                    ExtremumSense::Minimize => values.map(|v| pos(v - t)).sum(),
+                    ExtremumSense::Maximize => values.map(|v| pos(t - v)).sum(),
+                }
+            }
+        }
+    }
+
+    /// The band of a range goal, the fixed setpoint of a setpoint goal (as a zero-width band)
+    /// or the threshold of an extremum goal, for plots.
+    pub fn describe_target(&self) -> Option<(f64, f64)> {
+        match self.kind {
+            GoalKind::Range(band) => Some((band.low, band.high)),
+            GoalKind::Setpoint {
+                setpoint: Setpoint::Fixed(v),
+                ..
+            } => Some((v, v)),
+            GoalKind::Extremum {
+                threshold: Some(t), ..
+            } => Some((t, t)),
+            _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn view<'a>(outputs: &'a [f64], inputs: &'a [f64]) -> HorizonView<'a> {
+        HorizonView {
+            outputs,
+            inputs,
+            output_dim: 2,
+            input_dim: 1,
+        }
+    }
+
+    #[test]
+    fn range_objective_is_zero_inside_and_squares_the_excess() {
+        let g = Goal::range("g1", GoalSignal::Output(0), 40.0, 60.0);
+        let inside = [50.0, 0.0, 40.0, 0.0, 60.0, 0.0];
+        assert!(g.objective(&view(&inside, &[0.0; 3]), &[]).to_bits() == 0.0f64.to_bits());
+        let outside = [62.0, 0.0, 37.0, 0.0, 50.0, 0.0];
+        let j = g.objective(&view(&outside, &[0.0; 3]), &[]);
+        assert!((j - (4.0 + 9.0)).abs() < 1e-12);
+        assert!((fitness(j) - 1.0 / 14.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn reference_trajectory_is_exponential() {
+        let g = Goal::setpoint("g3", GoalSignal::Output(1), 30.0, 0.5);
+        let mut w = [0.0; 3];
+        g.reference_trajectory(10.0, f64::NAN, &mut w);
+        assert!((w[0] - 20.0).abs() < 1e-12);
+        assert!((w[1] - 25.0).abs() < 1e-12);
+        assert!((w[2] - 27.5).abs() < 1e-12);
+        let outputs = [0.0, 20.0, 0.0, 26.0, 0.0, 27.5];
+        let j = g.objective(&view(&outputs, &[0.0; 3]), &w);
+        assert!((j - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn follow_reference_nan_counts_as_met() {
+        let mut g = Goal::setpoint("g", GoalSignal::Output(0), 0.0, 0.9);
+        g.kind = GoalKind::Setpoint {
+            setpoint: Setpoint::FollowReference,
+            smoothing: 0.9,
+        };
+        let mut w = [0.0; 3];
+        g.reference_trajectory(1.0, f64::NAN, &mut w);
+        let outputs = [5.0, 0.0, 5.0, 0.0, 5.0, 0.0];
+        assert!(g.objective(&view(&outputs, &[0.0; 3]), &w).abs() < 1e-300);
+    }
+
+    #[test]
+    fn extremum_goal_on_an_input_is_met_beyond_the_threshold() {
+        let g = Goal::extremum(
+            "cost",
+            GoalSignal::Input(0),
+            ExtremumSense::Minimize,
+            Some(30.0),
+        );
+        let outputs = [0.0; 6];
+        assert!(g.objective(&view(&outputs, &[20.0, 25.0, 30.0]), &[]).abs() < 1e-300);
+        let j = g.objective(&view(&outputs, &[20.0, 35.0, 40.0]), &[]);
+        assert!((j - 15.0).abs() < 1e-12);
+        let max = Goal::extremum(
+            "m",
+            GoalSignal::Input(0),
+            ExtremumSense::Maximize,
+            Some(30.0),
+        );
+        let j = max.objective(&view(&outputs, &[20.0, 35.0, 40.0]), &[]);
+        assert!((j - 10.0).abs() < 1e-12);
+    }
+}
