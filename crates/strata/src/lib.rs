@@ -37,6 +37,7 @@ pub mod analysis;
 pub mod catalogue;
 pub mod control;
 pub mod error;
+pub mod figure;
 pub mod ga;
 pub mod model;
 pub mod parametrize;
@@ -44,5 +45,10 @@ pub mod plants;
 pub mod problem;
 pub mod scenario;
 pub mod sim;
+
+/// The README's code blocks, compiled and run as documentation tests.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+mod readme {}
 
 pub use error::{ControlError, ModelError, SimError, StrataError};
