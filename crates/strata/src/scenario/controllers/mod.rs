@@ -1,12 +1,13 @@
 //! Builds the controller named by `[controller] kind = "..."`; one file per kind.
 
 mod hold;
+mod lmga;
 mod schedule;
 
 use super::{BuildContext, BuiltController, ScenarioError};
 
 /// Every accepted controller kind.
-pub const KINDS: &[&str] = &["hold", "schedule"];
+pub const KINDS: &[&str] = &["hold", "schedule", "lmga", "psmga"];
 
 pub(crate) fn build(
     table: &toml::Table,
@@ -34,6 +35,7 @@ pub(crate) fn build(
     match kind {
         "hold" => hold::build(&rest, context),
         "schedule" => schedule::build(&rest, context),
+        "lmga" | "psmga" => lmga::build(&rest, context, kind),
         other => Err(ScenarioError::invalid(
             "controller.kind",
             format!("unknown controller `{other}`"),
