@@ -3,6 +3,7 @@
 
 mod check;
 mod experiment;
+mod lexicographic;
 mod model_checks;
 
 pub use check::Check;
@@ -14,5 +15,11 @@ pub fn experiments() -> Vec<Experiment> {
         model_checks::CSTR,
         model_checks::TWO_TANK,
         model_checks::ROBOT,
+        lexicographic::ORDERS,
+        lexicographic::HORIZON_ONE,
+        lexicographic::UNMEETABLE,
+        lexicographic::SETPOINTS,
+        lexicographic::GA_VERSUS_GRID,
+        lexicographic::TWO_INPUTS,
     ]
 }

@@ -369,6 +369,10 @@ impl<M: DiscreteModel + ?Sized> Controller for LmgaController<M> {
 
     fn compute(&mut self, observation: &Observation<'_>) -> Result<ControlOutput, ControlError> {
         self.prepare(observation)?;
+        let grid_fitness = self
+            .settings
+            .grid_comparison
+            .map(|points| self.solve(Optimiser::Grid { points }).fitness);
         let solution = self.solve(self.settings.optimiser);
         // Remember x̂(k) for the next compensation e(k+1) = y(k+1) − ŷ(k+1|k).
         match &mut self.previous_state {
@@ -395,6 +399,9 @@ impl<M: DiscreteModel + ?Sized> Controller for LmgaController<M> {
             ("levels_met", levels_met),
             ("evaluations", solution.evaluations as f64),
         ];
+        if let Some(f) = grid_fitness {
+            output.diagnostics.push(("grid_fitness", f));
+        }
         Ok(output)
     }
 }

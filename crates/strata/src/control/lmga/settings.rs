@@ -63,6 +63,11 @@ pub struct LmgaSettings {
     pub state_source: StateSource,
     /// Optimiser per step (default the GA).
     pub optimiser: Optimiser,
+    /// When set, every step also solves the same problem on a grid of this many points (see
+    /// [`Optimiser::Grid`]) and reports its combined fitness as the diagnostic `grid_fitness`,
+    /// next to the applied solution's `fitness`. The grid changes neither the input nor the
+    /// random stream. Needs one decision per stage. Default `None`.
+    pub grid_comparison: Option<usize>,
 }
 
 impl Default for LmgaSettings {
@@ -76,6 +81,7 @@ impl Default for LmgaSettings {
             compensation: true,
             state_source: StateSource::MeasuredOutputs,
             optimiser: Optimiser::Genetic,
+            grid_comparison: None,
         }
     }
 }
@@ -127,10 +133,15 @@ impl LmgaSettings {
                 ));
             }
         }
-        if let Optimiser::Grid { points } = self.optimiser {
+        let grids = [
+            ("optimiser.points", self.optimiser_grid_points()),
+            ("grid_comparison", self.grid_comparison),
+        ];
+        for (field, points) in grids {
+            let Some(points) = points else { continue };
             if points < 2 {
                 return Err(invalid(
-                    "optimiser.points",
+                    field,
                     points.to_string(),
                     "at least 2 grid points".into(),
                 ));
@@ -141,7 +152,7 @@ impl LmgaSettings {
             };
             if per_stage != 1 {
                 return Err(invalid(
-                    "optimiser",
+                    field,
                     "grid".into(),
                     "the GA (a grid needs one decision per stage: stair-like control and one \
                      input, or prioritised inputs)"
@@ -150,5 +161,12 @@ impl LmgaSettings {
             }
         }
         Ok(())
+    }
+
+    fn optimiser_grid_points(&self) -> Option<usize> {
+        match self.optimiser {
+            Optimiser::Grid { points } => Some(points),
+            Optimiser::Genetic => None,
+        }
     }
 }

@@ -18,6 +18,7 @@
 //! # in_level_rule = "weighted_objective"  # or "weighted_fitness" (psmga)
 //! # weight_exponent = 1.0         # in-level weights enter as ω^γ
 //! # input_priority = ["dilution", "Q_K"]  # solve input by input, in this order
+//! # grid_comparison_points = 2001  # also solve each step on a grid: diagnostic grid_fitness
 //! [[controller.levels]]
 //! goals = [{ name = "g1", output = "y1", range = [40.0, 60.0] }]
 //! [[controller.levels]]
@@ -110,6 +111,7 @@ struct LmgaSection {
     state_source: Option<String>,
     optimiser: Option<String>,
     grid_points: Option<i64>,
+    grid_comparison_points: Option<i64>,
     in_level_rule: Option<String>,
     weight_exponent: Option<f64>,
     input_priority: Option<Vec<String>>,
@@ -434,6 +436,10 @@ pub(super) fn build(
         compensation: section.compensation,
         state_source,
         optimiser,
+        grid_comparison: section
+            .grid_comparison_points
+            .map(|p| count(Some(p), 0, "grid_comparison_points", "at least 2"))
+            .transpose()?,
     };
     let controller = LmgaController::new(
         context.model.clone_box(),
