@@ -74,9 +74,8 @@ pub(super) fn run() -> Result<ExperimentResult, StrataError> {
                 )),
         );
         result.notes.push(format!(
-            "GA vs grid, {order}: {:.1} % of steps within 1e-3, worst shortfall {}.",
-            100.0 * fraction,
-            format!("{worst:.2e}")
+            "GA vs grid, {order}: {:.1} % of steps within 1e-3, worst shortfall {worst:.2e}.",
+            100.0 * fraction
         ));
         let stem = format!("{fig}_grid");
         let exact = run_scenario(grid_text, &format!("scenarios/two_tank/{stem}.toml"), &stem)?;
