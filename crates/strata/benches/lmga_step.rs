@@ -1,0 +1,153 @@
+//! One control step of the chapter's Fig. 6 setting (LMGA, order [A], p = 20, M = 10,
+//! 20 generations: 210 predictions) against the bare cost of the same number of model
+//! predictions, reported as a ratio. Targets of the issue: ≤ 100 µs median per step, ratio ≤ 1.5.
+//!
+//! `cargo bench -p strata --bench lmga_step`; the ratio is printed at the end from the medians
+//! of criterion's estimates (`target/criterion/lmga/*/new/estimates.json`).
+
+use std::hint::black_box;
+
+use criterion::Criterion;
+use strata::control::lmga::{LmgaController, LmgaSettings};
+use strata::control::{Controller, Observation};
+use strata::model::{DiscreteModel, ExactDiscrete};
+use strata::parametrize::{Parametrization, StairLike};
+use strata::plants::TwoTank;
+use strata::problem::{Bounds, Goal, GoalSignal, Interval, Priorities};
+
+const HORIZON: usize = 20;
+
+fn bounds() -> Bounds {
+    Bounds {
+        input: vec![Interval {
+            low: 20.0,
+            high: 80.0,
+        }],
+        input_rate: vec![Interval {
+            low: -5.0,
+            high: 5.0,
+        }],
+        output: vec![
+            Interval {
+                low: 0.0,
+                high: 100.0
+            };
+            2
+        ],
+    }
+}
+
+fn order_a() -> Priorities {
+    Priorities::lexicographic(vec![
+        Goal::range("g1", GoalSignal::Output(0), 40.0, 60.0),
+        Goal::range("g2", GoalSignal::Output(1), 20.0, 40.0),
+        Goal::setpoint("g3", GoalSignal::Output(1), 30.0, 0.95),
+    ])
+}
+
+/// Sample states of the Fig. 6 run: the start, the transient, near the steady state.
+const POINTS: [([f64; 2], f64); 3] = [
+    ([80.0, 0.0], 20.0),
+    ([55.0, 20.0], 45.0),
+    ([52.0, 29.9], 66.5),
+];
+
+fn observation<'a>(x: &'a [f64; 2], u: &'a [f64; 1]) -> Observation<'a> {
+    Observation {
+        step: 1,
+        time: 1.0,
+        outputs: x,
+        state: x,
+        previous_input: u,
+        reference: &[f64::NAN, f64::NAN],
+        measured_disturbances: &[],
+    }
+}
+
+fn step_benches(c: &mut Criterion) {
+    let settings = LmgaSettings::default();
+    let evaluations = settings.ga.evaluations_per_run();
+    let mut group = c.benchmark_group("lmga");
+    for (name, (x, u)) in ["start", "transient", "steady"].iter().zip(POINTS) {
+        let mut concrete = LmgaController::new(
+            Box::new(ExactDiscrete::new(TwoTank::default())),
+            bounds(),
+            &order_a(),
+            settings.clone(),
+        )
+        .expect("controller");
+        let u = [u];
+        group.bench_function(format!("step/{name}"), |b| {
+            b.iter(|| concrete.compute(black_box(&observation(&x, &u))))
+        });
+    }
+    let boxed: Box<dyn DiscreteModel> = Box::new(ExactDiscrete::new(TwoTank::default()));
+    let mut dynamic =
+        LmgaController::new(boxed, bounds(), &order_a(), settings.clone()).expect("controller");
+    let (x, u) = POINTS[1];
+    let u = [u];
+    group.bench_function("step-dyn-model/transient", |b| {
+        b.iter(|| dynamic.compute(black_box(&observation(&x, &u))))
+    });
+    // The bare cost: the same number of p-step predictions (model step + output) from the
+    // transient point, with planned inputs precomputed outside the timing.
+    let model = ExactDiscrete::new(TwoTank::default());
+    let stair = Parametrization::StairLike(StairLike::default());
+    let plans: Vec<Vec<f64>> = (0..evaluations)
+        .map(|i| {
+            let du = -5.0 + 10.0 * i as f64 / (evaluations - 1) as f64;
+            let mut plan = vec![0.0; HORIZON];
+            stair.plan(&[du], &u, &bounds(), HORIZON, &mut plan);
+            plan
+        })
+        .collect();
+    let mut state = [0.0; 2];
+    let mut next = [0.0; 2];
+    let mut y = [0.0; 2];
+    group.bench_function("bare-predictions/transient", |b| {
+        b.iter(|| {
+            let mut total = 0.0;
+            for plan in &plans {
+                state.copy_from_slice(&x);
+                for uj in plan {
+                    model.step(&state, std::slice::from_ref(uj), &mut next);
+                    model.output(&next, &mut y);
+                    total += y[0] + y[1];
+                    std::mem::swap(&mut state, &mut next);
+                }
+            }
+            black_box(total)
+        })
+    });
+    group.finish();
+}
+
+fn median_ns(id: &str) -> Option<f64> {
+    let path = format!("target/criterion/lmga/{id}/new/estimates.json");
+    let text = std::fs::read_to_string(&path)
+        .or_else(|_| std::fs::read_to_string(format!("../../{path}")))
+        .ok()?;
+    let at = text.find("\"median\"")?;
+    let rest = &text[at..];
+    let key = "\"point_estimate\":";
+    let start = rest.find(key)? + key.len();
+    let end = rest[start..].find(',')? + start;
+    rest[start..end].trim().parse().ok()
+}
+
+fn main() {
+    let mut criterion = Criterion::default().configure_from_args();
+    step_benches(&mut criterion);
+    criterion.final_summary();
+    if let (Some(step), Some(bare)) = (
+        median_ns("step_transient"),
+        median_ns("bare-predictions_transient"),
+    ) {
+        println!(
+            "lmga step (transient) median {:.1} µs, bare predictions {:.1} µs, ratio {:.2}",
+            step / 1e3,
+            bare / 1e3,
+            step / bare
+        );
+    }
+}
