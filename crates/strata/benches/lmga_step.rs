@@ -2,8 +2,10 @@
 //! 20 generations: 210 predictions) against the bare cost of the same number of model
 //! predictions, reported as a ratio. Targets of the issue: ≤ 100 µs median per step, ratio ≤ 1.5.
 //!
-//! `cargo bench -p strata --bench lmga_step`; the ratio is printed at the end from the medians
-//! of criterion's estimates (`target/criterion/lmga/*/new/estimates.json`).
+//! The bare cost is measured twice: the predictions one after the other, and in the GA's
+//! batches of M advanced in lockstep (as the controller evaluates each generation's offspring).
+//! `cargo bench -p strata --bench lmga_step`; the ratios are printed at the end from the
+//! medians of criterion's estimates (`target/criterion/lmga/*/new/estimates.json`).
 
 use std::hint::black_box;
 
@@ -119,6 +121,31 @@ fn step_benches(c: &mut Criterion) {
             black_box(total)
         })
     });
+    // The same predictions in the GA's batches of M = 10 advanced in lockstep (the order the
+    // controller evaluates them in), without the planning, goals and GA bookkeeping.
+    let m = settings.ga.population;
+    let mut xs = vec![0.0; 2 * m];
+    let mut xs_next = vec![0.0; 2 * m];
+    group.bench_function("bare-predictions-batched/transient", |b| {
+        b.iter(|| {
+            let mut total = 0.0;
+            for batch in plans.chunks(m) {
+                for a in 0..batch.len() {
+                    xs[2 * a..2 * a + 2].copy_from_slice(&x);
+                }
+                for j in 0..HORIZON {
+                    for (a, plan) in batch.iter().enumerate() {
+                        let next = &mut xs_next[2 * a..2 * a + 2];
+                        model.step(&xs[2 * a..2 * a + 2], std::slice::from_ref(&plan[j]), next);
+                        model.output(next, &mut y);
+                        total += y[0] + y[1];
+                    }
+                    std::mem::swap(&mut xs, &mut xs_next);
+                }
+            }
+            black_box(total)
+        })
+    });
     group.finish();
 }
 
@@ -139,15 +166,18 @@ fn main() {
     let mut criterion = Criterion::default().configure_from_args();
     step_benches(&mut criterion);
     criterion.final_summary();
-    if let (Some(step), Some(bare)) = (
-        median_ns("step_transient"),
-        median_ns("bare-predictions_transient"),
-    ) {
+    let bare = median_ns("bare-predictions_transient");
+    let batched = median_ns("bare-predictions-batched_transient");
+    for point in ["start", "transient", "steady"] {
+        let Some(step) = median_ns(&format!("step_{point}")) else {
+            continue;
+        };
+        let ratio = |b: Option<f64>| b.map_or(f64::NAN, |b| step / b);
         println!(
-            "lmga step (transient) median {:.1} µs, bare predictions {:.1} µs, ratio {:.2}",
+            "lmga step ({point}) median {:.1} µs; ratio to the bare predictions: {:.2} (one after the other), {:.2} (in the GA's batches)",
             step / 1e3,
-            bare / 1e3,
-            step / bare
+            ratio(bare),
+            ratio(batched)
         );
     }
 }

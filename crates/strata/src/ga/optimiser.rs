@@ -13,6 +13,17 @@ pub trait GaProblem {
     fn initial_interval(&self, gene: usize, drawn: &[f64]) -> Option<Interval>;
     /// Fitness of an individual, `None` when it is infeasible (the lethal penalty).
     fn fitness(&mut self, genes: &[f64]) -> Option<f64>;
+    /// Fitness of `out.len()` individuals of `dim` genes stored one after the other in
+    /// `genes`, `NEG_INFINITY` for an infeasible one. The default calls
+    /// [`fitness`](Self::fitness) for each; an implementation may evaluate them together, but
+    /// must give the same values.
+    fn fitness_batch(&mut self, genes: &[f64], dim: usize, out: &mut [f64]) {
+        for (b, slot) in out.iter_mut().enumerate() {
+            *slot = self
+                .fitness(&genes[b * dim..(b + 1) * dim])
+                .unwrap_or(f64::NEG_INFINITY);
+        }
+    }
 }
 
 /// Result of one run.
@@ -89,9 +100,9 @@ impl GeneticOptimiser {
                 };
                 genes[g] = uniform(rng, interval.low, interval.high);
             }
-            pop.fitness[s] = evaluate(problem, &pop.genes[s * dim..(s + 1) * dim]);
-            evaluations += 1;
         }
+        evaluate_all(problem, &pop.genes[..m * dim], dim, &mut pop.fitness[..m]);
+        evaluations += m;
         self.pairing.clear();
         self.pairing.extend(0..m);
         for _ in 0..self.settings.generations {
@@ -125,10 +136,8 @@ impl GeneticOptimiser {
                 );
             }
             // Step 3: evaluate; infeasible offspring die.
-            for s in m..2 * m {
-                pop.fitness[s] = evaluate(problem, &pop.genes[s * dim..(s + 1) * dim]);
-                evaluations += 1;
-            }
+            evaluate_all(problem, &pop.genes[m * dim..], dim, &mut pop.fitness[m..]);
+            evaluations += m;
             // Step 4: best M of 2M.
             pop.select_best();
         }
@@ -142,10 +151,18 @@ impl GeneticOptimiser {
     }
 }
 
-fn evaluate<P: GaProblem + ?Sized>(problem: &mut P, genes: &[f64]) -> f64 {
-    match problem.fitness(genes) {
-        Some(f) if f.is_finite() => f,
-        _ => f64::NEG_INFINITY,
+/// Evaluates a block of individuals; anything non-finite counts as dead.
+fn evaluate_all<P: GaProblem + ?Sized>(
+    problem: &mut P,
+    genes: &[f64],
+    dim: usize,
+    out: &mut [f64],
+) {
+    problem.fitness_batch(genes, dim, out);
+    for f in out.iter_mut() {
+        if !f.is_finite() {
+            *f = f64::NEG_INFINITY;
+        }
     }
 }
 

@@ -42,11 +42,22 @@ impl Population {
     /// Step 4: keeps the best `M` of the `2M` in the parent slots, best first. Ties keep the
     /// earlier slot first (a stable sort), so the result depends on nothing but the values.
     pub fn select_best(&mut self) {
+        // Insertion sort of the slot indices by fitness, best first: stable (equal values
+        // keep slot order) and the fastest for the few dozen slots of a GA population.
         let fitness = &self.fitness;
         self.order.clear();
-        self.order.extend(0..2 * self.size);
-        self.order
-            .sort_by(|&a, &b| fitness[b].total_cmp(&fitness[a]));
+        for slot in 0..2 * self.size {
+            let mut at = self.order.len();
+            while at > 0
+                && fitness[self.order[at - 1]]
+                    .total_cmp(&fitness[slot])
+                    .is_lt()
+            {
+                at -= 1;
+            }
+            self.order.insert(at, slot);
+        }
+
         let dim = self.dim;
         for (rank, &slot) in self.order[..self.size].iter().enumerate() {
             self.scratch[rank * dim..(rank + 1) * dim]

@@ -72,14 +72,30 @@ impl StairLike {
         let nu = previous.len();
         for i in 0..nu {
             let beta = self.beta(i);
-            let first = decision[i];
-            let mut u = clipped_step(bounds, i, previous[i], first);
-            out[i] = u;
-            let mut factor = 1.0;
-            for j in 1..horizon {
-                factor *= beta;
-                u = clipped_step(bounds, i, u, factor * first);
-                out[j * nu + i] = u;
+            let first = bounds.input_rate[i].clamp(decision[i]);
+            if beta <= 1.0 {
+                // Every later move β^j·Δu lies between 0 and Δu, so only the input bounds can
+                // clip, and a monotone plan clipped step by step equals the unclipped plan
+                // clipped once: u(k+j) = clamp(u(k−1) + Δu·Σ_{i≤j} β^i). Written this way the
+                // planned inputs do not depend on each other (no chain of clamps).
+                let input = bounds.input[i];
+                let mut factor = 1.0;
+                let mut sum = 1.0;
+                out[i] = input.clamp(previous[i] + first);
+                for j in 1..horizon {
+                    factor *= beta;
+                    sum += factor;
+                    out[j * nu + i] = input.clamp(previous[i] + first * sum);
+                }
+            } else {
+                let mut u = clipped_step(bounds, i, previous[i], first);
+                out[i] = u;
+                let mut factor = 1.0;
+                for j in 1..horizon {
+                    factor *= beta;
+                    u = clipped_step(bounds, i, u, factor * first);
+                    out[j * nu + i] = u;
+                }
             }
         }
     }

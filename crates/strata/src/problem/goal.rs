@@ -96,7 +96,7 @@ impl HorizonView<'_> {
             GoalSignal::Output(i) => (self.outputs, self.output_dim, i),
             GoalSignal::Input(i) => (self.inputs, self.input_dim, i),
         };
-        data.iter().skip(index).step_by(stride.max(1)).copied()
+        data.chunks_exact(stride.max(1)).map(move |row| row[index])
     }
 }
 

@@ -73,6 +73,33 @@ pub(crate) struct Workspace {
     pub outputs: Vec<f64>,
     x: Vec<f64>,
     x_next: Vec<f64>,
+    batch: Batch,
+}
+
+/// Buffers of a batch of predictions advanced in lockstep (sized on first use, then reused).
+#[derive(Debug, Clone, Default)]
+struct Batch {
+    inputs: Vec<f64>,
+    outputs: Vec<f64>,
+    /// States `x̂(k..k+p)` of each individual, `states[a·(p+1)·n + j·n + i]`.
+    states: Vec<f64>,
+    index: Vec<usize>,
+}
+
+impl Batch {
+    fn prepare(&mut self, count: usize, p: usize, n: usize, nu: usize, ny: usize) {
+        let grow = |v: &mut Vec<f64>, len: usize| {
+            if v.len() < len {
+                v.resize(len, 0.0);
+            }
+        };
+        grow(&mut self.inputs, count * p * nu);
+        grow(&mut self.outputs, count * p * ny);
+        grow(&mut self.states, count * (p + 1) * n);
+        if self.index.len() < count {
+            self.index.resize(count, 0);
+        }
+    }
 }
 
 impl Workspace {
@@ -101,6 +128,7 @@ impl Workspace {
             outputs: vec![0.0; horizon * output_dim],
             x: vec![0.0; state_dim],
             x_next: vec![0.0; state_dim],
+            batch: Batch::default(),
         }
     }
 
@@ -156,38 +184,14 @@ impl<M: DiscreteModel + ?Sized> StageProblem<'_, M> {
             &mut ws.inputs,
         );
         ws.rollout(self.model);
-        if self.output_penalty {
-            let ny = ws.output_dim;
-            let inside = ws.outputs.chunks_exact(ny).all(|y| {
-                y.iter()
-                    .zip(&self.bounds.output)
-                    .all(|(v, b)| b.contains(*v, 0.0))
-            });
-            if !inside {
-                return None;
-            }
-        }
-        let view = HorizonView {
-            outputs: &ws.outputs,
-            inputs: &ws.inputs,
-            output_dim: ws.output_dim,
-            input_dim: ws.input_dim,
-        };
-        let p = ws.horizon;
-        let pr = self.priorities;
-        let references = &ws.references;
-        Some(combined_fitness(pr.levels.iter().map(|level| {
-            level_fitness(
-                pr.rule,
-                pr.weight_exponent,
-                level.clone().map(|g| {
-                    (
-                        pr.weights[g],
-                        pr.goals[g].objective(&view, &references[g * p..(g + 1) * p]),
-                    )
-                }),
-            )
-        })))
+        score(
+            self.priorities,
+            self.bounds,
+            self.output_penalty,
+            ws,
+            &ws.outputs,
+            &ws.inputs,
+        )
     }
 
     /// Sets the stage's genes into the decision vector.
@@ -196,6 +200,48 @@ impl<M: DiscreteModel + ?Sized> StageProblem<'_, M> {
             self.ws.decision[pos] = genes[g];
         }
     }
+}
+
+/// Goal evaluation of one predicted horizon: the output penalty (if on), then the combined
+/// fitness of the levels, evaluated lazily.
+fn score(
+    pr: &CompiledPriorities,
+    bounds: &Bounds,
+    output_penalty: bool,
+    ws: &Workspace,
+    outputs: &[f64],
+    inputs: &[f64],
+) -> Option<f64> {
+    if output_penalty {
+        let inside = outputs.chunks_exact(ws.output_dim).all(|y| {
+            y.iter()
+                .zip(&bounds.output)
+                .all(|(v, b)| b.contains(*v, 0.0))
+        });
+        if !inside {
+            return None;
+        }
+    }
+    let view = HorizonView {
+        outputs,
+        inputs,
+        output_dim: ws.output_dim,
+        input_dim: ws.input_dim,
+    };
+    let p = ws.horizon;
+    let references = &ws.references;
+    Some(combined_fitness(pr.levels.iter().map(|level| {
+        level_fitness(
+            pr.rule,
+            pr.weight_exponent,
+            level.clone().map(|g| {
+                (
+                    pr.weights[g],
+                    pr.goals[g].objective(&view, &references[g * p..(g + 1) * p]),
+                )
+            }),
+        )
+    })))
 }
 
 impl<M: DiscreteModel + ?Sized> GaProblem for StageProblem<'_, M> {
@@ -208,6 +254,88 @@ impl<M: DiscreteModel + ?Sized> GaProblem for StageProblem<'_, M> {
     fn fitness(&mut self, genes: &[f64]) -> Option<f64> {
         self.set_genes(genes);
         self.evaluate_decision()
+    }
+
+    /// The feasible individuals' predictions advance in lockstep, one sample for all of them
+    /// at a time: the rollouts are independent, so the processor overlaps them instead of
+    /// waiting on each one's chain of square roots. The arithmetic per individual is the same
+    /// as [`fitness`](GaProblem::fitness), so the results are bit-identical.
+    fn fitness_batch(&mut self, genes: &[f64], dim: usize, out: &mut [f64]) {
+        let count = out.len();
+        let (p, n, nu, ny) = (
+            self.ws.horizon,
+            self.ws.initial_state.len(),
+            self.ws.input_dim,
+            self.ws.output_dim,
+        );
+        self.ws.batch.prepare(count, p, n, nu, ny);
+        let mut alive = 0;
+        for (b, slot) in out.iter_mut().enumerate() {
+            self.set_genes(&genes[b * dim..(b + 1) * dim]);
+            let ws = &mut *self.ws;
+            if !self.parametrization.is_feasible(
+                &ws.decision,
+                &ws.previous_input,
+                self.bounds,
+                &ws.active,
+            ) {
+                *slot = f64::NEG_INFINITY;
+                continue;
+            }
+            let batch = &mut ws.batch;
+            self.parametrization.plan(
+                &ws.decision,
+                &ws.previous_input,
+                self.bounds,
+                p,
+                &mut batch.inputs[alive * p * nu..(alive + 1) * p * nu],
+            );
+            let span = (p + 1) * n;
+            batch.states[alive * span..alive * span + n].copy_from_slice(&ws.initial_state);
+            batch.index[alive] = b;
+            alive += 1;
+        }
+        // Lockstep rollout: state j+1 of every individual, then j+2, … Each individual's
+        // states are kept for the whole horizon, and the outputs are read in a second pass, so
+        // no load waits on a store the model has just made.
+        let batch = &mut self.ws.batch;
+        let span = (p + 1) * n;
+        for j in 0..p {
+            let trajectories = batch.states[..alive * span].chunks_exact_mut(span);
+            let plans = batch.inputs[..alive * p * nu].chunks_exact(p * nu);
+            for (trajectory, plan) in trajectories.zip(plans) {
+                let (done, next) = trajectory.split_at_mut((j + 1) * n);
+                self.model
+                    .step(&done[j * n..], &plan[j * nu..(j + 1) * nu], &mut next[..n]);
+            }
+        }
+        let compensation = &self.ws.compensation;
+        let batch = &mut self.ws.batch;
+        let trajectories = batch.states[..alive * span].chunks_exact(span);
+        let predictions = batch.outputs[..alive * p * ny].chunks_exact_mut(p * ny);
+        for (trajectory, prediction) in trajectories.zip(predictions) {
+            for (x, y) in trajectory[n..]
+                .chunks_exact(n)
+                .zip(prediction.chunks_exact_mut(ny))
+            {
+                self.model.output(x, y);
+                for (yi, ei) in y.iter_mut().zip(compensation) {
+                    *yi += ei;
+                }
+            }
+        }
+        let ws = &*self.ws;
+        for a in 0..alive {
+            let f = score(
+                self.priorities,
+                self.bounds,
+                self.output_penalty,
+                ws,
+                &ws.batch.outputs[a * p * ny..(a + 1) * p * ny],
+                &ws.batch.inputs[a * p * nu..(a + 1) * p * nu],
+            );
+            out[ws.batch.index[a]] = f.unwrap_or(f64::NEG_INFINITY);
+        }
     }
 }
 
@@ -227,5 +355,76 @@ pub(crate) fn write_references(
             GoalSignal::Input(i) => (previous_input[i], f64::NAN),
         };
         goal.reference_trajectory(current, r, &mut out[g * horizon..(g + 1) * horizon]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::ExactDiscrete;
+    use crate::plants::TwoTank;
+    use crate::problem::Goal;
+
+    #[test]
+    fn batch_and_single_evaluations_are_bit_identical() {
+        let model = ExactDiscrete::new(TwoTank::default());
+        let bounds = Bounds {
+            input: vec![Interval {
+                low: 20.0,
+                high: 80.0,
+            }],
+            input_rate: vec![Interval {
+                low: -5.0,
+                high: 5.0,
+            }],
+            output: vec![
+                Interval {
+                    low: 0.0,
+                    high: 100.0
+                };
+                2
+            ],
+        };
+        let priorities = CompiledPriorities::new(&Priorities::lexicographic(vec![
+            Goal::range("g1", GoalSignal::Output(0), 40.0, 60.0),
+            Goal::range("g2", GoalSignal::Output(1), 20.0, 40.0),
+            Goal::setpoint("g3", GoalSignal::Output(1), 30.0, 0.95),
+        ]));
+        let parametrization = Parametrization::default();
+        let p = 20;
+        let mut ws = Workspace::new(p, 2, 1, 2, 3, 1);
+        ws.initial_state.copy_from_slice(&[52.0, 29.0]);
+        ws.previous_input[0] = 66.0;
+        ws.compensation.copy_from_slice(&[0.1, -0.05]);
+        write_references(
+            &priorities,
+            &[52.0, 29.0],
+            &[66.0],
+            &[f64::NAN; 2],
+            p,
+            &mut ws.references,
+        );
+        ws.active.push(0);
+        ws.gene_position.push(0);
+        ws.gene_input.push((0, 0));
+        let mut problem = StageProblem {
+            model: &model,
+            bounds: &bounds,
+            parametrization: &parametrization,
+            priorities: &priorities,
+            output_penalty: true,
+            ws: &mut ws,
+        };
+        let genes = [-4.0, 7.0, 0.0, 1.5, 3.25, -5.0];
+        let mut batch = [0.0; 6];
+        problem.fitness_batch(&genes, 1, &mut batch);
+        for (g, b) in genes.iter().zip(batch) {
+            let single = problem.fitness(&[*g]).unwrap_or(f64::NEG_INFINITY);
+            assert_eq!(single.to_bits(), b.to_bits(), "gene {g}");
+        }
+        assert!(
+            batch[1] == f64::NEG_INFINITY,
+            "Δu = 7 is outside the rate bounds"
+        );
     }
 }
