@@ -81,7 +81,7 @@ impl StairLike {
                 let input = bounds.input[i];
                 let mut factor = 1.0;
                 let mut sum = 1.0;
-                out[i] = input.clamp(previous[i] + first);
+                out[i] = input.clamp(previous[i] + first * sum);
                 for j in 1..horizon {
                     factor *= beta;
                     sum += factor;
@@ -96,6 +96,52 @@ impl StairLike {
                     u = clipped_step(bounds, i, u, factor * first);
                     out[j * nu + i] = u;
                 }
+            }
+        }
+    }
+}
+
+impl StairLike {
+    /// The partial sums `S_j = Σ_{i≤j} β^i`, `sums[i·horizon + j]`, when every β ≤ 1 (the plan
+    /// is then `clamp(u(k−1) + Δu·S_j)`); `None` otherwise. Computed exactly as
+    /// [`plan`](Self::plan) computes them, so [`plan_with_sums`](Self::plan_with_sums) gives
+    /// bit-identical plans.
+    pub fn partial_sums(&self, inputs: usize, horizon: usize) -> Option<Vec<f64>> {
+        let mut sums = Vec::with_capacity(inputs * horizon);
+        for i in 0..inputs {
+            let beta = self.beta(i);
+            if beta > 1.0 {
+                return None;
+            }
+            let mut factor = 1.0;
+            let mut sum = 1.0;
+            sums.push(sum);
+            for _ in 1..horizon {
+                factor *= beta;
+                sum += factor;
+                sums.push(sum);
+            }
+        }
+        Some(sums)
+    }
+
+    /// [`plan`](Self::plan) with the partial sums of [`partial_sums`](Self::partial_sums)
+    /// precomputed (the same plan, without recomputing the powers of β).
+    pub fn plan_with_sums(
+        sums: &[f64],
+        decision: &[f64],
+        previous: &[f64],
+        bounds: &Bounds,
+        horizon: usize,
+        out: &mut [f64],
+    ) {
+        let nu = previous.len();
+        for i in 0..nu {
+            let first = bounds.input_rate[i].clamp(decision[i]);
+            let input = bounds.input[i];
+            let base = previous[i];
+            for (j, s) in sums[i * horizon..(i + 1) * horizon].iter().enumerate() {
+                out[j * nu + i] = input.clamp(base + first * s);
             }
         }
     }
@@ -145,6 +191,24 @@ mod tests {
         for (a, b) in out.iter().zip(expected) {
             assert!((a - b).abs() < 1e-12, "{out:?}");
         }
+    }
+
+    #[test]
+    fn precomputed_sums_give_the_same_plan_bit_for_bit() {
+        let s = StairLike {
+            stair_constant: vec![0.85],
+        };
+        let sums = s.partial_sums(1, 20).expect("β ≤ 1");
+        for (first, previous) in [(3.3, 40.0), (-4.9, 22.0), (5.0, 79.0), (0.0, 50.0)] {
+            let (mut a, mut b) = ([0.0; 20], [0.0; 20]);
+            s.plan(&[first], &[previous], &bounds(), 20, &mut a);
+            StairLike::plan_with_sums(&sums, &[first], &[previous], &bounds(), 20, &mut b);
+            assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+        }
+        let steep = StairLike {
+            stair_constant: vec![1.5],
+        };
+        assert!(steep.partial_sums(1, 20).is_none());
     }
 
     #[test]

@@ -110,6 +110,26 @@ fn neg(x: f64) -> f64 {
     x.min(0.0)
 }
 
+/// `Σ_{j<n} term(j)` with four interleaved partial sums, so that the additions do not wait on
+/// each other (the objective is the inner loop of every controller step). A sum of
+/// non-negative terms is 0 exactly when every term is.
+fn sum_terms(n: usize, term: impl Fn(usize) -> f64) -> f64 {
+    let (mut a0, mut a1, mut a2, mut a3) = (0.0, 0.0, 0.0, 0.0);
+    let mut j = 0;
+    while j + 4 <= n {
+        a0 += term(j);
+        a1 += term(j + 1);
+        a2 += term(j + 2);
+        a3 += term(j + 3);
+        j += 4;
+    }
+    while j < n {
+        a0 += term(j);
+        j += 1;
+    }
+    (a0 + a1) + (a2 + a3)
+}
+
 /// Fitness of one goal, eq. (11): `F = 1/(1 + J)`.
 pub fn fitness(objective: f64) -> f64 {
     1.0 / (1.0 + objective)
@@ -181,30 +201,32 @@ impl Goal {
     /// The objective `J ≥ 0` over the horizon; `reference` is the trajectory written by
     /// [`reference_trajectory`](Self::reference_trajectory) (read by setpoint goals only).
     pub fn objective(&self, horizon: &HorizonView<'_>, reference: &[f64]) -> f64 {
-        let values = horizon.values(self.signal);
+        let (data, stride, index) = match self.signal {
+            GoalSignal::Output(i) => (horizon.outputs, horizon.output_dim.max(1), i),
+            GoalSignal::Input(i) => (horizon.inputs, horizon.input_dim.max(1), i),
+        };
+        let n = data.len() / stride;
+        let value = |j: usize| data[j * stride + index];
         match self.kind {
-            GoalKind::Range(band) => values
-                .map(|v| {
-                    let e = pos(v - band.high) + neg(v - band.low);
+            GoalKind::Range(band) => sum_terms(n, |j| {
+                let v = value(j);
+                let e = pos(v - band.high) + neg(v - band.low);
+                e * e
+            }),
+            GoalKind::Setpoint { .. } => sum_terms(n.min(reference.len()), |j| {
+                let w = reference[j];
+                if w.is_nan() {
+                    0.0
+                } else {
+                    let e = value(j) - w;
                     e * e
-                })
-                .sum(),
-            GoalKind::Setpoint { .. } => values
-                .zip(reference)
-                .map(|(v, w)| {
-                    if w.is_nan() {
-                        0.0
-                    } else {
-                        let e = v - w;
-                        e * e
-                    }
-                })
-                .sum(),
+                }
+            }),
             GoalKind::Extremum { sense, threshold } => {
                 let t = threshold.unwrap_or(0.0);
                 match sense {
-                    ExtremumSense::Minimize => values.map(|v| pos(v - t)).sum(),
-                    ExtremumSense::Maximize => values.map(|v| pos(t - v)).sum(),
+                    ExtremumSense::Minimize => sum_terms(n, |j| pos(value(j) - t)),
+                    ExtremumSense::Maximize => sum_terms(n, |j| pos(t - value(j))),
                 }
             }
         }

@@ -9,6 +9,7 @@ use crate::control::{ControlOutput, ControlStatus, Controller, Observation};
 use crate::error::ControlError;
 use crate::ga::{GaProblem, GeneticOptimiser};
 use crate::model::DiscreteModel;
+use crate::parametrize::Parametrization;
 use crate::problem::{Bounds, Priorities};
 
 /// Points of each refinement grid of [`Optimiser::Grid`].
@@ -84,7 +85,7 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
         };
         let compiled = CompiledPriorities::new(&resolved);
         let decision_dim = settings.parametrization.decision_dim(info.input_dim());
-        let ws = Workspace::new(
+        let mut ws = Workspace::new(
             settings.prediction_horizon,
             info.state_dim(),
             info.input_dim(),
@@ -92,6 +93,9 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
             compiled.goals.len(),
             decision_dim,
         );
+        if let Parametrization::StairLike(stair) = &settings.parametrization {
+            ws.stair_sums = stair.partial_sums(info.input_dim(), settings.prediction_horizon);
+        }
         Ok(Self {
             name: name.to_string(),
             ga: GeneticOptimiser::new(settings.ga.clone()),

@@ -6,7 +6,7 @@ use std::ops::Range;
 
 use crate::ga::GaProblem;
 use crate::model::DiscreteModel;
-use crate::parametrize::Parametrization;
+use crate::parametrize::{Parametrization, StairLike};
 use crate::problem::{
     Bounds, Goal, GoalSignal, HorizonView, InLevelRule, Interval, Priorities, combined_fitness,
     level_fitness,
@@ -71,6 +71,8 @@ pub(crate) struct Workspace {
     pub std_dev: Vec<f64>,
     pub inputs: Vec<f64>,
     pub outputs: Vec<f64>,
+    /// Stair-like partial sums `Σ β^i` when every β ≤ 1 (see [`StairLike::partial_sums`]).
+    pub stair_sums: Option<Vec<f64>>,
     x: Vec<f64>,
     x_next: Vec<f64>,
     batch: Batch,
@@ -126,6 +128,7 @@ impl Workspace {
             std_dev: Vec::with_capacity(decision_dim),
             inputs: vec![0.0; horizon * input_dim],
             outputs: vec![0.0; horizon * output_dim],
+            stair_sums: None,
             x: vec![0.0; state_dim],
             x_next: vec![0.0; state_dim],
             batch: Batch::default(),
@@ -283,13 +286,24 @@ impl<M: DiscreteModel + ?Sized> GaProblem for StageProblem<'_, M> {
                 continue;
             }
             let batch = &mut ws.batch;
-            self.parametrization.plan(
-                &ws.decision,
-                &ws.previous_input,
-                self.bounds,
-                p,
-                &mut batch.inputs[alive * p * nu..(alive + 1) * p * nu],
-            );
+            let plan = &mut batch.inputs[alive * p * nu..(alive + 1) * p * nu];
+            match &ws.stair_sums {
+                Some(sums) => StairLike::plan_with_sums(
+                    sums,
+                    &ws.decision,
+                    &ws.previous_input,
+                    self.bounds,
+                    p,
+                    plan,
+                ),
+                None => self.parametrization.plan(
+                    &ws.decision,
+                    &ws.previous_input,
+                    self.bounds,
+                    p,
+                    plan,
+                ),
+            }
             let span = (p + 1) * n;
             batch.states[alive * span..alive * span + n].copy_from_slice(&ws.initial_state);
             batch.index[alive] = b;
@@ -309,6 +323,8 @@ impl<M: DiscreteModel + ?Sized> GaProblem for StageProblem<'_, M> {
                     .step(&done[j * n..], &plan[j * nu..(j + 1) * nu], &mut next[..n]);
             }
         }
+        // With a perfect model e(k) is exactly 0 (+0.0) and adding it changes no bit.
+        let compensate = self.ws.compensation.iter().any(|e| e.to_bits() != 0);
         let compensation = &self.ws.compensation;
         let batch = &mut self.ws.batch;
         let trajectories = batch.states[..alive * span].chunks_exact(span);
@@ -319,8 +335,10 @@ impl<M: DiscreteModel + ?Sized> GaProblem for StageProblem<'_, M> {
                 .zip(prediction.chunks_exact_mut(ny))
             {
                 self.model.output(x, y);
-                for (yi, ei) in y.iter_mut().zip(compensation) {
-                    *yi += ei;
+                if compensate {
+                    for (yi, ei) in y.iter_mut().zip(compensation) {
+                        *yi += ei;
+                    }
                 }
             }
         }
