@@ -10,9 +10,21 @@ use strata::sim::Simulation;
 fn main() -> Result<(), strata::StrataError> {
     let plant = PlantSpec::new(PlantKind::TwoTank).build()?;
     let bounds = Bounds {
-        input: vec![Interval { low: 20.0, high: 80.0 }],
-        input_rate: vec![Interval { low: -5.0, high: 5.0 }],
-        output: vec![Interval { low: 0.0, high: 100.0 }; 2],
+        input: vec![Interval {
+            low: 20.0,
+            high: 80.0,
+        }],
+        input_rate: vec![Interval {
+            low: -5.0,
+            high: 5.0,
+        }],
+        output: vec![
+            Interval {
+                low: 0.0,
+                high: 100.0
+            };
+            2
+        ],
     };
     // Goals are properties of the problem; the order of the levels is the priority.
     let priorities = Priorities::lexicographic(vec![
