@@ -71,6 +71,7 @@ impl Parametrization {
 
     /// Whether the decision vector's own moves respect the input and rate bounds (the GA's
     /// lethal penalty); only the inputs listed in `active` are checked.
+    #[inline]
     pub fn is_feasible(
         &self,
         decision: &[f64],

@@ -127,6 +127,7 @@ impl StairLike {
 
     /// [`plan`](Self::plan) with the partial sums of [`partial_sums`](Self::partial_sums)
     /// precomputed (the same plan, without recomputing the powers of β).
+    #[inline]
     pub fn plan_with_sums(
         sums: &[f64],
         decision: &[f64],

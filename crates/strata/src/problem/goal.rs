@@ -91,6 +91,7 @@ pub struct HorizonView<'a> {
 
 impl HorizonView<'_> {
     /// The values of `signal` over the horizon.
+    #[inline]
     pub fn values(&self, signal: GoalSignal) -> impl Iterator<Item = f64> + '_ {
         let (data, stride, index) = match signal {
             GoalSignal::Output(i) => (self.outputs, self.output_dim, i),
@@ -101,11 +102,13 @@ impl HorizonView<'_> {
 }
 
 /// `pos(x) = max(x, 0)`.
+#[inline]
 fn pos(x: f64) -> f64 {
     x.max(0.0)
 }
 
 /// `neg(x) = min(x, 0)`.
+#[inline]
 fn neg(x: f64) -> f64 {
     x.min(0.0)
 }
@@ -113,6 +116,7 @@ fn neg(x: f64) -> f64 {
 /// `Σ_{j<n} term(j)` with four interleaved partial sums, so that the additions do not wait on
 /// each other (the objective is the inner loop of every controller step). A sum of
 /// non-negative terms is 0 exactly when every term is.
+#[inline]
 fn sum_terms(n: usize, term: impl Fn(usize) -> f64) -> f64 {
     let (mut a0, mut a1, mut a2, mut a3) = (0.0, 0.0, 0.0, 0.0);
     let mut j = 0;
@@ -131,6 +135,7 @@ fn sum_terms(n: usize, term: impl Fn(usize) -> f64) -> f64 {
 }
 
 /// Fitness of one goal, eq. (11): `F = 1/(1 + J)`.
+#[inline]
 pub fn fitness(objective: f64) -> f64 {
     1.0 / (1.0 + objective)
 }
@@ -200,6 +205,7 @@ impl Goal {
 
     /// The objective `J ≥ 0` over the horizon; `reference` is the trajectory written by
     /// [`reference_trajectory`](Self::reference_trajectory) (read by setpoint goals only).
+    #[inline]
     pub fn objective(&self, horizon: &HorizonView<'_>, reference: &[f64]) -> f64 {
         let (data, stride, index) = match self.signal {
             GoalSignal::Output(i) => (horizon.outputs, horizon.output_dim.max(1), i),

@@ -56,6 +56,7 @@ impl InLevelRule {
 
 /// Whether a fitness value means "completely met" (`F = 1` exactly, `J = 0` up to the
 /// resolution of `1/(1 + J)` in double precision).
+#[inline]
 pub fn is_met(fitness: f64) -> bool {
     fitness >= 1.0
 }
@@ -67,6 +68,7 @@ pub fn is_met(fitness: f64) -> bool {
 ///
 /// The iterator is consumed lazily: levels below the first unmet one are never evaluated, so
 /// a lazy `map` over the levels computes only what the ranking needs.
+#[inline]
 pub fn combined_fitness(level_fitness: impl IntoIterator<Item = f64>) -> f64 {
     let mut total = 0.0;
     for f in level_fitness {
@@ -81,6 +83,7 @@ pub fn combined_fitness(level_fitness: impl IntoIterator<Item = f64>) -> f64 {
 /// Fitness `F_G` of one level from its goals' `(weight ω_i, objective J_i)` pairs under `rule`
 /// with weight exponent `γ` (weights enter as `ω_i^γ`). A single goal gives `1/(1 + J)` under
 /// every rule.
+#[inline]
 pub fn level_fitness(
     rule: InLevelRule,
     weight_exponent: f64,

@@ -207,6 +207,7 @@ impl<M: DiscreteModel + ?Sized> StageProblem<'_, M> {
 
 /// Goal evaluation of one predicted horizon: the output penalty (if on), then the combined
 /// fitness of the levels, evaluated lazily.
+#[inline]
 fn score(
     pr: &CompiledPriorities,
     bounds: &Bounds,
