@@ -3,7 +3,7 @@
 use nalgebra::DMatrix;
 use num_dual::Dual64;
 
-use super::jacobian::dual_jacobian;
+use super::jacobian::{dual_jacobian, dual_state_input_jacobians};
 use super::{DiscreteDynamics, DiscreteModel, ModelInfo, Parameter};
 use crate::error::ModelError;
 
@@ -43,16 +43,7 @@ impl<M: DiscreteDynamics> DiscreteModel for ExactDiscrete<M> {
     }
 
     fn jacobians(&self, x: &[f64], u: &[f64], a: &mut DMatrix<f64>, b: &mut DMatrix<f64>) {
-        let n = x.len();
-        let m = u.len();
-        let mut point = x.to_vec();
-        point.extend_from_slice(u);
-        let mut jac = DMatrix::zeros(n, n + m);
-        dual_jacobian(&point, n, &mut jac, |z: &[Dual64], out: &mut [Dual64]| {
-            self.model.step(&z[..n], &z[n..], out)
-        });
-        a.copy_from(&jac.columns(0, n));
-        b.copy_from(&jac.columns(n, m));
+        dual_state_input_jacobians(x, u, a, b, |x, u, out| self.model.step(x, u, out));
     }
 
     fn output_jacobian(&self, x: &[f64], c: &mut DMatrix<f64>) {

@@ -146,30 +146,24 @@ impl PlantSpec {
                 }
                 Ok(Box::new(ExactDiscrete::new(plant)))
             }
-            PlantKind::Robot => {
-                let mut plant = Robot::default();
-                for (name, value) in &self.parameters {
-                    ContinuousDynamics::set_parameter(&mut plant, name, *value)?;
-                }
-                Ok(Box::new(Discretized::new(
-                    plant,
-                    ts,
-                    self.substeps,
-                    self.integrator,
-                )?))
-            }
-            PlantKind::Cstr => {
-                let mut plant = Cstr::default();
-                for (name, value) in &self.parameters {
-                    ContinuousDynamics::set_parameter(&mut plant, name, *value)?;
-                }
-                Ok(Box::new(Discretized::new(
-                    plant,
-                    ts,
-                    self.substeps,
-                    self.integrator,
-                )?))
-            }
+            PlantKind::Robot => self.discretize(Robot::default(), ts),
+            PlantKind::Cstr => self.discretize(Cstr::default(), ts),
         }
+    }
+
+    fn discretize<M: ContinuousDynamics>(
+        &self,
+        mut plant: M,
+        sample_time: f64,
+    ) -> Result<Box<dyn DiscreteModel>, ModelError> {
+        for (name, value) in &self.parameters {
+            plant.set_parameter(name, *value)?;
+        }
+        Ok(Box::new(Discretized::new(
+            plant,
+            sample_time,
+            self.substeps,
+            self.integrator,
+        )?))
     }
 }
