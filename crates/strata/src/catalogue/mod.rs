@@ -4,6 +4,7 @@
 mod check;
 mod epsac_study;
 mod experiment;
+mod lexicographic;
 mod model_checks;
 
 pub use check::Check;
@@ -15,6 +16,12 @@ pub fn experiments() -> Vec<Experiment> {
         model_checks::CSTR,
         model_checks::TWO_TANK,
         model_checks::ROBOT,
+        lexicographic::ORDERS,
+        lexicographic::HORIZON_ONE,
+        lexicographic::UNMEETABLE,
+        lexicographic::SETPOINTS,
+        lexicographic::GA_VERSUS_GRID,
+        lexicographic::TWO_INPUTS,
         epsac_study::PREDICTION_MATRIX,
         epsac_study::ROBOT,
         epsac_study::CSTR,

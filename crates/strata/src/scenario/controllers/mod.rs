@@ -2,12 +2,13 @@
 
 mod epsac;
 mod hold;
+mod lmga;
 mod schedule;
 
 use super::{BuildContext, BuiltController, ScenarioError};
 
 /// Every accepted controller kind.
-pub const KINDS: &[&str] = &["hold", "schedule", "epsac"];
+pub const KINDS: &[&str] = &["hold", "schedule", "lmga", "psmga", "epsac"];
 
 pub(crate) fn build(
     table: &toml::Table,
@@ -35,6 +36,7 @@ pub(crate) fn build(
     match kind {
         "hold" => hold::build(&rest, context),
         "schedule" => schedule::build(&rest, context),
+        "lmga" | "psmga" => lmga::build(&rest, context, kind),
         "epsac" => epsac::build(&rest, context),
         other => Err(ScenarioError::invalid(
             "controller.kind",
