@@ -129,3 +129,55 @@ fn rk4_is_fourth_order_on_the_robot() {
 fn rk4_is_fourth_order_on_the_cstr() {
     assert_fourth_order(PlantKind::Cstr, &[2.5, 0.9, 110.0, 105.0], &[20.0, -3000.0]);
 }
+
+/// The vector-dual tangent propagation equals `A·S + B·E` formed from the exact Jacobians, for
+/// every number of directions (chunks of 1, 2 and 4, with padding) and every plant.
+#[test]
+fn step_tangents_equal_jacobian_products() {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let cases: [(PlantKind, Vec<f64>, Vec<f64>); 3] = [
+        (PlantKind::TwoTank, vec![50.0, 30.0], vec![60.0]),
+        (PlantKind::Robot, vec![0.4, 0.6, 0.3, -0.2], vec![5.0, -1.0]),
+        (
+            PlantKind::Cstr,
+            vec![2.3, 1.0, 110.0, 105.0],
+            vec![18.0, -2500.0],
+        ),
+    ];
+    for (kind, x, u) in cases {
+        let model = PlantSpec::new(kind).build().unwrap();
+        let (n, m) = (x.len(), u.len());
+        let (mut a, mut b) = (DMatrix::zeros(n, n), DMatrix::zeros(n, m));
+        model.jacobians(&x, &u, &mut a, &mut b);
+        let base = model.next_state(&x, &u);
+        for directions in 0..=9 {
+            let s: Vec<f64> = (0..n * directions)
+                .map(|_| rng.random_range(-1.0..1.0))
+                .collect();
+            let e: Vec<f64> = (0..m * directions)
+                .map(|_| rng.random_range(-1.0..1.0))
+                .collect();
+            let mut x_next = vec![0.0; n];
+            let mut t = vec![0.0; n * directions];
+            model.step_tangents(&x, &u, &s, &e, directions, &mut x_next, &mut t);
+            for i in 0..n {
+                assert!((x_next[i] - base[i]).abs() <= 1e-12 * base[i].abs().max(1.0));
+                for c in 0..directions {
+                    let mut expected = 0.0;
+                    for q in 0..n {
+                        expected += a[(i, q)] * s[q * directions + c];
+                    }
+                    for l in 0..m {
+                        expected += b[(i, l)] * e[l * directions + c];
+                    }
+                    let got = t[i * directions + c];
+                    assert!(
+                        (got - expected).abs() <= 1e-10 * expected.abs().max(1.0),
+                        "{kind:?}, {directions} directions, ({i}, {c}): {got} vs {expected}"
+                    );
+                }
+            }
+        }
+    }
+}

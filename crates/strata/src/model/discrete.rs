@@ -27,6 +27,41 @@ pub trait DiscreteModel: Send + Sync {
     fn jacobians(&self, x: &[f64], u: &[f64], a: &mut DMatrix<f64>, b: &mut DMatrix<f64>) {
         finite_difference_jacobians(self, x, u, a, b);
     }
+    /// One step with forward sensitivities along `directions` tangent directions: writes
+    /// `x_next = F(x, u)` and `next_tangents = A·state_tangents + B·input_tangents`, where the
+    /// tangent arrays are row-major (`n×directions`, `m×directions`, `n×directions`: entry
+    /// `(i, c)` at `i·directions + c`). This is the LTV sensitivity recursion
+    /// `S_{k+1} = A_k·S_k + B_k·E_k` without forming `A_k`, `B_k`. The default forms them with
+    /// [`jacobians`](Self::jacobians); the built-in wrappers propagate all directions through
+    /// the integrator with vector dual numbers.
+    #[allow(clippy::too_many_arguments)]
+    fn step_tangents(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        state_tangents: &[f64],
+        input_tangents: &[f64],
+        directions: usize,
+        x_next: &mut [f64],
+        next_tangents: &mut [f64],
+    ) {
+        let (n, m) = (x.len(), u.len());
+        let (mut a, mut b) = (DMatrix::zeros(n, n), DMatrix::zeros(n, m));
+        self.step(x, u, x_next);
+        self.jacobians(x, u, &mut a, &mut b);
+        for i in 0..n {
+            for c in 0..directions {
+                let mut v = 0.0;
+                for q in 0..n {
+                    v += a[(i, q)] * state_tangents[q * directions + c];
+                }
+                for l in 0..m {
+                    v += b[(i, l)] * input_tangents[l * directions + c];
+                }
+                next_tangents[i * directions + c] = v;
+            }
+        }
+    }
     /// Writes `C = ∂g/∂x` (p×n) at `x`.
     fn output_jacobian(&self, x: &[f64], c: &mut DMatrix<f64>) {
         finite_difference_output_jacobian(self, x, c);

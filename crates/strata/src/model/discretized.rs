@@ -116,6 +116,28 @@ impl<M: ContinuousDynamics> DiscreteModel for Discretized<M> {
         dual_state_input_jacobians(x, u, a, b, |x, u, out| self.step_generic(x, u, out));
     }
 
+    fn step_tangents(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        state_tangents: &[f64],
+        input_tangents: &[f64],
+        directions: usize,
+        x_next: &mut [f64],
+        next_tangents: &mut [f64],
+    ) {
+        super::tangent::step_tangents(
+            self,
+            x,
+            u,
+            state_tangents,
+            input_tangents,
+            directions,
+            x_next,
+            next_tangents,
+        );
+    }
+
     fn output_jacobian(&self, x: &[f64], c: &mut DMatrix<f64>) {
         let p = self.model.info().output_dim();
         dual_jacobian(x, p, c, |z: &[Dual64], out: &mut [Dual64]| {
@@ -133,5 +155,11 @@ impl<M: ContinuousDynamics> DiscreteModel for Discretized<M> {
 
     fn clone_box(&self) -> Box<dyn DiscreteModel> {
         Box::new(self.clone())
+    }
+}
+
+impl<M: ContinuousDynamics> super::tangent::GenericStep for Discretized<M> {
+    fn generic_step<S: Scalar>(&self, x: &[S], u: &[S], x_next: &mut [S]) {
+        self.step_generic(x, u, x_next);
     }
 }

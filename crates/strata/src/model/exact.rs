@@ -46,6 +46,28 @@ impl<M: DiscreteDynamics> DiscreteModel for ExactDiscrete<M> {
         dual_state_input_jacobians(x, u, a, b, |x, u, out| self.model.step(x, u, out));
     }
 
+    fn step_tangents(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        state_tangents: &[f64],
+        input_tangents: &[f64],
+        directions: usize,
+        x_next: &mut [f64],
+        next_tangents: &mut [f64],
+    ) {
+        super::tangent::step_tangents(
+            self,
+            x,
+            u,
+            state_tangents,
+            input_tangents,
+            directions,
+            x_next,
+            next_tangents,
+        );
+    }
+
     fn output_jacobian(&self, x: &[f64], c: &mut DMatrix<f64>) {
         let p = self.model.info().output_dim();
         dual_jacobian(x, p, c, |z: &[Dual64], out: &mut [Dual64]| {
@@ -63,5 +85,11 @@ impl<M: DiscreteDynamics> DiscreteModel for ExactDiscrete<M> {
 
     fn clone_box(&self) -> Box<dyn DiscreteModel> {
         Box::new(self.clone())
+    }
+}
+
+impl<M: DiscreteDynamics> super::tangent::GenericStep for ExactDiscrete<M> {
+    fn generic_step<S: crate::model::Scalar>(&self, x: &[S], u: &[S], x_next: &mut [S]) {
+        self.model.step(x, u, x_next);
     }
 }

@@ -8,6 +8,7 @@ mod info;
 mod integrator;
 mod jacobian;
 mod scalar;
+mod tangent;
 
 pub use discrete::DiscreteModel;
 pub use discretized::Discretized;

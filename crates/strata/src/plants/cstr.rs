@@ -155,8 +155,15 @@ impl ContinuousDynamics for Cstr {
         let (ca, cb, theta, theta_k) = (x[0], x[1], x[2], x[3]);
         let (dilution, q_k) = (u[0], u[1]);
         let inv_t = (theta + KELVIN_OFFSET).recip();
-        let k1 = (inv_t * self.e1).exp() * self.k10;
-        let k2 = (inv_t * self.e2).exp() * self.k20;
+        let arrhenius_1 = (inv_t * self.e1).exp();
+        // E1 = E2 in the published parameters: one exponential serves both rates.
+        let arrhenius_2 = if self.e2.to_bits() == self.e1.to_bits() {
+            arrhenius_1
+        } else {
+            (inv_t * self.e2).exp()
+        };
+        let k1 = arrhenius_1 * self.k10;
+        let k2 = arrhenius_2 * self.k20;
         let k3 = (inv_t * self.e3).exp() * self.k30;
         let r1 = k1 * ca;
         let r2 = k2 * cb;

@@ -62,6 +62,8 @@ pub(crate) struct SensitivityBuffers {
     /// `S_k = ∂x(t+k)/∂U` (n × cols, row-major).
     s: Vec<f64>,
     s_next: Vec<f64>,
+    /// `E_k = ∂u(t+k)/∂U` (m × cols, row-major).
+    e: Vec<f64>,
     u: Vec<f64>,
     x: Vec<f64>,
     x_next: Vec<f64>,
@@ -76,6 +78,7 @@ impl SensitivityBuffers {
             c: DMatrix::zeros(d.p, d.n),
             s: vec![0.0; d.n * d.cols()],
             s_next: vec![0.0; d.n * d.cols()],
+            e: vec![0.0; d.m * d.cols()],
             u: vec![0.0; d.n2 * d.m],
             x: vec![0.0; d.n],
             x_next: vec![0.0; d.n],
@@ -109,7 +112,9 @@ pub(crate) fn base_response(
 
 /// `G` from the linearised model: `S_{k+1} = A_k·S_k + B_k·E_k`, rows `C_{k+1}·S_{k+1}`, with
 /// `A_k, B_k, C_k` taken once at `(x(t), u_base(t))` (LTI) or along the base trajectory (LTV).
-/// False when a value is not finite.
+/// The LTV recursion is propagated through the model's integrator with
+/// [`DiscreteModel::step_tangents`] (all columns at once, exact), so `A_k`, `B_k` are never
+/// formed. False when a value is not finite.
 pub(crate) fn linearised_matrix(
     model: &dyn DiscreteModel,
     d: Dims,
@@ -122,30 +127,50 @@ pub(crate) fn linearised_matrix(
     let (n, m, p) = (d.n, d.m, d.p);
     let cols = d.cols();
     let SensitivityBuffers {
-        a, b, c, s, s_next, ..
+        a,
+        b,
+        c,
+        s,
+        s_next,
+        e,
+        x_next,
+        ..
     } = buffers;
     s.iter_mut().for_each(|v| *v = 0.0);
-    model.jacobians(&states[..n], &plan[..m], a, b);
     if !varying {
+        model.jacobians(&states[..n], &plan[..m], a, b);
         model.output_jacobian(&states[..n], c);
     }
     for k in 0..d.n2 {
-        if varying && k > 0 {
-            model.jacobians(&states[k * n..(k + 1) * n], &plan[k * m..(k + 1) * m], a, b);
-        }
-        for i in 0..n {
-            for col in 0..cols {
-                let mut v = 0.0;
-                for q in 0..n {
-                    v += a[(i, q)] * s[q * cols + col];
-                }
-                s_next[i * cols + col] = v;
-            }
-        }
         let block = d.block(k);
-        for i in 0..n {
+        if varying {
+            e.iter_mut().for_each(|v| *v = 0.0);
             for l in 0..m {
-                s_next[i * cols + block * m + l] += b[(i, l)];
+                e[l * cols + block * m + l] = 1.0;
+            }
+            model.step_tangents(
+                &states[k * n..(k + 1) * n],
+                &plan[k * m..(k + 1) * m],
+                s,
+                e,
+                cols,
+                x_next,
+                s_next,
+            );
+        } else {
+            for i in 0..n {
+                for col in 0..cols {
+                    let mut v = 0.0;
+                    for q in 0..n {
+                        v += a[(i, q)] * s[q * cols + col];
+                    }
+                    s_next[i * cols + col] = v;
+                }
+            }
+            for i in 0..n {
+                for l in 0..m {
+                    s_next[i * cols + block * m + l] += b[(i, l)];
+                }
             }
         }
         std::mem::swap(s, s_next);

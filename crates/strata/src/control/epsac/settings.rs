@@ -13,13 +13,16 @@ pub enum SensitivityMethod {
     /// (LTI); the fixed point of the iteration is then only approximately optimal.
     Lti,
     /// Linearise along the base trajectory, one model per future instant (LTV); `G` is the
-    /// exact sensitivity of the base response, as in the study's CSTR experiment.
+    /// exact sensitivity of the base response, as in the study's CSTR experiment. The
+    /// products `A_k·S_k + B_k·E_k` are propagated through the integrator with vector dual
+    /// numbers ([`DiscreteModel::step_tangents`](crate::model::DiscreteModel::step_tangents)),
+    /// all `Nu·m` columns at once, without forming `A_k`, `B_k`.
     #[default]
     Ltv,
-    /// LTV with the Jacobian–vector products `A_k·S_k + B_k·E_k` taken by forward differences
-    /// of the model along the base trajectory: `Nu·m` model steps per sample instead of
-    /// `n + m` derivative passes; agrees with [`SensitivityMethod::Ltv`] to about the
-    /// perturbation step.
+    /// LTV with the products `A_k·S_k + B_k·E_k` taken by forward differences of the model
+    /// along the base trajectory (`Nu·m` extra model steps per sample); agrees with
+    /// [`SensitivityMethod::Ltv`] to about the perturbation step. For models without exact
+    /// derivatives; with the built-in plants the exact `Ltv` is as fast or faster.
     LtvDirectional,
     /// Perturb the nonlinear model, one extra simulation per column of `G` (De Keyser's
     /// original; forward differences).
