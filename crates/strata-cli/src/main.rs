@@ -4,6 +4,7 @@
 //! file, the field and what is accepted; nothing is written); 3 a simulation stopped early
 //! (what was simulated is written).
 
+mod console;
 mod error;
 mod output;
 mod plants_cmd;

@@ -118,13 +118,13 @@ pub fn reproduce(out: &Path, only: Option<&str>) -> Result<ExitCode, CliError> {
         &out.join("report.md"),
         report(&sections, total, failed.len()).as_bytes(),
     )?;
-    println!(
+    crate::console::say(&format!(
         "{total} checks, {} failed; wrote {1}/report.md and {1}/checks.json",
         failed.len(),
         out.display()
-    );
+    ));
     for c in &failed {
-        println!(
+        crate::console::say(&format!(
             "FAILED {}: expected {} measured {} (tolerance {}, {}) {}",
             c.name,
             fmt_number(c.expected),
@@ -132,7 +132,7 @@ pub fn reproduce(out: &Path, only: Option<&str>) -> Result<ExitCode, CliError> {
             fmt_number(c.tolerance),
             c.comparison,
             c.detail
-        );
+        ));
     }
     Ok(if failed.is_empty() {
         ExitCode::SUCCESS

@@ -70,7 +70,7 @@ pub fn run(path: &Path, out: &Path) -> Result<ExitCode, CliError> {
             source: Box::new(source),
         });
     }
-    println!(
+    crate::console::say(&format!(
         "{}: {} samples, controller `{}`, median {:.1} µs per step (p95 {:.1}, max {:.1}), {} bound violations",
         built.name,
         summary.steps,
@@ -79,16 +79,16 @@ pub fn run(path: &Path, out: &Path) -> Result<ExitCode, CliError> {
         summary.compute_time_us.p95,
         summary.compute_time_us.max,
         summary.total_violations()
-    );
+    ));
     let finals: Vec<String> = summary
         .final_outputs
         .iter()
         .map(|(n, v)| format!("{n} = {v:.4}"))
         .collect();
-    println!("final outputs: {}", finals.join(", "));
-    println!(
+    crate::console::say(&format!("final outputs: {}", finals.join(", ")));
+    crate::console::say(&format!(
         "wrote {0}/trajectory.csv, {0}/summary.json, {0}/plot.svg",
         out.display()
-    );
+    ));
     Ok(ExitCode::SUCCESS)
 }

@@ -181,3 +181,33 @@ fn step_tangents_equal_jacobian_products() {
         }
     }
 }
+
+/// A model that declares `g(x) = x` must compute exactly that.
+#[test]
+fn declared_identity_outputs_are_identity() {
+    for kind in PlantKind::ALL {
+        let model = PlantSpec::new(kind).build().unwrap();
+        let n = model.info().state_dim();
+        let x: Vec<f64> = (0..n).map(|i| 1.5 + i as f64).collect();
+        let y = model.output_vec(&x);
+        if model.outputs_are_states() {
+            assert_eq!(y.len(), n);
+            assert!(
+                x.iter().zip(&y).all(|(a, b)| a.to_bits() == b.to_bits()),
+                "{kind:?}"
+            );
+        }
+    }
+    assert!(
+        PlantSpec::new(PlantKind::TwoTank)
+            .build()
+            .unwrap()
+            .outputs_are_states()
+    );
+    assert!(
+        !PlantSpec::new(PlantKind::Robot)
+            .build()
+            .unwrap()
+            .outputs_are_states()
+    );
+}

@@ -23,6 +23,11 @@ pub trait DiscreteModel: Send + Sync {
     fn step(&self, x: &[f64], u: &[f64], x_next: &mut [f64]);
     /// Writes `g(x)` into `y`.
     fn output(&self, x: &[f64], y: &mut [f64]);
+    /// Whether `g(x) = x`, so that a prediction may copy states instead of calling
+    /// [`output`](Self::output).
+    fn outputs_are_states(&self) -> bool {
+        false
+    }
     /// Writes `A = ∂F/∂x` (n×n) and `B = ∂F/∂u` (n×m) at `(x, u)`.
     fn jacobians(&self, x: &[f64], u: &[f64], a: &mut DMatrix<f64>, b: &mut DMatrix<f64>) {
         finite_difference_jacobians(self, x, u, a, b);

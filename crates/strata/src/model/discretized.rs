@@ -104,12 +104,18 @@ impl<M: ContinuousDynamics> DiscreteModel for Discretized<M> {
         self.sample_time
     }
 
+    #[inline]
     fn step(&self, x: &[f64], u: &[f64], x_next: &mut [f64]) {
         self.step_generic(x, u, x_next);
     }
 
+    #[inline]
     fn output(&self, x: &[f64], y: &mut [f64]) {
         self.model.output(x, y);
+    }
+
+    fn outputs_are_states(&self) -> bool {
+        self.model.outputs_are_states()
     }
 
     fn jacobians(&self, x: &[f64], u: &[f64], a: &mut DMatrix<f64>, b: &mut DMatrix<f64>) {

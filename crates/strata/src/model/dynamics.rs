@@ -14,6 +14,10 @@ pub trait ContinuousDynamics: Clone + Send + Sync + 'static {
     fn rhs<S: Scalar>(&self, x: &[S], u: &[S], dx: &mut [S]);
     /// Writes `g(x)` into `y`.
     fn output<S: Scalar>(&self, x: &[S], y: &mut [S]);
+    /// Whether `g(x) = x` (lets predictions skip the output map).
+    fn outputs_are_states(&self) -> bool {
+        false
+    }
     /// Current parameter values.
     fn parameters(&self) -> Vec<Parameter>;
     /// Sets a parameter by name; unknown names and invalid values are errors.
@@ -31,6 +35,10 @@ pub trait DiscreteDynamics: Clone + Send + Sync + 'static {
     fn step<S: Scalar>(&self, x: &[S], u: &[S], x_next: &mut [S]);
     /// Writes `g(x)` into `y`.
     fn output<S: Scalar>(&self, x: &[S], y: &mut [S]);
+    /// Whether `g(x) = x` (lets predictions skip the output map).
+    fn outputs_are_states(&self) -> bool {
+        false
+    }
     /// Current parameter values.
     fn parameters(&self) -> Vec<Parameter>;
     /// Sets a parameter by name; unknown names and invalid values are errors.

@@ -88,6 +88,7 @@ impl DiscreteDynamics for TwoTank {
         1.0
     }
 
+    #[inline]
     fn step<S: Scalar>(&self, x: &[S], u: &[S], x_next: &mut [S]) {
         let (y1, y2) = (x[0], x[1]);
         let b = self.flux_coefficient;
@@ -110,6 +111,10 @@ impl DiscreteDynamics for TwoTank {
     fn output<S: Scalar>(&self, x: &[S], y: &mut [S]) {
         y[0] = x[0];
         y[1] = x[1];
+    }
+
+    fn outputs_are_states(&self) -> bool {
+        true
     }
 
     fn parameters(&self) -> Vec<Parameter> {

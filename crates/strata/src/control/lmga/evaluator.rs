@@ -330,12 +330,17 @@ impl<M: DiscreteModel + ?Sized> GaProblem for StageProblem<'_, M> {
         let batch = &mut self.ws.batch;
         let trajectories = batch.states[..alive * span].chunks_exact(span);
         let predictions = batch.outputs[..alive * p * ny].chunks_exact_mut(p * ny);
+        let copy_states = ny == n && self.model.outputs_are_states();
         for (trajectory, prediction) in trajectories.zip(predictions) {
             for (x, y) in trajectory[n..]
                 .chunks_exact(n)
                 .zip(prediction.chunks_exact_mut(ny))
             {
-                self.model.output(x, y);
+                if copy_states {
+                    y.copy_from_slice(x);
+                } else {
+                    self.model.output(x, y);
+                }
                 if compensate {
                     for (yi, ei) in y.iter_mut().zip(compensation) {
                         *yi += ei;
