@@ -1,10 +1,7 @@
 //! A continuous model plus an integrator and a sample time is a discrete model.
 
-use nalgebra::DMatrix;
-use num_dual::Dual64;
-
-use super::jacobian::{dual_jacobian, dual_state_input_jacobians};
-use super::{ContinuousDynamics, DiscreteModel, Integrator, ModelInfo, Parameter, Scalar};
+use super::generic::GenericModel;
+use super::{ContinuousDynamics, Integrator, ModelInfo, Parameter, Scalar};
 use crate::error::ModelError;
 
 /// States up to this size are integrated with a stack buffer (no allocation per step).
@@ -95,7 +92,7 @@ impl<M: ContinuousDynamics> Discretized<M> {
     }
 }
 
-impl<M: ContinuousDynamics> DiscreteModel for Discretized<M> {
+impl<M: ContinuousDynamics> GenericModel for Discretized<M> {
     fn info(&self) -> &ModelInfo {
         self.model.info()
     }
@@ -105,50 +102,17 @@ impl<M: ContinuousDynamics> DiscreteModel for Discretized<M> {
     }
 
     #[inline]
-    fn step(&self, x: &[f64], u: &[f64], x_next: &mut [f64]) {
+    fn generic_step<S: Scalar>(&self, x: &[S], u: &[S], x_next: &mut [S]) {
         self.step_generic(x, u, x_next);
     }
 
     #[inline]
-    fn output(&self, x: &[f64], y: &mut [f64]) {
+    fn generic_output<S: Scalar>(&self, x: &[S], y: &mut [S]) {
         self.model.output(x, y);
     }
 
     fn outputs_are_states(&self) -> bool {
         self.model.outputs_are_states()
-    }
-
-    fn jacobians(&self, x: &[f64], u: &[f64], a: &mut DMatrix<f64>, b: &mut DMatrix<f64>) {
-        dual_state_input_jacobians(x, u, a, b, |x, u, out| self.step_generic(x, u, out));
-    }
-
-    fn step_tangents(
-        &self,
-        x: &[f64],
-        u: &[f64],
-        state_tangents: &[f64],
-        input_tangents: &[f64],
-        directions: usize,
-        x_next: &mut [f64],
-        next_tangents: &mut [f64],
-    ) {
-        super::tangent::step_tangents(
-            self,
-            x,
-            u,
-            state_tangents,
-            input_tangents,
-            directions,
-            x_next,
-            next_tangents,
-        );
-    }
-
-    fn output_jacobian(&self, x: &[f64], c: &mut DMatrix<f64>) {
-        let p = self.model.info().output_dim();
-        dual_jacobian(x, p, c, |z: &[Dual64], out: &mut [Dual64]| {
-            self.model.output(z, out)
-        });
     }
 
     fn parameters(&self) -> Vec<Parameter> {
@@ -157,15 +121,5 @@ impl<M: ContinuousDynamics> DiscreteModel for Discretized<M> {
 
     fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), ModelError> {
         self.model.set_parameter(name, value)
-    }
-
-    fn clone_box(&self) -> Box<dyn DiscreteModel> {
-        Box::new(self.clone())
-    }
-}
-
-impl<M: ContinuousDynamics> super::tangent::GenericStep for Discretized<M> {
-    fn generic_step<S: Scalar>(&self, x: &[S], u: &[S], x_next: &mut [S]) {
-        self.step_generic(x, u, x_next);
     }
 }

@@ -4,6 +4,7 @@ mod discrete;
 mod discretized;
 mod dynamics;
 mod exact;
+mod generic;
 mod info;
 mod integrator;
 mod jacobian;

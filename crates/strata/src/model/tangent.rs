@@ -7,15 +7,10 @@
 use nalgebra::SVector;
 use num_dual::{Derivative, DualSVec64, DualStruct};
 
-use super::Scalar;
+use super::generic::GenericModel;
 
 /// Largest number of directions carried by one dual-number pass.
 pub(crate) const CHUNK: usize = 4;
-
-/// A discrete map that can be evaluated in any scalar type.
-pub(crate) trait GenericStep {
-    fn generic_step<S: Scalar>(&self, x: &[S], u: &[S], x_next: &mut [S]);
-}
 
 /// Most states and inputs handled with stack buffers.
 const STACK: usize = 16;
@@ -30,7 +25,7 @@ struct Seeds<'a> {
     directions: usize,
 }
 
-fn chunk<G: GenericStep, const K: usize>(
+fn chunk<G: GenericModel, const K: usize>(
     model: &G,
     seeds: Seeds<'_>,
     first: usize,
@@ -85,7 +80,7 @@ fn chunk<G: GenericStep, const K: usize>(
 /// `x_next = F(x, u)` and `next_tangents = ∂F/∂x·state_tangents + ∂F/∂u·input_tangents`
 /// for `directions` directions (row-major: entry `(i, c)` at `i·directions + c`).
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn step_tangents<G: GenericStep>(
+pub(crate) fn step_tangents<G: GenericModel>(
     model: &G,
     x: &[f64],
     u: &[f64],
