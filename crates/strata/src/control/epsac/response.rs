@@ -110,6 +110,21 @@ pub(crate) fn base_response(
     states.iter().chain(outputs.iter()).all(|v| v.is_finite())
 }
 
+/// Rows of `G` for sample `t + sample`: `C·S` (C is p×n, S is n×cols row-major).
+fn output_rows(d: Dims, sample: usize, c: &DMatrix<f64>, s: &[f64], g: &mut [f64]) {
+    let (n, p, cols) = (d.n, d.p, d.cols());
+    let row0 = (sample - d.n1) * p;
+    for i in 0..p {
+        for col in 0..cols {
+            let mut v = 0.0;
+            for q in 0..n {
+                v += c[(i, q)] * s[q * cols + col];
+            }
+            g[(row0 + i) * cols + col] = v;
+        }
+    }
+}
+
 /// `G` from the linearised model: `S_{k+1} = A_k·S_k + B_k·E_k`, rows `C_{k+1}·S_{k+1}`, with
 /// `A_k, B_k, C_k` taken once at `(x(t), u_base(t))` (LTI) or along the base trajectory (LTV).
 /// The LTV recursion is propagated through the model's integrator with
@@ -124,7 +139,7 @@ pub(crate) fn linearised_matrix(
     buffers: &mut SensitivityBuffers,
     g: &mut [f64],
 ) -> bool {
-    let (n, m, p) = (d.n, d.m, d.p);
+    let (n, m) = (d.n, d.m);
     let cols = d.cols();
     let SensitivityBuffers {
         a,
@@ -179,16 +194,7 @@ pub(crate) fn linearised_matrix(
             if varying {
                 model.output_jacobian(&states[sample * n..(sample + 1) * n], c);
             }
-            let row0 = (sample - d.n1) * p;
-            for i in 0..p {
-                for col in 0..cols {
-                    let mut v = 0.0;
-                    for q in 0..n {
-                        v += c[(i, q)] * s[q * cols + col];
-                    }
-                    g[(row0 + i) * cols + col] = v;
-                }
-            }
+            output_rows(d, sample, c, s, g);
         }
     }
     g.iter().all(|v| v.is_finite())
@@ -207,7 +213,7 @@ pub(crate) fn directional_matrix(
     buffers: &mut SensitivityBuffers,
     g: &mut [f64],
 ) -> bool {
-    let (n, m, p) = (d.n, d.m, d.p);
+    let (n, m) = (d.n, d.m);
     let cols = d.cols();
     let SensitivityBuffers {
         c,
@@ -242,16 +248,7 @@ pub(crate) fn directional_matrix(
         let sample = k + 1;
         if sample >= d.n1 {
             model.output_jacobian(x_base_next, c);
-            let row0 = (sample - d.n1) * p;
-            for i in 0..p {
-                for col in 0..cols {
-                    let mut v = 0.0;
-                    for q in 0..n {
-                        v += c[(i, q)] * s[q * cols + col];
-                    }
-                    g[(row0 + i) * cols + col] = v;
-                }
-            }
+            output_rows(d, sample, c, s, g);
         }
     }
     g.iter().all(|v| v.is_finite())
