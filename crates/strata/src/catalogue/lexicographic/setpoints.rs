@@ -138,7 +138,7 @@ pub(super) fn run() -> Result<ExperimentResult, StrataError> {
             REPRODUCTION_Y1_TOLERANCE,
         )
         .with_detail(format!(
-            "weighted objective with weights ω^0.6 (30^0.6 = 7.7 : 1), {window}"
+            "weighted objective with weights ω^0.6 (30^0.6 = 7.7 : 1), {window}; γ = 0.6 was chosen to fit the published pair, so this confirms the fit, not a recovered rule"
         )),
     );
     result.checks.push(
@@ -148,7 +148,7 @@ pub(super) fn run() -> Result<ExperimentResult, StrataError> {
             y2_e,
             STEADY_TOLERANCE,
         )
-        .with_detail(format!("weights ω^0.6, {window}")),
+        .with_detail(format!("weights ω^0.6 (fitted, see above), {window}")),
     );
     result.checks.push(
         Check::holds(
