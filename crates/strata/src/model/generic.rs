@@ -6,7 +6,7 @@
 use nalgebra::DMatrix;
 use num_dual::Dual64;
 
-use super::jacobian::{dual_jacobian, dual_state_input_jacobians};
+use super::jacobian::dual_jacobian;
 use super::{DiscreteModel, ModelInfo, Parameter, Scalar};
 use crate::error::ModelError;
 
@@ -45,7 +45,38 @@ impl<T: GenericModel> DiscreteModel for T {
     }
 
     fn jacobians(&self, x: &[f64], u: &[f64], a: &mut DMatrix<f64>, b: &mut DMatrix<f64>) {
-        dual_state_input_jacobians(x, u, a, b, |x, u, out| self.generic_step(x, u, out));
+        // All n + m unit directions at once: ⌈(n + m)/4⌉ vector-dual passes instead of n + m
+        // scalar-dual ones.
+        let (n, m) = (x.len(), u.len());
+        let d = n + m;
+        let mut state_seeds = vec![0.0; n * d];
+        let mut input_seeds = vec![0.0; m * d];
+        for i in 0..n {
+            state_seeds[i * d + i] = 1.0;
+        }
+        for l in 0..m {
+            input_seeds[l * d + n + l] = 1.0;
+        }
+        let mut x_next = vec![0.0; n];
+        let mut tangents = vec![0.0; n * d];
+        super::tangent::step_tangents(
+            self,
+            x,
+            u,
+            &state_seeds,
+            &input_seeds,
+            d,
+            &mut x_next,
+            &mut tangents,
+        );
+        for i in 0..n {
+            for j in 0..n {
+                a[(i, j)] = tangents[i * d + j];
+            }
+            for l in 0..m {
+                b[(i, l)] = tangents[i * d + n + l];
+            }
+        }
     }
 
     fn step_tangents(

@@ -33,27 +33,6 @@ where
     }
 }
 
-/// Exact `A = ∂F/∂x` and `B = ∂F/∂u` of `F(x, u)` by forward-mode dual numbers, one pass per
-/// state and input.
-pub(crate) fn dual_state_input_jacobians<F>(
-    x: &[f64],
-    u: &[f64],
-    a: &mut DMatrix<f64>,
-    b: &mut DMatrix<f64>,
-    mut f: F,
-) where
-    F: FnMut(&[Dual64], &[Dual64], &mut [Dual64]),
-{
-    let n = x.len();
-    let m = u.len();
-    let mut point = x.to_vec();
-    point.extend_from_slice(u);
-    let mut jac = DMatrix::zeros(n, n + m);
-    dual_jacobian(&point, n, &mut jac, |z, out| f(&z[..n], &z[n..], out));
-    a.copy_from(&jac.columns(0, n));
-    b.copy_from(&jac.columns(n, m));
-}
-
 /// Central finite-difference `A = ∂F/∂x`, `B = ∂F/∂u` of a discrete model, with steps relative
 /// to `max(|v|, 1)`.
 pub fn finite_difference_jacobians<M: DiscreteModel + ?Sized>(
