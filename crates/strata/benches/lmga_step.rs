@@ -15,36 +15,16 @@ use strata::control::{Controller, Observation};
 use strata::model::{DiscreteModel, ExactDiscrete};
 use strata::parametrize::{Parametrization, StairLike};
 use strata::plants::TwoTank;
-use strata::problem::{Bounds, Goal, GoalSignal, Interval, Priorities};
+use strata::problem::{Bounds, Priorities};
 
 const HORIZON: usize = 20;
 
 fn bounds() -> Bounds {
-    Bounds {
-        input: vec![Interval {
-            low: 20.0,
-            high: 80.0,
-        }],
-        input_rate: vec![Interval {
-            low: -5.0,
-            high: 5.0,
-        }],
-        output: vec![
-            Interval {
-                low: 0.0,
-                high: 100.0
-            };
-            2
-        ],
-    }
+    strata::catalogue::two_tank_bounds()
 }
 
 fn order_a() -> Priorities {
-    Priorities::lexicographic(vec![
-        Goal::range("g1", GoalSignal::Output(0), 40.0, 60.0),
-        Goal::range("g2", GoalSignal::Output(1), 20.0, 40.0),
-        Goal::setpoint("g3", GoalSignal::Output(1), 30.0, 0.95),
-    ])
+    strata::catalogue::two_tank_order_a()
 }
 
 /// Sample states of the Fig. 6 run: the start, the transient, near the steady state.

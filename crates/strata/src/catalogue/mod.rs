@@ -6,9 +6,11 @@ mod epsac_study;
 mod experiment;
 mod lexicographic;
 mod model_checks;
+mod two_tank_problem;
 
 pub use check::Check;
 pub use experiment::{Experiment, ExperimentResult};
+pub use two_tank_problem::{two_tank_bounds, two_tank_goals, two_tank_order_a, two_tank_order_b};
 
 /// Every registered experiment, in report order.
 pub fn experiments() -> Vec<Experiment> {

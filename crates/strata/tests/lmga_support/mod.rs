@@ -3,53 +3,35 @@
 
 use strata::control::lmga::{LmgaController, LmgaSettings};
 use strata::plants::{PlantKind, PlantSpec};
-use strata::problem::{Bounds, Goal, GoalSignal, Interval, Priorities};
+use strata::problem::{Bounds, Goal, Priorities};
 use strata::sim::{Simulation, Trajectory};
 
 /// u ∈ [20, 80] %, Δu ∈ [−5, 5] %/s, y ∈ [0, 100] %.
 pub fn bounds() -> Bounds {
-    Bounds {
-        input: vec![Interval {
-            low: 20.0,
-            high: 80.0,
-        }],
-        input_rate: vec![Interval {
-            low: -5.0,
-            high: 5.0,
-        }],
-        output: vec![
-            Interval {
-                low: 0.0,
-                high: 100.0
-            };
-            2
-        ],
-    }
+    strata::catalogue::two_tank_bounds()
 }
 
 pub fn g1() -> Goal {
-    Goal::range("g1", GoalSignal::Output(0), 40.0, 60.0)
+    strata::catalogue::two_tank_goals()[0].clone()
 }
 pub fn g2() -> Goal {
-    Goal::range("g2", GoalSignal::Output(1), 20.0, 40.0)
+    strata::catalogue::two_tank_goals()[1].clone()
 }
 pub fn g3() -> Goal {
-    Goal::setpoint("g3", GoalSignal::Output(1), 30.0, 0.95)
+    strata::catalogue::two_tank_goals()[2].clone()
 }
 pub fn g4() -> Goal {
-    Goal::setpoint("g4", GoalSignal::Output(0), 50.0, 0.95)
+    strata::catalogue::two_tank_goals()[3].clone()
 }
 
-/// Order [A]: g1 ≻ g2 ≻ g3.
 pub fn order_a() -> Priorities {
-    Priorities::lexicographic(vec![g1(), g2(), g3()])
-}
-/// Order [B]: g2 ≻ g1 ≻ g3.
-pub fn order_b() -> Priorities {
-    Priorities::lexicographic(vec![g2(), g1(), g3()])
+    strata::catalogue::two_tank_order_a()
 }
 
-/// The chapter's settings with horizon `p` and `seed`.
+pub fn order_b() -> Priorities {
+    strata::catalogue::two_tank_order_b()
+}
+
 pub fn settings(p: usize, seed: u64) -> LmgaSettings {
     let mut s = LmgaSettings {
         prediction_horizon: p,

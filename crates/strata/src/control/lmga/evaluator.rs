@@ -387,33 +387,12 @@ mod tests {
     use super::*;
     use crate::model::ExactDiscrete;
     use crate::plants::TwoTank;
-    use crate::problem::Goal;
 
     #[test]
     fn batch_and_single_evaluations_are_bit_identical() {
         let model = ExactDiscrete::new(TwoTank::default());
-        let bounds = Bounds {
-            input: vec![Interval {
-                low: 20.0,
-                high: 80.0,
-            }],
-            input_rate: vec![Interval {
-                low: -5.0,
-                high: 5.0,
-            }],
-            output: vec![
-                Interval {
-                    low: 0.0,
-                    high: 100.0
-                };
-                2
-            ],
-        };
-        let priorities = CompiledPriorities::new(&Priorities::lexicographic(vec![
-            Goal::range("g1", GoalSignal::Output(0), 40.0, 60.0),
-            Goal::range("g2", GoalSignal::Output(1), 20.0, 40.0),
-            Goal::setpoint("g3", GoalSignal::Output(1), 30.0, 0.95),
-        ]));
+        let bounds = crate::catalogue::two_tank_bounds();
+        let priorities = CompiledPriorities::new(&crate::catalogue::two_tank_order_a());
         let parametrization = Parametrization::default();
         let p = 20;
         let mut ws = Workspace::new(p, 2, 1, 2, 3, 1);
