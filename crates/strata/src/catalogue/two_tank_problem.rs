@@ -35,13 +35,13 @@ pub fn two_tank_goals() -> [Goal; 4] {
     ]
 }
 
-/// Priority order [A] of the chapter: `g1 ≻ g2 ≻ g3`.
+/// Priority order \[A\] of the chapter: `g1 ≻ g2 ≻ g3`.
 pub fn two_tank_order_a() -> Priorities {
     let [g1, g2, g3, _] = two_tank_goals();
     Priorities::lexicographic(vec![g1, g2, g3])
 }
 
-/// Priority order [B] of the chapter: `g2 ≻ g1 ≻ g3`.
+/// Priority order \[B\] of the chapter: `g2 ≻ g1 ≻ g3`.
 pub fn two_tank_order_b() -> Priorities {
     let [g1, g2, g3, _] = two_tank_goals();
     Priorities::lexicographic(vec![g2, g1, g3])
