@@ -327,35 +327,40 @@ impl<M: DiscreteModel + ?Sized> GaProblem for StageProblem<'_, M> {
         // With a perfect model e(k) is exactly 0 (+0.0) and adding it changes no bit.
         let compensate = self.ws.compensation.iter().any(|e| e.to_bits() != 0);
         let compensation = &self.ws.compensation;
+        // A model whose outputs are its states, without compensation, is scored straight from
+        // the predicted states (no copy).
+        let states_as_outputs = ny == n && self.model.outputs_are_states() && !compensate;
         let batch = &mut self.ws.batch;
-        let trajectories = batch.states[..alive * span].chunks_exact(span);
-        let predictions = batch.outputs[..alive * p * ny].chunks_exact_mut(p * ny);
-        let copy_states = ny == n && self.model.outputs_are_states();
-        for (trajectory, prediction) in trajectories.zip(predictions) {
-            for (x, y) in trajectory[n..]
-                .chunks_exact(n)
-                .zip(prediction.chunks_exact_mut(ny))
-            {
-                if copy_states {
-                    y.copy_from_slice(x);
-                } else {
+        if !states_as_outputs {
+            let trajectories = batch.states[..alive * span].chunks_exact(span);
+            let predictions = batch.outputs[..alive * p * ny].chunks_exact_mut(p * ny);
+            for (trajectory, prediction) in trajectories.zip(predictions) {
+                for (x, y) in trajectory[n..]
+                    .chunks_exact(n)
+                    .zip(prediction.chunks_exact_mut(ny))
+                {
                     self.model.output(x, y);
-                }
-                if compensate {
-                    for (yi, ei) in y.iter_mut().zip(compensation) {
-                        *yi += ei;
+                    if compensate {
+                        for (yi, ei) in y.iter_mut().zip(compensation) {
+                            *yi += ei;
+                        }
                     }
                 }
             }
         }
         let ws = &*self.ws;
         for a in 0..alive {
+            let outputs = if states_as_outputs {
+                &ws.batch.states[a * span + n..(a + 1) * span]
+            } else {
+                &ws.batch.outputs[a * p * ny..(a + 1) * p * ny]
+            };
             let f = score(
                 self.priorities,
                 self.bounds,
                 self.output_penalty,
                 ws,
-                &ws.batch.outputs[a * p * ny..(a + 1) * p * ny],
+                outputs,
                 &ws.batch.inputs[a * p * nu..(a + 1) * p * nu],
             );
             out[ws.batch.index[a]] = f.unwrap_or(f64::NEG_INFINITY);
