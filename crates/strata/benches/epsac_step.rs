@@ -9,7 +9,7 @@ use std::hint::black_box;
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use strata::control::{Controller, EpsacController, EpsacSettings, Observation, SensitivityMethod};
 use strata::plants::{PlantKind, PlantSpec};
-use strata::problem::{Bounds, Interval, TrackingCost};
+use strata::problem::TrackingCost;
 use strata::sim::Simulation;
 
 struct Case {
@@ -21,29 +21,7 @@ struct Case {
 
 fn robot(method: SensitivityMethod) -> Case {
     let plant = PlantSpec::new(PlantKind::Robot).build().expect("robot");
-    let bounds = Bounds {
-        input: vec![
-            Interval {
-                low: -20.0,
-                high: 20.0,
-            },
-            Interval {
-                low: -10.0,
-                high: 10.0,
-            },
-        ],
-        input_rate: vec![Interval::UNBOUNDED; 2],
-        output: vec![
-            Interval {
-                low: 0.0,
-                high: 270f64.to_radians(),
-            },
-            Interval {
-                low: 0.27,
-                high: 1.0,
-            },
-        ],
-    };
+    let bounds = strata::catalogue::robot_bounds();
     let settings = EpsacSettings {
         cost: TrackingCost {
             prediction_horizon: 10,
@@ -75,17 +53,7 @@ fn robot(method: SensitivityMethod) -> Case {
 
 fn cstr(method: SensitivityMethod) -> Case {
     let model = PlantSpec::new(PlantKind::Cstr).build().expect("cstr");
-    let mut bounds = Bounds::unbounded(model.info());
-    bounds.input = vec![
-        Interval {
-            low: 3.0,
-            high: 35.0,
-        },
-        Interval {
-            low: -9000.0,
-            high: 0.0,
-        },
-    ];
+    let bounds = strata::catalogue::cstr_bounds();
     let settings = EpsacSettings {
         cost: TrackingCost {
             prediction_horizon: 3,
@@ -102,12 +70,7 @@ fn cstr(method: SensitivityMethod) -> Case {
         .expect("plant");
     let sim = Simulation {
         plant,
-        initial_state: vec![
-            2.140210530131945,
-            1.0903043613295518,
-            114.1910844205971,
-            112.90659291081488,
-        ],
+        initial_state: strata::catalogue::CSTR_OPERATING_STATE.to_vec(),
         initial_input: vec![14.19, -1113.5],
         initial_reference: vec![f64::NAN, 0.8, f64::NAN, f64::NAN],
         steps: 60,

@@ -11,15 +11,10 @@ use strata::sim::{Event, EventAction, Simulation};
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let plant = PlantSpec::new(PlantKind::Cstr).with_substeps(8).build()?;
     let bounds = Bounds::unbounded(plant.info());
-    let u = vec![14.19, -1113.5];
+    let u = strata::catalogue::CSTR_OPERATING_INPUT.to_vec();
     let sim = Simulation {
         plant,
-        initial_state: vec![
-            2.140210530131945,
-            1.0903043613295518,
-            114.1910844205971,
-            112.90659291081488,
-        ],
+        initial_state: strata::catalogue::CSTR_OPERATING_STATE.to_vec(),
         initial_input: u.clone(),
         initial_reference: vec![f64::NAN; 4],
         steps: 180,

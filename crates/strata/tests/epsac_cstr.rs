@@ -2,7 +2,7 @@
 
 use strata::control::{EpsacController, EpsacSettings, SensitivityMethod};
 use strata::plants::{CstrExtreme, PlantKind, PlantSpec, UNCERTAIN_PARAMETERS};
-use strata::problem::{Bounds, Interval, TrackingCost};
+use strata::problem::TrackingCost;
 use strata::sim::{Event, EventAction, Simulation};
 
 /// The study's requirement on c_B (SPEC B.6).
@@ -30,18 +30,7 @@ fn fig2_scenario_meets_the_tolerance_after_every_event() {
     }
     let plant = spec.build().expect("plant");
     let model = PlantSpec::new(PlantKind::Cstr).build().expect("model");
-    let info = model.info().clone();
-    let mut bounds = Bounds::unbounded(&info);
-    bounds.input = vec![
-        Interval {
-            low: 3.0,
-            high: 35.0,
-        },
-        Interval {
-            low: -9000.0,
-            high: 0.0,
-        },
-    ];
+    let bounds = strata::catalogue::cstr_bounds();
     let mut events = vec![
         Event {
             time: 400.0,
@@ -86,12 +75,7 @@ fn fig2_scenario_meets_the_tolerance_after_every_event() {
     }
     let sim = Simulation {
         plant,
-        initial_state: vec![
-            2.140210530131945,
-            1.0903043613295518,
-            114.1910844205971,
-            112.90659291081488,
-        ],
+        initial_state: strata::catalogue::CSTR_OPERATING_STATE.to_vec(),
         initial_input: vec![14.19, -1113.5],
         initial_reference: vec![f64::NAN, 1.09, f64::NAN, f64::NAN],
         steps: 180,

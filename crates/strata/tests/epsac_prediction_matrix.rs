@@ -8,14 +8,8 @@ use strata::problem::TrackingCost;
 /// The SPEC's step coefficients are given to 4 significant digits: 1e-3 relative.
 const RELATIVE: f64 = 1e-3;
 
-/// CSTR operating point (SPEC B.6, Newton solution) at u = (14.19, −1113.5).
-const CSTR_STATE: [f64; 4] = [
-    2.140210530131945,
-    1.0903043613295518,
-    114.1910844205971,
-    112.90659291081488,
-];
-const CSTR_INPUT: [f64; 2] = [14.19, -1113.5];
+use strata::catalogue::CSTR_OPERATING_INPUT as CSTR_INPUT;
+use strata::catalogue::CSTR_OPERATING_STATE as CSTR_STATE;
 /// Unit-step response of c_B at Ts = 20 s, k = 1..5 (SPEC B.6).
 const STEP_DILUTION: [f64; 5] = [-0.005114, -0.008611, -0.010848, -0.012124, -0.012679];
 const STEP_COOLING: [f64; 5] = [6.849e-08, 4.275e-07, 1.136e-06, 2.138e-06, 3.340e-06];

@@ -11,29 +11,7 @@ use strata::sim::{SimOutcome, Simulation, Summary};
 const SETTLING: f64 = 0.01;
 
 fn robot_bounds() -> Bounds {
-    Bounds {
-        input: vec![
-            Interval {
-                low: -20.0,
-                high: 20.0,
-            },
-            Interval {
-                low: -10.0,
-                high: 10.0,
-            },
-        ],
-        input_rate: vec![Interval::UNBOUNDED; 2],
-        output: vec![
-            Interval {
-                low: 0.0,
-                high: 270f64.to_radians(),
-            },
-            Interval {
-                low: 0.27,
-                high: 1.0,
-            },
-        ],
-    }
+    strata::catalogue::robot_bounds()
 }
 
 fn robot_settings(method: SensitivityMethod) -> EpsacSettings {

@@ -6,10 +6,12 @@ mod epsac_study;
 mod experiment;
 mod lexicographic;
 mod model_checks;
+mod study_problems;
 mod two_tank_problem;
 
 pub use check::Check;
 pub use experiment::{Experiment, ExperimentResult};
+pub use study_problems::{CSTR_OPERATING_INPUT, CSTR_OPERATING_STATE, cstr_bounds, robot_bounds};
 pub use two_tank_problem::{two_tank_bounds, two_tank_goals, two_tank_order_a, two_tank_order_b};
 
 /// Every registered experiment, in report order.
