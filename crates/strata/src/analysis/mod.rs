@@ -1,5 +1,6 @@
 //! Model analysis: steady states, linearisation, step responses.
 
+pub(crate) mod reduce;
 mod steady_state;
 mod step_response;
 

@@ -1,5 +1,6 @@
 //! Steady states of a continuous model by Newton's method with the exact Jacobian.
 
+use super::reduce::max_abs;
 use crate::model::{ContinuousDynamics, continuous_jacobians};
 
 /// Settings of the Newton iteration.
@@ -25,11 +26,11 @@ impl Default for NewtonSettings {
 pub struct SteadyState {
     /// The state found.
     pub state: Vec<f64>,
-    /// `max_i |f_i(x, u)|` at that state.
+    /// `max_i |f_i(x, u)|` at that state (NaN if any component is NaN).
     pub residual: f64,
     /// Newton iterations taken.
     pub iterations: usize,
-    /// Whether the residual tolerance was met.
+    /// Whether the residual tolerance was met at a finite state.
     pub converged: bool,
 }
 
@@ -45,7 +46,7 @@ pub fn steady_state<M: ContinuousDynamics>(
     let mut f = vec![0.0; n];
     let residual = |x: &[f64], f: &mut [f64]| {
         model.rhs(x, input, f);
-        f.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+        max_abs(f.iter().copied())
     };
     let mut r = residual(&x, &mut f);
     let mut iterations = 0;
@@ -62,14 +63,47 @@ pub fn steady_state<M: ContinuousDynamics>(
         }
         iterations += 1;
         r = residual(&x, &mut f);
-        if !r.is_finite() {
+        if !r.is_finite() || !x.iter().all(|v| v.is_finite()) {
             break;
         }
     }
+    let converged = r < settings.residual_tolerance && x.iter().all(|v| v.is_finite());
     SteadyState {
         state: x,
         residual: r,
         iterations,
-        converged: r < settings.residual_tolerance,
+        converged,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plants::Cstr;
+
+    const U: [f64; 2] = [14.19, -1113.5];
+
+    #[test]
+    fn a_nan_start_does_not_converge() {
+        let ss = steady_state(
+            &Cstr::default(),
+            &U,
+            &[f64::NAN, 1.09, 114.2, 112.9],
+            NewtonSettings::default(),
+        );
+        assert!(!ss.converged, "{ss:?}");
+        assert!(ss.residual.is_nan(), "{ss:?}");
+    }
+
+    #[test]
+    fn the_rounded_operating_point_converges() {
+        let ss = steady_state(
+            &Cstr::default(),
+            &U,
+            &[2.14, 1.09, 114.2, 112.9],
+            NewtonSettings::default(),
+        );
+        assert!(ss.converged && ss.residual < 1e-12, "{ss:?}");
+        assert!((ss.state[1] - 1.0903043613295518).abs() < 1e-12);
     }
 }

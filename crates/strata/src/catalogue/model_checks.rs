@@ -3,6 +3,7 @@
 //! step responses from rest.
 
 use super::{Check, Experiment, ExperimentResult};
+use crate::analysis::reduce::max_abs;
 use crate::analysis::{NewtonSettings, discrete_step_response, steady_state, zoh_step_response};
 use crate::control::HoldController;
 use crate::error::StrataError;
@@ -107,18 +108,19 @@ const LINEARISATION_RELATIVE_TOLERANCE: f64 = 1e-5;
 /// Step coefficients are published with 4 significant digits.
 const STEP_RELATIVE_TOLERANCE: f64 = 1e-3;
 
+/// Largest relative error `|m − e|/|e|` (absolute `|m|` where `e = 0`); NaN if any measured
+/// value is NaN, and NaN when the lengths differ (a missing value must not pass).
 fn max_relative_error(measured: &[f64], expected: &[f64]) -> f64 {
-    measured
-        .iter()
-        .zip(expected)
-        .map(|(m, e)| {
-            if e.abs() > 0.0 {
-                (m - e).abs() / e.abs()
-            } else {
-                m.abs()
-            }
-        })
-        .fold(0.0, f64::max)
+    if measured.len() != expected.len() {
+        return f64::NAN;
+    }
+    max_abs(measured.iter().zip(expected).map(|(m, e)| {
+        if e.abs() > 0.0 {
+            (m - e).abs() / e.abs()
+        } else {
+            m.abs()
+        }
+    }))
 }
 
 fn run_cstr() -> Result<ExperimentResult, StrataError> {
@@ -322,4 +324,31 @@ fn run_robot() -> Result<ExperimentResult, StrataError> {
         ),
     );
     Ok(result)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn max_relative_error_propagates_nan() {
+        let expected = [1.0, 2.0, 0.0];
+        assert!(max_relative_error(&[f64::NAN, 2.0, 0.0], &expected).is_nan());
+        assert!(max_relative_error(&[1.0, 2.0, f64::NAN], &expected).is_nan());
+        assert!(max_relative_error(&[1.0, 2.0], &expected).is_nan());
+        assert!((max_relative_error(&[1.1, 2.0, 0.0], &expected) - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_nan_steady_state_fails_its_checks() {
+        let ss = steady_state(
+            &Cstr::default(),
+            &CSTR_STEADY_STATES[0].0,
+            &[f64::NAN, 1.09, 114.2, 112.9],
+            NewtonSettings::default(),
+        );
+        let error = max_relative_error(&ss.state, &CSTR_STEADY_STATES[0].1);
+        assert!(!Check::at_most("x", STEADY_RELATIVE_TOLERANCE, error).pass);
+        assert!(!Check::at_most("x", STEADY_RESIDUAL_TOLERANCE, ss.residual).pass);
+    }
 }

@@ -4,6 +4,7 @@
 //! it in every step and within 1e-3 in at least 90 % of the steps.
 
 use super::common::{diagnostic, f3, run_scenario, with_controller_line};
+use crate::analysis::reduce::max_of;
 use crate::catalogue::{Check, ExperimentResult};
 use crate::error::StrataError;
 
@@ -51,7 +52,7 @@ pub(super) fn run() -> Result<ExperimentResult, StrataError> {
             .zip(&ga_fitness)
             .map(|(g, a)| g - a)
             .collect();
-        let worst = shortfall.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let worst = max_of(shortfall.iter().copied());
         let close = shortfall.iter().filter(|d| **d <= MOST_STEPS).count();
         let fraction = close as f64 / shortfall.len().max(1) as f64;
         let worst_step = shortfall

@@ -4,6 +4,7 @@ use super::common::{
     LATE_WINDOW, STEADY_TOLERANCE, WINDOW, always_inside, f3, first_inputs, first_moves, mean,
     run_scenario,
 };
+use crate::analysis::reduce::{max_of, min_of};
 use crate::catalogue::{Check, ExperimentResult};
 use crate::error::StrataError;
 
@@ -72,10 +73,7 @@ pub(super) fn lower_limit_check(
     trajectory: &crate::sim::Trajectory,
 ) {
     let inputs = first_inputs(trajectory, OPENING_SAMPLES);
-    let above = inputs
-        .iter()
-        .map(|u| u - 20.0)
-        .fold(f64::NEG_INFINITY, f64::max);
+    let above = max_of(inputs.iter().map(|u| u - 20.0));
     result.checks.push(
         Check::at_most(
             &format!("{fig}/u-at-lower-limit-first-10s"),
@@ -96,7 +94,7 @@ pub(super) fn full_rate_check(
     trajectory: &crate::sim::Trajectory,
 ) {
     let moves = first_moves(trajectory, OPENING_SAMPLES);
-    let slowest = moves.iter().copied().fold(f64::INFINITY, f64::min);
+    let slowest = min_of(moves.iter().copied());
     result.checks.push(
         Check::at_least(&format!("{fig}/u-full-rate-first-10s"), FULL_RATE_FRACTION * 5.0, slowest)
             .with_detail(format!(
