@@ -1,14 +1,11 @@
 //! Nonlinear EPSAC experiments of the NMPC-vs-EPSAC study: the robot setpoint (SPEC B.5), the
-//! CSTR Fig. 2 scenario (SPEC B.6), and the test vectors of the `G` construction.
+//! CSTR Fig. 2 scenario (SPEC B.6). The `G` construction is checked in `epsac_g_vectors`.
 
 use std::f64::consts::FRAC_PI_2;
 
 use super::{Check, Experiment, ExperimentResult};
-use crate::control::epsac::prediction_matrix;
-use crate::control::{ControlStatus, SensitivityMethod};
+use crate::control::ControlStatus;
 use crate::error::StrataError;
-use crate::plants::{PlantKind, PlantSpec};
-use crate::problem::TrackingCost;
 use crate::scenario::Scenario;
 use crate::sim::{EventAction, SimOutcome, Summary};
 
@@ -24,13 +21,6 @@ pub(super) const CSTR: Experiment = Experiment {
     id: "epsac-cstr-fig2",
     title: "Nonlinear EPSAC (LTV, N2 = 3, Nu = 1) on the CSTR: the study's Fig. 2 scenario",
     run: run_cstr,
-};
-
-/// The `G` test vectors.
-pub(super) const PREDICTION_MATRIX: Experiment = Experiment {
-    id: "epsac-g-vectors",
-    title: "EPSAC G matrix: CSTR step coefficients from the LTI linearisation; LTI vs LTV vs perturbation",
-    run: run_prediction_matrix,
 };
 
 const ROBOT_SCENARIOS: [(&str, &str); 2] = [
@@ -50,8 +40,6 @@ const CSTR_SCENARIO: &str = include_str!("../../../../scenarios/cstr/epsac_fig2.
 const ROBOT_SETTLING: f64 = 0.01;
 /// The study's steady-state requirement on c_B, mol/l.
 const C_B_TOLERANCE: f64 = 0.02;
-/// The SPEC's step coefficients are printed to 4 significant digits.
-const STEP_COEFFICIENT_TOLERANCE: f64 = 1e-3;
 
 fn iteration_note(name: &str, outcome: &SimOutcome) -> String {
     let steps = &outcome.trajectory.steps;
@@ -217,88 +205,5 @@ fn run_cstr() -> Result<ExperimentResult, StrataError> {
             "u.dilution",
             "u.Q_K",
         ]));
-    Ok(result)
-}
-
-use super::CSTR_OPERATING_INPUT as CSTR_INPUT;
-use super::CSTR_OPERATING_STATE as CSTR_STATE;
-/// Unit-step response coefficients of c_B at Ts = 20 s, k = 1..5 (SPEC B.6).
-const STEP_DILUTION: [f64; 5] = [-0.005114, -0.008611, -0.010848, -0.012124, -0.012679];
-const STEP_COOLING: [f64; 5] = [6.849e-08, 4.275e-07, 1.136e-06, 2.138e-06, 3.340e-06];
-
-fn run_prediction_matrix() -> Result<ExperimentResult, StrataError> {
-    let mut result = ExperimentResult::default();
-    let model = PlantSpec::new(PlantKind::Cstr).build()?;
-    let step_cost = TrackingCost {
-        prediction_horizon: 5,
-        control_horizon: 1,
-        ..TrackingCost::default()
-    };
-    let relative_step = 1e-6;
-    let g = prediction_matrix(
-        model.as_ref(),
-        &CSTR_STATE,
-        &CSTR_INPUT,
-        &step_cost,
-        SensitivityMethod::Lti,
-        relative_step,
-    )?;
-    let p = model.info().output_dim();
-    let c_b = 1;
-    for k in 0..5 {
-        let row = k * p + c_b;
-        for (input, published, column) in [
-            ("dilution", STEP_DILUTION[k], 0),
-            ("Q_K", STEP_COOLING[k], 1),
-        ] {
-            result.checks.push(
-                Check::relative(
-                    &format!("cstr/g-lti/c_B-{input}/g{}", k + 1),
-                    published,
-                    g[(row, column)],
-                    STEP_COEFFICIENT_TOLERANCE,
-                )
-                .with_detail("G column of the LTI linearisation (RK4, 4 substeps) at the operating point, N1 = 1, Nu = 1: unit-step coefficients of c_B (SPEC B.6, printed to 4 digits)"),
-            );
-        }
-    }
-    let cost = TrackingCost {
-        prediction_horizon: 5,
-        control_horizon: 2,
-        ..TrackingCost::default()
-    };
-    let lti = prediction_matrix(
-        model.as_ref(),
-        &CSTR_STATE,
-        &CSTR_INPUT,
-        &cost,
-        SensitivityMethod::Lti,
-        relative_step,
-    )?;
-    let scale = lti.abs().max();
-    for (method, label) in [
-        (SensitivityMethod::Perturbation, "perturbation"),
-        (SensitivityMethod::Ltv, "ltv"),
-        (SensitivityMethod::LtvDirectional, "ltv-directional"),
-    ] {
-        let other = prediction_matrix(
-            model.as_ref(),
-            &CSTR_STATE,
-            &CSTR_INPUT,
-            &cost,
-            method,
-            relative_step,
-        )?;
-        // Relative deviation, entries below 1e-6 of the largest compared against that floor.
-        let deviation = lti
-            .iter()
-            .zip(other.iter())
-            .map(|(a, b)| (a - b).abs() / a.abs().max(1e-6 * scale))
-            .fold(0.0, f64::max);
-        result.checks.push(
-            Check::at_most(&format!("cstr/g-lti-vs-{label}"), STEP_COEFFICIENT_TOLERANCE, deviation)
-                .with_detail("max relative deviation over all entries of G (every output, N2 = 5, Nu = 2) at the operating point with the input held"),
-        );
-    }
     Ok(result)
 }

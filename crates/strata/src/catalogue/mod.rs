@@ -2,6 +2,8 @@
 //! published numbers. `strata reproduce` runs every entry of [`experiments`].
 
 mod check;
+mod epsac_g_vectors;
+mod epsac_moving;
 mod epsac_study;
 mod experiment;
 mod lexicographic;
@@ -9,7 +11,7 @@ mod model_checks;
 mod study_problems;
 mod two_tank_problem;
 
-pub use check::Check;
+pub use check::{Check, Source, SourceKind, passes};
 pub use experiment::{Experiment, ExperimentResult};
 pub use study_problems::{CSTR_OPERATING_INPUT, CSTR_OPERATING_STATE, cstr_bounds, robot_bounds};
 pub use two_tank_problem::{two_tank_bounds, two_tank_goals, two_tank_order_a, two_tank_order_b};
@@ -26,7 +28,7 @@ pub fn experiments() -> Vec<Experiment> {
         lexicographic::SETPOINTS,
         lexicographic::GA_VERSUS_GRID,
         lexicographic::TWO_INPUTS,
-        epsac_study::PREDICTION_MATRIX,
+        epsac_g_vectors::PREDICTION_MATRIX,
         epsac_study::ROBOT,
         epsac_study::CSTR,
     ]
