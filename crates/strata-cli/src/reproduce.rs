@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use serde_json::{Value, json};
-use strata::catalogue::{Check, ExperimentResult, experiments};
+use strata::catalogue::{Check, ExperimentResult, SourceKind, experiments};
 
 use crate::error::CliError;
 use crate::output::{write_atomic, write_figure};
@@ -64,7 +64,8 @@ pub fn reproduce(out: &Path, only: Option<&str>) -> Result<ExitCode, CliError> {
             Err(error) => ExperimentResult {
                 checks: vec![
                     Check::holds(&format!("{}/runs", experiment.id), false)
-                        .with_detail(error.to_string()),
+                        .with_detail(error.to_string())
+                        .chosen("the experiment must run to its end"),
                 ],
                 ..ExperimentResult::default()
             },
@@ -102,6 +103,8 @@ pub fn reproduce(out: &Path, only: Option<&str>) -> Result<ExitCode, CliError> {
                     "comparison": c.comparison,
                     "detail": c.detail,
                     "experiment": s.id,
+                    "source": c.source.kind.as_str(),
+                    "source_detail": c.source.detail,
                 })
             })
         })
@@ -141,6 +144,20 @@ pub fn reproduce(out: &Path, only: Option<&str>) -> Result<ExitCode, CliError> {
     })
 }
 
+/// Where the expected values of every experiment come from, in the source tree.
+const CHECKS_DOC: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/checks.md");
+
+/// The expected value in the column of its source: published, derived, chosen here (the
+/// other two cells empty).
+fn value_columns(c: &Check) -> [String; 3] {
+    let value = fmt_number(c.expected);
+    match c.source.kind {
+        SourceKind::Published => [value, String::new(), String::new()],
+        SourceKind::Derived => [String::new(), value, String::new()],
+        SourceKind::Chosen | SourceKind::Unstated => [String::new(), String::new(), value],
+    }
+}
+
 fn report(sections: &[Section], total: usize, failed: usize) -> String {
     let mut md = String::new();
     let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
@@ -159,6 +176,10 @@ fn report(sections: &[Section], total: usize, failed: usize) -> String {
         md,
         "Comparisons: `abs` |measured − expected| ≤ tolerance; `rel` |measured − expected| ≤ tolerance·|expected|; `at_most` measured ≤ expected; `at_least` measured ≥ expected; `holds` a condition (1 = true).\n"
     );
+    let _ = writeln!(
+        md,
+        "Every expected value (or limit) sits in the column of its source: *published* (printed in one of the works, SPEC A or B), *derived* (computed from published equations or parameters), *chosen here* (a threshold of this project, with its reason). A tolerance is always chosen here. The source column says where each number comes from; [docs/checks.md]({CHECKS_DOC}) lists them per experiment.\n"
+    );
     for s in sections {
         let bad = s.result.checks.iter().filter(|c| !c.pass).count();
         let _ = writeln!(md, "## {} (`{}`)\n", s.title, s.id);
@@ -171,19 +192,21 @@ fn report(sections: &[Section], total: usize, failed: usize) -> String {
         );
         let _ = writeln!(
             md,
-            "| check | published / expected | measured | tolerance | comparison | pass | detail |"
+            "| check | published value | derived value | chosen here | measured | tolerance | comparison | pass | source | detail |"
         );
-        let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
         for c in &s.result.checks {
+            let [published, derived, chosen] = value_columns(c);
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {published} | {derived} | {chosen} | {} | {} | {} | {} | {}: {} | {} |",
                 c.name,
-                fmt_number(c.expected),
                 fmt_number(c.measured),
                 fmt_number(c.tolerance),
                 c.comparison,
                 if c.pass { "yes" } else { "**NO**" },
+                c.source.kind.as_str(),
+                c.source.detail.replace('|', "\\|"),
                 c.detail.replace('|', "\\|")
             );
         }

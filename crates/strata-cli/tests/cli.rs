@@ -298,13 +298,33 @@ fn reproduce_writes_report_and_checks() {
     let list = checks.as_array().unwrap();
     assert!(list.len() >= 15);
     for c in list {
-        for key in ["name", "expected", "measured", "tolerance", "pass"] {
+        for key in [
+            "name",
+            "expected",
+            "measured",
+            "tolerance",
+            "pass",
+            "comparison",
+            "detail",
+            "experiment",
+            "source",
+            "source_detail",
+        ] {
             assert!(c.get(key).is_some(), "{key} missing in {c}");
         }
         assert_eq!(c["pass"], true, "{c}");
+        let source = c["source"].as_str().unwrap();
+        assert!(
+            ["published", "derived", "chosen"].contains(&source),
+            "source {source} in {c}"
+        );
+        assert!(!c["source_detail"].as_str().unwrap().is_empty(), "{c}");
     }
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(report.contains("| check | published / expected | measured | tolerance |"));
+    assert!(report.contains(
+        "| check | published value | derived value | chosen here | measured | tolerance |"
+    ));
+    assert!(report.contains("docs/checks.md"));
 }
 
 #[test]

@@ -36,10 +36,18 @@ const ROBOT_SCENARIOS: [(&str, &str); 2] = [
 
 const CSTR_SCENARIO: &str = include_str!("../../../../scenarios/cstr/epsac_fig2.toml");
 
-/// The settling requirement on the robot: within 1 % of the setpoint after 10 s.
+/// Settling requirement on the robot: within 1 % of the setpoint at the end of the run (SPEC
+/// B.5 reports the responses but no settling numbers).
 const ROBOT_SETTLING: f64 = 0.01;
 /// The study's steady-state requirement on c_B, mol/l.
 const C_B_TOLERANCE: f64 = 0.02;
+
+/// The check recorded when a scenario stops with an error.
+fn run_failed(name: &str, error: &crate::error::SimError) -> Check {
+    Check::holds(&format!("{name}/runs"), false)
+        .with_detail(error.to_string())
+        .chosen("the scenario must run to its end")
+}
 
 fn iteration_note(name: &str, outcome: &SimOutcome) -> String {
     let steps = &outcome.trajectory.steps;
@@ -64,9 +72,7 @@ fn run_robot() -> Result<ExperimentResult, StrataError> {
         let outcome = built.run(&mut |_, _| {});
         let name = built.name.clone();
         if let Some(error) = &outcome.error {
-            result
-                .checks
-                .push(Check::holds(&format!("{name}/runs"), false).with_detail(error.to_string()));
+            result.checks.push(run_failed(&name, error));
             continue;
         }
         let last = outcome.trajectory.steps.last();
@@ -77,12 +83,17 @@ fn run_robot() -> Result<ExperimentResult, StrataError> {
             Check::relative(&format!("{name}/phi-final"), FRAC_PI_2, phi, ROBOT_SETTLING)
                 .with_detail(format!(
                     "φ at the last sample (t = {time:.1} s) within 1 % of π/2"
-                )),
+                ))
+                .published("SPEC B.5: setpoint φ = π/2; the 1 % band at the end of the run is chosen (the study gives no settling numbers)"),
         );
         result.checks.push(
-            Check::relative(&format!("{name}/r-final"), 0.8, r, ROBOT_SETTLING).with_detail(
-                format!("r at the last sample (t = {time:.1} s) within 1 % of 0.8 m"),
-            ),
+            Check::relative(&format!("{name}/r-final"), 0.8, r, ROBOT_SETTLING)
+                .with_detail(format!(
+                    "r at the last sample (t = {time:.1} s) within 1 % of 0.8 m"
+                ))
+                .published(
+                    "SPEC B.5: setpoint r = 0.8 m; the 1 % band at the end of the run is chosen",
+                ),
         );
         let summary = Summary::of(&outcome.trajectory, &built.bounds);
         result.checks.push(
@@ -93,7 +104,8 @@ fn run_robot() -> Result<ExperimentResult, StrataError> {
             )
             .with_detail(
                 "samples outside the torque bounds or the φ, r ranges (counted by the simulator)",
-            ),
+            )
+            .published("SPEC B.5 constraints: φ ∈ [0°, 270°], r ∈ [0.27, 1] m, T1 ∈ [−20, 20] N m, T2 ∈ [−10, 10] N m; none may be violated"),
         );
         result.notes.push(iteration_note(&name, &outcome));
         result.figures.push(built.figure(&name, &outcome));
@@ -107,9 +119,7 @@ fn run_cstr() -> Result<ExperimentResult, StrataError> {
     let outcome = built.run(&mut |_, _| {});
     let name = built.name.clone();
     if let Some(error) = &outcome.error {
-        result
-            .checks
-            .push(Check::holds(&format!("{name}/runs"), false).with_detail(error.to_string()));
+        result.checks.push(run_failed(&name, error));
         return Ok(result);
     }
     let trajectory = &outcome.trajectory;
@@ -162,7 +172,8 @@ fn run_cstr() -> Result<ExperimentResult, StrataError> {
                 .with_detail(format!(
                     "|c_B − reference| at t = {:.0} s, the last sample before the next event ({label}); segment from {start:.0} s, reference {}, within 0.02 mol/l from {settled} after the segment start on",
                     sample.time, sample.reference[c_b]
-                )),
+                ))
+                .published("SPEC B.6: steady-state offset of c_B at most 0.02 mol/l (the study's requirement, Fig. 2 scenario)"),
             );
         }
         start = *end;
@@ -180,7 +191,8 @@ fn run_cstr() -> Result<ExperimentResult, StrataError> {
             0.0,
             input_violations as f64,
         )
-        .with_detail("samples with V̇/V_R outside [3, 35] 1/h or Q̇_K outside [−9000, 0] kJ/h"),
+        .with_detail("samples with V̇/V_R outside [3, 35] 1/h or Q̇_K outside [−9000, 0] kJ/h")
+        .published("SPEC B.6 input constraints 3 ≤ V̇/V_R ≤ 35 1/h, −9000 ≤ Q̇_K ≤ 0 kJ/h; none may be violated"),
     );
     result.notes.push(iteration_note(&name, &outcome));
     let q_k = trajectory.info.input_index("Q_K").unwrap_or(1);

@@ -99,9 +99,11 @@ pub const CSTR_STEP_CB: [[f64; 5]; 2] = [
     [6.849e-08, 4.275e-07, 1.136e-06, 2.138e-06, 3.340e-06],
 ];
 
-/// Steady-state tolerance of the issue: relative error of each state.
+/// Steady-state tolerance: relative error of each state against SPEC B.6 (printed to 16
+/// digits; Newton in double precision reaches about 1e-15).
 const STEADY_RELATIVE_TOLERANCE: f64 = 1e-9;
-/// Residual tolerance of the issue: every component of |f|.
+/// Residual tolerance: every component of |f| (SPEC B.6 reports below 1e-12; terms are of
+/// order 100).
 const STEADY_RESIDUAL_TOLERANCE: f64 = 1e-9;
 /// Linearisation: the published entries have 6 decimals, so 1e-5 relative is tight but fair.
 const LINEARISATION_RELATIVE_TOLERANCE: f64 = 1e-5;
@@ -143,7 +145,8 @@ fn run_cstr() -> Result<ExperimentResult, StrataError> {
             .with_detail(format!(
                 "{label}: Newton from (2.14, 1.09, 114.2, 112.9), {} iterations; max over states of |x − x_pub|/|x_pub|",
                 ss.iterations
-            )),
+            ))
+            .chosen("limit 1e-9 on the relative error against the SPEC B.6 steady state (published to 16 digits)"),
         );
         result.checks.push(
             Check::at_most(
@@ -151,7 +154,8 @@ fn run_cstr() -> Result<ExperimentResult, StrataError> {
                 STEADY_RESIDUAL_TOLERANCE,
                 ss.residual,
             )
-            .with_detail(format!("{label}: max_i |f_i(x, u)| in 1/h units")),
+            .with_detail(format!("{label}: max_i |f_i(x, u)| in 1/h units"))
+            .chosen("limit 1e-9 (1/h); SPEC B.6 reaches below 1e-12 with terms of order 100"),
         );
     }
     let (u0, x0) = CSTR_STEADY_STATES[0];
@@ -172,7 +176,8 @@ fn run_cstr() -> Result<ExperimentResult, StrataError> {
             LINEARISATION_RELATIVE_TOLERANCE,
             max_relative_error(&a_flat, &a_pub),
         )
-        .with_detail("max relative error over the entries of A = ∂f/∂x at the exact operating point (absolute for the zero entries)"),
+        .with_detail("max relative error over the entries of A = ∂f/∂x at the exact operating point (absolute for the zero entries)")
+        .chosen("limit 1e-5 relative against the SPEC B.6 test vector A (printed to 6 decimals)"),
     );
     result.checks.push(
         Check::at_most(
@@ -180,7 +185,8 @@ fn run_cstr() -> Result<ExperimentResult, StrataError> {
             LINEARISATION_RELATIVE_TOLERANCE,
             max_relative_error(&b_flat, &b_pub),
         )
-        .with_detail("max relative error over the entries of B = ∂f/∂u"),
+        .with_detail("max relative error over the entries of B = ∂f/∂u")
+        .chosen("limit 1e-5 relative against the SPEC B.6 test vector B (printed to 6 decimals)"),
     );
     let ts_hours = 20.0 / model.info().seconds_per_time_unit;
     let c_b = [0.0, 1.0, 0.0, 0.0];
@@ -195,7 +201,8 @@ fn run_cstr() -> Result<ExperimentResult, StrataError> {
             .with_detail(format!(
                 "k = 1..5 at Ts = 20 s, zero-order hold of the linearisation; measured {}",
                 format_list(&g)
-            )),
+            ))
+            .chosen("limit 1e-3 relative against the SPEC B.6 unit-step coefficients (printed to 4 significant digits)"),
         );
     }
     let mut eig: Vec<f64> = a.complex_eigenvalues().iter().map(|z| z.re).collect();
@@ -245,11 +252,13 @@ fn run_two_tank() -> Result<ExperimentResult, StrataError> {
     result.checks.push(
         Check::absolute("two-tank/equilibrium/y2", y2_target, last[1], 0.005).with_detail(format!(
             "hold u = a·√30/c = {u_ss:.4} % for {TWO_TANK_SETTLE_STEPS} s from (80, 0); a = 0.1911"
-        )),
+        ))
+        .derived("y2 = 30 % is the equilibrium of the held input a·√30/c (eq. 5-2 at rest, SPEC A.1); tolerance 0.005 % chosen for a settled simulation"),
     );
     result.checks.push(
         Check::absolute("two-tank/equilibrium/y1", 51.991, last[0], 0.005)
-            .with_detail("published relation y1 = (1 + (a/b)²)·y2 at y2 = 30"),
+            .with_detail("relation y1 = (1 + (a/b)²)·y2 at y2 = 30 with a = 0.1911, b = 0.2232")
+            .derived("SPEC A.1: the equilibrium relation at y2 = 30 gives y1 = 51.991 (the chapter prints 51.99, Fig. 13); tolerance 0.005 % chosen"),
     );
     result.checks.push(
         Check::relative(
@@ -258,7 +267,8 @@ fn run_two_tank() -> Result<ExperimentResult, StrataError> {
             last[0],
             1e-6,
         )
-        .with_detail("simulated y1 against (1 + (a/b)²)·(simulated y2)"),
+        .with_detail("simulated y1 against (1 + (a/b)²)·(simulated y2)")
+        .derived("SPEC A.1 equilibrium relation evaluated at the simulated y2; 1e-6 relative chosen for a settled simulation"),
     );
     let mut printed = TwoTank::default();
     printed.outflow_coefficient = crate::plants::OUTFLOW_COEFFICIENT_AS_PRINTED;
@@ -266,7 +276,8 @@ fn run_two_tank() -> Result<ExperimentResult, StrataError> {
     result.checks.push(
         Check::holds("two-tank/printed-a-contradicts-g1", y1_printed < 40.0).with_detail(format!(
             "with the printed a = 0.1191, y2 = 30 needs y1 = {y1_printed:.3} %, outside g1 = [40, 60] %, so the chapter's results need a = 0.1911"
-        )),
+        ))
+        .derived("SPEC A.1: with a = 0.1191 the equilibrium at y2 = 30 is y1 = 38.5, outside g1 = [40, 60]"),
     );
     let mut figure = Figure::standard(
         "two_tank_equilibrium",
@@ -300,7 +311,8 @@ fn run_robot() -> Result<ExperimentResult, StrataError> {
         .collect();
     result.checks.push(
         Check::relative("robot/step-phi/g1", 7.0707e-4, phi[0], 1e-4)
-            .with_detail("φ after one sample of a unit T1 step from rest at r0 = 0.8 (published test vector 7.0707e-4)"),
+            .with_detail("φ after one sample of a unit T1 step from rest at r0 = 0.8")
+            .derived("SPEC B.5: double integrator g_1 = Ts²/(2 (J + m r0²)) = 7.0707e-4 at r0 = 0.8, Ts = 0.1; 1e-4 relative chosen (5 printed digits)"),
     );
     result.checks.push(
         Check::at_most(
@@ -308,7 +320,8 @@ fn run_robot() -> Result<ExperimentResult, StrataError> {
             1e-3,
             max_relative_error(&phi, &phi_ref),
         )
-        .with_detail("max relative deviation of the nonlinear φ response from (k Ts)²/(2 (J + m r0²)), k = 1..5"),
+        .with_detail("max relative deviation of the nonlinear φ response from (k Ts)²/(2 (J + m r0²)), k = 1..5")
+        .chosen("limit 1e-3: over 5 samples r barely moves, so the nonlinear φ channel stays close to the SPEC B.5 double integrator"),
     );
     let r = discrete_step_response(robot.as_ref(), &x0, &u0, 1, 1, 1.0, ROBOT_R_SAMPLES);
     let r_ref: Vec<f64> = (1..=ROBOT_R_SAMPLES)
@@ -316,12 +329,14 @@ fn run_robot() -> Result<ExperimentResult, StrataError> {
         .collect();
     result.checks.push(
         Check::relative("robot/step-r/g1", 5e-3, r[0], 1e-9)
-            .with_detail("r − r0 after one sample of a unit T2 step from rest (published 5e-3)"),
+            .with_detail("r − r0 after one sample of a unit T2 step from rest")
+            .derived("SPEC B.5: double integrator g_1 = Ts²/(2 ρ m) = 5e-3 at Ts = 0.1; exact for the r channel with T1 = 0, so 1e-9 relative"),
     );
     result.checks.push(
         Check::at_most("robot/step-r/k1-10", 1e-9, max_relative_error(&r, &r_ref)).with_detail(
             "with T1 = 0 the radial channel is exactly a double integrator; RK4 integrates it exactly",
-        ),
+        )
+        .chosen("limit 1e-9: SPEC B.5, the r channel is exactly the double integrator (k Ts)²/(2 ρ m), so only rounding remains"),
     );
     Ok(result)
 }

@@ -5,12 +5,14 @@ use crate::figure::Figure;
 use crate::scenario::Scenario;
 use crate::sim::Trajectory;
 
-/// The window of the issue's steady-state checks for Figs 6 and 8 (seconds).
+/// The window of the steady-state checks for Figs 6 and 8 (seconds, chosen here: the last
+/// 50 s of the chapter's 150 s plots).
 pub(super) const WINDOW: (f64, f64) = (100.0, 150.0);
 /// The window for the setpoint steady states of Figs 13, 14, 16: the last 10 s of the chapter's
 /// 100-150 s plots, because y2 (the slow second tank) still creeps towards equilibrium before.
 pub(super) const LATE_WINDOW: (f64, f64) = (140.0, 150.0);
-/// Steady-state tolerance of the issue, in % of full scale.
+/// Steady-state tolerance chosen here, in % of full scale (the chapter prints two decimals;
+/// the GA's steady state varies by a few hundredths between seeds).
 pub(super) const STEADY_TOLERANCE: f64 = 0.1;
 
 /// A finished run: its trajectory and its chapter-style figure (Y1, Y2, U panels).

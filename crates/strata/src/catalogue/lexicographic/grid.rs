@@ -15,11 +15,11 @@ const FIG08_GRID: &str = include_str!("../../../../../scenarios/two_tank/fig08_g
 
 /// Grid points of the comparison.
 const GRID_POINTS: usize = 2001;
-/// Largest accepted shortfall of the GA's combined fitness in any step (the issue's).
+/// Largest accepted shortfall of the GA's combined fitness in any step (chosen here).
 const EVERY_STEP: f64 = 1e-2;
-/// Shortfall accepted in most steps (the issue's).
+/// Shortfall accepted in most steps (chosen here).
 const MOST_STEPS: f64 = 1e-3;
-/// Fraction of steps that must be within [`MOST_STEPS`] (the issue's).
+/// Fraction of steps that must be within [`MOST_STEPS`] (chosen here).
 const MOST_FRACTION: f64 = 0.9;
 
 pub(super) fn run() -> Result<ExperimentResult, StrataError> {
@@ -43,7 +43,8 @@ pub(super) fn run() -> Result<ExperimentResult, StrataError> {
             )
             .with_detail(
                 "the grid is solved beside the GA without touching its random stream or state",
-            ),
+            )
+            .chosen("a diagnostic must not change the run it observes"),
         );
         let ga_fitness = diagnostic(&ga.trajectory, "fitness");
         let grid_fitness = diagnostic(&ga.trajectory, "grid_fitness");
@@ -65,14 +66,16 @@ pub(super) fn run() -> Result<ExperimentResult, StrataError> {
                 .with_detail(format!(
                     "max over {} steps of (grid optimum − GA best) combined fitness; worst at t = {worst_step} s; M = 10, 20 generations",
                     shortfall.len()
-                )),
+                ))
+                .chosen("limit 1e-2 on the combined-fitness shortfall in any step: the GA must be close to the exact optimum of the same problem (SPEC A.9)"),
         );
         result.checks.push(
             Check::at_least(&format!("ga-vs-grid/{order}/fraction-within-1e-3"), MOST_FRACTION, fraction)
                 .with_detail(format!(
                     "{close} of {} steps within 1e-3 of the grid optimum (a reference simulation of the chapter's settings gave 92 % for [A], 99 % for [B])",
                     shortfall.len()
-                )),
+                ))
+                .chosen("at least 90 % of steps within 1e-3 of the grid optimum (SPEC A.9: an exact reference for what the GA finds)"),
         );
         result.notes.push(format!(
             "GA vs grid, {order}: {:.1} % of steps within 1e-3, worst shortfall {worst:.2e}.",

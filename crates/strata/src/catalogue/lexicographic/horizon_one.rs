@@ -35,7 +35,8 @@ pub(super) fn run() -> Result<ExperimentResult, StrataError> {
     result.checks.push(
         Check::holds("p1/printed-model-y2-ignores-u", y2_ignores_input(&printed)).with_detail(
             "eq. (5-2) as printed: y2(k+1) depends on y1(k), y2(k) only, so a one-step prediction of y2 cannot see u(k)",
-        ),
+        )
+        .derived("SPEC A.7 open point: with eq. (5-2) as printed ŷ2(k+1|k) does not depend on u(k)"),
     );
     result.checks.push(
         Check::holds(
@@ -44,7 +45,8 @@ pub(super) fn run() -> Result<ExperimentResult, StrataError> {
         )
         .with_detail(
             "sequential_update = 1: y2(k+1) uses the updated y1(k+1), which contains u(k)",
-        ),
+        )
+        .derived("SPEC A.7 open point: updating y2 with the updated y1(k+1) makes ŷ2(k+1|k) depend on u(k)"),
     );
     for (fig, printed_text, sequential_text) in [
         ("fig05", FIG05, FIG05_SEQUENTIAL),
@@ -64,7 +66,8 @@ pub(super) fn run() -> Result<ExperimentResult, StrataError> {
             .with_detail(format!(
                 "model as printed, p = 1, mean over {}-{} s: y1 = {}, y2 = {} (the chapter reports the Fig. 6 steady state; SPEC A.7 open point)",
                 WINDOW.0, WINDOW.1, f3(y1), f3(y2)
-            )),
+            ))
+            .derived("SPEC A.7 open point: at p = 1 with the printed model the controller cannot act on y2 and stalls (y1 = 40, y2 ≈ 23); more than 1 % from 30 % chosen as 'missed'"),
         );
         result.notes.push(format!(
             "{fig} (p = 1, model as printed): y1 = {}, y2 = {} over {}-{} s; g3 is out of reach of a one-step prediction, so the published steady state (y2 = 30 %) is not reproduced with the printed update order. The alternative update order (`sequential_update = 1`, {fig}_sequential) reproduces it.",

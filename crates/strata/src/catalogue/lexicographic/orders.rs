@@ -42,7 +42,8 @@ pub(super) fn steady_checks(
             y2,
             STEADY_TOLERANCE,
         )
-        .with_detail(format!("{window}; g3: y2 = 30 %")),
+        .with_detail(format!("{window}; g3: y2 = 30 %"))
+        .published("SPEC A.7, Figs 6, 8, 13: y2 = 30 % (g3 met); ±0.1 % of full scale chosen for a GA steady state"),
     );
     result.checks.push(
         Check::absolute(
@@ -51,7 +52,8 @@ pub(super) fn steady_checks(
             y1,
             STEADY_TOLERANCE,
         )
-        .with_detail(format!("{window}; published 51.99 %")),
+        .with_detail(format!("{window}; published 51.99 %"))
+        .published("SPEC A.7, Fig. 13: y1 = 51.99 % when g3 is met; ±0.1 % of full scale chosen"),
     );
     let g1 = always_inside(trajectory, "y1", 40.0, 60.0, WINDOW);
     let g2 = always_inside(trajectory, "y2", 20.0, 40.0, WINDOW);
@@ -62,7 +64,8 @@ pub(super) fn steady_checks(
                 "{}-{} s: g1 (y1 in [40, 60]) at every sample: {g1}; g2 (y2 in [20, 40]) at every sample: {g2}; g3 mean within {STEADY_TOLERANCE}: {g3}",
                 WINDOW.0, WINDOW.1
             ),
-        ),
+        )
+        .published("SPEC A.7, Figs 6, 8: every goal g1, g2, g3 met at the steady state; window and 0.1 % tolerance chosen"),
     );
 }
 
@@ -83,7 +86,8 @@ pub(super) fn lower_limit_check(
         .with_detail(format!(
             "max over t = 0..9 s of u(k) − 20 % (order [A] must meet g1 first); u = {}",
             inputs.iter().map(|u| f3(*u)).collect::<Vec<_>>().join(", ")
-        )),
+        ))
+        .chosen("limit 0.25 % above the lower bound 20 %: SPEC A.7, Fig. 5 says u stays at its lower limit at first; the GA's best Δu is within a few hundredths"),
     );
 }
 
@@ -100,7 +104,8 @@ pub(super) fn full_rate_check(
             .with_detail(format!(
                 "min over t = 0..9 s of Δu(k) in %/s (order [B] must meet g2 first; bound 5 %/s); Δu = {}",
                 moves.iter().map(|d| f3(*d)).collect::<Vec<_>>().join(", ")
-            )),
+            ))
+            .chosen("at least 90 % of the 5 %/s rate bound: SPEC A.7, Fig. 7 says u rises as fast as allowed"),
     );
 }
 
@@ -119,27 +124,31 @@ pub(super) fn run() -> Result<ExperimentResult, StrataError> {
             "fig11/bit-identical-to-fig06",
             fig11.trajectory.same_signals(&fig06.trajectory),
         )
-        .with_detail("g4 (y1 = 50 %) below the setpoint g3, which is never met exactly: every state, output, input and status equal bit for bit"),
+        .with_detail("g4 (y1 = 50 %) below the setpoint g3, which is never met exactly: every state, output, input and status equal bit for bit")
+        .published("SPEC A.7, Fig. 11: identical to Fig. 6"),
     );
     result.checks.push(
         Check::holds(
             "fig12/bit-identical-to-fig08",
             fig12.trajectory.same_signals(&fig08.trajectory),
         )
-        .with_detail("order [B] with g4 below g3, compared bit for bit with Fig. 8"),
+        .with_detail("order [B] with g4 below g3, compared bit for bit with Fig. 8")
+        .published("SPEC A.7, Fig. 12: identical to Fig. 8"),
     );
     let fig13 = run_scenario(FIG13, "scenarios/two_tank/fig13.toml", "fig13")?;
     let y1 = mean(&fig13.trajectory, "y1", LATE_WINDOW);
     let y2 = mean(&fig13.trajectory, "y2", LATE_WINDOW);
     result.checks.push(
-        Check::absolute("fig13/y1-when-g3-met", Y1_WITH_G3, y1, STEADY_TOLERANCE).with_detail(
-            format!(
+        Check::absolute("fig13/y1-when-g3-met", Y1_WITH_G3, y1, STEADY_TOLERANCE)
+            .with_detail(format!(
                 "mean over {}-{} s (y2 = {}); published 51.99 %",
                 LATE_WINDOW.0,
                 LATE_WINDOW.1,
                 f3(y2)
+            ))
+            .published(
+                "SPEC A.7, Fig. 13: y1 = 51.99 % when g3 is met; ±0.1 % of full scale chosen",
             ),
-        ),
     );
     result.notes.push(format!(
         "Fig. 6 steady state (100-150 s): y1 = {}, y2 = {}; Fig. 8: y1 = {}, y2 = {}. y2 approaches 30 % from below with the slow second tank (Fig. 13, 140-150 s: y2 = {}).",

@@ -31,7 +31,8 @@ pub(super) fn run() -> Result<ExperimentResult, StrataError> {
         let band = always_inside(&r.trajectory, "c_B", 0.95, 1.05, WINDOW);
         result.checks.push(
             Check::holds(&format!("two-inputs/{label}/theta-in-g1-throughout"), safe)
-                .with_detail("g1: ϑ in [100, 112] °C at every sample"),
+                .with_detail("g1: ϑ in [100, 112] °C at every sample")
+                .chosen("the demonstration's top goal g1 (SPEC A.5 gives no numbers for the CSTR); met at every sample because it has the highest priority"),
         );
         result.checks.push(
             Check::absolute(
@@ -40,10 +41,16 @@ pub(super) fn run() -> Result<ExperimentResult, StrataError> {
                 c_b,
                 C_B_TOLERANCE,
             )
-            .with_detail(format!(
-                "mean over {}-{} s; g2 (c_B in [0.95, 1.05]) at every sample: {band}",
-                WINDOW.0, WINDOW.1
-            )),
+            .with_detail(format!("mean over {}-{} s; g3: c_B = 1.0", WINDOW.0, WINDOW.1))
+            .chosen("the demonstration's setpoint goal g3 with the study's 0.02 mol/l steady-state requirement (SPEC B.6)"),
+        );
+        result.checks.push(
+            Check::holds(&format!("two-inputs/{label}/c_B-in-g2-at-steady-state"), band)
+                .with_detail(format!(
+                    "g2: c_B in [0.95, 1.05] mol/l at every sample of {}-{} s",
+                    WINDOW.0, WINDOW.1
+                ))
+                .chosen("the demonstration's range goal g2 (above the setpoint g3), required at every sample of the steady-state window"),
         );
         let dilution = r
             .trajectory
