@@ -84,10 +84,20 @@ fn a_bad_event_stops_the_run_and_keeps_the_samples() {
     assert_eq!(outcome.trajectory.len(), 4);
 }
 
+/// Samples of the noise-variance check.
+const NOISE_SAMPLES: usize = 2000;
+/// Two-sided 99.99 % interval of χ²_n / n for n = [`NOISE_SAMPLES`] degrees of freedom:
+/// the 0.005 % and 99.995 % quantiles of χ²_2000 are 1763.30 and 2255.54 (regularised
+/// incomplete gamma, inverted by bisection; Wilson–Hilferty gives the same to 3 digits). With
+/// known zero mean, `Σ e_k² / σ²` over n independent samples is χ²_n, so the sample variance of
+/// a correct N(0, σ²) stream falls outside `σ²·[0.88165, 1.12777]` with probability 1e-4.
+/// For σ = 0.5 that is (0.2204, 0.2819): a σ/σ² mix-up (variance 0.0625 or 0.5) fails.
+const CHI2_OVER_N: (f64, f64) = (0.881_652, 1.127_770);
+
 #[test]
 fn seeded_noise_is_reproducible_and_seed_dependent() {
     let run = |seed: u64| {
-        let mut sim = two_tank(50);
+        let mut sim = two_tank(NOISE_SAMPLES);
         sim.noise = Some(MeasurementNoise {
             standard_deviation: vec![0.5, 0.0],
             seed,
@@ -108,8 +118,12 @@ fn seeded_noise_is_reproducible_and_seed_dependent() {
         .iter()
         .map(|s| (s.outputs[0] - s.state[0]).powi(2))
         .sum::<f64>()
-        / 50.0;
-    assert!(deviation > 0.05 && deviation < 1.0, "variance {deviation}");
+        / NOISE_SAMPLES as f64;
+    let variance = 0.5f64.powi(2);
+    assert!(
+        deviation > variance * CHI2_OVER_N.0 && deviation < variance * CHI2_OVER_N.1,
+        "sample variance {deviation} outside the 99.99 % χ² interval for σ = 0.5"
+    );
 }
 
 #[test]
