@@ -1,6 +1,16 @@
-//! One control step of the chapter's Fig. 6 setting (LMGA, order [A], p = 20, M = 10,
-//! 20 generations: 210 predictions) against the bare cost of the same number of model
-//! predictions, reported as a ratio. Targets of the issue: ≤ 100 µs median per step, ratio ≤ 1.5.
+//! The chapter's Fig. 6 setting (LMGA, order [A], p = 20, M = 10, 20 generations: 210
+//! predictions per step), timed two ways:
+//!
+//! - `closed-loop/fig06`: the whole 150-sample closed loop of `scenarios/two_tank/fig06.toml`
+//!   (controller and plant, as `strata run` does), reported per control step. This is the
+//!   realistic figure: the model error is zero until the loop has a history, and the
+//!   compensation `e(k) = y(k) − ŷ(k|k−1)` (SPEC A.4) is whatever the loop produces.
+//! - `step-compensated/*`: one controller called again and again with the same observation at
+//!   three states of the Fig. 6 run. Its own previous prediction then differs from the repeated
+//!   measurement, so every call takes the error-compensated path; the names say so.
+//!
+//! Both are set against the bare cost of the same number of model predictions, as a ratio
+//! (targets chosen here: ≤ 100 µs median per step, ratio ≤ 1.5).
 //!
 //! The bare cost is measured twice: the predictions one after the other, and in the GA's
 //! batches of M advanced in lockstep (as the controller evaluates each generation's offspring).
@@ -9,15 +19,21 @@
 
 use std::hint::black_box;
 
-use criterion::Criterion;
+use criterion::{BatchSize, Criterion, Throughput};
 use strata::control::lmga::{LmgaController, LmgaSettings};
 use strata::control::{Controller, Observation};
 use strata::model::{DiscreteModel, ExactDiscrete};
 use strata::parametrize::{Parametrization, StairLike};
 use strata::plants::TwoTank;
 use strata::problem::{Bounds, Priorities};
+use strata::scenario::Scenario;
 
 const HORIZON: usize = 20;
+
+/// The chapter's Fig. 6 scenario, run as a whole closed loop.
+const FIG06: &str = include_str!("../../../scenarios/two_tank/fig06.toml");
+/// Samples of the Fig. 6 run (150 s at Ts = 1 s).
+const FIG06_STEPS: usize = 150;
 
 fn bounds() -> Bounds {
     strata::catalogue::two_tank_bounds()
@@ -59,7 +75,7 @@ fn step_benches(c: &mut Criterion) {
         )
         .expect("controller");
         let u = [u];
-        group.bench_function(format!("step/{name}"), |b| {
+        group.bench_function(format!("step-compensated/{name}"), |b| {
             b.iter(|| concrete.compute(black_box(&observation(&x, &u))))
         });
     }
@@ -68,7 +84,7 @@ fn step_benches(c: &mut Criterion) {
         LmgaController::new(boxed, bounds(), &order_a(), settings.clone()).expect("controller");
     let (x, u) = POINTS[1];
     let u = [u];
-    group.bench_function("step-dyn-model/transient", |b| {
+    group.bench_function("step-compensated-dyn-model/transient", |b| {
         b.iter(|| dynamic.compute(black_box(&observation(&x, &u))))
     });
     // The bare cost: the same number of p-step predictions (model step + output) from the
@@ -129,8 +145,35 @@ fn step_benches(c: &mut Criterion) {
     group.finish();
 }
 
+/// The Fig. 6 closed loop, built from its scenario file outside the timing; criterion reports
+/// the time per loop, `main` divides it by the number of control steps.
+fn closed_loop_benches(c: &mut Criterion) {
+    let scenario = Scenario::from_toml_str(FIG06, "scenarios/two_tank/fig06.toml").expect("fig06");
+    let steps = scenario.build().expect("fig06 builds").simulation.steps;
+    assert_eq!(steps, FIG06_STEPS, "fig06.toml should run 150 samples");
+    let mut group = c.benchmark_group("lmga-loop");
+    group.sample_size(20);
+    group.throughput(Throughput::Elements(steps as u64));
+    group.bench_function("closed-loop/fig06", |b| {
+        b.iter_batched(
+            || scenario.build().expect("fig06 builds"),
+            |mut built| {
+                let outcome = built.run(&mut |_, _| {});
+                assert!(outcome.error.is_none(), "{:?}", outcome.error);
+                black_box(outcome.trajectory.len())
+            },
+            BatchSize::LargeInput,
+        )
+    });
+    group.finish();
+}
+
 fn median_ns(id: &str) -> Option<f64> {
-    let path = format!("target/criterion/lmga/{id}/new/estimates.json");
+    median_ns_in("lmga", id)
+}
+
+fn median_ns_in(group: &str, id: &str) -> Option<f64> {
+    let path = format!("target/criterion/{group}/{id}/new/estimates.json");
     let text = std::fs::read_to_string(&path)
         .or_else(|_| std::fs::read_to_string(format!("../../{path}")))
         .ok()?;
@@ -145,19 +188,29 @@ fn median_ns(id: &str) -> Option<f64> {
 fn main() {
     let mut criterion = Criterion::default().configure_from_args();
     step_benches(&mut criterion);
+    closed_loop_benches(&mut criterion);
     criterion.final_summary();
     let bare = median_ns("bare-predictions_transient");
     let batched = median_ns("bare-predictions-batched_transient");
+    let ratio = |step: f64, b: Option<f64>| b.map_or(f64::NAN, |b| step / b);
+    if let Some(loop_ns) = median_ns_in("lmga-loop", "closed-loop_fig06") {
+        let step = loop_ns / FIG06_STEPS as f64;
+        println!(
+            "lmga closed loop (Fig. 6, {FIG06_STEPS} steps) median {:.1} µs per step; ratio to the bare predictions: {:.2} (one after the other), {:.2} (in the GA's batches)",
+            step / 1e3,
+            ratio(step, bare),
+            ratio(step, batched)
+        );
+    }
     for point in ["start", "transient", "steady"] {
-        let Some(step) = median_ns(&format!("step_{point}")) else {
+        let Some(step) = median_ns(&format!("step-compensated_{point}")) else {
             continue;
         };
-        let ratio = |b: Option<f64>| b.map_or(f64::NAN, |b| step / b);
         println!(
-            "lmga step ({point}) median {:.1} µs; ratio to the bare predictions: {:.2} (one after the other), {:.2} (in the GA's batches)",
+            "lmga step, error-compensated path ({point}) median {:.1} µs; ratio to the bare predictions: {:.2} (one after the other), {:.2} (in the GA's batches)",
             step / 1e3,
-            ratio(bare),
-            ratio(batched)
+            ratio(step, bare),
+            ratio(step, batched)
         );
     }
 }
