@@ -103,6 +103,15 @@ fn every_check_of_every_experiment_can_fail() {
         }
     }
     assert!(total > 0);
+    // docs/checks.md says where every expected value comes from: it must list every check.
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/checks.md"))
+        .expect("docs/checks.md");
+    for name in &names {
+        assert!(
+            doc.contains(&format!("| `{name}` |")),
+            "docs/checks.md does not list {name}"
+        );
+    }
 }
 
 #[test]

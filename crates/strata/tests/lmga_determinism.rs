@@ -64,10 +64,7 @@ fn in_pool(threads: usize) -> (Vec<Trajectory>, usize) {
             })
             .collect::<Vec<_>>()
     });
-    let distinct = used
-        .iter()
-        .filter(|c| c.load(Ordering::SeqCst) > 0)
-        .count();
+    let distinct = used.iter().filter(|c| c.load(Ordering::SeqCst) > 0).count();
     (trajectories, distinct)
 }
 
@@ -81,7 +78,10 @@ fn concurrent_loops_match_sequential_ones_bit_for_bit() {
     assert!(!sequential[0].same_signals(&sequential[1]));
     for threads in [1, 2] {
         let (parallel, distinct) = in_pool(threads);
-        assert_eq!(distinct, threads, "{threads}-thread pool used {distinct} threads");
+        assert_eq!(
+            distinct, threads,
+            "{threads}-thread pool used {distinct} threads"
+        );
         assert_eq!(parallel.len(), sequential.len());
         for (seed, (a, b)) in SEEDS.iter().zip(parallel.iter().zip(&sequential)) {
             assert!(

@@ -94,7 +94,7 @@ fn step_coefficients(result: &mut ExperimentResult) -> Result<(), StrataError> {
                     STEP_COEFFICIENT_TOLERANCE,
                 )
                 .with_detail("G column of the LTI linearisation (RK4, 4 substeps) at the operating point, N1 = 1, Nu = 1: unit-step coefficients of c_B (SPEC B.6, printed to 4 digits)")
-                .published(format!("SPEC B.6 test vector: unit-step response of c_B to {input} at Ts = 20 s, k = {}; tolerance 1e-3 relative for 4 printed digits (chosen)", k + 1)),
+                .derived(format!("SPEC B.6 test vector, computed there from the zero-order hold of the published model's linearisation (the study prints no coefficients): unit-step response of c_B to {input} at Ts = 20 s, k = {}; tolerance 1e-3 relative for 4 given digits (chosen)", k + 1)),
             );
         }
     }

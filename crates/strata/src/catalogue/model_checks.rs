@@ -99,8 +99,8 @@ pub const CSTR_STEP_CB: [[f64; 5]; 2] = [
     [6.849e-08, 4.275e-07, 1.136e-06, 2.138e-06, 3.340e-06],
 ];
 
-/// Steady-state tolerance: relative error of each state against SPEC B.6 (printed to 16
-/// digits; Newton in double precision reaches about 1e-15).
+/// Steady-state tolerance: relative error of each state against SPEC B.6 (given to 16 digits;
+/// Newton in double precision reaches about 1e-15).
 const STEADY_RELATIVE_TOLERANCE: f64 = 1e-9;
 /// Residual tolerance: every component of |f| (SPEC B.6 reports below 1e-12; terms are of
 /// order 100).
@@ -146,7 +146,7 @@ fn run_cstr() -> Result<ExperimentResult, StrataError> {
                 "{label}: Newton from (2.14, 1.09, 114.2, 112.9), {} iterations; max over states of |x − x_pub|/|x_pub|",
                 ss.iterations
             ))
-            .chosen("limit 1e-9 on the relative error against the SPEC B.6 steady state (published to 16 digits)"),
+            .chosen("limit 1e-9 on the relative error against the SPEC B.6 steady state (derived there by Newton from the published rounded operating point, given to 16 digits)"),
         );
         result.checks.push(
             Check::at_most(
@@ -177,7 +177,7 @@ fn run_cstr() -> Result<ExperimentResult, StrataError> {
             max_relative_error(&a_flat, &a_pub),
         )
         .with_detail("max relative error over the entries of A = ∂f/∂x at the exact operating point (absolute for the zero entries)")
-        .chosen("limit 1e-5 relative against the SPEC B.6 test vector A (printed to 6 decimals)"),
+        .chosen("limit 1e-5 relative against the SPEC B.6 test vector A (derived there from the published model, given to 6 decimals)"),
     );
     result.checks.push(
         Check::at_most(
@@ -186,7 +186,7 @@ fn run_cstr() -> Result<ExperimentResult, StrataError> {
             max_relative_error(&b_flat, &b_pub),
         )
         .with_detail("max relative error over the entries of B = ∂f/∂u")
-        .chosen("limit 1e-5 relative against the SPEC B.6 test vector B (printed to 6 decimals)"),
+        .chosen("limit 1e-5 relative against the SPEC B.6 test vector B (derived there from the published model, given to 6 decimals)"),
     );
     let ts_hours = 20.0 / model.info().seconds_per_time_unit;
     let c_b = [0.0, 1.0, 0.0, 0.0];
@@ -202,7 +202,7 @@ fn run_cstr() -> Result<ExperimentResult, StrataError> {
                 "k = 1..5 at Ts = 20 s, zero-order hold of the linearisation; measured {}",
                 format_list(&g)
             ))
-            .chosen("limit 1e-3 relative against the SPEC B.6 unit-step coefficients (printed to 4 significant digits)"),
+            .chosen("limit 1e-3 relative against the SPEC B.6 unit-step coefficients (derived there from the linearisation, given to 4 significant digits)"),
         );
     }
     let mut eig: Vec<f64> = a.complex_eigenvalues().iter().map(|z| z.re).collect();
