@@ -147,6 +147,15 @@ pub fn reproduce(out: &Path, only: Option<&str>) -> Result<ExitCode, CliError> {
 /// Where the expected values of every experiment come from, in the source tree.
 const CHECKS_DOC: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/checks.md");
 
+/// `docs/checks.md` as a Markdown link to the source tree this binary was built from, or as
+/// plain text when that tree is not on this machine.
+fn checks_doc_link() -> String {
+    match Path::new(CHECKS_DOC).canonicalize() {
+        Ok(path) => format!("[docs/checks.md]({})", path.display()),
+        Err(_) => "`docs/checks.md` in the strata source tree".to_string(),
+    }
+}
+
 /// The expected value in the column of its source: published, derived, chosen here (the
 /// other two cells empty).
 fn value_columns(c: &Check) -> [String; 3] {
@@ -178,7 +187,8 @@ fn report(sections: &[Section], total: usize, failed: usize) -> String {
     );
     let _ = writeln!(
         md,
-        "Every expected value (or limit) sits in the column of its source: *published* (printed in one of the works, SPEC A or B), *derived* (computed from published equations or parameters), *chosen here* (a threshold of this project, with its reason). A tolerance is always chosen here. The source column says where each number comes from; [docs/checks.md]({CHECKS_DOC}) lists them per experiment.\n"
+        "Every expected value (or limit) sits in the column of its source: *published* (printed in one of the works, SPEC A or B), *derived* (computed from published equations or parameters), *chosen here* (a threshold of this project, with its reason). A tolerance is always chosen here. The source column says where each number comes from; {} lists them per experiment.\n",
+        checks_doc_link()
     );
     for s in sections {
         let bad = s.result.checks.iter().filter(|c| !c.pass).count();

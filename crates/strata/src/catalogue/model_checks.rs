@@ -143,7 +143,7 @@ fn run_cstr() -> Result<ExperimentResult, StrataError> {
                 max_relative_error(&ss.state, expected),
             )
             .with_detail(format!(
-                "{label}: Newton from (2.14, 1.09, 114.2, 112.9), {} iterations; max over states of |x − x_pub|/|x_pub|",
+                "{label}: Newton from (2.14, 1.09, 114.2, 112.9), {} iterations; max over states of |x − x_SPEC|/|x_SPEC|",
                 ss.iterations
             ))
             .chosen("limit 1e-9 on the relative error against the SPEC B.6 steady state (derived there by Newton from the published rounded operating point, given to 16 digits)"),
