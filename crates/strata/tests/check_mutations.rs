@@ -92,6 +92,15 @@ fn every_check_of_every_experiment_can_fail() {
                 "{id}: {name}: the recorded pass does not follow from its numbers"
             );
             assert!(check.pass, "{id}: {name} fails: {check:?}");
+            // A two-sided band that reaches zero cannot tell the expected value from nothing.
+            if matches!(check.comparison, "abs" | "rel") && check.expected.abs() > 0.0 {
+                assert!(
+                    band(check) < check.expected.abs(),
+                    "{id}: {name}: tolerance band {} reaches zero from {}",
+                    band(check),
+                    check.expected
+                );
+            }
             for (what, value) in mutants(check) {
                 let mutated = check.with_measured(value);
                 assert!(
