@@ -40,7 +40,7 @@ pub fn run(path: &Path, out: &Path) -> Result<ExitCode, CliError> {
         path: out.to_path_buf(),
         source,
     })?;
-    let steps = built.simulation.steps;
+    let steps = built.simulation.steps();
     let bar = progress_bar(steps as u64, &built.name);
     let outcome = built.run(&mut |done, _| {
         if done % PROGRESS_EVERY == 0 {

@@ -9,7 +9,7 @@ use std::hint::black_box;
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use strata::control::{Controller, EpsacController, EpsacSettings, Observation, SensitivityMethod};
 use strata::plants::{PlantKind, PlantSpec};
-use strata::problem::TrackingCost;
+use strata::problem::{ControlProblem, Horizon, Objective, Tracking};
 use strata::sim::Simulation;
 
 struct Case {
@@ -22,27 +22,22 @@ struct Case {
 fn robot(method: SensitivityMethod) -> Case {
     let plant = PlantSpec::new(PlantKind::Robot).build().expect("robot");
     let bounds = strata::catalogue::robot_bounds();
+    let tracking = Tracking {
+        move_weights: vec![0.01, 0.01],
+        ..Tracking::default()
+    };
+    let mut problem = ControlProblem::new(plant.clone(), Objective::Tracking(tracking));
+    problem.horizon = Horizon::new(10, 2);
+    problem.bounds = bounds;
     let settings = EpsacSettings {
-        cost: TrackingCost {
-            prediction_horizon: 10,
-            control_horizon: 2,
-            move_weights: vec![0.01, 0.01],
-            ..TrackingCost::default()
-        },
         sensitivity: method,
         ..EpsacSettings::default()
     };
-    let controller = EpsacController::new(plant.clone(), bounds.clone(), settings).expect("valid");
-    let sim = Simulation {
-        plant,
-        initial_state: vec![0.0, 0.5, 0.0, 0.0],
-        initial_input: vec![0.0, 0.0],
-        initial_reference: vec![FRAC_PI_2, 0.8],
-        steps: 100,
-        events: vec![],
-        bounds,
-        noise: None,
-    };
+    let x0 = vec![0.0, 0.5, 0.0, 0.0];
+    let controller = EpsacController::new(problem, settings, x0.clone()).expect("valid");
+    let sim = Simulation::new(plant, x0, vec![0.0, 0.0], 100)
+        .and_then(|s| s.with_references(&[Some(FRAC_PI_2), Some(0.8)]))
+        .expect("simulation");
     Case {
         name: format!("epsac_step/robot_{}_n2_10_nu_2", method.as_str()),
         sim,
@@ -54,30 +49,22 @@ fn robot(method: SensitivityMethod) -> Case {
 fn cstr(method: SensitivityMethod) -> Case {
     let model = PlantSpec::new(PlantKind::Cstr).build().expect("cstr");
     let bounds = strata::catalogue::cstr_bounds();
+    let mut problem = ControlProblem::new(model, Objective::Tracking(Tracking::default()));
+    problem.horizon = Horizon::new(3, 1);
+    problem.bounds = bounds;
     let settings = EpsacSettings {
-        cost: TrackingCost {
-            prediction_horizon: 3,
-            control_horizon: 1,
-            ..TrackingCost::default()
-        },
         sensitivity: method,
         ..EpsacSettings::default()
     };
-    let controller = EpsacController::new(model.clone(), bounds.clone(), settings).expect("valid");
+    let x0 = strata::catalogue::CSTR_OPERATING_STATE.to_vec();
+    let controller = EpsacController::new(problem, settings, x0.clone()).expect("valid");
     let plant = PlantSpec::new(PlantKind::Cstr)
         .with_parameter("k10", 1.327e12)
         .build()
         .expect("plant");
-    let sim = Simulation {
-        plant,
-        initial_state: strata::catalogue::CSTR_OPERATING_STATE.to_vec(),
-        initial_input: vec![14.19, -1113.5],
-        initial_reference: vec![f64::NAN, 0.8, f64::NAN, f64::NAN],
-        steps: 60,
-        events: vec![],
-        bounds,
-        noise: None,
-    };
+    let sim = Simulation::new(plant, x0, vec![14.19, -1113.5], 60)
+        .and_then(|s| s.with_reference("c_B", 0.8))
+        .expect("simulation");
     Case {
         name: format!("epsac_step/cstr_{}_n2_3_nu_1", method.as_str()),
         sim,
@@ -89,11 +76,11 @@ fn cstr(method: SensitivityMethod) -> Case {
 /// Runs the loop by hand to sample k and returns the controller before step k plus the
 /// observation data of step k.
 fn state_at(case: &Case, k: usize) -> (EpsacController, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
-    let plant = case.sim.plant.clone();
+    let plant = case.sim.plant().clone_box();
     let mut c = case.controller.clone();
-    let mut x = case.sim.initial_state.clone();
-    let mut u = case.sim.initial_input.clone();
-    let w = case.sim.initial_reference.clone();
+    let mut x = case.sim.initial_state().to_vec();
+    let mut u = case.sim.initial_input().to_vec();
+    let w = case.sim.initial_reference().to_vec();
     for step in 0..=k {
         let y = plant.output_vec(&x);
         if step == k {
@@ -126,7 +113,7 @@ fn bench(c: &mut Criterion) {
     ];
     for case in cases {
         let mut controller = case.controller.clone();
-        let outcome = case.sim.run(&mut controller, &mut |_, _| {});
+        let outcome = case.sim.run(&mut controller);
         let mut iterations: Vec<usize> = outcome
             .trajectory
             .steps

@@ -25,7 +25,7 @@ use strata::control::{Controller, Observation};
 use strata::model::{DiscreteModel, ExactDiscrete};
 use strata::parametrize::{Parametrization, StairLike};
 use strata::plants::TwoTank;
-use strata::problem::{Bounds, Priorities};
+use strata::problem::{Bounds, ControlProblem, Horizon, Objective, Priorities};
 use strata::scenario::Scenario;
 
 const HORIZON: usize = 20;
@@ -41,6 +41,15 @@ fn bounds() -> Bounds {
 
 fn order_a() -> Priorities {
     strata::catalogue::two_tank_order_a()
+}
+
+/// The Fig. 6 problem on `model`: order [A], p = 20, stair-like β = 0.85.
+fn problem<M: DiscreteModel + ?Sized>(model: Box<M>) -> ControlProblem<M> {
+    let mut problem = ControlProblem::new(model, Objective::Prioritised(order_a()));
+    problem.horizon = Horizon::new(HORIZON, 1);
+    problem.parametrization = Parametrization::stair_like(0.85);
+    problem.bounds = bounds();
+    problem
 }
 
 /// Sample states of the Fig. 6 run: the start, the transient, near the steady state.
@@ -68,9 +77,7 @@ fn step_benches(c: &mut Criterion) {
     let mut group = c.benchmark_group("lmga");
     for (name, (x, u)) in ["start", "transient", "steady"].iter().zip(POINTS) {
         let mut concrete = LmgaController::new(
-            Box::new(ExactDiscrete::new(TwoTank::default())),
-            bounds(),
-            &order_a(),
+            problem(Box::new(ExactDiscrete::new(TwoTank::default()))),
             settings.clone(),
         )
         .expect("controller");
@@ -80,8 +87,7 @@ fn step_benches(c: &mut Criterion) {
         });
     }
     let boxed: Box<dyn DiscreteModel> = Box::new(ExactDiscrete::new(TwoTank::default()));
-    let mut dynamic =
-        LmgaController::new(boxed, bounds(), &order_a(), settings.clone()).expect("controller");
+    let mut dynamic = LmgaController::new(problem(boxed), settings.clone()).expect("controller");
     let (x, u) = POINTS[1];
     let u = [u];
     group.bench_function("step-compensated-dyn-model/transient", |b| {
@@ -95,7 +101,7 @@ fn step_benches(c: &mut Criterion) {
         .map(|i| {
             let du = -5.0 + 10.0 * i as f64 / (evaluations - 1) as f64;
             let mut plan = vec![0.0; HORIZON];
-            stair.plan(&[du], &u, &bounds(), HORIZON, &mut plan);
+            stair.plan(1, &[du], &u, &bounds(), HORIZON, &mut plan);
             plan
         })
         .collect();
@@ -149,7 +155,7 @@ fn step_benches(c: &mut Criterion) {
 /// the time per loop, `main` divides it by the number of control steps.
 fn closed_loop_benches(c: &mut Criterion) {
     let scenario = Scenario::from_toml_str(FIG06, "scenarios/two_tank/fig06.toml").expect("fig06");
-    let steps = scenario.build().expect("fig06 builds").simulation.steps;
+    let steps = scenario.build().expect("fig06 builds").simulation.steps();
     assert_eq!(steps, FIG06_STEPS, "fig06.toml should run 150 samples");
     let mut group = c.benchmark_group("lmga-loop");
     group.sample_size(20);

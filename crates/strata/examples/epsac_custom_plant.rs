@@ -4,9 +4,11 @@
 
 use strata::control::{EpsacController, EpsacSettings};
 use strata::error::ModelError;
-use strata::model::{ContinuousDynamics, Discretized, Integrator, ModelInfo, Parameter};
+use strata::model::{
+    ContinuousDynamics, DiscreteModel, Discretized, Integrator, ModelInfo, Parameter,
+};
 use strata::model::{Scalar, Signal};
-use strata::problem::{Bounds, Interval, TrackingCost};
+use strata::problem::{Bounds, ControlProblem, Horizon, Interval, Objective, Tracking};
 use strata::sim::Simulation;
 
 /// The tank; its outflow coefficient c = 1 m^2.5/s is fixed (no tunable parameters).
@@ -41,32 +43,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         outputs: vec![level()],
         seconds_per_time_unit: 1.0,
     };
-    let plant = Box::new(Discretized::new(Tank(info), 0.5, 4, Integrator::Rk4)?);
+    let plant: Box<dyn DiscreteModel> =
+        Box::new(Discretized::new(Tank(info), 0.5, 4, Integrator::Rk4)?);
     let bounds = Bounds {
         input: vec![Interval::new(0.0, 2.0)?],
         input_rate: vec![Interval::new(-0.2, 0.2)?],
         output: vec![Interval::new(0.0, 2.0)?],
     };
-    let cost = TrackingCost {
+    let tracking = Tracking {
         move_weights: vec![0.1],
         ..Default::default()
     };
-    let settings = EpsacSettings {
-        cost,
-        ..Default::default()
-    };
-    let mut controller = EpsacController::new(plant.clone(), bounds.clone(), settings)?;
-    let sim = Simulation {
-        plant,
-        initial_state: vec![0.25],
-        initial_input: vec![0.5],
-        initial_reference: vec![1.5],
-        steps: 60,
-        events: vec![],
-        bounds,
-        noise: None,
-    };
-    let outcome = sim.run(&mut controller, &mut |_, _| {});
+    let mut problem = ControlProblem::new(plant.clone(), Objective::Tracking(tracking));
+    problem.horizon = Horizon::new(10, 2);
+    problem.bounds = bounds;
+    let mut controller = EpsacController::new(problem, EpsacSettings::default(), vec![0.25])?;
+    let sim = Simulation::new(plant, vec![0.25], vec![0.5], 60)?.with_reference("h", 1.5)?;
+    let outcome = sim.run(&mut controller);
     for s in outcome.trajectory.steps.iter().step_by(6) {
         let (h, q) = (s.outputs[0], s.input[0]);
         let (t, status, iterations) = (s.time, s.status, s.iterations);

@@ -3,8 +3,11 @@
 //! `cargo run --release -p strata --example lmga_two_tank`
 
 use strata::control::lmga::{LmgaController, LmgaSettings};
+use strata::parametrize::Parametrization;
 use strata::plants::{PlantKind, PlantSpec};
-use strata::problem::{Bounds, Goal, GoalSignal, Interval, Priorities};
+use strata::problem::{
+    Bounds, ControlProblem, Goal, GoalSignal, Horizon, Interval, Objective, Priorities,
+};
 use strata::sim::Simulation;
 
 fn main() -> Result<(), strata::StrataError> {
@@ -32,20 +35,16 @@ fn main() -> Result<(), strata::StrataError> {
         Goal::range("g2", GoalSignal::Output(1), 20.0, 40.0),
         Goal::setpoint("g3", GoalSignal::Output(1), 30.0, 0.95),
     ]);
-    let mut settings = LmgaSettings::default(); // M = 10, 20 generations, λ = 0.9, σ² = 5, β = 0.85
+    // One problem: the model, p = 20, the stair-like plan with β = 0.85, bounds, the goals.
+    let mut problem = ControlProblem::new(plant.clone(), Objective::Prioritised(priorities));
+    problem.horizon = Horizon::new(20, 1);
+    problem.parametrization = Parametrization::stair_like(0.85);
+    problem.bounds = bounds;
+    let mut settings = LmgaSettings::default(); // M = 10, 20 generations, λ = 0.9, σ² = 5
     settings.ga.seed = 1;
-    let mut controller = LmgaController::new(plant.clone(), bounds.clone(), &priorities, settings)?;
-    let simulation = Simulation {
-        plant,
-        initial_state: vec![80.0, 0.0],
-        initial_input: vec![20.0],
-        initial_reference: vec![f64::NAN; 2],
-        steps: 150,
-        events: vec![],
-        bounds,
-        noise: None,
-    };
-    let outcome = simulation.run(&mut controller, &mut |_, _| {});
+    let mut controller = LmgaController::new(problem, settings)?;
+    let simulation = Simulation::new(plant, vec![80.0, 0.0], vec![20.0], 150)?;
+    let outcome = simulation.run(&mut controller);
     if let Some(error) = outcome.error {
         return Err(error.into());
     }

@@ -5,31 +5,21 @@
 
 use strata::control::HoldController;
 use strata::plants::{PlantKind, PlantSpec};
-use strata::problem::Bounds;
 use strata::sim::{Event, EventAction, Simulation};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let plant = PlantSpec::new(PlantKind::Cstr).with_substeps(8).build()?;
-    let bounds = Bounds::unbounded(plant.info());
     let u = strata::catalogue::CSTR_OPERATING_INPUT.to_vec();
-    let sim = Simulation {
-        plant,
-        initial_state: strata::catalogue::CSTR_OPERATING_STATE.to_vec(),
-        initial_input: u.clone(),
-        initial_reference: vec![f64::NAN; 4],
-        steps: 180,
-        events: vec![Event {
-            time: 1100.0,
-            action: EventAction::SetPlantParameter {
-                name: "theta0".into(),
-                value: 100.0,
-                measured: true,
-            },
-        }],
-        bounds,
-        noise: None,
-    };
-    let outcome = sim.run(&mut HoldController::new(u)?, &mut |_, _| {});
+    let state = strata::catalogue::CSTR_OPERATING_STATE.to_vec();
+    let sim = Simulation::new(plant, state, u.clone(), 180)?.with_events(vec![Event {
+        time: 1100.0,
+        action: EventAction::SetPlantParameter {
+            name: "theta0".into(),
+            value: 100.0,
+            measured: true,
+        },
+    }]);
+    let outcome = sim.run(&mut HoldController::new(u)?);
     if let Some(error) = outcome.error {
         return Err(error.into());
     }

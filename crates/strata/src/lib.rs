@@ -7,29 +7,33 @@
 //!
 //! The library never prints and never exits; the `strata` binary owns files and the terminal.
 //!
+//! One [`ControlProblem`](problem::ControlProblem) — the model, the horizons, the input
+//! parametrisation, the bounds (each output bound hard or soft) and the objective (tracking,
+//! or prioritised goals) — is solved by any controller that can: the GA of the lexicographic
+//! chapter ([`LmgaController`](control::LmgaController)) or nonlinear EPSAC
+//! ([`EpsacController`](control::EpsacController)). Each predicts from an
+//! [`Estimator`](estimate::Estimator)'s estimate, never from the plant's true state.
+//!
 //! ## Quick start
 //! ```
-//! use strata::control::HoldController;
+//! use strata::control::{EpsacController, EpsacSettings};
 //! use strata::plants::{PlantKind, PlantSpec};
-//! use strata::problem::Bounds;
+//! use strata::problem::{ControlProblem, Horizon, Objective, Tracking};
 //! use strata::sim::Simulation;
 //!
-//! let plant = PlantSpec::new(PlantKind::TwoTank).build().unwrap();
-//! let bounds = Bounds::unbounded(plant.info());
-//! let sim = Simulation {
-//!     plant,
-//!     initial_state: vec![80.0, 0.0],
-//!     initial_input: vec![20.0],
-//!     initial_reference: vec![f64::NAN; 2],
-//!     steps: 100,
-//!     events: vec![],
-//!     bounds,
-//!     noise: None,
-//! };
-//! let mut hold = HoldController::new(vec![20.0]).unwrap();
-//! let outcome = sim.run(&mut hold, &mut |_, _| {});
+//! let plant = PlantSpec::new(PlantKind::Robot).build().unwrap();
+//! let mut problem = ControlProblem::new(plant.clone(), Objective::Tracking(Tracking::default()));
+//! problem.horizon = Horizon::new(10, 2);
+//! problem.bounds = strata::catalogue::robot_bounds();
+//! let x0 = vec![0.0, 0.5, 0.0, 0.0];
+//! let mut epsac = EpsacController::new(problem, EpsacSettings::default(), x0.clone()).unwrap();
+//! let sim = Simulation::new(plant, x0, vec![0.0, 0.0], 50)
+//!     .unwrap()
+//!     .with_reference("r", 0.8)
+//!     .unwrap();
+//! let outcome = sim.run(&mut epsac);
 //! assert!(outcome.error.is_none());
-//! assert_eq!(outcome.trajectory.len(), 100);
+//! assert_eq!(outcome.trajectory.len(), 50);
 //! ```
 #![deny(missing_docs)]
 
@@ -43,6 +47,7 @@ pub mod ga;
 pub mod model;
 pub mod parametrize;
 pub mod plants;
+pub mod predict;
 pub mod problem;
 pub mod scenario;
 pub mod sim;

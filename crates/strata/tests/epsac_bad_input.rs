@@ -5,7 +5,10 @@ use strata::control::{ControlStatus, Controller, EpsacController, EpsacSettings,
 use strata::error::{ControlError, ModelError};
 use strata::model::{DiscreteModel, ModelInfo, Parameter, Signal};
 use strata::plants::{PlantKind, PlantSpec};
-use strata::problem::{Bounds, Interval, TrackingCost};
+use strata::problem::{
+    Bounds, ControlProblem, Goal, GoalSignal, Horizon, Interval, Objective, OutputLimit,
+    Priorities, Tracking,
+};
 
 /// `x(k+1) = x(k) + u(k)`, `y = x`, that returns NaN for `|u| > 1` (a model evaluated
 /// outside its domain).
@@ -76,6 +79,39 @@ fn robot() -> (Box<dyn DiscreteModel>, Bounds) {
     (model, bounds)
 }
 
+/// The robot from rest at r = 0.5.
+const ROBOT_START: [f64; 4] = [0.0, 0.5, 0.0, 0.0];
+
+/// EPSAC on `model` with `bounds`, `tracking`, `horizon` and `settings`, its model in parallel
+/// started at `x0`.
+fn epsac(
+    model: Box<dyn DiscreteModel>,
+    bounds: Bounds,
+    tracking: Tracking,
+    horizon: Horizon,
+    settings: EpsacSettings,
+    x0: &[f64],
+) -> Result<EpsacController, ControlError> {
+    let mut problem = ControlProblem::new(model, Objective::Tracking(tracking));
+    problem.horizon = horizon;
+    problem.bounds = bounds;
+    EpsacController::new(problem, settings, x0.to_vec())
+}
+
+/// The robot with N2 = 10, Nu = 2, default weights and settings.
+fn robot_epsac() -> EpsacController {
+    let (model, bounds) = robot();
+    epsac(
+        model,
+        bounds,
+        Tracking::default(),
+        Horizon::new(10, 2),
+        EpsacSettings::default(),
+        &ROBOT_START,
+    )
+    .expect("valid")
+}
+
 fn field_of(result: Result<EpsacController, ControlError>) -> String {
     match result {
         Err(ControlError::InvalidSetting { field, .. }) => field,
@@ -86,65 +122,120 @@ fn field_of(result: Result<EpsacController, ControlError>) -> String {
 
 #[test]
 fn invalid_settings_are_errors_naming_the_field() {
+    let weights = |moves: Vec<f64>, outputs: Vec<f64>| Tracking {
+        move_weights: moves,
+        output_weights: outputs,
+        ..Tracking::default()
+    };
     let cases = [
         (
-            TrackingCost {
-                prediction_horizon: 3,
-                control_horizon: 4,
-                ..TrackingCost::default()
-            },
+            Horizon::new(3, 4),
+            weights(vec![], vec![]),
             "control_horizon",
         ),
         (
-            TrackingCost {
+            Horizon {
                 first_sample: 0,
-                ..TrackingCost::default()
+                ..Horizon::new(10, 2)
             },
+            weights(vec![], vec![]),
             "first_sample",
         ),
         (
-            TrackingCost {
-                move_weights: vec![-0.01, 0.01],
-                ..TrackingCost::default()
-            },
+            Horizon::new(10, 2),
+            weights(vec![-0.01, 0.01], vec![]),
             "move_weights",
         ),
         (
-            TrackingCost {
-                output_weights: vec![1.0, -1.0],
-                ..TrackingCost::default()
-            },
+            Horizon::new(10, 2),
+            weights(vec![], vec![1.0, -1.0]),
             "output_weights",
         ),
     ];
-    for (cost, field) in cases {
+    for (horizon, tracking, field) in cases {
         let (model, bounds) = robot();
-        let settings = EpsacSettings {
-            cost,
-            ..EpsacSettings::default()
-        };
-        assert_eq!(
-            field_of(EpsacController::new(model, bounds, settings)),
-            field
+        let result = epsac(
+            model,
+            bounds,
+            tracking,
+            horizon,
+            EpsacSettings::default(),
+            &ROBOT_START,
         );
+        assert_eq!(field_of(result), field);
     }
-    let (model, bounds) = robot();
-    let settings = EpsacSettings {
+    let settings = |s: EpsacSettings| {
+        let (model, bounds) = robot();
+        epsac(
+            model,
+            bounds,
+            Tracking::default(),
+            Horizon::new(10, 2),
+            s,
+            &ROBOT_START,
+        )
+    };
+    let tolerance = EpsacSettings {
         tolerance: 0.0,
         ..EpsacSettings::default()
     };
-    assert_eq!(
-        field_of(EpsacController::new(model, bounds, settings)),
-        "tolerance"
-    );
-    let (model, bounds) = robot();
-    let settings = EpsacSettings {
+    assert_eq!(field_of(settings(tolerance)), "tolerance");
+    let iterations = EpsacSettings {
         max_iterations: 0,
         ..EpsacSettings::default()
     };
+    assert_eq!(field_of(settings(iterations)), "max_iterations");
+    let budget = EpsacSettings {
+        max_duration: Some(std::time::Duration::ZERO),
+        ..EpsacSettings::default()
+    };
+    assert_eq!(field_of(settings(budget)), "max_duration");
+}
+
+#[test]
+fn objectives_and_limits_epsac_cannot_use_are_errors() {
+    let (model, bounds) = robot();
+    let goals = vec![Goal::range("g", GoalSignal::Output(0), 0.0, 1.0)];
+    let mut problem = ControlProblem::new(
+        model,
+        Objective::Prioritised(Priorities::lexicographic(goals)),
+    );
+    problem.bounds = bounds.clone();
+    let error = field_of(EpsacController::new(
+        problem,
+        EpsacSettings::default(),
+        ROBOT_START.to_vec(),
+    ));
+    assert_eq!(error, "objective");
+    let (model, _) = robot();
+    let mut problem = ControlProblem::new(model, Objective::Tracking(Tracking::default()));
+    problem.bounds = bounds.clone();
+    problem.parametrization = strata::parametrize::Parametrization::stair_like(0.85);
     assert_eq!(
-        field_of(EpsacController::new(model, bounds, settings)),
-        "max_iterations"
+        field_of(EpsacController::new(
+            problem,
+            EpsacSettings::default(),
+            ROBOT_START.to_vec()
+        )),
+        "parametrization"
+    );
+    let (model, _) = robot();
+    let mut problem = ControlProblem::new(model, Objective::Tracking(Tracking::default()));
+    problem.bounds = bounds;
+    problem.output_limits = vec![
+        OutputLimit::Soft {
+            quadratic: f64::NAN,
+            linear: 0.0,
+        },
+        OutputLimit::Hard,
+    ];
+    assert_eq!(
+        field_of(EpsacController::new(
+            problem,
+            EpsacSettings::default(),
+            ROBOT_START.to_vec()
+        )),
+        "bounds.output.phi.weight"
     );
 }
 
@@ -168,8 +259,7 @@ fn observe<'a>(
 
 #[test]
 fn non_finite_measurement_holds_the_previous_input() {
-    let (model, bounds) = robot();
-    let mut c = EpsacController::new(model, bounds, EpsacSettings::default()).expect("valid");
+    let mut c = robot_epsac();
     let x = [0.0, 0.5, 0.0, 0.0];
     let w = [1.0, 0.8];
     let first = c
@@ -203,15 +293,15 @@ fn non_finite_model_values_fall_back_to_the_shifted_plan() {
         low: -10.0,
         high: 10.0,
     }];
-    let settings = EpsacSettings {
-        cost: TrackingCost {
-            prediction_horizon: 3,
-            control_horizon: 1,
-            ..TrackingCost::default()
-        },
-        ..EpsacSettings::default()
-    };
-    let mut c = EpsacController::new(model, bounds, settings).expect("valid");
+    let mut c = epsac(
+        model,
+        bounds,
+        Tracking::default(),
+        Horizon::new(3, 1),
+        EpsacSettings::default(),
+        &[0.0],
+    )
+    .expect("valid");
     let out = c
         .compute(&observe(&[0.0], &[0.0], &[0.5], &[5.0], 0))
         .expect("step");
@@ -232,7 +322,15 @@ fn infeasible_qp_falls_back_to_the_clipped_shifted_plan() {
         };
         2
     ];
-    let mut c = EpsacController::new(model, bounds, EpsacSettings::default()).expect("valid");
+    let mut c = epsac(
+        model,
+        bounds,
+        Tracking::default(),
+        Horizon::new(10, 2),
+        EpsacSettings::default(),
+        &ROBOT_START,
+    )
+    .expect("valid");
     let x = [0.0, 0.5, 0.0, 0.0];
     let out = c
         .compute(&observe(&[0.0, 0.5], &x, &[50.0, 0.0], &[1.0, 0.8], 0))
@@ -243,8 +341,7 @@ fn infeasible_qp_falls_back_to_the_clipped_shifted_plan() {
 
 #[test]
 fn wrong_dimensions_are_errors() {
-    let (model, bounds) = robot();
-    let mut c = EpsacController::new(model, bounds, EpsacSettings::default()).expect("valid");
+    let mut c = robot_epsac();
     let x = [0.0, 0.5, 0.0, 0.0];
     let err = c.compute(&observe(&[0.0], &x, &[0.0, 0.0], &[1.0, 0.8], 0));
     assert!(matches!(err, Err(ControlError::DimensionMismatch { .. })));

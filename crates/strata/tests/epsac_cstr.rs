@@ -2,7 +2,7 @@
 
 use strata::control::{EpsacController, EpsacSettings, SensitivityMethod};
 use strata::plants::{CstrExtreme, PlantKind, PlantSpec, UNCERTAIN_PARAMETERS};
-use strata::problem::TrackingCost;
+use strata::problem::{ControlProblem, Horizon, Objective, Tracking};
 use strata::sim::{Event, EventAction, Simulation};
 
 /// The study's requirement on c_B (SPEC B.6).
@@ -73,27 +73,20 @@ fn fig2_scenario_meets_the_tolerance_after_every_event() {
             },
         });
     }
-    let sim = Simulation {
-        plant,
-        initial_state: strata::catalogue::CSTR_OPERATING_STATE.to_vec(),
-        initial_input: vec![14.19, -1113.5],
-        initial_reference: vec![f64::NAN, 1.09, f64::NAN, f64::NAN],
-        steps: 180,
-        events,
-        bounds: bounds.clone(),
-        noise: None,
-    };
+    let x0 = strata::catalogue::CSTR_OPERATING_STATE.to_vec();
+    let sim = Simulation::new(plant, x0.clone(), vec![14.19, -1113.5], 180)
+        .and_then(|s| s.with_reference("c_B", 1.09))
+        .expect("simulation")
+        .with_events(events);
     let settings = EpsacSettings {
-        cost: TrackingCost {
-            prediction_horizon: 3,
-            control_horizon: 1,
-            ..TrackingCost::default()
-        },
         sensitivity: SensitivityMethod::Ltv,
         ..EpsacSettings::default()
     };
-    let mut c = EpsacController::new(model, bounds.clone(), settings).expect("valid");
-    let out = sim.run(&mut c, &mut |_, _| {});
+    let mut problem = ControlProblem::new(model, Objective::Tracking(Tracking::default()));
+    problem.horizon = Horizon::new(3, 1);
+    problem.bounds = bounds.clone();
+    let mut c = EpsacController::new(problem, settings, x0).expect("valid");
+    let out = sim.run(&mut c);
     assert!(out.error.is_none(), "{:?}", out.error);
     let t = &out.trajectory;
     for s in &t.steps {

@@ -3,7 +3,7 @@
 use strata::control::SensitivityMethod;
 use strata::control::epsac::prediction_matrix;
 use strata::plants::{PlantKind, PlantSpec};
-use strata::problem::TrackingCost;
+use strata::problem::Horizon;
 
 /// The SPEC's step coefficients are given to 4 significant digits: 1e-3 relative.
 const RELATIVE: f64 = 1e-3;
@@ -14,12 +14,8 @@ use strata::catalogue::CSTR_OPERATING_STATE as CSTR_STATE;
 const STEP_DILUTION: [f64; 5] = [-0.005114, -0.008611, -0.010848, -0.012124, -0.012679];
 const STEP_COOLING: [f64; 5] = [6.849e-08, 4.275e-07, 1.136e-06, 2.138e-06, 3.340e-06];
 
-fn cstr_cost() -> TrackingCost {
-    TrackingCost {
-        prediction_horizon: 5,
-        control_horizon: 1,
-        ..TrackingCost::default()
-    }
+fn cstr_cost() -> Horizon {
+    Horizon::new(5, 1)
 }
 
 fn relative(a: f64, b: f64) -> f64 {
@@ -63,11 +59,7 @@ fn cstr_lti_ltv_and_perturbation_g_agree_at_steady_state() {
     // At a steady state with the input held, LTV equals LTI exactly (same point every
     // sample); the perturbed nonlinear model agrees to first order.
     let model = PlantSpec::new(PlantKind::Cstr).build().expect("cstr");
-    let cost = TrackingCost {
-        prediction_horizon: 5,
-        control_horizon: 2,
-        ..TrackingCost::default()
-    };
+    let cost = Horizon::new(5, 2);
     let lti = prediction_matrix(
         model.as_ref(),
         &CSTR_STATE,
@@ -125,11 +117,7 @@ fn robot_g_from_rest_is_the_double_integrator() {
     // g_k^phi = (k Ts)²/(2 (J + m r0²)), g_k^r = (k Ts)²/(2 ρ m).
     let model = PlantSpec::new(PlantKind::Robot).build().expect("robot");
     let r0 = 0.8;
-    let cost = TrackingCost {
-        prediction_horizon: 10,
-        control_horizon: 1,
-        ..TrackingCost::default()
-    };
+    let cost = Horizon::new(10, 1);
     let state = [0.3, r0, 0.0, 0.0];
     let lti = prediction_matrix(
         model.as_ref(),

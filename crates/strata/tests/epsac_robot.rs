@@ -4,7 +4,9 @@ use std::f64::consts::FRAC_PI_2;
 
 use strata::control::{ControlStatus, EpsacController, EpsacSettings, SensitivityMethod};
 use strata::plants::{PlantKind, PlantSpec};
-use strata::problem::{Bounds, Interval, TrackingCost};
+use strata::problem::{
+    Bounds, ControlProblem, Horizon, Interval, Objective, OutputLimit, Tracking,
+};
 use strata::sim::{SimOutcome, Simulation, Summary};
 
 /// The settling requirement: within 1 % of the setpoint at the end of 10 s.
@@ -16,32 +18,42 @@ fn robot_bounds() -> Bounds {
 
 fn robot_settings(method: SensitivityMethod) -> EpsacSettings {
     EpsacSettings {
-        cost: TrackingCost {
-            prediction_horizon: 10,
-            control_horizon: 2,
-            move_weights: vec![0.01, 0.01],
-            ..TrackingCost::default()
-        },
         sensitivity: method,
         ..EpsacSettings::default()
     }
 }
 
-fn run(method: SensitivityMethod, r0: f64, steps: usize) -> (SimOutcome, Bounds) {
-    let plant = PlantSpec::new(PlantKind::Robot).build().expect("robot");
-    let bounds = robot_bounds();
-    let sim = Simulation {
-        plant: plant.clone(),
-        initial_state: vec![0.0, r0, 0.0, 0.0],
-        initial_input: vec![0.0, 0.0],
-        initial_reference: vec![FRAC_PI_2, 0.8],
-        steps,
-        events: vec![],
-        bounds: bounds.clone(),
-        noise: None,
+/// The study's robot problem (N2 = 10, Nu = 2, λ = 0.01) with `bounds`.
+fn robot_problem(bounds: Bounds) -> ControlProblem {
+    let model = PlantSpec::new(PlantKind::Robot).build().expect("robot");
+    let tracking = Tracking {
+        move_weights: vec![0.01, 0.01],
+        ..Tracking::default()
     };
-    let mut c = EpsacController::new(plant, bounds.clone(), robot_settings(method)).expect("valid");
-    (sim.run(&mut c, &mut |_, _| {}), bounds)
+    let mut problem = ControlProblem::new(model, Objective::Tracking(tracking));
+    problem.horizon = Horizon::new(10, 2);
+    problem.bounds = bounds;
+    problem
+}
+
+/// The robot from rest at `r0` for `steps` samples, references φ = π/2, r = `r`.
+fn simulation(r0: f64, r: f64, steps: usize) -> Simulation {
+    let plant = PlantSpec::new(PlantKind::Robot).build().expect("robot");
+    Simulation::new(plant, vec![0.0, r0, 0.0, 0.0], vec![0.0, 0.0], steps)
+        .and_then(|s| s.with_references(&[Some(FRAC_PI_2), Some(r)]))
+        .expect("simulation")
+}
+
+fn run(method: SensitivityMethod, r0: f64, steps: usize) -> (SimOutcome, Bounds) {
+    let bounds = robot_bounds();
+    let sim = simulation(r0, 0.8, steps);
+    let mut c = EpsacController::new(
+        robot_problem(bounds.clone()),
+        robot_settings(method),
+        vec![0.0, r0, 0.0, 0.0],
+    )
+    .expect("valid");
+    (sim.run(&mut c), bounds)
 }
 
 fn check_settles(method: SensitivityMethod, r0: f64) {
@@ -129,24 +141,29 @@ fn identical_runs_give_identical_trajectories() {
 }
 
 fn run_with_output_bounds(output: Vec<Interval>, reference_r: f64, steps: usize) -> SimOutcome {
-    let plant = PlantSpec::new(PlantKind::Robot).build().expect("robot");
+    run_with_limits(output, Vec::new(), reference_r, steps)
+}
+
+fn run_with_limits(
+    output: Vec<Interval>,
+    limits: Vec<OutputLimit>,
+    reference_r: f64,
+    steps: usize,
+) -> SimOutcome {
     let bounds = Bounds {
         output,
         ..robot_bounds()
     };
-    let sim = Simulation {
-        plant: plant.clone(),
-        initial_state: vec![0.0, 0.5, 0.0, 0.0],
-        initial_input: vec![0.0, 0.0],
-        initial_reference: vec![FRAC_PI_2, reference_r],
-        steps,
-        events: vec![],
-        bounds: bounds.clone(),
-        noise: None,
-    };
-    let mut c =
-        EpsacController::new(plant, bounds, robot_settings(SensitivityMethod::Lti)).expect("valid");
-    sim.run(&mut c, &mut |_, _| {})
+    let mut problem = robot_problem(bounds);
+    problem.output_limits = limits;
+    let sim = simulation(0.5, reference_r, steps);
+    let mut c = EpsacController::new(
+        problem,
+        robot_settings(SensitivityMethod::Lti),
+        vec![0.0, 0.5, 0.0, 0.0],
+    )
+    .expect("valid");
+    sim.run(&mut c)
 }
 
 #[test]
@@ -216,26 +233,20 @@ fn a_reachable_output_bound_is_respected() {
 #[test]
 fn both_qp_backends_give_the_same_closed_loop() {
     use strata::solve::qp::QpBackend;
-    let plant = PlantSpec::new(PlantKind::Robot).build().expect("robot");
-    let bounds = robot_bounds();
-    let sim = Simulation {
-        plant: plant.clone(),
-        initial_state: vec![0.0, 0.5, 0.0, 0.0],
-        initial_input: vec![0.0, 0.0],
-        initial_reference: vec![FRAC_PI_2, 0.8],
-        steps: 20,
-        events: vec![],
-        bounds: bounds.clone(),
-        noise: None,
-    };
+    let sim = simulation(0.5, 0.8, 20);
     let mut runs = Vec::new();
     for backend in [QpBackend::ActiveSet, QpBackend::Clarabel] {
         let settings = EpsacSettings {
             qp_backend: backend,
             ..robot_settings(SensitivityMethod::Ltv)
         };
-        let mut c = EpsacController::new(plant.clone(), bounds.clone(), settings).expect("valid");
-        let out = sim.run(&mut c, &mut |_, _| {});
+        let mut c = EpsacController::new(
+            robot_problem(robot_bounds()),
+            settings,
+            vec![0.0, 0.5, 0.0, 0.0],
+        )
+        .expect("valid");
+        let out = sim.run(&mut c);
         assert!(out.error.is_none());
         assert!(
             out.trajectory
@@ -250,5 +261,38 @@ fn both_qp_backends_give_the_same_closed_loop() {
         for (u, v) in a.input.iter().zip(&b.input) {
             assert!((u - v).abs() < 1e-4, "t = {}: {u} vs {v}", a.time);
         }
+    }
+}
+
+#[test]
+fn a_hard_output_bound_is_a_constraint_without_slack() {
+    // The same reachable bound r ≤ 0.85 as above, declared hard: no slack variable exists,
+    // and the bound holds up to the linearisation error of the prediction.
+    let bounds = vec![
+        Interval {
+            low: 0.0,
+            high: 270f64.to_radians(),
+        },
+        Interval {
+            low: 0.27,
+            high: 0.85,
+        },
+    ];
+    let out = run_with_limits(bounds, vec![OutputLimit::Hard; 2], 0.95, 60);
+    assert!(out.error.is_none());
+    let r_max = out
+        .trajectory
+        .steps
+        .iter()
+        .map(|s| s.outputs[1])
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(r_max <= 0.85 + 1e-3, "r reached {r_max}");
+    for s in &out.trajectory.steps {
+        let slack = s
+            .diagnostics
+            .iter()
+            .find(|(n, _)| *n == "output_slack")
+            .map_or(f64::NAN, |d| d.1);
+        assert_eq!(slack.to_bits(), 0.0f64.to_bits(), "t = {}", s.time);
     }
 }

@@ -5,7 +5,7 @@ mod lmga_support;
 
 use strata::control::lmga::{LmgaController, LmgaSettings};
 use strata::control::{ControlStatus, Controller, Observation};
-use strata::plants::{PlantKind, PlantSpec};
+use strata::problem::OutputLimit;
 use strata::scenario::{Scenario, ScenarioError};
 
 const FIG06: &str = include_str!("../../../scenarios/two_tank/fig06.toml");
@@ -48,27 +48,27 @@ fn bad_settings_name_the_field() {
         (
             "range = [40.0, 60.0]",
             "range = [60.0, 40.0]",
-            "controller.levels[0].goals[0].range",
+            "problem.levels[0].goals[0].range",
         ),
         (
             "smoothing = 0.95",
             "smoothing = 1.0",
-            "controller.levels[2].goals[0].smoothing",
+            "problem.levels[2].goals[0].smoothing",
         ),
         (
             "smoothing = 0.95",
             "smoothing = -0.5",
-            "controller.levels[2].goals[0].smoothing",
+            "problem.levels[2].goals[0].smoothing",
         ),
         (
             "stair_constant = 0.85",
             "stair_constant = 0.0",
-            "controller.stair_constant",
+            "problem.stair_constant",
         ),
         (
             "stair_constant = 0.85",
             "stair_constant = -1.0",
-            "controller.stair_constant",
+            "problem.stair_constant",
         ),
         ("population = 10", "population = 1", "controller.population"),
         (
@@ -90,12 +90,12 @@ fn bad_settings_name_the_field() {
         (
             "output = \"y1\", range",
             "output = \"y9\", range",
-            "controller.levels[0].goals[0].output.y9",
+            "problem.levels[0].goals[0].output.y9",
         ),
         (
             "prediction_horizon = 20",
             "prediction_horizon = 0",
-            "controller.prediction_horizon",
+            "problem.prediction_horizon",
         ),
     ];
     for (from, to, field) in cases {
@@ -111,10 +111,10 @@ fn negative_weights_and_lmga_levels_are_rejected() {
     let negative = replaced(FIG15, "weight = 30.0", "weight = -30.0");
     assert_eq!(
         field_of(&build_error(&negative)),
-        "controller.levels[2].goals[0].weight"
+        "problem.levels[2].goals[0].weight"
     );
     let lmga = replaced(FIG15, "kind = \"psmga\"", "kind = \"lmga\"");
-    assert_eq!(field_of(&build_error(&lmga)), "controller.levels[2].goals");
+    assert_eq!(field_of(&build_error(&lmga)), "problem.levels[2].goals");
     let unknown = replaced(FIG06, "seed = 1", "seed = 1\npopulaton = 10");
     assert!(matches!(
         build_error(&unknown),
@@ -124,11 +124,8 @@ fn negative_weights_and_lmga_levels_are_rejected() {
 
 #[test]
 fn no_feasible_individual_returns_the_safest_input() {
-    let model = PlantSpec::new(PlantKind::TwoTank).build().expect("plant");
     let mut c = LmgaController::new(
-        model,
-        lmga_support::bounds(),
-        &lmga_support::order_a(),
+        lmga_support::problem(&lmga_support::order_a(), 20),
         LmgaSettings::default(),
     )
     .expect("controller");
@@ -148,20 +145,17 @@ fn no_feasible_individual_returns_the_safest_input() {
 }
 
 #[test]
-fn output_penalty_with_unreachable_outputs_is_a_status() {
-    let model = PlantSpec::new(PlantKind::TwoTank).build().expect("plant");
-    let mut bounds = lmga_support::bounds();
+fn hard_output_bounds_that_cannot_be_met_give_a_status() {
+    let mut problem = lmga_support::problem(&lmga_support::order_a(), 20);
     // Every prediction from y1 = 80 leaves y1 ≤ 10 at once: all individuals die.
-    bounds.output[0] = strata::problem::Interval {
+    problem.bounds.output[0] = strata::problem::Interval {
         low: 0.0,
         high: 10.0,
     };
-    let settings = LmgaSettings {
-        output_penalty: true,
-        ..LmgaSettings::default()
-    };
-    let mut c =
-        LmgaController::new(model, bounds, &lmga_support::order_a(), settings).expect("controller");
+    // Soft, the same bound is not lethal: the GA finds feasible individuals.
+    let mut soft = LmgaController::new(problem.clone(), LmgaSettings::default()).expect("soft");
+    problem.output_limits = vec![OutputLimit::Hard; 2];
+    let mut c = LmgaController::new(problem, LmgaSettings::default()).expect("controller");
     let obs = Observation {
         step: 0,
         time: 0.0,
@@ -174,4 +168,6 @@ fn output_penalty_with_unreachable_outputs_is_a_status() {
     let out = c.compute(&obs).expect("a status, not an error");
     assert_eq!(out.status, ControlStatus::NoFeasibleCandidate);
     assert!((out.input[0] - 30.0).abs() < 1e-12);
+    let out = soft.compute(&obs).expect("a status, not an error");
+    assert_eq!(out.status, ControlStatus::Solved);
 }

@@ -36,7 +36,7 @@ proptest! {
             output: vec![],
         };
         let mut plan = vec![0.0; horizon];
-        stair.plan(&[first], &[previous], &unbounded, horizon, &mut plan);
+        stair.plan(1, &[first], &[previous], &unbounded, horizon, &mut plan);
         let mut before = previous;
         for u in &plan {
             prop_assert!((u - before - first).abs() < TOLERANCE, "{plan:?}");
@@ -58,7 +58,7 @@ proptest! {
         let previous = low + at * width;
         let stair = Parametrization::StairLike(StairLike { stair_constant: vec![beta] });
         let mut plan = vec![0.0; horizon];
-        stair.plan(&[first], &[previous], &b, horizon, &mut plan);
+        stair.plan(1, &[first], &[previous], &b, horizon, &mut plan);
         let mut before = previous;
         for u in &plan {
             prop_assert!(b.input[0].contains(*u, 0.0), "input {u} outside {:?}", b.input[0]);
@@ -74,18 +74,19 @@ proptest! {
         moves in proptest::collection::vec(-20.0..20.0f64, 1..5),
         at in 0.0..=1.0f64,
         horizon in 1usize..20,
+        block in 1usize..4,
     ) {
         let b = bounds(20.0, 60.0, 5.0);
         let previous = 20.0 + at * 60.0;
-        let ch = Parametrization::ControlHorizon(ControlHorizon { moves: moves.len() });
+        let ch = Parametrization::ControlHorizon(ControlHorizon { block });
         let mut plan = vec![0.0; horizon];
-        ch.plan(&moves, &[previous], &b, horizon, &mut plan);
+        ch.plan(moves.len(), &moves, &[previous], &b, horizon, &mut plan);
         let mut before = previous;
         for (j, u) in plan.iter().enumerate() {
             prop_assert!(b.input[0].contains(*u, 0.0));
             prop_assert!(b.input_rate[0].contains(u - before, TOLERANCE));
-            if j >= moves.len() {
-                prop_assert!((u - before).abs() < TOLERANCE, "held after Nu");
+            if j % block != 0 || j / block >= moves.len() {
+                prop_assert!((u - before).abs() < TOLERANCE, "held inside a block and after Nu");
             }
             before = *u;
         }

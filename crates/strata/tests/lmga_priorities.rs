@@ -5,7 +5,6 @@ mod lmga_support;
 
 use lmga_support::{g1, g2, g3, g4, order_a, order_b, run, settings};
 use proptest::prelude::*;
-use strata::control::lmga::LmgaSettings;
 use strata::problem::{ExtremumSense, Goal, GoalSignal, Priorities, combined_fitness, is_met};
 
 #[test]
@@ -40,10 +39,9 @@ fn grid_reference_is_never_beaten_by_much() {
     use strata::control::Controller;
     use strata::control::Observation;
     use strata::control::lmga::LmgaController;
-    use strata::plants::{PlantKind, PlantSpec};
-    let model = PlantSpec::new(PlantKind::TwoTank).build().expect("plant");
-    let mut c = LmgaController::new(model, lmga_support::bounds(), &order_b(), settings(20, 2))
-        .expect("controller");
+    let (p, settings) = settings(20, 2);
+    let mut c =
+        LmgaController::new(lmga_support::problem(&order_b(), p), settings).expect("controller");
     let obs = Observation {
         step: 0,
         time: 0.0,
@@ -122,7 +120,7 @@ proptest! {
         extra in lower_goal(),
         seed in 0u64..1000,
     ) {
-        let settings = LmgaSettings { prediction_horizon: 5, ..settings(5, seed) };
+        let settings = settings(5, seed);
         let three = run(&order_a(), settings.clone(), 12);
         let four = run(&Priorities::lexicographic(vec![g1(), g2(), g3(), extra]), settings, 12);
         prop_assert!(three.same_signals(&four));

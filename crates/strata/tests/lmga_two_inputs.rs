@@ -12,8 +12,8 @@ fn first_step(text: &str) -> strata::control::ControlOutput {
         .build()
         .expect("builds");
     let mut controller = built.controller;
-    let x = built.simulation.initial_state.clone();
-    let u = built.simulation.initial_input.clone();
+    let x = built.simulation.initial_state().to_vec();
+    let u = built.simulation.initial_input().to_vec();
     let obs = Observation {
         step: 0,
         time: 0.0,

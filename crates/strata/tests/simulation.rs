@@ -7,47 +7,41 @@ use strata::sim::{Event, EventAction, MeasurementNoise, Simulation, Summary};
 
 fn two_tank(steps: usize) -> Simulation {
     let plant = PlantSpec::new(PlantKind::TwoTank).build().unwrap();
-    let bounds = Bounds::unbounded(plant.info());
-    Simulation {
-        plant,
-        initial_state: vec![80.0, 0.0],
-        initial_input: vec![20.0],
-        initial_reference: vec![f64::NAN, 30.0],
-        steps,
-        events: vec![],
-        bounds,
-        noise: None,
-    }
+    Simulation::new(plant, vec![80.0, 0.0], vec![20.0], steps)
+        .unwrap()
+        .with_reference("y2", 30.0)
+        .unwrap()
 }
 
 #[test]
 fn events_apply_at_the_first_sample_at_or_after_their_time() {
-    let mut sim = two_tank(10);
-    sim.events.push(Event {
-        time: 3.0,
-        action: EventAction::SetReference {
-            output: 1,
-            value: 25.0,
+    let sim = two_tank(10).with_events(vec![
+        Event {
+            time: 3.0,
+            action: EventAction::SetReference {
+                output: 1,
+                value: 25.0,
+            },
         },
-    });
-    sim.events.push(Event {
-        time: 5.5,
-        action: EventAction::SetPlantParameter {
-            name: "b".into(),
-            value: 0.25,
-            measured: false,
+        Event {
+            time: 5.5,
+            action: EventAction::SetPlantParameter {
+                name: "b".into(),
+                value: 0.25,
+                measured: false,
+            },
         },
-    });
+    ]);
     let mut hold = HoldController::new(vec![20.0]).unwrap();
-    let outcome = sim.run(&mut hold, &mut |_, _| {});
+    let outcome = sim.run(&mut hold);
     assert!(outcome.error.is_none());
     let r = outcome.trajectory.reference("y2").unwrap();
     assert!((r[2] - 30.0).abs() < 1e-12 && (r[3] - 25.0).abs() < 1e-12);
     // The parameter change applies at k = 6: the step from x(6) uses b = 0.25.
-    let mut reference = two_tank(7);
-    reference.plant.set_parameter("b", 0.25).unwrap();
+    let mut reference = PlantSpec::new(PlantKind::TwoTank).build().unwrap();
+    reference.set_parameter("b", 0.25).unwrap();
     let x6 = outcome.trajectory.steps[6].state.clone();
-    let x7_expected = reference.plant.next_state(&x6, &[20.0]);
+    let x7_expected = reference.next_state(&x6, &[20.0]);
     let x7 = &outcome.trajectory.steps[7].state;
     assert!(
         x7.iter()
@@ -55,7 +49,7 @@ fn events_apply_at_the_first_sample_at_or_after_their_time() {
             .all(|(a, b)| (a - b).abs() < 1e-12)
     );
     let x6_nominal = two_tank(1)
-        .plant
+        .plant()
         .next_state(&outcome.trajectory.steps[5].state, &[20.0]);
     assert!(
         x6.iter()
@@ -66,17 +60,16 @@ fn events_apply_at_the_first_sample_at_or_after_their_time() {
 
 #[test]
 fn a_bad_event_stops_the_run_and_keeps_the_samples() {
-    let mut sim = two_tank(10);
-    sim.events.push(Event {
+    let sim = two_tank(10).with_events(vec![Event {
         time: 4.0,
         action: EventAction::SetPlantParameter {
             name: "nope".into(),
             value: 1.0,
             measured: false,
         },
-    });
+    }]);
     let mut hold = HoldController::new(vec![20.0]).unwrap();
-    let outcome = sim.run(&mut hold, &mut |_, _| {});
+    let outcome = sim.run(&mut hold);
     assert!(matches!(
         outcome.error,
         Some(strata::SimError::Event { .. })
@@ -97,13 +90,14 @@ const CHI2_OVER_N: (f64, f64) = (0.881_652, 1.127_770);
 #[test]
 fn seeded_noise_is_reproducible_and_seed_dependent() {
     let run = |seed: u64| {
-        let mut sim = two_tank(NOISE_SAMPLES);
-        sim.noise = Some(MeasurementNoise {
-            standard_deviation: vec![0.5, 0.0],
-            seed,
-        });
+        let sim = two_tank(NOISE_SAMPLES)
+            .with_noise(MeasurementNoise {
+                standard_deviation: vec![0.5, 0.0],
+                seed,
+            })
+            .unwrap();
         let mut hold = HoldController::new(vec![40.0]).unwrap();
-        sim.run(&mut hold, &mut |_, _| {}).trajectory
+        sim.run(&mut hold).trajectory
     };
     let (a, b, c) = (run(7), run(7), run(8));
     assert!(a.same_signals(&b));
@@ -128,17 +122,18 @@ fn seeded_noise_is_reproducible_and_seed_dependent() {
 
 #[test]
 fn violations_are_counted_per_bound() {
-    let mut sim = two_tank(6);
-    sim.bounds.input[0] = Interval::new(20.0, 80.0).unwrap();
-    sim.bounds.input_rate[0] = Interval::new(-5.0, 5.0).unwrap();
+    let sim = two_tank(6);
+    let mut bounds = Bounds::unbounded(sim.plant().info());
+    bounds.input[0] = Interval::new(20.0, 80.0).unwrap();
+    bounds.input_rate[0] = Interval::new(-5.0, 5.0).unwrap();
     let mut schedule = ScheduleController::new(vec![
         (0.0, vec![20.0]),
         (2.0, vec![90.0]),
         (4.0, vec![85.0]),
     ])
     .unwrap();
-    let outcome = sim.run(&mut schedule, &mut |_, _| {});
-    let summary = Summary::of(&outcome.trajectory, &sim.bounds);
+    let outcome = sim.run(&mut schedule);
+    let summary = Summary::of(&outcome.trajectory, &bounds);
     let count = |name: &str| {
         summary
             .violations
@@ -155,14 +150,23 @@ fn violations_are_counted_per_bound() {
 }
 
 #[test]
-fn validate_rejects_wrong_dimensions() {
-    let mut sim = two_tank(3);
-    sim.initial_state.push(1.0);
-    assert!(sim.validate().is_err());
-    let mut sim = two_tank(3);
-    sim.bounds.input_rate[0] = Interval::new(1.0, 2.0).unwrap();
-    assert!(sim.validate().is_err());
-    assert!(two_tank(3).validate().is_ok());
+fn the_builder_rejects_wrong_dimensions_and_names() {
+    let plant = || PlantSpec::new(PlantKind::TwoTank).build().unwrap();
+    assert!(Simulation::new(plant(), vec![80.0, 0.0, 1.0], vec![20.0], 3).is_err());
+    assert!(Simulation::new(plant(), vec![80.0, 0.0], vec![20.0, 1.0], 3).is_err());
+    assert!(Simulation::new(plant(), vec![f64::NAN, 0.0], vec![20.0], 3).is_err());
+    let sim = Simulation::new(plant(), vec![80.0, 0.0], vec![20.0], 3).unwrap();
+    assert!(sim.clone().with_reference("y3", 1.0).is_err());
+    assert!(sim.clone().with_reference("y1", f64::NAN).is_err());
+    assert!(sim.clone().with_references(&[None]).is_err());
+    let noise = MeasurementNoise {
+        standard_deviation: vec![0.1],
+        seed: 1,
+    };
+    assert!(sim.clone().with_noise(noise).is_err());
+    let with = sim.with_references(&[None, Some(2.0)]).unwrap();
+    assert!(with.initial_reference()[0].is_nan());
+    assert_eq!(with.initial_reference()[1].to_bits(), 2.0f64.to_bits());
 }
 
 #[test]

@@ -13,7 +13,7 @@ use crate::control::SensitivityMethod;
 use crate::control::epsac::prediction_matrix;
 use crate::error::StrataError;
 use crate::plants::{PlantKind, PlantSpec};
-use crate::problem::TrackingCost;
+use crate::problem::Horizon;
 
 /// The `G` test vectors.
 pub(super) const PREDICTION_MATRIX: Experiment = Experiment {
@@ -65,11 +65,7 @@ fn run_prediction_matrix() -> Result<ExperimentResult, StrataError> {
 
 fn step_coefficients(result: &mut ExperimentResult) -> Result<(), StrataError> {
     let model = PlantSpec::new(PlantKind::Cstr).build()?;
-    let step_cost = TrackingCost {
-        prediction_horizon: 5,
-        control_horizon: 1,
-        ..TrackingCost::default()
-    };
+    let step_cost = Horizon::new(5, 1);
     let g = prediction_matrix(
         model.as_ref(),
         &CSTR_STATE,
@@ -103,11 +99,7 @@ fn step_coefficients(result: &mut ExperimentResult) -> Result<(), StrataError> {
 
 fn held_input(result: &mut ExperimentResult) -> Result<(), StrataError> {
     let model = PlantSpec::new(PlantKind::Cstr).build()?;
-    let cost = TrackingCost {
-        prediction_horizon: 5,
-        control_horizon: 2,
-        ..TrackingCost::default()
-    };
+    let cost = Horizon::new(5, 2);
     let lti = prediction_matrix(
         model.as_ref(),
         &CSTR_STATE,
@@ -145,11 +137,7 @@ fn robot_moving(result: &mut ExperimentResult) -> Result<(), StrataError> {
     let model = PlantSpec::new(PlantKind::Robot).build()?;
     let state = [0.5, 0.6, 2.0, 0.5];
     let input = [5.0, 2.0];
-    let cost = TrackingCost {
-        prediction_horizon: 10,
-        control_horizon: 2,
-        ..TrackingCost::default()
-    };
+    let cost = Horizon::new(10, 2);
     let g =
         |method| prediction_matrix(model.as_ref(), &state, &input, &cost, method, RELATIVE_STEP);
     let perturbation = g(SensitivityMethod::Perturbation)?;

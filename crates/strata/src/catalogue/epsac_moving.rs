@@ -127,7 +127,7 @@ mod tests {
     use crate::control::SensitivityMethod;
     use crate::control::epsac::prediction_matrix;
     use crate::plants::{PlantKind, PlantSpec};
-    use crate::problem::TrackingCost;
+    use crate::problem::Horizon;
 
     /// With a held plan the construction here must agree with the controller's.
     #[test]
@@ -139,11 +139,7 @@ mod tests {
             prediction: 6,
             control: 2,
         };
-        let cost = TrackingCost {
-            prediction_horizon: 6,
-            control_horizon: 2,
-            ..TrackingCost::default()
-        };
+        let cost = Horizon::new(6, 2);
         let plan = vec![u0.to_vec(); 6];
         for (own, theirs) in [
             (PlanSensitivity::Lti, SensitivityMethod::Lti),

@@ -127,7 +127,7 @@ fn run_cstr() -> Result<ExperimentResult, StrataError> {
     let c_b = trajectory.info.output_index("c_B").unwrap_or(1);
     // Segment ends: every event time after 0, and the end of the run.
     let mut ends: Vec<(f64, String)> = Vec::new();
-    for event in &built.simulation.events {
+    for event in built.simulation.events() {
         if event.time <= 0.0 {
             continue;
         }

@@ -232,18 +232,9 @@ fn run_two_tank() -> Result<ExperimentResult, StrataError> {
     let u_ss = tank.equilibrium_input(y2_target);
     let plant = PlantSpec::new(PlantKind::TwoTank).build()?;
     let bounds = Bounds::unbounded(plant.info());
-    let sim = Simulation {
-        plant,
-        initial_state: vec![80.0, 0.0],
-        initial_input: vec![u_ss],
-        initial_reference: vec![f64::NAN; 2],
-        steps: TWO_TANK_SETTLE_STEPS,
-        events: vec![],
-        bounds: bounds.clone(),
-        noise: None,
-    };
+    let sim = Simulation::new(plant, vec![80.0, 0.0], vec![u_ss], TWO_TANK_SETTLE_STEPS)?;
     let mut hold = HoldController::new(vec![u_ss])?;
-    let outcome = sim.run(&mut hold, &mut |_, _| {});
+    let outcome = sim.run(&mut hold);
     if let Some(e) = outcome.error {
         return Err(e.into());
     }

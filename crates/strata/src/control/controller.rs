@@ -11,7 +11,8 @@ pub struct Observation<'a> {
     pub time: f64,
     /// Measured outputs `y(k)` (with measurement noise, if any).
     pub outputs: &'a [f64],
-    /// The plant's true state `x(k)`, for state-feedback controllers and estimators' tests.
+    /// The plant's true state `x(k)`. Only the [`StateFeedback`](crate::estimate::StateFeedback)
+    /// estimator reads it; controllers predict from their estimator's estimate.
     pub state: &'a [f64],
     /// The input applied at the previous sample, `u(k−1)`.
     pub previous_input: &'a [f64],
@@ -41,6 +42,11 @@ pub enum ControlStatus {
     NumericalFailure,
     /// The controller holds or schedules inputs and optimises nothing.
     Open,
+    /// The time budget of the step ran out; the best iterate found so far is applied.
+    OutOfTime,
+    /// The optimiser finished, on an estimate that was degraded at this sample (the output
+    /// offset was disabled because it was not finite); see the `estimate_status` diagnostic.
+    DegradedEstimate,
 }
 
 impl ControlStatus {
@@ -54,6 +60,8 @@ impl ControlStatus {
             Self::Infeasible => "infeasible",
             Self::NumericalFailure => "numerical_failure",
             Self::Open => "open",
+            Self::OutOfTime => "out_of_time",
+            Self::DegradedEstimate => "degraded_estimate",
         }
     }
 }

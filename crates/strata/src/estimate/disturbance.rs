@@ -49,6 +49,7 @@ impl DisturbanceFilter {
 pub struct ParallelModelDisturbance {
     filter: DisturbanceFilter,
     state: Vec<f64>,
+    next: Vec<f64>,
     model_output: Vec<f64>,
     prediction: Vec<f64>,
     started: bool,
@@ -61,6 +62,7 @@ impl ParallelModelDisturbance {
         Self {
             filter,
             state: vec![0.0; state_dim],
+            next: vec![0.0; state_dim],
             model_output: vec![0.0; output_dim],
             prediction: vec![0.0; output_dim],
             started: false,
@@ -81,12 +83,8 @@ impl ParallelModelDisturbance {
 
     /// Advances the model in parallel by one sample with the input applied to the plant.
     pub fn advance(&mut self, model: &dyn DiscreteModel, applied_input: &[f64]) {
-        let mut next = std::mem::take(&mut self.model_output);
-        next.resize(self.state.len(), 0.0);
-        model.step(&self.state, applied_input, &mut next);
-        std::mem::swap(&mut self.state, &mut next);
-        self.model_output = next;
-        self.model_output.resize(self.prediction.len(), 0.0);
+        model.step(&self.state, applied_input, &mut self.next);
+        std::mem::swap(&mut self.state, &mut self.next);
     }
 
     /// Updates `n̂` from the measurement `y(t)`; returns false (and keeps the previous `n̂`)

@@ -1,5 +1,7 @@
 //! One GA run (Steps 1–5 of SPEC A.4) over a [`GaProblem`].
 
+use std::time::Instant;
+
 use rand_chacha::ChaCha8Rng;
 
 use super::operators::{crossover, shuffle, uniform};
@@ -37,6 +39,8 @@ pub struct GaOutcome {
     pub evaluations: usize,
     /// Generations run.
     pub generations: usize,
+    /// Whether the run stopped at its deadline before the last generation.
+    pub out_of_time: bool,
 }
 
 /// The GA with its preallocated population; reuse one per problem size.
@@ -81,6 +85,19 @@ impl GeneticOptimiser {
         std_dev: &[f64],
         rng: &mut ChaCha8Rng,
     ) -> GaOutcome {
+        self.run_until(problem, dim, std_dev, rng, None)
+    }
+
+    /// [`run`](Self::run) that stops after the generation in which `deadline` passes (the
+    /// best individual so far is kept); `None`: no deadline.
+    pub fn run_until<P: GaProblem + ?Sized>(
+        &mut self,
+        problem: &mut P,
+        dim: usize,
+        std_dev: &[f64],
+        rng: &mut ChaCha8Rng,
+        deadline: Option<Instant>,
+    ) -> GaOutcome {
         let m = self.settings.population;
         let lambda = self.settings.crossover;
         let pop = &mut self.population;
@@ -96,6 +113,7 @@ impl GeneticOptimiser {
                         feasible: false,
                         evaluations,
                         generations: 0,
+                        out_of_time: false,
                     };
                 };
                 genes[g] = uniform(rng, interval.low, interval.high);
@@ -105,7 +123,14 @@ impl GeneticOptimiser {
         evaluations += m;
         self.pairing.clear();
         self.pairing.extend(0..m);
+        let mut generations = 0;
+        let mut out_of_time = false;
         for _ in 0..self.settings.generations {
+            if deadline.is_some_and(|d| Instant::now() >= d) {
+                out_of_time = true;
+                break;
+            }
+            generations += 1;
             // Step 2: M offspring by linear crossover and Gaussian mutation.
             shuffle(rng, &mut self.pairing);
             let (parents, offspring) = pop.genes.split_at_mut(m * dim);
@@ -146,7 +171,8 @@ impl GeneticOptimiser {
             fitness: best,
             feasible: best > f64::NEG_INFINITY,
             evaluations,
-            generations: self.settings.generations,
+            generations,
+            out_of_time,
         }
     }
 }

@@ -1,39 +1,55 @@
-//! Plain control horizon: `Nu` free moves per input, the input held afterwards.
+//! Control horizon with move blocking: `Nu` free moves per input, each held for `b` samples,
+//! the input held after the last one.
 
 use super::clipped_step;
 use crate::error::ControlError;
 use crate::problem::Bounds;
 
-/// `u(k+j) = u(k+j−1) + Δu(k+j)` for `j < Nu`, `u(k+j) = u(k+Nu−1)` after; the decision vector
-/// holds the `Nu` moves of every input. Moves are clipped like [`StairLike`](super::StairLike)'s.
-#[derive(Debug, Clone, PartialEq)]
+/// Move `q` of each input happens at sample `q·b` and is held for `b` samples:
+/// `u(k+j) = u(k+j−1) + Δu_q` when `j = q·b`, `q < Nu`, else `u(k+j) = u(k+j−1)`. With `b = 1`
+/// this is the plain control horizon (`Nu` moves, then the input held); Chen et al. hold each
+/// move for `b = 2` samples (SPEC B.6). The decision vector holds the `Nu` moves of every input
+/// (`decision[i·Nu + q]`); moves are clipped like [`StairLike`](super::StairLike)'s. `Nu` comes
+/// from the problem's [`Horizon`](crate::problem::Horizon).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ControlHorizon {
-    /// Control horizon `Nu ≥ 1` (free moves per input).
-    pub moves: usize,
+    /// Samples `b ≥ 1` each move is held for (move blocking); 1: a move every sample.
+    pub block: usize,
 }
 
 impl Default for ControlHorizon {
+    /// `b = 1`: the plain control horizon.
     fn default() -> Self {
-        Self { moves: 1 }
+        Self { block: 1 }
     }
 }
 
 impl ControlHorizon {
-    /// Checks `Nu ≥ 1`.
-    pub fn validate(&self) -> Result<(), ControlError> {
-        if self.moves == 0 {
+    /// Checks `b ≥ 1` and that the `moves` blocks fit in the prediction horizon.
+    pub fn validate(&self, moves: usize, prediction: usize) -> Result<(), ControlError> {
+        if self.block == 0 || self.block.checked_mul(moves).is_none_or(|n| n > prediction) {
             return Err(ControlError::InvalidSetting {
-                field: "moves".into(),
-                value: "0".into(),
-                accepted: "a control horizon Nu ≥ 1".into(),
+                field: "block".into(),
+                value: self.block.to_string(),
+                accepted: format!(
+                    "an integer b ≥ 1 with Nu·b ≤ N2 ({moves} moves in {prediction} samples)"
+                ),
             });
         }
         Ok(())
     }
 
-    /// Writes `out[j·nu + i] = u_i(k+j)`, see [`Parametrization::plan`](super::Parametrization::plan).
+    /// Which move acts at sample `j` of the plan: `min(⌊j/b⌋, Nu−1)`.
+    #[inline]
+    pub fn move_at(&self, moves: usize, j: usize) -> usize {
+        (j / self.block).min(moves - 1)
+    }
+
+    /// Writes `out[j·nu + i] = u_i(k+j)` for `moves` moves per input, see
+    /// [`Parametrization::plan`](super::Parametrization::plan).
     pub fn plan(
         &self,
+        moves: usize,
         decision: &[f64],
         previous: &[f64],
         bounds: &Bounds,
@@ -41,11 +57,12 @@ impl ControlHorizon {
         out: &mut [f64],
     ) {
         let nu = previous.len();
+        let b = self.block;
         for i in 0..nu {
             let mut u = previous[i];
             for j in 0..horizon {
-                if j < self.moves {
-                    u = clipped_step(bounds, i, u, decision[i * self.moves + j]);
+                if j % b == 0 && j / b < moves {
+                    u = clipped_step(bounds, i, u, decision[i * moves + j / b]);
                 }
                 out[j * nu + i] = u;
             }
@@ -77,12 +94,41 @@ mod tests {
             ],
             output: vec![],
         };
-        let c = ControlHorizon { moves: 2 };
+        let c = ControlHorizon::default();
         let mut out = [0.0; 8];
-        c.plan(&[1.0, 1.5, -1.0, -3.0], &[5.0, 1.0], &bounds, 4, &mut out);
+        c.plan(
+            2,
+            &[1.0, 1.5, -1.0, -3.0],
+            &[5.0, 1.0],
+            &bounds,
+            4,
+            &mut out,
+        );
         let expected = [6.0, 0.0, 7.5, 0.0, 7.5, 0.0, 7.5, 0.0];
         for (a, b) in out.iter().zip(expected) {
             assert!((a - b).abs() < 1e-12, "{out:?}");
         }
+    }
+
+    #[test]
+    fn blocked_moves_are_held_for_b_samples() {
+        let bounds = Bounds {
+            input: vec![Interval::UNBOUNDED],
+            input_rate: vec![Interval::UNBOUNDED],
+            output: vec![],
+        };
+        let c = ControlHorizon { block: 2 };
+        let mut out = [0.0; 6];
+        c.plan(2, &[1.0, 2.0], &[0.0], &bounds, 6, &mut out);
+        assert_eq!(
+            out.map(|v| v.to_bits()),
+            [1.0, 1.0, 3.0, 3.0, 3.0, 3.0].map(f64::to_bits)
+        );
+        assert_eq!(
+            (0..6).map(|j| c.move_at(2, j)).collect::<Vec<_>>(),
+            [0, 0, 1, 1, 1, 1]
+        );
+        assert!(c.validate(3, 5).is_err());
+        assert!(c.validate(2, 4).is_ok());
     }
 }

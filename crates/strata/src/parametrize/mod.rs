@@ -2,7 +2,11 @@
 //! `u(k), …, u(k+p−1)` over the prediction horizon.
 //!
 //! - [`StairLike`]: eq. (9) of the lexicographic chapter, one decision `Δu(k)` per input.
-//! - [`ControlHorizon`]: `Nu` free moves per input, the input held after them.
+//! - [`ControlHorizon`]: `Nu` free moves per input, each held for `b` samples (move blocking;
+//!   `b = 1` is the plain control horizon), the input held after them.
+//!
+//! `Nu` and `N2` come from the problem's [`Horizon`](crate::problem::Horizon); the
+//! [`MovePlan`](crate::predict::MovePlan) combines the two for the controllers.
 
 mod control_horizon;
 mod stair_like;
@@ -16,47 +20,64 @@ use crate::problem::{Bounds, Interval};
 /// A parametrisation of the planned inputs.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Parametrization {
-    /// Stair-like control strategy, eq. (9).
+    /// Stair-like control strategy, eq. (9): one decision per input.
     StairLike(StairLike),
-    /// Plain control horizon with the input held after the last move.
+    /// `Nu` moves per input, each held for `b` samples, the input held after the last.
     ControlHorizon(ControlHorizon),
 }
 
 impl Default for Parametrization {
+    /// The plain control horizon (`b = 1`).
     fn default() -> Self {
-        Self::StairLike(StairLike::default())
+        Self::ControlHorizon(ControlHorizon::default())
     }
 }
 
 impl Parametrization {
-    /// Decision variables per input.
-    pub fn moves_per_input(&self) -> usize {
+    /// The stair-like plan with one β for every input.
+    pub fn stair_like(beta: f64) -> Self {
+        Self::StairLike(StairLike {
+            stair_constant: vec![beta],
+        })
+    }
+
+    /// Decision variables per input for a control horizon of `control` moves.
+    pub fn moves_per_input(&self, control: usize) -> usize {
         match self {
             Self::StairLike(_) => 1,
-            Self::ControlHorizon(c) => c.moves,
+            Self::ControlHorizon(_) => control,
         }
     }
 
-    /// Length of the decision vector for `inputs` inputs. Layout: input-major,
-    /// `decision[i·moves + j]` is move `j` of input `i`.
-    pub fn decision_dim(&self, inputs: usize) -> usize {
-        inputs * self.moves_per_input()
+    /// `stair_like` or `control_horizon`, for messages.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::StairLike(_) => "stair_like",
+            Self::ControlHorizon(_) => "control_horizon",
+        }
     }
 
-    /// Checks the settings for a model with `inputs` inputs.
-    pub fn validate(&self, inputs: usize) -> Result<(), ControlError> {
+    /// Checks the settings for a model with `inputs` inputs, `control` moves and `prediction`
+    /// predicted samples.
+    pub fn validate(
+        &self,
+        inputs: usize,
+        control: usize,
+        prediction: usize,
+    ) -> Result<(), ControlError> {
         match self {
             Self::StairLike(s) => s.validate(inputs),
-            Self::ControlHorizon(c) => c.validate(),
+            Self::ControlHorizon(c) => c.validate(control, prediction),
         }
     }
 
     /// Writes the planned inputs `out[j·nu + i] = u_i(k+j)`, `j = 0..horizon−1`, for the
-    /// decision vector, from `previous = u(k−1)`. Every planned input lies inside the input
-    /// bounds and every planned move inside the rate bounds (moves that would leave them are
-    /// clipped; see the variants).
+    /// decision vector of `moves` moves per input, from `previous = u(k−1)`. Every planned
+    /// input lies inside the input bounds and every planned move inside the rate bounds (moves
+    /// that would leave them are clipped; see the variants).
     pub fn plan(
         &self,
+        moves: usize,
         decision: &[f64],
         previous: &[f64],
         bounds: &Bounds,
@@ -65,21 +86,20 @@ impl Parametrization {
     ) {
         match self {
             Self::StairLike(s) => s.plan(decision, previous, bounds, horizon, out),
-            Self::ControlHorizon(c) => c.plan(decision, previous, bounds, horizon, out),
+            Self::ControlHorizon(c) => c.plan(moves, decision, previous, bounds, horizon, out),
         }
     }
 
-    /// Whether the decision vector's own moves respect the input and rate bounds (the GA's
-    /// lethal penalty); only the inputs listed in `active` are checked.
+    /// Whether the decision vector's own moves (`moves` per input) respect the input and rate
+    /// bounds (the GA's lethal penalty); only the inputs listed in `active` are checked.
     #[inline]
     pub fn is_feasible(
-        &self,
+        moves: usize,
         decision: &[f64],
         previous: &[f64],
         bounds: &Bounds,
         active: &[usize],
     ) -> bool {
-        let moves = self.moves_per_input();
         active.iter().all(|&i| {
             let mut u = previous[i];
             decision[i * moves..(i + 1) * moves].iter().all(|&d| {

@@ -108,6 +108,24 @@ impl Bounds {
         Ok(())
     }
 
+    /// Projects a candidate input onto the feasible set given `u(k−1)`: each component
+    /// clipped to [`feasible_input`](Self::feasible_input), so that the result respects the
+    /// `u` and `Δu` bounds whenever they can both be met. The one policy for every safe or
+    /// fallback input.
+    pub fn project(&self, previous: &[f64], candidate: &[f64], out: &mut [f64]) {
+        for (l, (o, c)) in out.iter_mut().zip(candidate).enumerate() {
+            *o = self.feasible_input(l, previous[l]).clamp(*c);
+        }
+    }
+
+    /// The safe input: `u(k−1)` projected with [`project`](Self::project) (held where the
+    /// bounds allow, else the nearest feasible input).
+    pub fn safe_input(&self, previous: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; previous.len()];
+        self.project(previous, previous, &mut out);
+        out
+    }
+
     /// The feasible interval of `u(k)` given `u(k−1)`: input bounds intersected with
     /// `u(k−1) + [Δu_min, Δu_max]`. Falls back to the input bounds when the intersection is
     /// empty (the previous input lies far outside them).

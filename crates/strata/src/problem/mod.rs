@@ -1,14 +1,21 @@
-//! The control problem: bounds on inputs, input moves and outputs; goals and their priorities;
-//! the tracking cost.
+//! The control problem: horizons, bounds on inputs, input moves and outputs (hard or soft),
+//! goals and their priorities, the tracking objective, and the [`ControlProblem`] that holds
+//! them for every controller.
 
 mod bounds;
-mod cost;
+mod control_problem;
 mod goal;
+mod horizon;
+mod objective;
+mod output_limit;
 mod priority;
 
 pub use bounds::{Bounds, Interval};
-pub use cost::TrackingCost;
+pub use control_problem::ControlProblem;
 pub use goal::{ExtremumSense, Goal, GoalKind, GoalSignal, HorizonView, Setpoint, fitness};
+pub use horizon::Horizon;
+pub use objective::{Objective, Tracking};
+pub use output_limit::{DEFAULT_SOFT_LINEAR, DEFAULT_SOFT_QUADRATIC, OutputLimit};
 pub use priority::{
     InLevelRule, Priorities, PriorityLevel, WeightedGoal, combined_fitness, is_met, level_fitness,
 };

@@ -2,13 +2,14 @@
 
 use std::collections::BTreeMap;
 
+use super::bounds::{intervals, output_bounds};
 use super::file::{ParameterValue, ScenarioFile};
-use super::{BuildContext, ScenarioError, controllers, names};
+use super::{BuildContext, ScenarioError, controllers, estimator, names, problem};
 use crate::control::Controller;
 use crate::figure::{Annotation, Figure};
 use crate::model::{DiscreteModel, Integrator, Parameter};
 use crate::plants::{PlantKind, PlantSpec};
-use crate::problem::{Bounds, Interval};
+use crate::problem::{Bounds, ControlProblem, OutputLimit};
 use crate::sim::{Event, EventAction, MeasurementNoise, SimOutcome, Simulation};
 
 /// Longest accepted run, in samples (a typo in `duration` must not allocate gigabytes).
@@ -36,12 +37,15 @@ pub struct BuiltScenario {
     pub annotations: Vec<Annotation>,
     /// The problem's bounds.
     pub bounds: Bounds,
+    /// Hard or soft, per output.
+    pub output_limits: Vec<OutputLimit>,
 }
 
 impl BuiltScenario {
     /// Runs the loop; `progress(done, total)` after every sample.
     pub fn run(&mut self, progress: &mut dyn FnMut(usize, usize)) -> SimOutcome {
-        self.simulation.run(self.controller.as_mut(), progress)
+        self.simulation
+            .run_with_progress(self.controller.as_mut(), progress)
     }
 
     /// The standard figure of a run of this scenario.
@@ -141,25 +145,6 @@ fn integrator(value: &Option<String>, field: &str) -> Result<Integrator, Scenari
     }
 }
 
-fn intervals(
-    signals: &[crate::model::Signal],
-    table: &BTreeMap<String, [f64; 2]>,
-    field: &str,
-) -> Result<Vec<Interval>, ScenarioError> {
-    let mut out = vec![Interval::UNBOUNDED; signals.len()];
-    for (name, [low, high]) in table {
-        let i = names::index(signals, name, field)?;
-        out[i] = Interval::new(*low, *high).map_err(|problem| {
-            ScenarioError::invalid(
-                format!("{field}.{name}"),
-                problem,
-                "[low, high] with low ≤ high (inf and -inf allowed)",
-            )
-        })?;
-    }
-    Ok(out)
-}
-
 fn build_model(spec: &PlantSpec, field: &str) -> Result<Box<dyn DiscreteModel>, ScenarioError> {
     spec.build().map_err(|e| {
         ScenarioError::invalid(
@@ -253,10 +238,11 @@ impl Scenario {
             "initial.reference",
             f64::NAN,
         )?;
+        let (output, output_limits) = output_bounds(&info.outputs, &raw.bounds.output)?;
         let bounds = Bounds {
             input: intervals(&info.inputs, &raw.bounds.input, "bounds.input")?,
             input_rate: intervals(&info.inputs, &raw.bounds.input_rate, "bounds.input_rate")?,
-            output: intervals(&info.outputs, &raw.bounds.output, "bounds.output")?,
+            output,
         };
         for (i, r) in bounds.input_rate.iter().enumerate() {
             if !r.contains(0.0, 0.0) {
@@ -329,31 +315,67 @@ impl Scenario {
                 });
             }
         }
-        let simulation = Simulation {
-            plant,
-            initial_state,
-            initial_input,
-            initial_reference,
-            steps: steps as usize,
-            events,
-            bounds: bounds.clone(),
-            noise,
+        let mut simulation = Simulation::new(plant, initial_state, initial_input, steps as usize)
+            .map_err(|e| ScenarioError::invalid("initial", e.to_string(), "finite initial values"))?
+            .with_references(
+                &initial_reference
+                    .iter()
+                    .map(|r| r.is_finite().then_some(*r))
+                    .collect::<Vec<_>>(),
+            )
+            .map_err(|e| {
+                ScenarioError::invalid("initial.reference", e.to_string(), "one per output")
+            })?
+            .with_events(events);
+        if let Some(noise) = noise {
+            simulation = simulation.with_noise(noise).map_err(|e| {
+                ScenarioError::invalid("noise.std", e.to_string(), "one per output")
+            })?;
+        }
+        let spec = match &raw.problem {
+            None => None,
+            Some(table) => Some(problem::parse(table, model.info())?),
+        };
+        let control_problem = match &spec {
+            None => None,
+            Some(spec) => {
+                let mut p = ControlProblem::new(model.clone_box(), spec.objective.clone());
+                p.horizon = spec.horizon;
+                p.parametrization = spec.parametrization.clone();
+                p.bounds = bounds.clone();
+                p.output_limits = output_limits.clone();
+                Some(p)
+            }
+        };
+        let estimator = match &raw.estimator {
+            None => None,
+            Some(table) => {
+                Some(estimator::parse(table)?.build(model.as_ref(), simulation.initial_state())?)
+            }
         };
         let context = BuildContext {
             file: &self.file,
             model: model.as_ref(),
             bounds: &bounds,
-            initial_input: &simulation.initial_input,
-            initial_reference: &simulation.initial_reference,
+            problem: control_problem.as_ref(),
+            estimator: estimator.as_deref(),
+            initial_state: simulation.initial_state(),
+            initial_input: simulation.initial_input(),
+            initial_reference: simulation.initial_reference(),
         };
         let built = controllers::build(&raw.controller, &context)?;
+        let mut annotations = built.annotations;
+        if let Some(spec) = spec {
+            annotations.extend(spec.annotations);
+        }
         Ok(BuiltScenario {
             name: raw.name.clone(),
             description: raw.description.clone(),
             simulation,
             controller: built.controller,
-            annotations: built.annotations,
+            annotations,
             bounds,
+            output_limits,
         })
     }
 }

@@ -1,9 +1,10 @@
 //! What a controller builder gets from the scenario, and what it returns.
 
 use crate::control::Controller;
+use crate::estimate::Estimator;
 use crate::figure::Annotation;
 use crate::model::DiscreteModel;
-use crate::problem::Bounds;
+use crate::problem::{Bounds, ControlProblem};
 
 /// The parts of a scenario a controller is built from.
 #[derive(Debug, Clone, Copy)]
@@ -14,6 +15,13 @@ pub struct BuildContext<'a> {
     pub model: &'a dyn DiscreteModel,
     /// The problem's bounds.
     pub bounds: &'a Bounds,
+    /// The control problem of `[problem]` and `[bounds]`, when the file has a `[problem]`.
+    pub problem: Option<&'a ControlProblem>,
+    /// The estimator of `[estimator]`, when the file has one (clone it with `clone_box`);
+    /// otherwise each controller kind uses its default.
+    pub estimator: Option<&'a dyn Estimator>,
+    /// `x(0)` as the scenario states it (the start of a model run in parallel).
+    pub initial_state: &'a [f64],
     /// `u(−1)`.
     pub initial_input: &'a [f64],
     /// References at t = 0 (NaN: none).

@@ -19,6 +19,8 @@ pub(crate) struct ScenarioFile {
     pub noise: Option<NoiseSection>,
     #[serde(default)]
     pub events: Vec<EventSection>,
+    pub problem: Option<toml::Table>,
+    pub estimator: Option<toml::Table>,
     pub controller: toml::Table,
 }
 
@@ -67,8 +69,9 @@ pub(crate) struct BoundsSection {
     pub input: BTreeMap<String, [f64; 2]>,
     #[serde(default)]
     pub input_rate: BTreeMap<String, [f64; 2]>,
+    /// `[low, high]` or `{ range = [low, high], soft = …, weight = … }`.
     #[serde(default)]
-    pub output: BTreeMap<String, [f64; 2]>,
+    pub output: BTreeMap<String, toml::Value>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

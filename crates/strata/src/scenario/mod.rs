@@ -1,15 +1,20 @@
-//! Scenario files (TOML): a plant, its bounds, a controller and timed events; parsed,
-//! validated and turned into a [`Simulation`](crate::sim::Simulation) and a controller.
+//! Scenario files (TOML): a plant, the control problem (`[problem]`, `[bounds]`), an estimator,
+//! a controller and timed events; parsed, validated and turned into a
+//! [`Simulation`](crate::sim::Simulation) and a controller.
 //!
 //! The format is documented in the README; every file under `scenarios/` is an example.
 
+mod bounds;
 mod build;
 mod context;
 pub(crate) mod controllers;
 mod error;
+mod estimator;
 mod file;
 mod names;
+mod problem;
 
 pub use build::{BuiltScenario, Scenario};
 pub use context::{BuildContext, BuiltController};
 pub use error::ScenarioError;
+pub use estimator::ESTIMATOR_KINDS;

@@ -7,13 +7,13 @@ use super::{Event, EventAction, MeasurementNoise, StepRecord, Trajectory};
 use crate::control::{Controller, Observation};
 use crate::error::{ModelError, SimError};
 use crate::model::DiscreteModel;
-use crate::problem::Bounds;
 
 /// Half a microsecond: an event at time t applies at sample k when `k·Ts ≥ t − EVENT_SLACK`,
 /// so that decimal event times that are multiples of Ts are not missed by rounding.
 const EVENT_SLACK: f64 = 5e-7;
 
-/// A closed loop: plant, initial conditions, duration, events, bounds and noise.
+/// A closed loop: plant, initial conditions, duration, events and noise, built with
+/// [`Simulation::new`] and the `with_*` methods.
 ///
 /// Per sample `k`: apply the events due, measure `y(k) = g(x(k)) + noise`, call the controller
 /// for `u(k)`, record, advance the plant `x(k+1) = F(x(k), u(k))`. The applied input is what the
@@ -21,22 +21,13 @@ const EVENT_SLACK: f64 = 5e-7;
 /// [`Summary`](super::Summary).
 #[derive(Debug, Clone)]
 pub struct Simulation {
-    /// The simulated plant (may differ from any controller's model).
-    pub plant: Box<dyn DiscreteModel>,
-    /// `x(0)`.
-    pub initial_state: Vec<f64>,
-    /// `u(−1)`, the input applied before the run.
-    pub initial_input: Vec<f64>,
-    /// References at `t = 0`, one per output (NaN: none).
-    pub initial_reference: Vec<f64>,
-    /// Number of samples to simulate.
-    pub steps: usize,
-    /// Timed events.
-    pub events: Vec<Event>,
-    /// Bounds counted for violations.
-    pub bounds: Bounds,
-    /// Measurement noise, if any.
-    pub noise: Option<MeasurementNoise>,
+    plant: Box<dyn DiscreteModel>,
+    initial_state: Vec<f64>,
+    initial_input: Vec<f64>,
+    initial_reference: Vec<f64>,
+    steps: usize,
+    events: Vec<Event>,
+    noise: Option<MeasurementNoise>,
 }
 
 /// What a run produced: the trajectory until the end or until the error.
@@ -48,42 +39,162 @@ pub struct SimOutcome {
     pub error: Option<SimError>,
 }
 
+fn mismatch(what: &str, expected: usize, found: usize) -> ModelError {
+    ModelError::DimensionMismatch {
+        what: what.into(),
+        expected,
+        found,
+    }
+}
+
 impl Simulation {
-    /// Checks dimensions of initial conditions, bounds and noise against the plant.
-    pub fn validate(&self) -> Result<(), ModelError> {
-        let info = self.plant.info();
-        let dims = [
-            ("initial_state", self.initial_state.len(), info.state_dim()),
-            ("initial_input", self.initial_input.len(), info.input_dim()),
-            (
-                "initial_reference",
-                self.initial_reference.len(),
-                info.output_dim(),
-            ),
-        ];
-        for (what, found, expected) in dims {
-            if found != expected {
-                return Err(ModelError::DimensionMismatch {
-                    what: what.into(),
-                    expected,
-                    found,
+    /// `steps` samples of `plant` from `x(0) = initial_state` with `u(−1) = initial_input`, no
+    /// references, events or noise. Checks the dimensions and that the values are finite.
+    pub fn new(
+        plant: Box<dyn DiscreteModel>,
+        initial_state: Vec<f64>,
+        initial_input: Vec<f64>,
+        steps: usize,
+    ) -> Result<Self, ModelError> {
+        let info = plant.info();
+        if initial_state.len() != info.state_dim() {
+            return Err(mismatch(
+                "initial_state",
+                info.state_dim(),
+                initial_state.len(),
+            ));
+        }
+        if initial_input.len() != info.input_dim() {
+            return Err(mismatch(
+                "initial_input",
+                info.input_dim(),
+                initial_input.len(),
+            ));
+        }
+        for (what, values) in [
+            ("initial_state", &initial_state),
+            ("initial_input", &initial_input),
+        ] {
+            if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+                return Err(ModelError::InvalidSetting {
+                    field: what.into(),
+                    value: v.to_string(),
+                    accepted: "finite numbers".into(),
                 });
             }
         }
-        if let Some(noise) = &self.noise
-            && noise.standard_deviation.len() != info.output_dim()
-        {
-            return Err(ModelError::DimensionMismatch {
-                what: "noise.standard_deviation".into(),
-                expected: info.output_dim(),
-                found: noise.standard_deviation.len(),
+        let initial_reference = vec![f64::NAN; info.output_dim()];
+        Ok(Self {
+            plant,
+            initial_state,
+            initial_input,
+            initial_reference,
+            steps,
+            events: Vec::new(),
+            noise: None,
+        })
+    }
+
+    /// Sets the reference of output `output` (by name) at `t = 0`.
+    pub fn with_reference(mut self, output: &str, value: f64) -> Result<Self, ModelError> {
+        let info = self.plant.info();
+        let Some(i) = info.output_index(output) else {
+            return Err(ModelError::InvalidSetting {
+                field: "reference".into(),
+                value: output.into(),
+                accepted: format!(
+                    "an output of the plant: {}",
+                    info.outputs
+                        .iter()
+                        .map(|s| s.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            });
+        };
+        if !value.is_finite() {
+            return Err(ModelError::InvalidSetting {
+                field: format!("reference.{output}"),
+                value: value.to_string(),
+                accepted: "a finite number".into(),
             });
         }
-        self.bounds.validate(info)
+        self.initial_reference[i] = value;
+        Ok(self)
+    }
+
+    /// Sets the references at `t = 0`, one per output (`None`: no reference).
+    pub fn with_references(mut self, references: &[Option<f64>]) -> Result<Self, ModelError> {
+        if references.len() != self.initial_reference.len() {
+            return Err(mismatch(
+                "references",
+                self.initial_reference.len(),
+                references.len(),
+            ));
+        }
+        for (r, value) in self.initial_reference.iter_mut().zip(references) {
+            *r = value.unwrap_or(f64::NAN);
+        }
+        Ok(self)
+    }
+
+    /// Adds timed events.
+    pub fn with_events(mut self, events: Vec<Event>) -> Self {
+        self.events.extend(events);
+        self
+    }
+
+    /// Adds seeded measurement noise (one standard deviation per output).
+    pub fn with_noise(mut self, noise: MeasurementNoise) -> Result<Self, ModelError> {
+        let outputs = self.plant.info().output_dim();
+        if noise.standard_deviation.len() != outputs {
+            return Err(mismatch(
+                "noise.standard_deviation",
+                outputs,
+                noise.standard_deviation.len(),
+            ));
+        }
+        self.noise = Some(noise);
+        Ok(self)
+    }
+
+    /// The simulated plant.
+    pub fn plant(&self) -> &dyn DiscreteModel {
+        self.plant.as_ref()
+    }
+
+    /// `x(0)`.
+    pub fn initial_state(&self) -> &[f64] {
+        &self.initial_state
+    }
+
+    /// `u(−1)`.
+    pub fn initial_input(&self) -> &[f64] {
+        &self.initial_input
+    }
+
+    /// References at `t = 0`, one per output (NaN: none).
+    pub fn initial_reference(&self) -> &[f64] {
+        &self.initial_reference
+    }
+
+    /// Number of samples.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// The timed events.
+    pub fn events(&self) -> &[Event] {
+        &self.events
+    }
+
+    /// Runs the loop with `controller`.
+    pub fn run(&self, controller: &mut dyn Controller) -> SimOutcome {
+        self.run_with_progress(controller, &mut |_, _| {})
     }
 
     /// Runs the loop with `controller`; `progress(done, total)` is called after every sample.
-    pub fn run(
+    pub fn run_with_progress(
         &self,
         controller: &mut dyn Controller,
         progress: &mut dyn FnMut(usize, usize),

@@ -2,8 +2,9 @@
 #![allow(dead_code)]
 
 use strata::control::lmga::{LmgaController, LmgaSettings};
+use strata::parametrize::Parametrization;
 use strata::plants::{PlantKind, PlantSpec};
-use strata::problem::{Bounds, Goal, Priorities};
+use strata::problem::{Bounds, ControlProblem, Goal, Horizon, Objective, Priorities};
 use strata::sim::{Simulation, Trajectory};
 
 /// u ∈ [20, 80] %, Δu ∈ [−5, 5] %/s, y ∈ [0, 100] %.
@@ -32,34 +33,36 @@ pub fn order_b() -> Priorities {
     strata::catalogue::two_tank_order_b()
 }
 
-pub fn settings(p: usize, seed: u64) -> LmgaSettings {
-    let mut s = LmgaSettings {
-        prediction_horizon: p,
-        ..LmgaSettings::default()
-    };
+/// The chapter's settings with horizon `p` and GA seed `seed`.
+pub fn settings(p: usize, seed: u64) -> (usize, LmgaSettings) {
+    let mut s = LmgaSettings::default();
     s.ga.seed = seed;
-    s
+    (p, s)
+}
+
+/// The two-tank problem with `priorities`, horizon `p`, stair-like β = 0.85 and the chapter's
+/// bounds.
+pub fn problem(priorities: &Priorities, p: usize) -> ControlProblem {
+    let model = PlantSpec::new(PlantKind::TwoTank)
+        .build()
+        .expect("two-tank plant");
+    let mut problem = ControlProblem::new(model, Objective::Prioritised(priorities.clone()));
+    problem.horizon = Horizon::new(p, 1);
+    problem.parametrization = Parametrization::stair_like(0.85);
+    problem.bounds = bounds();
+    problem
 }
 
 /// A closed loop from y = (80, 0), u(−1) = 20 for `steps` samples.
-pub fn run(priorities: &Priorities, settings: LmgaSettings, steps: usize) -> Trajectory {
+pub fn run(priorities: &Priorities, settings: (usize, LmgaSettings), steps: usize) -> Trajectory {
     let plant = PlantSpec::new(PlantKind::TwoTank)
         .build()
         .expect("two-tank plant");
-    let model = plant.clone();
+    let (p, settings) = settings;
     let mut controller =
-        LmgaController::new(model, bounds(), priorities, settings).expect("valid settings");
-    let sim = Simulation {
-        plant,
-        initial_state: vec![80.0, 0.0],
-        initial_input: vec![20.0],
-        initial_reference: vec![f64::NAN; 2],
-        steps,
-        events: vec![],
-        bounds: bounds(),
-        noise: None,
-    };
-    let outcome = sim.run(&mut controller, &mut |_, _| {});
+        LmgaController::new(problem(priorities, p), settings).expect("valid settings");
+    let sim = Simulation::new(plant, vec![80.0, 0.0], vec![20.0], steps).expect("simulation");
+    let outcome = sim.run(&mut controller);
     assert!(outcome.error.is_none(), "{:?}", outcome.error);
     outcome.trajectory
 }

@@ -101,18 +101,28 @@ pub(super) fn diagnostic(trajectory: &Trajectory, name: &str) -> Vec<f64> {
 /// Inserts `line` right after the `[controller]` header of a scenario text (a variant of an
 /// embedded scenario for one check); fails if the header is missing.
 pub(super) fn with_controller_line(text: &str, line: &str) -> Result<String, StrataError> {
-    const HEADER: &str = "[controller]\n";
-    if !text.contains(HEADER) {
+    with_section_line(text, "[controller]", line)
+}
+
+/// Inserts `line` right after the `header` line (e.g. `[problem]`) of a scenario text; fails if
+/// the header is missing.
+pub(super) fn with_section_line(
+    text: &str,
+    header: &str,
+    line: &str,
+) -> Result<String, StrataError> {
+    let header = format!("{header}\n");
+    if !text.contains(&header) {
         return Err(StrataError::Sim(SimError::Controller {
             step: 0,
             source: crate::error::ControlError::InvalidSetting {
-                field: "controller".into(),
+                field: header.trim().into(),
                 value: "missing".into(),
-                accepted: "a scenario with a [controller] table".into(),
+                accepted: format!("a scenario with a {} table", header.trim()),
             },
         }));
     }
-    Ok(text.replacen(HEADER, &format!("{HEADER}{line}\n"), 1))
+    Ok(text.replacen(&header, &format!("{header}{line}\n"), 1))
 }
 
 /// `value` with 3 decimals, for details.

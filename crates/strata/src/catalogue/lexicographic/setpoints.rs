@@ -43,7 +43,7 @@ fn variant(text: &str, from: &str, to: &str) -> Result<String, StrataError> {
     if text.contains(from) {
         Ok(text.replacen(from, to, 1))
     } else {
-        super::common::with_controller_line(text, to)
+        super::common::with_section_line(text, "[problem]", to)
     }
 }
 

@@ -3,49 +3,53 @@
 // Dense linear algebra with index arithmetic across several arrays reads clearer as loops.
 #![allow(clippy::needless_range_loop)]
 
-use super::response::{
-    Dims, base_response, directional_matrix, linearised_matrix, perturbation_matrix,
-};
-use super::settings::{EpsacSettings, SensitivityMethod};
-use super::workspace::EpsacWorkspace;
+use std::time::Instant;
+
+use super::settings::EpsacSettings;
+use super::workspace::{EpsacWorkspace, QpInputs};
+use crate::control::lmga::estimate_code;
 use crate::control::{ControlOutput, ControlStatus, Controller, Observation};
 use crate::error::ControlError;
-use crate::estimate::ParallelModelDisturbance;
-use crate::model::DiscreteModel;
-use crate::problem::Bounds;
+use crate::estimate::{
+    DisturbanceFilter, EstimateStatus, Estimator, MeasuredDisturbances, OutputDisturbance,
+};
+use crate::parametrize::Parametrization;
+use crate::predict::{MovePlan, PredictionDims, output_sensitivities, perturbation_steps, rollout};
+use crate::problem::{ControlProblem, Objective, OutputLimit, Tracking};
 use crate::solve::qp::{QpSolver, QpStatus};
 
 /// Nonlinear EPSAC: per sample, starting from the previous optimal plan shifted by one
 /// sample, repeat
-/// 1. base response `y_base` of the nonlinear model driven by `u_base`, plus the disturbance
-///    prediction `n(t+k|t)` of the model in parallel with the plant;
-/// 2. `G` of `Y = Ȳ + G·U` (LTI, LTV or by perturbation, see [`SensitivityMethod`]);
-/// 3. the QP in `U = [δu(t|t) … δu(t+Nu−1|t)]` of the tracking cost with the `u`, `Δu` and
-///    softened `y` bounds; `u_base ← u_base + δu*`;
+/// 1. base response `y_base` of the nonlinear model driven by `u_base` from the estimator's
+///    state, plus its output offset (by default the disturbance prediction `n(t+k|t)` of the
+///    model in parallel with the plant, [`OutputDisturbance`]);
+/// 2. `G` of `Y = Ȳ + G·U` (LTI, LTV or by perturbation, see
+///    [`SensitivityMethod`](crate::predict::SensitivityMethod));
+/// 3. the QP in `U = [δu(t|t) … δu(t+Nu−1|t)]` of the tracking objective with the `u`, `Δu`
+///    and `y` bounds (hard rows, or softened by slacks); `u_base ← u_base + δu*`;
 ///
-/// until `Σ(δu/s)² < ε` or the iteration cap.
+/// until `Σ(δu/s)² < ε`, the iteration cap or the time budget.
 ///
-/// Statuses: `Solved` (converged), `MaxIterations` (cap reached, the last iterate is applied),
-/// `Infeasible` / `NumericalFailure` when a QP fails or the model gives non-finite values
-/// during the base response: the shifted previous plan clipped to the bounds is applied.
-/// A non-finite measurement gives `NumericalFailure` with the previous input held (clipped
-/// to the input bounds) and leaves the disturbance estimate unchanged. Wrong dimensions and a
-/// non-finite previous input are errors.
+/// Statuses: `Solved` (converged), `MaxIterations` / `OutOfTime` (the last iterate is
+/// applied), `Infeasible` / `NumericalFailure` when a QP fails or the model gives non-finite
+/// values during the base response: the shifted previous plan projected onto the bounds is
+/// applied. A non-finite measurement gives `NumericalFailure` with the previous input held
+/// (projected onto the bounds). Wrong dimensions and a non-finite previous input are errors.
 ///
-/// The model in parallel starts from the plant state of the first observation (or from
-/// [`EpsacController::with_model_state`]) and is then driven by the applied inputs only.
-/// Measured disturbances of the observation (for example `theta0`) are written into the
-/// controller's model when it has a parameter of that name.
+/// The problem must have a tracking objective and a control-horizon parametrisation (with or
+/// without move blocking).
 #[derive(Debug, Clone)]
 pub struct EpsacController {
-    model: Box<dyn DiscreteModel>,
-    bounds: Bounds,
+    problem: ControlProblem,
+    tracking: Tracking,
+    limits: Vec<OutputLimit>,
+    move_plan: MovePlan,
     settings: EpsacSettings,
     workspace: EpsacWorkspace,
-    disturbance: ParallelModelDisturbance,
+    estimator: Box<dyn Estimator>,
+    measured: MeasuredDisturbances,
     qp: QpSolver,
-    initial_state: Option<Vec<f64>>,
-    applied_disturbances: Vec<(String, f64)>,
+    started: bool,
     name: String,
 }
 
@@ -56,60 +60,126 @@ struct StepResult {
     converged: bool,
     final_du2: f64,
     qp_iterations: usize,
+    qp_status: f64,
     slack: f64,
 }
 
+impl StepResult {
+    fn failed(status: ControlStatus) -> Self {
+        Self {
+            status,
+            iterations: 0,
+            converged: false,
+            final_du2: f64::NAN,
+            qp_iterations: 0,
+            qp_status: f64::NAN,
+            slack: 0.0,
+        }
+    }
+}
+
+/// The `qp_status` diagnostic of a QP status (documented in `docs/epsac.md`).
+fn qp_code(status: QpStatus) -> f64 {
+    match status {
+        QpStatus::Solved => 0.0,
+        QpStatus::AlmostSolved => 1.0,
+        QpStatus::MaxIterations => 2.0,
+        QpStatus::MaxTime => 3.0,
+        QpStatus::InsufficientProgress => 4.0,
+        QpStatus::Infeasible => 5.0,
+        QpStatus::Unbounded => 6.0,
+        QpStatus::NotConvex => 7.0,
+        _ => 8.0,
+    }
+}
+
+fn invalid(field: &str, value: impl ToString, accepted: &str) -> ControlError {
+    ControlError::InvalidSetting {
+        field: field.into(),
+        value: value.to_string(),
+        accepted: accepted.into(),
+    }
+}
+
 impl EpsacController {
-    /// An EPSAC controller on the prediction model `model` with bounds `bounds`.
+    /// An EPSAC controller for `problem`; the model in parallel of the default estimator
+    /// ([`OutputDisturbance`], integrating) starts at `initial_state` (the plant's initial
+    /// state as known to the controller).
     pub fn new(
-        model: Box<dyn DiscreteModel>,
-        bounds: Bounds,
+        problem: ControlProblem,
         settings: EpsacSettings,
+        initial_state: Vec<f64>,
     ) -> Result<Self, ControlError> {
-        let info = model.info();
-        settings.validate(info)?;
-        bounds.validate(info)?;
-        let dims = Dims::new(model.as_ref(), &settings.cost);
-        let workspace =
-            EpsacWorkspace::new(dims, &settings.cost, &bounds, settings.perturbation_step);
-        let qp = QpSolver::new(settings.qp, settings.qp_backend).map_err(|e| {
-            ControlError::InvalidSetting {
-                field: "qp".into(),
-                value: e.to_string(),
-                accepted: "valid QP settings".into(),
+        problem.validate()?;
+        let info = problem.model.info().clone();
+        settings.validate(&info)?;
+        let tracking = match &problem.objective {
+            Objective::Tracking(t) => t.clone(),
+            Objective::Prioritised(_) => {
+                return Err(invalid(
+                    "objective",
+                    "prioritised goals",
+                    "a tracking objective (EPSAC solves tracking objectives; use lmga or psmga \
+                     for priority levels)",
+                ));
             }
-        })?;
+        };
+        if let Parametrization::StairLike(_) = problem.parametrization {
+            return Err(invalid(
+                "parametrization",
+                "stair_like",
+                "control_horizon (with or without move blocking); the stair-like plan is the \
+                 GA's (lmga, psmga)",
+            ));
+        }
+        let move_plan = problem.move_plan();
+        let dims = PredictionDims::new(problem.model.as_ref(), &move_plan);
+        let scales = settings.input_scales(&problem.bounds);
+        let workspace = EpsacWorkspace::new(&move_plan, dims, scales, &problem.bounds);
+        let mut qp_settings = settings.qp;
+        if let Some(budget) = settings.max_duration {
+            qp_settings.time_limit = Some(budget.as_secs_f64());
+        }
+        let qp = QpSolver::new(qp_settings, settings.qp_backend)
+            .map_err(|e| invalid("qp", e, "valid QP settings"))?;
+        let estimator = Box::new(OutputDisturbance::new(
+            problem.model.clone_box(),
+            DisturbanceFilter::Integrating,
+            initial_state,
+        )?);
+        let limits = (0..info.output_dim())
+            .map(|i| problem.output_limit(i))
+            .collect();
         let name = format!("epsac_{}", settings.sensitivity.as_str());
         Ok(Self {
-            disturbance: ParallelModelDisturbance::new(settings.disturbance, dims.n, dims.p),
-            model,
-            bounds,
-            settings,
+            tracking,
+            limits,
+            move_plan,
             workspace,
             qp,
-            initial_state: None,
-            applied_disturbances: Vec::new(),
+            estimator,
+            measured: MeasuredDisturbances::default(),
+            started: false,
+            problem,
+            settings,
             name,
         })
     }
 
-    /// Starts the model in parallel from `state` instead of the first observed plant state.
-    pub fn with_model_state(mut self, state: Vec<f64>) -> Result<Self, ControlError> {
-        let n = self.workspace.dims.n;
-        if state.len() != n {
-            return Err(ControlError::DimensionMismatch {
-                what: "model state".into(),
-                expected: n,
-                found: state.len(),
-            });
-        }
-        self.initial_state = Some(state);
-        Ok(self)
+    /// Replaces the estimator (default: [`OutputDisturbance`], integrating).
+    pub fn with_estimator(mut self, estimator: Box<dyn Estimator>) -> Self {
+        self.estimator = estimator;
+        self
     }
 
     /// Settings in use.
     pub fn settings(&self) -> &EpsacSettings {
         &self.settings
+    }
+
+    /// The problem.
+    pub fn problem(&self) -> &ControlProblem {
+        &self.problem
     }
 
     /// The workspace (current base plan).
@@ -123,7 +193,6 @@ impl EpsacController {
             ("outputs", obs.outputs.len(), d.p),
             ("previous_input", obs.previous_input.len(), d.m),
             ("reference", obs.reference.len(), d.p),
-            ("state", obs.state.len(), d.n),
         ];
         for (what, found, expected) in checks {
             if found != expected {
@@ -135,37 +204,17 @@ impl EpsacController {
             }
         }
         if let Some(v) = obs.previous_input.iter().find(|v| !v.is_finite()) {
-            return Err(ControlError::InvalidSetting {
-                field: "previous_input".into(),
-                value: v.to_string(),
-                accepted: "finite inputs u(k−1) (the input applied at the previous sample)".into(),
-            });
+            return Err(invalid(
+                "previous_input",
+                v,
+                "finite inputs u(k−1) (the input applied at the previous sample)",
+            ));
         }
         Ok(())
     }
 
-    fn apply_measured_disturbances(&mut self, measured: &[(String, f64)]) {
-        for (name, value) in measured {
-            let known = self
-                .applied_disturbances
-                .iter_mut()
-                .find(|(n, _)| n == name);
-            match known {
-                Some(entry) if entry.1.to_bits() == value.to_bits() => {}
-                Some(entry) => {
-                    entry.1 = *value;
-                    let _ignored_if_unknown = self.model.set_parameter(name, *value);
-                }
-                None => {
-                    self.applied_disturbances.push((name.clone(), *value));
-                    let _ignored_if_unknown = self.model.set_parameter(name, *value);
-                }
-            }
-        }
-    }
-
-    /// Shifts the previous plan by one sample, holds it after `Nu`, clips it to the input
-    /// bounds and keeps a copy as the fallback.
+    /// Shifts the previous plan by one sample, gives it the structure of the parametrisation,
+    /// clips it to the input bounds and keeps a copy as the fallback.
     fn shift_plan(&mut self, previous_input: &[f64], first: bool) {
         let d = self.workspace.dims;
         let m = d.m;
@@ -177,105 +226,88 @@ impl EpsacController {
         } else {
             ws.plan.copy_within(m.., 0);
         }
-        for k in d.nu..d.n2 {
-            ws.plan.copy_within((d.nu - 1) * m..d.nu * m, k * m);
-        }
+        self.move_plan.hold(&mut ws.plan);
         for k in 0..d.n2 {
             for l in 0..m {
                 let v = &mut ws.plan[k * m + l];
-                *v = self.bounds.input[l].clamp(*v);
+                *v = self.problem.bounds.input[l].clamp(*v);
             }
         }
         ws.fallback.copy_from_slice(&ws.plan);
     }
 
-    fn fallback_input(&mut self, previous_input: &[f64]) -> Vec<f64> {
+    /// The fallback: the shifted plan, its first input projected onto the bounds.
+    fn fallback_input(&mut self, previous_input: &[f64]) {
         let m = self.workspace.dims.m;
         let ws = &mut self.workspace;
         ws.plan.copy_from_slice(&ws.fallback);
-        for l in 0..m {
-            let feasible = self.bounds.feasible_input(l, previous_input[l]);
-            ws.plan[l] = feasible.clamp(ws.plan[l]);
-        }
-        ws.plan[..m].to_vec()
+        self.problem
+            .bounds
+            .project(previous_input, &ws.fallback[..m], &mut ws.plan[..m]);
+        ws.input.copy_from_slice(&ws.plan[..m]);
     }
 
-    fn iterate(&mut self, obs: &Observation<'_>) -> StepResult {
+    fn iterate(&mut self, obs: &Observation<'_>, deadline: Option<Instant>) -> StepResult {
         let d = self.workspace.dims;
         let cols = d.cols();
         let mut result = StepResult {
             status: ControlStatus::MaxIterations,
-            iterations: 0,
-            converged: false,
-            final_du2: f64::NAN,
-            qp_iterations: 0,
-            slack: 0.0,
+            qp_status: f64::NAN,
+            ..StepResult::failed(ControlStatus::MaxIterations)
         };
-        let model = self.model.as_ref();
+        let model = self.problem.model.as_ref();
+        let x0 = self.estimator.state();
+        let offset = self.estimator.output_offset();
         for iteration in 1..=self.settings.max_iterations {
+            if iteration > 1 && deadline.is_some_and(|t| Instant::now() >= t) {
+                result.status = ControlStatus::OutOfTime;
+                return result;
+            }
             result.iterations = iteration;
             let ws = &mut self.workspace;
-            let x0 = self.disturbance.state();
-            if !base_response(model, d, x0, &ws.plan, &mut ws.states, &mut ws.outputs) {
+            if !rollout(model, x0, &ws.plan, &mut ws.states, &mut ws.outputs) {
                 result.status = ControlStatus::NumericalFailure;
                 return result;
             }
-            let ok = match self.settings.sensitivity {
-                // LTI: linearised once per sample, at the first iteration.
-                SensitivityMethod::Lti if iteration > 1 => true,
-                SensitivityMethod::Lti => linearised_matrix(
+            // LTI: linearised once per sample, at the first iteration.
+            let relinearise = !(self.settings.sensitivity
+                == crate::predict::SensitivityMethod::Lti
+                && iteration > 1);
+            if relinearise {
+                if self.settings.sensitivity.uses_differences() {
+                    perturbation_steps(
+                        self.settings.perturbation_step,
+                        &ws.scales,
+                        &ws.plan[..d.m],
+                        &mut ws.steps,
+                    );
+                }
+                let ok = output_sensitivities(
                     model,
-                    d,
-                    false,
+                    &self.move_plan,
+                    self.settings.sensitivity,
                     &ws.states,
-                    &ws.plan,
-                    &mut ws.buffers,
-                    &mut ws.g,
-                ),
-                SensitivityMethod::Ltv => linearised_matrix(
-                    model,
-                    d,
-                    true,
-                    &ws.states,
-                    &ws.plan,
-                    &mut ws.buffers,
-                    &mut ws.g,
-                ),
-                SensitivityMethod::LtvDirectional => directional_matrix(
-                    model,
-                    d,
-                    &ws.states,
-                    &ws.plan,
-                    &ws.steps,
-                    &mut ws.buffers,
-                    &mut ws.g,
-                ),
-                SensitivityMethod::Perturbation => perturbation_matrix(
-                    model,
-                    d,
-                    x0,
                     &ws.plan,
                     &ws.outputs,
                     &ws.steps,
                     &mut ws.buffers,
                     &mut ws.g,
-                ),
-            };
-            if !ok {
-                result.status = ControlStatus::NumericalFailure;
-                return result;
+                );
+                if !ok {
+                    result.status = ControlStatus::NumericalFailure;
+                    return result;
+                }
             }
-            ws.assemble(
-                &self.settings.cost,
-                &self.bounds,
-                obs.reference,
-                self.disturbance.prediction(),
-                obs.previous_input,
-                self.settings.slack_weight,
-                self.settings.slack_linear_weight,
-                self.settings.hessian_regularisation,
-            );
-            let solution = match self.qp.solve(&ws.qp) {
+            ws.assemble(&QpInputs {
+                tracking: &self.tracking,
+                bounds: &self.problem.bounds,
+                limits: &self.limits,
+                reference: obs.reference,
+                disturbance: offset,
+                previous_input: obs.previous_input,
+                regularisation: self.settings.hessian_regularisation,
+            });
+            let solution = match self.qp.solve_until(&ws.qp, deadline) {
                 Ok(solution) => solution,
                 Err(_) => {
                     result.status = ControlStatus::NumericalFailure;
@@ -283,10 +315,15 @@ impl EpsacController {
                 }
             };
             result.qp_iterations += solution.iterations;
+            result.qp_status = qp_code(solution.status);
             match solution.status {
                 QpStatus::Solved => {}
                 QpStatus::Infeasible => {
                     result.status = ControlStatus::Infeasible;
+                    return result;
+                }
+                QpStatus::MaxTime => {
+                    result.status = ControlStatus::OutOfTime;
                     return result;
                 }
                 _ => {
@@ -298,16 +335,16 @@ impl EpsacController {
             result.slack = solution.point[cols..].iter().copied().fold(0.0, f64::max);
             let du2: f64 = scaled.iter().map(|v| v * v).sum();
             for k in 0..d.n2 {
-                let block = d.block(k);
+                let q = self.move_plan.move_at(k);
                 for l in 0..d.m {
                     // The QP meets the bounds up to rounding; the projection removes it.
                     let bound = if k == 0 {
-                        self.bounds.feasible_input(l, obs.previous_input[l])
+                        self.problem.bounds.feasible_input(l, obs.previous_input[l])
                     } else {
-                        self.bounds.input[l]
+                        self.problem.bounds.input[l]
                     };
                     let v = &mut ws.plan[k * d.m + l];
-                    *v = bound.clamp(*v + scaled[block * d.m + l] * ws.scales[l]);
+                    *v = bound.clamp(*v + scaled[q * d.m + l] * ws.scales[l]);
                 }
             }
             result.final_du2 = du2;
@@ -327,59 +364,65 @@ impl Controller for EpsacController {
     }
 
     fn compute(&mut self, obs: &Observation<'_>) -> Result<ControlOutput, ControlError> {
+        let started = Instant::now();
         self.check_dimensions(obs)?;
-        let first = !self.disturbance.is_started();
-        if first {
-            let start = self
-                .initial_state
-                .clone()
-                .unwrap_or_else(|| obs.state.to_vec());
-            self.disturbance.start(&start);
-        } else {
-            self.disturbance
-                .advance(self.model.as_ref(), obs.previous_input);
-        }
-        self.apply_measured_disturbances(obs.measured_disturbances);
+        let estimate = self.estimator.estimate(obs)?;
+        self.measured
+            .apply(self.problem.model.as_mut(), obs.measured_disturbances);
+        let first = !self.started;
+        self.started = true;
         self.shift_plan(obs.previous_input, first);
-        let measured_ok = obs.outputs.iter().all(|v| v.is_finite());
-        if !measured_ok {
-            let held: Vec<f64> = obs
-                .previous_input
-                .iter()
-                .zip(&self.bounds.input)
-                .map(|(u, b)| b.clamp(*u))
-                .collect();
-            let mut out = ControlOutput::new(held, ControlStatus::NumericalFailure, 0);
-            out.diagnostics = vec![("converged", 0.0), ("non_finite_measurement", 1.0)];
+        let m = self.workspace.dims.m;
+        if estimate == EstimateStatus::NonFiniteMeasurement {
+            self.problem.bounds.project(
+                obs.previous_input,
+                obs.previous_input,
+                &mut self.workspace.input,
+            );
+            let mut out = ControlOutput::new(
+                self.workspace.input.clone(),
+                ControlStatus::NumericalFailure,
+                0,
+            );
+            out.diagnostics = vec![
+                ("converged", 0.0),
+                ("non_finite_measurement", 1.0),
+                ("estimate_status", estimate_code(estimate)),
+            ];
             return Ok(out);
         }
-        let step = if self.disturbance.update(self.model.as_ref(), obs.outputs) {
-            self.iterate(obs)
+        let deadline = self.settings.max_duration.map(|d| started + d);
+        let step = if estimate == EstimateStatus::NonFiniteModel {
+            StepResult::failed(ControlStatus::NumericalFailure)
         } else {
-            StepResult {
-                status: ControlStatus::NumericalFailure,
-                iterations: 0,
-                converged: false,
-                final_du2: f64::NAN,
-                qp_iterations: 0,
-                slack: 0.0,
-            }
+            self.iterate(obs, deadline)
         };
-        let input = match step.status {
-            ControlStatus::Solved | ControlStatus::MaxIterations => {
-                self.workspace.plan[..self.workspace.dims.m].to_vec()
+        match step.status {
+            ControlStatus::Solved | ControlStatus::MaxIterations | ControlStatus::OutOfTime
+                if step.iterations > 0 && step.final_du2.is_finite() =>
+            {
+                let ws = &mut self.workspace;
+                ws.input.copy_from_slice(&ws.plan[..m]);
             }
             _ => {
                 self.qp.reset();
-                self.fallback_input(obs.previous_input)
+                self.fallback_input(obs.previous_input);
             }
+        }
+        let status = match step.status {
+            ControlStatus::Solved if estimate == EstimateStatus::OffsetDisabled => {
+                ControlStatus::DegradedEstimate
+            }
+            other => other,
         };
-        let mut out = ControlOutput::new(input, step.status, step.iterations);
+        let mut out = ControlOutput::new(self.workspace.input.clone(), status, step.iterations);
         out.diagnostics = vec![
             ("converged", f64::from(u8::from(step.converged))),
             ("final_du2", step.final_du2),
             ("qp_iterations", step.qp_iterations as f64),
             ("output_slack", step.slack),
+            ("qp_status", step.qp_status),
+            ("estimate_status", estimate_code(estimate)),
         ];
         Ok(out)
     }

@@ -1,12 +1,12 @@
 //! Nonlinear EPSAC (extended prediction self-adaptive control) with on-line linearisation:
-//! settings, workspace, the `G` construction and the controller.
+//! settings, workspace and the controller. The base response and `G` come from the shared
+//! prediction layer ([`crate::predict`]).
 
 mod controller;
-mod response;
 mod settings;
 mod workspace;
 
+pub use crate::predict::prediction_matrix;
 pub use controller::EpsacController;
-pub use response::prediction_matrix;
 pub use settings::{EpsacSettings, SensitivityMethod};
 pub use workspace::EpsacWorkspace;

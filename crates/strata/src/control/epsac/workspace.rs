@@ -1,17 +1,30 @@
 //! Buffers of the EPSAC controller, allocated once per problem size, and the assembly of the
-//! QP in the scaled moves `Ũ = D⁻¹·U` plus one slack per bounded output.
+//! QP in the scaled moves `Ũ = D⁻¹·U` plus one slack per soft-bounded output.
 
 // Dense linear algebra with index arithmetic across several arrays reads clearer as loops.
 #![allow(clippy::needless_range_loop)]
 
-use super::response::{Dims, SensitivityBuffers};
-use crate::problem::{Bounds, TrackingCost};
+use crate::predict::{MovePlan, PredictionDims, SensitivityBuffers};
+use crate::problem::{Bounds, OutputLimit, Tracking};
 use crate::solve::qp::QpProblem;
+
+/// What the QP assembly reads besides the workspace.
+pub(crate) struct QpInputs<'a> {
+    pub tracking: &'a Tracking,
+    pub bounds: &'a Bounds,
+    pub limits: &'a [OutputLimit],
+    pub reference: &'a [f64],
+    pub disturbance: &'a [f64],
+    pub previous_input: &'a [f64],
+    pub regularisation: f64,
+}
 
 /// Reusable buffers of one EPSAC controller: the base plan and response, `G`, the QP.
 #[derive(Debug, Clone)]
 pub struct EpsacWorkspace {
-    pub(crate) dims: Dims,
+    pub(crate) dims: PredictionDims,
+    /// Samples each move is held for.
+    pub(crate) block: usize,
     /// Input scales `s_l`.
     pub(crate) scales: Vec<f64>,
     /// Base plan `u_base(t+k|t)`, `k = 0..N2−1`.
@@ -29,29 +42,38 @@ pub struct EpsacWorkspace {
     pub(crate) buffers: SensitivityBuffers,
     /// Perturbation sizes per input.
     pub(crate) steps: Vec<f64>,
+    /// The applied input (the first sample of the plan, projected).
+    pub(crate) input: Vec<f64>,
     /// Outputs with at least one finite bound, in slack order.
-    pub(crate) bounded_outputs: Vec<usize>,
-    /// Output-bound rows of the current QP: `(k, output, side (+1 lower, −1 upper), slack)`.
+    bounded_outputs: Vec<usize>,
+    /// Output-bound rows of the current QP: `(k, output, side (+1 lower, −1 upper), slack)`;
+    /// `slack` is `usize::MAX` for a hard bound.
     output_rows: Vec<(usize, usize, f64, usize)>,
-    /// Outputs with a slack variable in the current QP.
+    /// Soft outputs with a slack variable in the current QP.
     slack_outputs: Vec<usize>,
     pub(crate) qp: QpProblem,
 }
 
+/// No slack (a hard output bound).
+const HARD: usize = usize::MAX;
+
 impl EpsacWorkspace {
     pub(crate) fn new(
-        dims: Dims,
-        cost: &TrackingCost,
+        plan: &MovePlan,
+        dims: PredictionDims,
+        scales: Vec<f64>,
         bounds: &Bounds,
-        relative_step: f64,
     ) -> Self {
-        let scales = cost.input_scales(bounds);
-        let steps = scales.iter().map(|s| relative_step * s).collect();
+        let block = match plan.parametrization() {
+            crate::parametrize::Parametrization::ControlHorizon(c) => c.block,
+            crate::parametrize::Parametrization::StairLike(_) => 1,
+        };
         let bounded_outputs = (0..dims.p)
             .filter(|i| !bounds.output[*i].is_unbounded())
             .collect();
         Self {
             dims,
+            block,
             scales,
             plan: vec![0.0; dims.n2 * dims.m],
             fallback: vec![0.0; dims.n2 * dims.m],
@@ -60,10 +82,11 @@ impl EpsacWorkspace {
             g: vec![0.0; dims.rows() * dims.cols()],
             g_scaled: vec![0.0; dims.rows() * dims.cols()],
             buffers: SensitivityBuffers::new(dims),
-            steps,
+            steps: vec![0.0; dims.m],
+            input: vec![0.0; dims.m],
             bounded_outputs,
-            output_rows: Vec::new(),
-            slack_outputs: Vec::new(),
+            output_rows: Vec::with_capacity(2 * dims.p * dims.n2),
+            slack_outputs: Vec::with_capacity(dims.p),
             qp: QpProblem::new(0, 0),
         }
     }
@@ -73,12 +96,23 @@ impl EpsacWorkspace {
         &self.plan
     }
 
+    /// The first sample of move `q`.
+    #[inline]
+    fn start(&self, q: usize) -> usize {
+        q * self.block
+    }
+
     /// Chooses the output-bound rows of the QP. A row enters only if the bound can be reached
     /// by some move inside the input bounds: with every input bounded, `ȳ + G̃·Ũ` ranges over
     /// an interval computable from the box of `Ũ`; a bound outside that interval can never be
     /// active, and leaving its row out changes nothing but the size of the QP. Returns the
     /// number of rows.
-    fn select_output_rows(&mut self, bounds: &Bounds, disturbance: &[f64]) -> usize {
+    fn select_output_rows(
+        &mut self,
+        bounds: &Bounds,
+        limits: &[OutputLimit],
+        disturbance: &[f64],
+    ) -> usize {
         let d = self.dims;
         let (m, p, cols) = (d.m, d.p, d.cols());
         self.output_rows.clear();
@@ -87,19 +121,21 @@ impl EpsacWorkspace {
             .input
             .iter()
             .all(|b| b.low.is_finite() && b.high.is_finite());
-        for &i in &self.bounded_outputs {
+        for bi in 0..self.bounded_outputs.len() {
+            let i = self.bounded_outputs[bi];
             let b = bounds.output[i];
-            let slack = self.slack_outputs.len();
+            let hard = limits.get(i).is_some_and(OutputLimit::is_hard);
+            let slack = if hard { HARD } else { self.slack_outputs.len() };
             let mut used = false;
             for k in d.n1..=d.n2 {
                 let row = (k - d.n1) * p + i;
                 let predicted = self.outputs[(k - 1) * p + i] + disturbance[i];
                 let (mut low, mut high) = (predicted, predicted);
                 if all_bounded {
-                    for j in 0..d.nu {
+                    for j in 0..d.moves {
                         for l in 0..m {
                             let c = j * m + l;
-                            let base = self.plan[c];
+                            let base = self.plan[self.start(j) * m + l];
                             let lo = (bounds.input[l].low - base) / self.scales[l];
                             let hi = (bounds.input[l].high - base) / self.scales[l];
                             let gc = self.g_scaled[row * cols + c];
@@ -120,7 +156,7 @@ impl EpsacWorkspace {
                     used = true;
                 }
             }
-            if used {
+            if used && !hard {
                 self.slack_outputs.push(i);
             }
         }
@@ -129,23 +165,21 @@ impl EpsacWorkspace {
 
     /// Fills the QP from the base response, `G`, the references `w`, the disturbance
     /// prediction `n̂` and the previous input.
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn assemble(
-        &mut self,
-        cost: &TrackingCost,
-        bounds: &Bounds,
-        reference: &[f64],
-        disturbance: &[f64],
-        previous_input: &[f64],
-        slack_weight: f64,
-        slack_linear_weight: f64,
-        regularisation: f64,
-    ) {
+    pub(crate) fn assemble(&mut self, inputs: &QpInputs<'_>) {
+        let QpInputs {
+            tracking,
+            bounds,
+            limits,
+            reference,
+            disturbance,
+            previous_input,
+            regularisation,
+        } = *inputs;
         let d = self.dims;
         let (m, p, cols) = (d.m, d.p, d.cols());
         // G̃ = G·D.
         for r in 0..d.rows() {
-            for j in 0..d.nu {
+            for j in 0..d.moves {
                 for l in 0..m {
                     let c = r * cols + j * m + l;
                     self.g_scaled[c] = self.g[c] * self.scales[l];
@@ -156,10 +190,12 @@ impl EpsacWorkspace {
         let finite_rates = (0..m)
             .filter(|l| !bounds.input_rate[*l].is_unbounded())
             .count();
-        let output_rows = self.select_output_rows(bounds, disturbance);
+        let output_rows = self.select_output_rows(bounds, limits, disturbance);
         let ns = self.slack_outputs.len();
         let nv = cols + ns;
-        let rows = d.nu * (finite_inputs + finite_rates) + output_rows + ns;
+        let rows = d.moves * (finite_inputs + finite_rates) + output_rows + ns;
+        let block = self.block;
+        let plan = &self.plan;
         let qp = &mut self.qp;
         qp.reset(nv, rows);
         let g = &self.g_scaled;
@@ -167,7 +203,10 @@ impl EpsacWorkspace {
         for k in d.n1..=d.n2 {
             for i in 0..p {
                 let w = reference.get(i).copied().unwrap_or(f64::NAN);
-                let gamma = cost.output_weight(i);
+                let mut gamma = tracking.output_weight(i);
+                if k == d.n2 {
+                    gamma += tracking.terminal_weight(i);
+                }
                 if !w.is_finite() || gamma <= 0.0 {
                     continue;
                 }
@@ -182,19 +221,20 @@ impl EpsacWorkspace {
                 }
             }
         }
-        // Move term, Δu = A·U + b in scaled units.
+        // Move term, Δu = A·U + b in scaled units, at the first sample of every move.
         for l in 0..m {
-            let lambda = cost.move_weight(l) * self.scales[l] * self.scales[l];
+            let lambda = tracking.move_weight(l) * self.scales[l] * self.scales[l];
             if lambda <= 0.0 {
                 continue;
             }
-            for j in 0..d.nu {
+            for j in 0..d.moves {
+                let at = j * block;
                 let before = if j == 0 {
                     previous_input[l]
                 } else {
-                    self.plan[(j - 1) * m + l]
+                    plan[(at - 1) * m + l]
                 };
-                let b = (self.plan[j * m + l] - before) / self.scales[l];
+                let b = (plan[at * m + l] - before) / self.scales[l];
                 let c = j * m + l;
                 qp.hessian[c * nv + c] += 2.0 * lambda;
                 qp.linear[c] += 2.0 * lambda * b;
@@ -207,6 +247,20 @@ impl EpsacWorkspace {
                 }
             }
         }
+        // Input term ρ (u(t+k) − u_ref)², u(t+k) = u_base(t+k) + s·Ũ of the move acting there.
+        for l in 0..m {
+            let rho = tracking.input_weight(l);
+            if rho <= 0.0 {
+                continue;
+            }
+            let s = self.scales[l];
+            for k in 0..d.n2 {
+                let c = ((k / block).min(d.moves - 1)) * m + l;
+                let e = plan[k * m + l] - tracking.input_reference[l];
+                qp.hessian[c * nv + c] += 2.0 * rho * s * s;
+                qp.linear[c] += 2.0 * rho * s * e;
+            }
+        }
         let largest = (0..cols)
             .map(|c| qp.hessian[c * nv + c])
             .fold(0.0, f64::max);
@@ -214,10 +268,14 @@ impl EpsacWorkspace {
         for c in 0..cols {
             qp.hessian[c * nv + c] += shift;
         }
-        for s in 0..ns {
+        for (s, &i) in self.slack_outputs.iter().enumerate() {
+            let (quadratic, linear) = match limits.get(i).copied().unwrap_or_default() {
+                OutputLimit::Soft { quadratic, linear } => (quadratic, linear),
+                OutputLimit::Hard => unreachable_soft(),
+            };
             let c = cols + s;
-            qp.hessian[c * nv + c] = 2.0 * slack_weight;
-            qp.linear[c] = slack_linear_weight;
+            qp.hessian[c * nv + c] = 2.0 * quadratic;
+            qp.linear[c] = linear;
         }
         // Constraint rows.
         let mut row = 0;
@@ -226,8 +284,8 @@ impl EpsacWorkspace {
             if b.is_unbounded() {
                 continue;
             }
-            for j in 0..d.nu {
-                let base = self.plan[j * m + l];
+            for j in 0..d.moves {
+                let base = plan[j * block * m + l];
                 qp.constraints[row * nv + j * m + l] = 1.0;
                 qp.lower[row] = (b.low - base) / self.scales[l];
                 qp.upper[row] = (b.high - base) / self.scales[l];
@@ -239,13 +297,14 @@ impl EpsacWorkspace {
             if b.is_unbounded() {
                 continue;
             }
-            for j in 0..d.nu {
+            for j in 0..d.moves {
+                let at = j * block;
                 let before = if j == 0 {
                     previous_input[l]
                 } else {
-                    self.plan[(j - 1) * m + l]
+                    plan[(at - 1) * m + l]
                 };
-                let base_move = self.plan[j * m + l] - before;
+                let base_move = plan[at * m + l] - before;
                 qp.constraints[row * nv + j * m + l] = 1.0;
                 if j > 0 {
                     qp.constraints[row * nv + (j - 1) * m + l] = -1.0;
@@ -261,7 +320,9 @@ impl EpsacWorkspace {
             let predicted = self.outputs[(k - 1) * p + i] + disturbance[i];
             qp.constraints[row * nv..row * nv + cols]
                 .copy_from_slice(&g[gr * cols..(gr + 1) * cols]);
-            qp.constraints[row * nv + cols + s] = side;
+            if s != HARD {
+                qp.constraints[row * nv + cols + s] = side;
+            }
             if side > 0.0 {
                 qp.lower[row] = b.low - predicted;
             } else {
@@ -276,4 +337,13 @@ impl EpsacWorkspace {
         }
         debug_assert_eq!(row, rows);
     }
+}
+
+/// Slack outputs are soft by construction.
+#[inline]
+fn unreachable_soft() -> (f64, f64) {
+    (
+        crate::problem::DEFAULT_SOFT_QUADRATIC,
+        crate::problem::DEFAULT_SOFT_LINEAR,
+    )
 }

@@ -1,40 +1,52 @@
 //! The LMGA / PSMGA controller.
 
+use std::time::Instant;
+
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::evaluator::{CompiledPriorities, StageProblem, Workspace, write_references};
-use super::{InputPriority, LmgaSettings, Optimiser, StateSource};
+use super::evaluator::{CompiledPriorities, Scoring, StageProblem, Workspace, write_references};
+use super::{InputPriority, LmgaSettings, Optimiser};
 use crate::control::{ControlOutput, ControlStatus, Controller, Observation};
 use crate::error::ControlError;
+use crate::estimate::{
+    EstimateStatus, Estimator, MeasuredDisturbances, OneStepCompensation, StateSource,
+};
 use crate::ga::{GaProblem, GeneticOptimiser};
 use crate::model::DiscreteModel;
-use crate::parametrize::Parametrization;
-use crate::problem::{Bounds, Priorities};
+use crate::predict::MovePlan;
+use crate::problem::{ControlProblem, Interval, Objective};
 
 /// Points of each refinement grid of [`Optimiser::Grid`].
 const REFINEMENT_POINTS: usize = 101;
 
 /// NMPC with prioritised goals solved by the GA: the LMGA when every level holds one goal, the
-/// PSMGA when levels hold weighted goals (the same code; SPEC A.6).
+/// PSMGA when levels hold weighted goals (the same code; SPEC A.6). It also minimises a
+/// tracking objective (fitness `1/(1 + J)`), so that one problem runs with the GA or EPSAC.
+///
+/// The prediction starts from the [`Estimator`]'s state estimate and adds its output offset
+/// (default: the chapter's one-step compensation on the measured outputs,
+/// [`OneStepCompensation`]). Hard output bounds are a lethal penalty on the predictions; soft
+/// ones are not looked at (state them as range goals).
 ///
 /// Generic over the prediction model so that a concrete model is called without dynamic
 /// dispatch in the inner loop; `LmgaController` (= `LmgaController<dyn DiscreteModel>`) takes
 /// any boxed model.
 pub struct LmgaController<M: DiscreteModel + ?Sized = dyn DiscreteModel> {
     name: String,
-    model: Box<M>,
-    bounds: Bounds,
-    priorities: CompiledPriorities,
+    problem: ControlProblem<M>,
+    plan: MovePlan,
+    scoring: Scoring,
+    hard_outputs: Vec<(usize, Interval)>,
     settings: LmgaSettings,
+    estimator: Box<dyn Estimator>,
+    measured: MeasuredDisturbances,
     ga: GeneticOptimiser,
     rng: ChaCha8Rng,
     ws: Workspace,
-    /// `x̂(k−1)`, the initial state used at the previous sample (`None` at k = 0).
-    previous_state: Option<Vec<f64>>,
-    one_step: Vec<f64>,
-    one_step_output: Vec<f64>,
     best: Vec<f64>,
+    first_input: Vec<f64>,
+    estimate_status: EstimateStatus,
 }
 
 impl<M: DiscreteModel + ?Sized> std::fmt::Debug for LmgaController<M> {
@@ -57,59 +69,98 @@ pub struct GridOptimum {
     pub feasible: bool,
 }
 
-/// How one step's optimisation ended (before it is committed).
+/// How one step's optimisation ended (before it is committed); the input is in
+/// `first_input`.
 struct StepSolution {
-    input: Vec<f64>,
     fitness: f64,
     feasible: bool,
     evaluations: usize,
+    generations: usize,
+    out_of_time: bool,
 }
 
 impl<M: DiscreteModel + ?Sized> LmgaController<M> {
-    /// Builds the controller on its own prediction model; checks the settings, the bounds and
-    /// the priorities against the model (errors name the field).
-    pub fn new(
-        model: Box<M>,
-        bounds: Bounds,
-        priorities: &Priorities,
-        settings: LmgaSettings,
-    ) -> Result<Self, ControlError> {
-        let info = model.info().clone();
-        settings.validate(&info)?;
-        bounds.validate(&info)?;
-        let resolved = priorities.resolve(&info, &bounds)?;
-        let name = if resolved.levels.iter().all(|l| l.goals.len() == 1) {
-            "lmga"
-        } else {
-            "psmga"
+    /// Builds the controller for `problem`; checks the problem and the settings (errors name
+    /// the field). The problem's objective is prioritised goals or tracking; its first sample
+    /// must be 1 for goals (they are summed over the whole horizon).
+    pub fn new(problem: ControlProblem<M>, settings: LmgaSettings) -> Result<Self, ControlError> {
+        problem.validate()?;
+        let info = problem.model.info().clone();
+        let plan = problem.move_plan();
+        settings.validate(&info, plan.moves_per_input())?;
+        let (scoring, name) = match &problem.objective {
+            Objective::Prioritised(priorities) => {
+                if problem.horizon.first_sample != 1 {
+                    return Err(ControlError::InvalidSetting {
+                        field: "first_sample".into(),
+                        value: problem.horizon.first_sample.to_string(),
+                        accepted: "1 for prioritised goals (they look at every predicted sample)"
+                            .into(),
+                    });
+                }
+                let resolved = priorities.resolve(&info, &problem.bounds)?;
+                let name = if resolved.levels.iter().all(|l| l.goals.len() == 1) {
+                    "lmga"
+                } else {
+                    "psmga"
+                };
+                (
+                    Scoring::Prioritised(CompiledPriorities::new(&resolved)),
+                    name,
+                )
+            }
+            Objective::Tracking(tracking) => {
+                (Scoring::Tracking(tracking.clone(), problem.horizon), "lmga")
+            }
         };
-        let compiled = CompiledPriorities::new(&resolved);
-        let decision_dim = settings.parametrization.decision_dim(info.input_dim());
-        let mut ws = Workspace::new(
-            settings.prediction_horizon,
+        let hard_outputs = problem
+            .bounds
+            .output
+            .iter()
+            .enumerate()
+            .filter(|(i, b)| !b.is_unbounded() && problem.output_limit(*i).is_hard())
+            .map(|(i, b)| (i, *b))
+            .collect();
+        let decision_dim = plan.decision_dim();
+        let ws = Workspace::new(
+            problem.horizon.prediction,
             info.state_dim(),
             info.input_dim(),
             info.output_dim(),
-            compiled.goals.len(),
+            scoring.goal_count(),
             decision_dim,
         );
-        if let Parametrization::StairLike(stair) = &settings.parametrization {
-            ws.stair_sums = stair.partial_sums(info.input_dim(), settings.prediction_horizon);
-        }
+        let estimator: Box<dyn Estimator> =
+            match OneStepCompensation::new(problem.model.clone_box(), StateSource::Outputs) {
+                Ok(c) => Box::new(c),
+                Err(_) => Box::new(OneStepCompensation::new(
+                    problem.model.clone_box(),
+                    StateSource::PlantState,
+                )?),
+            };
         Ok(Self {
             name: name.to_string(),
             ga: GeneticOptimiser::new(settings.ga.clone()),
             rng: ChaCha8Rng::seed_from_u64(settings.ga.seed),
-            model,
-            bounds,
-            priorities: compiled,
+            plan,
+            scoring,
+            hard_outputs,
+            estimator,
+            measured: MeasuredDisturbances::default(),
             ws,
-            previous_state: None,
-            one_step: vec![0.0; info.state_dim()],
-            one_step_output: vec![0.0; info.output_dim()],
             best: vec![0.0; decision_dim],
+            first_input: vec![0.0; info.input_dim()],
+            estimate_status: EstimateStatus::Updated,
+            problem,
             settings,
         })
+    }
+
+    /// Replaces the estimator (default: [`OneStepCompensation`] on the measured outputs when
+    /// the model's outputs are its states, else on the plant state).
+    pub fn with_estimator(mut self, estimator: Box<dyn Estimator>) -> Self {
+        self.estimator = estimator;
+        self
     }
 
     /// Overrides the report name (for example `psmga`).
@@ -123,14 +174,20 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
         &self.settings
     }
 
-    /// The feedback compensation `e(k)` used at the last step.
+    /// The problem.
+    pub fn problem(&self) -> &ControlProblem<M> {
+        &self.problem
+    }
+
+    /// The output offset (the feedback compensation `e(k)` by default) used at the last step.
     pub fn compensation(&self) -> &[f64] {
         &self.ws.compensation
     }
 
-    /// The exact reference of the issue: the best combined fitness over a grid of `points`
-    /// values of each stage's single decision (plus two refinements), on the problem the next
-    /// [`compute`](Controller::compute) with the same observation will solve. Changes no state.
+    /// The exact reference: the best combined fitness over a grid of `points` values of each
+    /// stage's single decision (plus two refinements), on the problem the next
+    /// [`compute`](Controller::compute) with the same observation would solve. Changes no
+    /// state of the controller (its estimator included).
     pub fn grid_optimum(
         &mut self,
         observation: &Observation<'_>,
@@ -138,18 +195,21 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
     ) -> Result<GridOptimum, ControlError> {
         let mut settings = self.settings.clone();
         settings.optimiser = Optimiser::Grid { points };
-        settings.validate(self.model.info())?;
-        self.prepare(observation)?;
-        let solution = self.solve(Optimiser::Grid { points });
+        settings.validate(self.problem.model.info(), self.plan.moves_per_input())?;
+        let saved = self.estimator.clone_box();
+        let result = self.prepare(observation);
+        self.estimator = saved;
+        result?;
+        let solution = self.solve(Optimiser::Grid { points }, None);
         Ok(GridOptimum {
-            input: solution.input,
+            input: self.first_input.clone(),
             fitness: solution.fitness,
             feasible: solution.feasible,
         })
     }
 
     fn check_dimensions(&self, observation: &Observation<'_>) -> Result<(), ControlError> {
-        let info = self.model.info();
+        let info = self.problem.model.info();
         let checks = [
             (
                 "observation.outputs",
@@ -171,47 +231,26 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
                 });
             }
         }
-        if self.settings.state_source == StateSource::PlantState
-            && observation.state.len() != info.state_dim()
-        {
-            return Err(ControlError::DimensionMismatch {
-                what: "observation.state".into(),
-                expected: info.state_dim(),
-                found: observation.state.len(),
-            });
-        }
         Ok(())
     }
 
-    /// Initial state, `u(k−1)`, compensation and reference trajectories for this sample.
+    /// Estimate, `u(k−1)`, output offset and reference trajectories for this sample.
     fn prepare(&mut self, observation: &Observation<'_>) -> Result<(), ControlError> {
         self.check_dimensions(observation)?;
+        self.estimate_status = self.estimator.estimate(observation)?;
+        self.measured
+            .apply(&mut *self.problem.model, observation.measured_disturbances);
         let ws = &mut self.ws;
-        match self.settings.state_source {
-            StateSource::MeasuredOutputs => ws.initial_state.copy_from_slice(observation.outputs),
-            StateSource::PlantState => ws.initial_state.copy_from_slice(observation.state),
-        }
+        ws.initial_state.copy_from_slice(self.estimator.state());
+        ws.compensation
+            .copy_from_slice(self.estimator.output_offset());
         ws.previous_input
             .copy_from_slice(observation.previous_input);
-        ws.compensation.fill(0.0);
-        if self.settings.compensation
-            && let Some(previous) = &self.previous_state
-        {
-            self.model
-                .step(previous, observation.previous_input, &mut self.one_step);
-            self.model.output(&self.one_step, &mut self.one_step_output);
-            for ((e, y), y_hat) in ws
-                .compensation
-                .iter_mut()
-                .zip(observation.outputs)
-                .zip(&self.one_step_output)
-            {
-                let value = y - y_hat;
-                *e = if value.is_finite() { value } else { 0.0 };
-            }
+        for (i, r) in ws.tracking_reference.iter_mut().enumerate() {
+            *r = observation.reference.get(i).copied().unwrap_or(f64::NAN);
         }
         write_references(
-            &self.priorities,
+            &self.scoring,
             observation.outputs,
             observation.previous_input,
             observation.reference,
@@ -221,27 +260,32 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
         Ok(())
     }
 
-    /// The safest feasible input: `u(k−1)` clipped to the input bounds.
-    fn safe_input(&self) -> Vec<f64> {
-        self.ws
-            .previous_input
-            .iter()
-            .zip(&self.bounds.input)
-            .map(|(u, b)| b.clamp(*u))
-            .collect()
+    /// Writes the safe input (`u(k−1)` projected onto the `u` and `Δu` bounds).
+    fn write_safe_input(&mut self) {
+        self.problem.bounds.project(
+            &self.ws.previous_input,
+            &self.ws.previous_input,
+            &mut self.first_input,
+        );
     }
 
-    /// Runs the stages with `optimiser` on the prepared workspace.
-    fn solve(&mut self, optimiser: Optimiser) -> StepSolution {
+    /// Runs the stages with `optimiser` on the prepared workspace; the input goes to
+    /// `first_input`.
+    fn solve(&mut self, optimiser: Optimiser, deadline: Option<Instant>) -> StepSolution {
         let nu = self.ws.input_dim;
-        let moves = self.settings.parametrization.moves_per_input();
+        let moves = self.plan.moves_per_input();
         self.ws.decision.fill(0.0);
         let stages = match &self.settings.input_priority {
             InputPriority::Equal => 1,
             InputPriority::Ordered(order) => order.len(),
         };
-        let mut fitness = f64::NEG_INFINITY;
-        let mut evaluations = 0;
+        let mut solution = StepSolution {
+            fitness: f64::NEG_INFINITY,
+            feasible: false,
+            evaluations: 0,
+            generations: 0,
+            out_of_time: false,
+        };
         for stage in 0..stages {
             let ws = &mut self.ws;
             ws.active.clear();
@@ -262,17 +306,21 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
             let dim = ws.gene_position.len();
             let std_dev = std::mem::take(&mut ws.std_dev);
             let mut problem = StageProblem {
-                model: &*self.model,
-                bounds: &self.bounds,
-                parametrization: &self.settings.parametrization,
-                priorities: &self.priorities,
-                output_penalty: self.settings.output_penalty,
+                model: &*self.problem.model,
+                bounds: &self.problem.bounds,
+                plan: &self.plan,
+                scoring: &self.scoring,
+                hard_outputs: &self.hard_outputs,
                 ws,
             };
             let (best_fitness, feasible, used) = match optimiser {
                 Optimiser::Genetic => {
-                    let outcome = self.ga.run(&mut problem, dim, &std_dev, &mut self.rng);
+                    let outcome =
+                        self.ga
+                            .run_until(&mut problem, dim, &std_dev, &mut self.rng, deadline);
                     self.best[..dim].copy_from_slice(self.ga.best());
+                    solution.generations = solution.generations.max(outcome.generations);
+                    solution.out_of_time |= outcome.out_of_time;
                     (outcome.fitness, outcome.feasible, outcome.evaluations)
                 }
                 Optimiser::Grid { points } => {
@@ -280,33 +328,26 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
                 }
             };
             problem.ws.std_dev = std_dev;
-            evaluations += used;
+            solution.evaluations += used;
             if !feasible {
-                return StepSolution {
-                    input: self.safe_input(),
-                    fitness: f64::NEG_INFINITY,
-                    feasible: false,
-                    evaluations,
-                };
+                solution.fitness = f64::NEG_INFINITY;
+                solution.feasible = false;
+                self.write_safe_input();
+                return solution;
             }
             problem.set_genes(&self.best[..dim]);
-            fitness = best_fitness;
+            solution.fitness = best_fitness;
         }
+        solution.feasible = true;
         let ws = &mut self.ws;
-        let mut first = vec![0.0; nu];
-        self.settings.parametrization.plan(
+        self.plan.plan(
             &ws.decision,
             &ws.previous_input,
-            &self.bounds,
+            &self.problem.bounds,
             1,
-            &mut first,
+            &mut self.first_input,
         );
-        StepSolution {
-            input: first,
-            fitness,
-            feasible: true,
-            evaluations,
-        }
+        solution
     }
 }
 
@@ -372,40 +413,64 @@ impl<M: DiscreteModel + ?Sized> Controller for LmgaController<M> {
     }
 
     fn compute(&mut self, observation: &Observation<'_>) -> Result<ControlOutput, ControlError> {
+        let started = Instant::now();
         self.prepare(observation)?;
+        let usable = matches!(
+            self.estimate_status,
+            EstimateStatus::Updated | EstimateStatus::OffsetDisabled
+        );
+        if !usable {
+            self.write_safe_input();
+            let mut output =
+                ControlOutput::new(self.first_input.clone(), ControlStatus::NumericalFailure, 0);
+            output.diagnostics = vec![
+                ("fitness", f64::NAN),
+                ("levels_met", f64::NAN),
+                ("evaluations", 0.0),
+                ("estimate_status", estimate_code(self.estimate_status)),
+            ];
+            return Ok(output);
+        }
+        let deadline = self.settings.max_duration.map(|d| started + d);
         let grid_fitness = self
             .settings
             .grid_comparison
-            .map(|points| self.solve(Optimiser::Grid { points }).fitness);
-        let solution = self.solve(self.settings.optimiser);
-        // Remember x̂(k) for the next compensation e(k+1) = y(k+1) − ŷ(k+1|k).
-        match &mut self.previous_state {
-            Some(state) => state.copy_from_slice(&self.ws.initial_state),
-            None => self.previous_state = Some(self.ws.initial_state.clone()),
-        }
-        let status = if solution.feasible {
-            ControlStatus::Solved
-        } else {
+            .map(|points| self.solve(Optimiser::Grid { points }, None).fitness);
+        let solution = self.solve(self.settings.optimiser, deadline);
+        let status = if !solution.feasible {
             ControlStatus::NoFeasibleCandidate
-        };
-        let generations = match self.settings.optimiser {
-            Optimiser::Genetic => self.settings.ga.generations,
-            Optimiser::Grid { .. } => 0,
-        };
-        let mut output = ControlOutput::new(solution.input, status, generations);
-        let levels_met = if solution.feasible {
-            solution.fitness.floor()
+        } else if solution.out_of_time {
+            ControlStatus::OutOfTime
+        } else if self.estimate_status == EstimateStatus::OffsetDisabled {
+            ControlStatus::DegradedEstimate
         } else {
-            f64::NAN
+            ControlStatus::Solved
+        };
+        let mut output = ControlOutput::new(self.first_input.clone(), status, solution.generations);
+        let levels_met = match (&self.scoring, solution.feasible) {
+            (Scoring::Prioritised(_), true) => solution.fitness.floor(),
+            _ => f64::NAN,
         };
         output.diagnostics = vec![
             ("fitness", solution.fitness),
             ("levels_met", levels_met),
             ("evaluations", solution.evaluations as f64),
+            ("estimate_status", estimate_code(self.estimate_status)),
         ];
         if let Some(f) = grid_fitness {
             output.diagnostics.push(("grid_fitness", f));
         }
         Ok(output)
+    }
+}
+
+/// The `estimate_status` diagnostic: 0 updated, 1 non-finite measurement, 2 non-finite
+/// model, 3 offset disabled.
+pub(crate) fn estimate_code(status: EstimateStatus) -> f64 {
+    match status {
+        EstimateStatus::Updated => 0.0,
+        EstimateStatus::NonFiniteMeasurement => 1.0,
+        EstimateStatus::NonFiniteModel => 2.0,
+        EstimateStatus::OffsetDisabled => 3.0,
     }
 }

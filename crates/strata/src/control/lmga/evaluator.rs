@@ -6,11 +6,29 @@ use std::ops::Range;
 
 use crate::ga::GaProblem;
 use crate::model::DiscreteModel;
-use crate::parametrize::{Parametrization, StairLike};
+use crate::predict::{MovePlan, rollout, rollout_lockstep};
 use crate::problem::{
-    Bounds, Goal, GoalSignal, HorizonView, InLevelRule, Interval, Priorities, combined_fitness,
-    level_fitness,
+    Bounds, Goal, GoalSignal, Horizon, HorizonView, InLevelRule, Interval, Priorities, Tracking,
+    combined_fitness, level_fitness,
 };
+
+/// What an individual's prediction is scored by.
+#[derive(Debug, Clone)]
+pub(crate) enum Scoring {
+    /// The combined fitness of the priority levels (LMGA / PSMGA).
+    Prioritised(CompiledPriorities),
+    /// `1/(1 + J)` of the tracking objective.
+    Tracking(Tracking, Horizon),
+}
+
+impl Scoring {
+    pub fn goal_count(&self) -> usize {
+        match self {
+            Self::Prioritised(p) => p.goals.len(),
+            Self::Tracking(..) => 0,
+        }
+    }
+}
 
 /// The priorities flattened for the inner loop.
 #[derive(Debug, Clone)]
@@ -59,6 +77,8 @@ pub(crate) struct Workspace {
     pub compensation: Vec<f64>,
     /// Reference trajectories, `references[g·p + j−1] = w_g(k+j)`.
     pub references: Vec<f64>,
+    /// The closed-loop references `w(k)` per output (tracking objective).
+    pub tracking_reference: Vec<f64>,
     /// Full decision vector (inactive inputs keep their values).
     pub decision: Vec<f64>,
     /// Inputs solved in the current stage.
@@ -71,10 +91,7 @@ pub(crate) struct Workspace {
     pub std_dev: Vec<f64>,
     pub inputs: Vec<f64>,
     pub outputs: Vec<f64>,
-    /// Stair-like partial sums `Σ β^i` when every β ≤ 1 (see [`StairLike::partial_sums`]).
-    pub stair_sums: Option<Vec<f64>>,
-    x: Vec<f64>,
-    x_next: Vec<f64>,
+    states: Vec<f64>,
     batch: Batch,
 }
 
@@ -121,6 +138,7 @@ impl Workspace {
             previous_input: vec![0.0; input_dim],
             compensation: vec![0.0; output_dim],
             references: vec![f64::NAN; goals * horizon],
+            tracking_reference: vec![f64::NAN; output_dim],
             decision: vec![0.0; decision_dim],
             active: Vec::with_capacity(input_dim),
             gene_position: Vec::with_capacity(decision_dim),
@@ -128,9 +146,7 @@ impl Workspace {
             std_dev: Vec::with_capacity(decision_dim),
             inputs: vec![0.0; horizon * input_dim],
             outputs: vec![0.0; horizon * output_dim],
-            stair_sums: None,
-            x: vec![0.0; state_dim],
-            x_next: vec![0.0; state_dim],
+            states: vec![0.0; (horizon + 1) * state_dim],
             batch: Batch::default(),
         }
     }
@@ -138,20 +154,17 @@ impl Workspace {
     /// Rolls the model out from `initial_state` with the planned `inputs`, writing the
     /// compensated outputs `ŷ(k+j|k) + e(k)`.
     pub fn rollout<M: DiscreteModel + ?Sized>(&mut self, model: &M) {
-        self.x.copy_from_slice(&self.initial_state);
-        let (nu, ny) = (self.input_dim, self.output_dim);
-        for j in 0..self.horizon {
-            model.step(
-                &self.x,
-                &self.inputs[j * nu..(j + 1) * nu],
-                &mut self.x_next,
-            );
-            let y = &mut self.outputs[j * ny..(j + 1) * ny];
-            model.output(&self.x_next, y);
+        rollout(
+            model,
+            &self.initial_state,
+            &self.inputs,
+            &mut self.states,
+            &mut self.outputs,
+        );
+        for y in self.outputs.chunks_exact_mut(self.output_dim) {
             for (yi, ei) in y.iter_mut().zip(&self.compensation) {
                 *yi += ei;
             }
-            std::mem::swap(&mut self.x, &mut self.x_next);
         }
     }
 }
@@ -161,9 +174,10 @@ impl Workspace {
 pub(crate) struct StageProblem<'a, M: DiscreteModel + ?Sized> {
     pub model: &'a M,
     pub bounds: &'a Bounds,
-    pub parametrization: &'a Parametrization,
-    pub priorities: &'a CompiledPriorities,
-    pub output_penalty: bool,
+    pub plan: &'a MovePlan,
+    pub scoring: &'a Scoring,
+    /// Outputs with a hard bound (the lethal penalty on predictions).
+    pub hard_outputs: &'a [(usize, Interval)],
     pub ws: &'a mut Workspace,
 }
 
@@ -171,15 +185,13 @@ impl<M: DiscreteModel + ?Sized> StageProblem<'_, M> {
     /// Combined fitness of the current `ws.decision`, `None` if it is infeasible.
     pub fn evaluate_decision(&mut self) -> Option<f64> {
         let ws = &mut *self.ws;
-        if !self.parametrization.is_feasible(
-            &ws.decision,
-            &ws.previous_input,
-            self.bounds,
-            &ws.active,
-        ) {
+        if !self
+            .plan
+            .is_feasible(&ws.decision, &ws.previous_input, self.bounds, &ws.active)
+        {
             return None;
         }
-        self.parametrization.plan(
+        self.plan.plan(
             &ws.decision,
             &ws.previous_input,
             self.bounds,
@@ -187,14 +199,7 @@ impl<M: DiscreteModel + ?Sized> StageProblem<'_, M> {
             &mut ws.inputs,
         );
         ws.rollout(self.model);
-        score(
-            self.priorities,
-            self.bounds,
-            self.output_penalty,
-            ws,
-            &ws.outputs,
-            &ws.inputs,
-        )
+        score(self.scoring, self.hard_outputs, ws, &ws.outputs, &ws.inputs)
     }
 
     /// Sets the stage's genes into the decision vector.
@@ -205,27 +210,37 @@ impl<M: DiscreteModel + ?Sized> StageProblem<'_, M> {
     }
 }
 
-/// Goal evaluation of one predicted horizon: the output penalty (if on), then the combined
-/// fitness of the levels, evaluated lazily.
+/// Evaluation of one predicted horizon: the lethal penalty of the hard output bounds, then
+/// the combined fitness of the levels (evaluated lazily) or `1/(1 + J)` of the tracking cost.
 #[inline]
 fn score(
-    pr: &CompiledPriorities,
-    bounds: &Bounds,
-    output_penalty: bool,
+    scoring: &Scoring,
+    hard_outputs: &[(usize, Interval)],
     ws: &Workspace,
     outputs: &[f64],
     inputs: &[f64],
 ) -> Option<f64> {
-    if output_penalty {
-        let inside = outputs.chunks_exact(ws.output_dim).all(|y| {
-            y.iter()
-                .zip(&bounds.output)
-                .all(|(v, b)| b.contains(*v, 0.0))
-        });
+    if !hard_outputs.is_empty() {
+        let inside = outputs
+            .chunks_exact(ws.output_dim)
+            .all(|y| hard_outputs.iter().all(|(i, b)| b.contains(y[*i], 0.0)));
         if !inside {
             return None;
         }
     }
+    let pr = match scoring {
+        Scoring::Prioritised(pr) => pr,
+        Scoring::Tracking(tracking, horizon) => {
+            let j = tracking.cost(
+                horizon,
+                outputs,
+                inputs,
+                &ws.tracking_reference,
+                &ws.previous_input,
+            );
+            return Some(1.0 / (1.0 + j));
+        }
+    };
     let view = HorizonView {
         outputs,
         inputs,
@@ -252,7 +267,7 @@ impl<M: DiscreteModel + ?Sized> GaProblem for StageProblem<'_, M> {
     fn initial_interval(&self, gene: usize, drawn: &[f64]) -> Option<Interval> {
         let (input, mv) = self.ws.gene_input[gene];
         let before = self.ws.previous_input[input] + drawn[gene - mv..gene].iter().sum::<f64>();
-        Parametrization::move_interval(self.bounds, input, before)
+        MovePlan::move_interval(self.bounds, input, before)
     }
 
     fn fitness(&mut self, genes: &[f64]) -> Option<f64> {
@@ -277,53 +292,28 @@ impl<M: DiscreteModel + ?Sized> GaProblem for StageProblem<'_, M> {
         for (b, slot) in out.iter_mut().enumerate() {
             self.set_genes(&genes[b * dim..(b + 1) * dim]);
             let ws = &mut *self.ws;
-            if !self.parametrization.is_feasible(
-                &ws.decision,
-                &ws.previous_input,
-                self.bounds,
-                &ws.active,
-            ) {
+            if !self
+                .plan
+                .is_feasible(&ws.decision, &ws.previous_input, self.bounds, &ws.active)
+            {
                 *slot = f64::NEG_INFINITY;
                 continue;
             }
             let batch = &mut ws.batch;
             let plan = &mut batch.inputs[alive * p * nu..(alive + 1) * p * nu];
-            match &ws.stair_sums {
-                Some(sums) => StairLike::plan_with_sums(
-                    sums,
-                    &ws.decision,
-                    &ws.previous_input,
-                    self.bounds,
-                    p,
-                    plan,
-                ),
-                None => self.parametrization.plan(
-                    &ws.decision,
-                    &ws.previous_input,
-                    self.bounds,
-                    p,
-                    plan,
-                ),
-            }
+            self.plan
+                .plan(&ws.decision, &ws.previous_input, self.bounds, p, plan);
             let span = (p + 1) * n;
             batch.states[alive * span..alive * span + n].copy_from_slice(&ws.initial_state);
             batch.index[alive] = b;
             alive += 1;
         }
-        // Lockstep rollout: state j+1 of every individual, then j+2, … Each individual's
-        // states are kept for the whole horizon, and the outputs are read in a second pass, so
-        // no load waits on a store the model has just made.
+        // Lockstep rollout; each individual's states are kept for the whole horizon, and the
+        // outputs are read in a second pass, so no load waits on a store the model has just
+        // made.
         let batch = &mut self.ws.batch;
         let span = (p + 1) * n;
-        for j in 0..p {
-            let trajectories = batch.states[..alive * span].chunks_exact_mut(span);
-            let plans = batch.inputs[..alive * p * nu].chunks_exact(p * nu);
-            for (trajectory, plan) in trajectories.zip(plans) {
-                let (done, next) = trajectory.split_at_mut((j + 1) * n);
-                self.model
-                    .step(&done[j * n..], &plan[j * nu..(j + 1) * nu], &mut next[..n]);
-            }
-        }
+        rollout_lockstep(self.model, alive, p, &batch.inputs, &mut batch.states);
         // With a perfect model e(k) is exactly 0 (+0.0) and adding it changes no bit.
         let compensate = self.ws.compensation.iter().any(|e| e.to_bits() != 0);
         let compensation = &self.ws.compensation;
@@ -356,9 +346,8 @@ impl<M: DiscreteModel + ?Sized> GaProblem for StageProblem<'_, M> {
                 &ws.batch.outputs[a * p * ny..(a + 1) * p * ny]
             };
             let f = score(
-                self.priorities,
-                self.bounds,
-                self.output_penalty,
+                self.scoring,
+                self.hard_outputs,
                 ws,
                 outputs,
                 &ws.batch.inputs[a * p * nu..(a + 1) * p * nu],
@@ -371,13 +360,16 @@ impl<M: DiscreteModel + ?Sized> GaProblem for StageProblem<'_, M> {
 /// Writes each goal's reference trajectory from the current measurement (`w(k) = y(k)`, or
 /// `u(k−1)` for input goals) and the closed-loop references.
 pub(crate) fn write_references(
-    priorities: &CompiledPriorities,
+    scoring: &Scoring,
     outputs: &[f64],
     previous_input: &[f64],
     reference: &[f64],
     horizon: usize,
     out: &mut [f64],
 ) {
+    let Scoring::Prioritised(priorities) = scoring else {
+        return;
+    };
     for (g, goal) in priorities.goals.iter().enumerate() {
         let (current, r) = match goal.signal {
             GoalSignal::Output(i) => (outputs[i], reference.get(i).copied().unwrap_or(f64::NAN)),
@@ -397,15 +389,22 @@ mod tests {
     fn batch_and_single_evaluations_are_bit_identical() {
         let model = ExactDiscrete::new(TwoTank::default());
         let bounds = crate::catalogue::two_tank_bounds();
-        let priorities = CompiledPriorities::new(&crate::catalogue::two_tank_order_a());
-        let parametrization = Parametrization::default();
+        let scoring = Scoring::Prioritised(CompiledPriorities::new(
+            &crate::catalogue::two_tank_order_a(),
+        ));
         let p = 20;
+        let plan = MovePlan::new(
+            &crate::parametrize::Parametrization::stair_like(0.85),
+            &Horizon::new(p, 1),
+            1,
+        );
+        let hard: Vec<(usize, Interval)> = bounds.output.iter().copied().enumerate().collect();
         let mut ws = Workspace::new(p, 2, 1, 2, 3, 1);
         ws.initial_state.copy_from_slice(&[52.0, 29.0]);
         ws.previous_input[0] = 66.0;
         ws.compensation.copy_from_slice(&[0.1, -0.05]);
         write_references(
-            &priorities,
+            &scoring,
             &[52.0, 29.0],
             &[66.0],
             &[f64::NAN; 2],
@@ -418,9 +417,9 @@ mod tests {
         let mut problem = StageProblem {
             model: &model,
             bounds: &bounds,
-            parametrization: &parametrization,
-            priorities: &priorities,
-            output_penalty: true,
+            plan: &plan,
+            scoring: &scoring,
+            hard_outputs: &hard,
             ws: &mut ws,
         };
         let genes = [-4.0, 7.0, 0.0, 1.5, 3.25, -5.0];

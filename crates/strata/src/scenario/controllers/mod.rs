@@ -1,4 +1,6 @@
-//! Builds the controller named by `[controller] kind = "..."`; one file per kind.
+//! Builds the controller named by `[controller] kind = "..."`; one file per kind. The
+//! controller table holds the algorithm's keys only: the problem is `[problem]` and
+//! `[bounds]`, the estimator `[estimator]`.
 
 mod epsac;
 mod hold;
@@ -6,9 +8,48 @@ mod lmga;
 mod schedule;
 
 use super::{BuildContext, BuiltController, ScenarioError};
+use crate::error::ControlError;
+use crate::problem::ControlProblem;
 
 /// Every accepted controller kind.
 pub const KINDS: &[&str] = &["hold", "schedule", "lmga", "psmga", "epsac"];
+
+/// Keys that were once in `[controller]`, and where they are now.
+const MOVED: &[(&str, &str)] = &[
+    ("prediction_horizon", "[problem] prediction_horizon"),
+    ("control_horizon", "[problem] control_horizon"),
+    ("first_sample", "[problem] first_sample"),
+    ("stair_constant", "[problem] stair_constant"),
+    ("levels", "[[problem.levels]]"),
+    ("in_level_rule", "[problem] in_level_rule"),
+    ("weight_exponent", "[problem] weight_exponent"),
+    ("output_weights", "[problem.tracking] output_weights"),
+    ("move_weights", "[problem.tracking] move_weights"),
+    (
+        "output_penalty",
+        "[bounds.output]: a hard bound is y = { range = [low, high], soft = false }",
+    ),
+    (
+        "slack_weight",
+        "[bounds.output]: y = { range = [low, high], soft = true, weight = ρ }",
+    ),
+    (
+        "slack_linear_weight",
+        "[bounds.output]: y = { range = [low, high], soft = true, linear_weight = ρ₁ }",
+    ),
+    (
+        "compensation",
+        "[estimator] kind = \"one_step_compensation\" (or \"outputs_as_states\" for none)",
+    ),
+    (
+        "state_source",
+        "[estimator] state = \"outputs\" | \"plant_state\"",
+    ),
+    (
+        "disturbance_filter",
+        "[estimator] kind = \"output_disturbance\", filter = c",
+    ),
+];
 
 pub(crate) fn build(
     table: &toml::Table,
@@ -31,6 +72,15 @@ pub(crate) fn build(
             ));
         }
     };
+    for (key, now) in MOVED {
+        if table.contains_key(*key) {
+            return Err(ScenarioError::invalid(
+                format!("controller.{key}"),
+                "this key is no longer part of [controller]",
+                format!("it moved to {now} (see docs/problem.md)"),
+            ));
+        }
+    }
     let mut rest = table.clone();
     rest.remove("kind");
     match kind {
@@ -46,16 +96,100 @@ pub(crate) fn build(
     }
 }
 
+/// Deserialises a table into a section type, naming `field` in errors.
+pub(crate) fn parse_table<T: serde::de::DeserializeOwned>(
+    table: &toml::Table,
+    field: &str,
+    accepted: &str,
+) -> Result<T, ScenarioError> {
+    table.clone().try_into().map_err(|e: toml::de::Error| {
+        ScenarioError::invalid(field, format!("{e}").trim_end().to_string(), accepted)
+    })
+}
+
 /// Deserialises a controller table into its section type, naming the controller in errors.
 pub(crate) fn section<T: serde::de::DeserializeOwned>(
     table: &toml::Table,
     kind: &str,
 ) -> Result<T, ScenarioError> {
-    table.clone().try_into().map_err(|e: toml::de::Error| {
+    parse_table(
+        table,
+        "controller",
+        &format!("the keys of a `{kind}` controller (see docs/problem.md)"),
+    )
+}
+
+/// The problem of the scenario, or an error saying that `kind` needs one.
+pub(crate) fn problem<'a>(
+    context: &BuildContext<'a>,
+    kind: &str,
+) -> Result<&'a ControlProblem, ScenarioError> {
+    context.problem.ok_or_else(|| {
         ScenarioError::invalid(
-            "controller",
-            format!("{e}").trim_end().to_string(),
-            format!("the fields of a `{kind}` controller (see the README)"),
+            "problem",
+            format!("missing: kind = \"{kind}\" optimises a [problem]"),
+            "a [problem] section with the horizons and [problem.tracking] or [[problem.levels]]",
         )
     })
+}
+
+/// A seconds key as a time budget.
+pub(crate) fn duration(
+    seconds: Option<f64>,
+    field: &str,
+) -> Result<Option<std::time::Duration>, ScenarioError> {
+    match seconds {
+        None => Ok(None),
+        Some(s) if s.is_finite() && s > 0.0 && s < 1e9 => {
+            Ok(Some(std::time::Duration::from_secs_f64(s)))
+        }
+        Some(s) => Err(ScenarioError::invalid(
+            field,
+            format!("{s} s is not accepted"),
+            "a time budget in seconds, 0 < t < 1e9",
+        )),
+    }
+}
+
+/// A controller's setting error as a scenario error; problem fields are named under
+/// `problem.` or `bounds.`, the others under `controller.`.
+pub(crate) fn control_error(error: ControlError) -> ScenarioError {
+    match error {
+        ControlError::InvalidSetting {
+            field,
+            value,
+            accepted,
+        } => {
+            let problem_fields = [
+                "first_sample",
+                "prediction_horizon",
+                "control_horizon",
+                "block",
+                "stair_constant",
+                "objective",
+                "parametrization",
+            ];
+            let qualified = if field.starts_with("bounds.")
+                || field.starts_with("estimator")
+                || field.starts_with("problem.")
+            {
+                field
+            } else if problem_fields.contains(&field.as_str())
+                || field.starts_with("levels")
+                || field.starts_with("weight_exponent")
+            {
+                format!("problem.{field}")
+            } else if field.ends_with("_weights") || field == "input_reference" {
+                format!("problem.tracking.{field}")
+            } else {
+                format!("controller.{field}")
+            };
+            ScenarioError::invalid(qualified, format!("{value} is not accepted"), accepted)
+        }
+        other => ScenarioError::invalid(
+            "controller",
+            other.to_string(),
+            "settings matching the model",
+        ),
+    }
 }

@@ -18,6 +18,8 @@
 // Dense linear algebra with index arithmetic across several arrays reads clearer as loops.
 #![allow(clippy::needless_range_loop)]
 
+use std::time::Instant;
+
 use super::problem::{QpProblem, QpSettings, QpSolution, QpStatus};
 
 /// One side of one constraint row, written as `σ·M_row·U ≥ β`.
@@ -68,6 +70,7 @@ impl ActiveSetSolver {
         &mut self,
         problem: &QpProblem,
         settings: &QpSettings,
+        deadline: Option<Instant>,
         solution: &mut QpSolution,
     ) {
         let n = problem.variables;
@@ -82,7 +85,7 @@ impl ActiveSetSolver {
             solution.objective = f64::NAN;
             return;
         }
-        let status = self.iterate(problem, settings, &mut solution.iterations);
+        let status = self.iterate(problem, settings, deadline, &mut solution.iterations);
         solution.status = status;
         solution.point.copy_from_slice(&self.x);
         for k in 0..self.iq {
@@ -371,6 +374,7 @@ impl ActiveSetSolver {
         &mut self,
         problem: &QpProblem,
         settings: &QpSettings,
+        deadline: Option<Instant>,
         iterations: &mut usize,
     ) -> QpStatus {
         let n = self.n;
@@ -451,6 +455,9 @@ impl ActiveSetSolver {
                 *iterations += 1;
                 if *iterations > settings.max_iterations {
                     return QpStatus::MaxIterations;
+                }
+                if deadline.is_some_and(|d| Instant::now() >= d) {
+                    return QpStatus::MaxTime;
                 }
                 let independent = self.directions(settings);
                 let mut t1 = f64::INFINITY;

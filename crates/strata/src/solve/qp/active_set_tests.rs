@@ -6,7 +6,7 @@ use super::problem::{QpProblem, QpSettings, QpSolution, QpStatus};
 fn solve(problem: &QpProblem) -> QpSolution {
     let mut solver = ActiveSetSolver::default();
     let mut solution = QpSolution::new(problem.variables, problem.rows);
-    solver.solve(problem, &QpSettings::default(), &mut solution);
+    solver.solve(problem, &QpSettings::default(), None, &mut solution);
     solution
 }
 

@@ -144,8 +144,11 @@ impl ClarabelBackend {
             SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
                 QpStatus::Unbounded
             }
-            SolverStatus::MaxIterations | SolverStatus::MaxTime => QpStatus::MaxIterations,
-            // Reduced accuracy, lack of progress, numerical error: not an optimum to apply.
+            SolverStatus::MaxIterations => QpStatus::MaxIterations,
+            SolverStatus::MaxTime => QpStatus::MaxTime,
+            // Reduced accuracy and lack of progress: not an optimum to apply, kept apart.
+            SolverStatus::AlmostSolved => QpStatus::AlmostSolved,
+            SolverStatus::InsufficientProgress => QpStatus::InsufficientProgress,
             _ => QpStatus::NumericalFailure,
         };
         solution.iterations = result.iterations as usize;
@@ -226,6 +229,7 @@ impl ClarabelBackend {
             tol_gap_rel: CLARABEL_TOLERANCE,
             tol_feas: CLARABEL_TOLERANCE,
             tol_ktratio: 1e-8,
+            time_limit: settings.time_limit.unwrap_or(f64::INFINITY),
             ..DefaultSettings::default()
         };
         DefaultSolver::new(&p, &self.q, &a, &self.b, &cones, clarabel_settings).ok()

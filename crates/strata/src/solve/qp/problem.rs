@@ -163,6 +163,9 @@ pub struct QpSettings {
     /// Polish Clarabel's solution: solve the equality-constrained QP on the active set it
     /// identified and keep that point when it is feasible with correctly signed multipliers.
     pub polish: bool,
+    /// Time limit of one Clarabel solve in seconds (`None`: none); the dense backend takes a
+    /// deadline per solve instead ([`QpSolver::solve_until`](super::QpSolver::solve_until)).
+    pub time_limit: Option<f64>,
 }
 
 impl Default for QpSettings {
@@ -174,6 +177,7 @@ impl Default for QpSettings {
             regularisation: 0.0,
             warm_start: true,
             polish: true,
+            time_limit: None,
         }
     }
 }
@@ -215,6 +219,13 @@ impl QpSettings {
             self.regularisation.is_finite() && self.regularisation >= 0.0,
             self.regularisation,
             "a finite number ≥ 0",
+        )?;
+        let limit = self.time_limit.unwrap_or(1.0);
+        check(
+            "time_limit",
+            limit.is_finite() && limit > 0.0,
+            limit,
+            "a finite number of seconds > 0",
         )
     }
 }
@@ -230,8 +241,14 @@ pub enum QpStatus {
     /// The objective is unbounded below on the feasible set (Clarabel only; the dense backend
     /// reports a semidefinite `H` as [`QpStatus::NotConvex`]).
     Unbounded,
+    /// Clarabel stopped at reduced accuracy; the point is not applied as an optimum.
+    AlmostSolved,
     /// The iteration cap was reached; the solution holds the last iterate.
     MaxIterations,
+    /// The time limit or deadline was reached.
+    MaxTime,
+    /// Clarabel made insufficient progress.
+    InsufficientProgress,
     /// `H` is not positive definite (the dense backend needs it strictly).
     NotConvex,
     /// The solver broke down numerically.
@@ -245,7 +262,10 @@ impl QpStatus {
             Self::Solved => "solved",
             Self::Infeasible => "infeasible",
             Self::Unbounded => "unbounded",
+            Self::AlmostSolved => "almost_solved",
             Self::MaxIterations => "max_iterations",
+            Self::MaxTime => "max_time",
+            Self::InsufficientProgress => "insufficient_progress",
             Self::NotConvex => "not_convex",
             Self::NumericalFailure => "numerical_failure",
         }

@@ -1,5 +1,7 @@
 //! The QP solver type: one workspace, a backend chosen by size or by hand.
 
+use std::time::Instant;
+
 use super::active_set::ActiveSetSolver;
 use super::clarabel_backend::ClarabelBackend;
 use super::problem::{QpError, QpProblem, QpSettings, QpSolution};
@@ -95,6 +97,16 @@ impl QpSolver {
     /// Solves `problem`. The returned solution carries a [`QpStatus`](super::QpStatus); an
     /// `Err` means the data itself is invalid (sizes, non-finite entries, `l > u`).
     pub fn solve(&mut self, problem: &QpProblem) -> Result<&QpSolution, QpError> {
+        self.solve_until(problem, None)
+    }
+
+    /// [`solve`](Self::solve) that stops at `deadline` with [`QpStatus::MaxTime`](super::QpStatus::MaxTime)
+    /// (dense backend; Clarabel uses [`QpSettings::time_limit`]).
+    pub fn solve_until(
+        &mut self,
+        problem: &QpProblem,
+        deadline: Option<Instant>,
+    ) -> Result<&QpSolution, QpError> {
         problem.validate()?;
         match self.backend_for(problem.variables) {
             QpBackend::Clarabel => self
@@ -102,7 +114,7 @@ impl QpSolver {
                 .solve(problem, &self.settings, &mut self.solution),
             _ => self
                 .dense
-                .solve(problem, &self.settings, &mut self.solution),
+                .solve(problem, &self.settings, deadline, &mut self.solution),
         }
         Ok(&self.solution)
     }

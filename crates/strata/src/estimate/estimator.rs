@@ -1,0 +1,69 @@
+//! The interface of every estimator.
+
+use crate::control::Observation;
+use crate::error::ControlError;
+
+/// How an estimate was obtained at one sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum EstimateStatus {
+    /// Updated from the measurement.
+    Updated,
+    /// The measurement was not finite: the update was skipped and the previous output offset
+    /// kept (the state estimate was still predicted forward).
+    NonFiniteMeasurement,
+    /// The estimator's model gave non-finite values: the estimate cannot be used.
+    NonFiniteModel,
+    /// The output offset came out non-finite and was set to 0 for this sample (the
+    /// predictions are uncompensated).
+    OffsetDisabled,
+}
+
+impl EstimateStatus {
+    /// Lower-case name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Updated => "updated",
+            Self::NonFiniteMeasurement => "non_finite_measurement",
+            Self::NonFiniteModel => "non_finite_model",
+            Self::OffsetDisabled => "offset_disabled",
+        }
+    }
+}
+
+/// An estimator: per sample, from the observation, the state estimate `x̂(k)` the controller
+/// predicts from and an output offset added to every predicted output (`e(k)` of the
+/// chapter's compensation, `n(t+k|t)` of EPSAC's disturbance model, 0 for none).
+///
+/// Numerical trouble is a status; an `Err` is for wrong dimensions.
+pub trait Estimator: Send + std::fmt::Debug {
+    /// Short name for reports (`state_feedback`, `outputs_as_states`, …).
+    fn name(&self) -> &'static str;
+    /// Updates the estimate with the observation of sample `k`.
+    fn estimate(&mut self, observation: &Observation<'_>) -> Result<EstimateStatus, ControlError>;
+    /// `x̂(k)` after the last [`estimate`](Self::estimate).
+    fn state(&self) -> &[f64];
+    /// The output offset after the last [`estimate`](Self::estimate), one value per output.
+    fn output_offset(&self) -> &[f64];
+    /// A boxed copy.
+    fn clone_box(&self) -> Box<dyn Estimator>;
+}
+
+impl Clone for Box<dyn Estimator> {
+    fn clone(&self) -> Self {
+        self.clone_box()
+    }
+}
+
+/// Checks that a slice of the observation has the expected length.
+pub(crate) fn check_len(what: &str, found: usize, expected: usize) -> Result<(), ControlError> {
+    if found == expected {
+        Ok(())
+    } else {
+        Err(ControlError::DimensionMismatch {
+            what: what.into(),
+            expected,
+            found,
+        })
+    }
+}

@@ -1,0 +1,31 @@
+//! Measured disturbances written into a model's parameters.
+
+use crate::model::DiscreteModel;
+
+/// The measured disturbances (for example the CSTR's feed temperature `theta0`) already
+/// written into a model: a parameter is set when its measured value changes. Names the model
+/// does not have are ignored (another model of the loop may have them). A name seen for the
+/// first time is stored (one allocation per name over a run).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MeasuredDisturbances {
+    applied: Vec<(String, f64)>,
+}
+
+impl MeasuredDisturbances {
+    /// Writes the values of `measured` that changed into `model`.
+    pub fn apply<M: DiscreteModel + ?Sized>(&mut self, model: &mut M, measured: &[(String, f64)]) {
+        for (name, value) in measured {
+            match self.applied.iter_mut().find(|(n, _)| n == name) {
+                Some(entry) if entry.1.to_bits() == value.to_bits() => {}
+                Some(entry) => {
+                    entry.1 = *value;
+                    let _ignored_if_unknown = model.set_parameter(name, *value);
+                }
+                None => {
+                    self.applied.push((name.clone(), *value));
+                    let _ignored_if_unknown = model.set_parameter(name, *value);
+                }
+            }
+        }
+    }
+}

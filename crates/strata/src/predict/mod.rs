@@ -1,0 +1,15 @@
+//! The prediction layer shared by every controller: how decisions become an input plan
+//! ([`MovePlan`]), the rollout of the model over the horizon (one and a lockstep batch), and the
+//! sensitivities of the predicted outputs to the decisions (exact through the integrator, or by
+//! finite differences with one perturbation rule).
+
+mod move_plan;
+mod rollout;
+mod sensitivity;
+
+pub use move_plan::MovePlan;
+pub use rollout::{rollout, rollout_lockstep};
+pub use sensitivity::{
+    PredictionDims, SensitivityBuffers, SensitivityMethod, output_sensitivities,
+    perturbation_steps, prediction_matrix,
+};

@@ -1,0 +1,483 @@
+//! `[problem]`: the horizons, the input parametrisation and the objective — tracking
+//! (`[problem.tracking]`) or prioritised goals (`[[problem.levels]]`) — shared by every
+//! controller kind.
+//!
+//! ```toml
+//! [problem]
+//! prediction_horizon = 20          # N2 (the chapter's p), samples
+//! control_horizon = 1              # Nu, free moves per input (control_horizon plans)
+//! first_sample = 1                 # N1
+//! parametrization = "stair_like"   # stair_like | control_horizon (default: stair_like when
+//! stair_constant = 0.85            # stair_constant is given, else control_horizon)
+//! # block = 2                      # control_horizon: each move held for b samples
+//! # in_level_rule = "weighted_objective"   # psmga: or "weighted_fitness"
+//! # weight_exponent = 1.0          # in-level weights enter as ω^γ
+//! [[problem.levels]]               # prioritised goals, highest level first …
+//! goals = [{ name = "g1", output = "y1", range = [40.0, 60.0] }]
+//! # [problem.tracking]             # … or the tracking objective
+//! # output_weights = { c_B = 1.0 } # γ (outputs not listed: 1); move_weights = { u = 0.01 } λ
+//! ```
+
+use std::collections::BTreeMap;
+
+use serde::Deserialize;
+
+use super::{ScenarioError, names};
+use crate::figure::{Annotation, AnnotationKind, LineStyle};
+use crate::model::{ModelInfo, Signal};
+use crate::parametrize::{ControlHorizon, Parametrization, StairLike};
+use crate::problem::{
+    ExtremumSense, Goal, GoalKind, GoalSignal, Horizon, InLevelRule, Interval, Objective,
+    Priorities, PriorityLevel, Setpoint, Tracking, WeightedGoal,
+};
+
+/// Default smoothing α of setpoint goals (SPEC A.4).
+const DEFAULT_SMOOTHING: f64 = 0.95;
+
+/// A number, or one value per input by name.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub(crate) enum PerInput {
+    One(f64),
+    Each(BTreeMap<String, f64>),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum SetpointValue {
+    Number(f64),
+    Word(String),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GoalSection {
+    name: Option<String>,
+    output: Option<String>,
+    input: Option<String>,
+    range: Option<[f64; 2]>,
+    setpoint: Option<SetpointValue>,
+    smoothing: Option<f64>,
+    extremum: Option<String>,
+    threshold: Option<f64>,
+    #[serde(default = "one")]
+    weight: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LevelSection {
+    goals: Vec<GoalSection>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct TrackingSection {
+    #[serde(default)]
+    output_weights: BTreeMap<String, f64>,
+    #[serde(default)]
+    move_weights: BTreeMap<String, f64>,
+    #[serde(default)]
+    input_weights: BTreeMap<String, f64>,
+    #[serde(default)]
+    input_reference: BTreeMap<String, f64>,
+    #[serde(default)]
+    terminal_weights: BTreeMap<String, f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ProblemSection {
+    prediction_horizon: Option<i64>,
+    control_horizon: Option<i64>,
+    first_sample: Option<i64>,
+    parametrization: Option<String>,
+    stair_constant: Option<PerInput>,
+    block: Option<i64>,
+    in_level_rule: Option<String>,
+    weight_exponent: Option<f64>,
+    levels: Option<Vec<LevelSection>>,
+    tracking: Option<TrackingSection>,
+}
+
+/// The parsed `[problem]`: everything of a [`ControlProblem`](crate::problem::ControlProblem)
+/// but the model and the bounds, and the plot lines of its goals.
+#[derive(Debug, Clone)]
+pub(crate) struct ProblemSpec {
+    pub horizon: Horizon,
+    pub parametrization: Parametrization,
+    pub objective: Objective,
+    pub annotations: Vec<Annotation>,
+}
+
+/// An integer key `problem.NAME` ≥ `min`.
+fn count(
+    value: Option<i64>,
+    default: usize,
+    field: &str,
+    min: i64,
+    accepted: &str,
+) -> Result<usize, ScenarioError> {
+    match value {
+        None => Ok(default),
+        Some(v) if v >= min => usize::try_from(v).map_err(|_| {
+            ScenarioError::invalid(
+                format!("problem.{field}"),
+                format!("{v} is too large"),
+                accepted,
+            )
+        }),
+        Some(v) => Err(ScenarioError::invalid(
+            format!("problem.{field}"),
+            format!("{v} is not accepted"),
+            accepted,
+        )),
+    }
+}
+
+/// A number for every input, or one for all.
+pub(crate) fn per_input(
+    value: Option<PerInput>,
+    default: Vec<f64>,
+    inputs: &[Signal],
+    field: &str,
+) -> Result<Vec<f64>, ScenarioError> {
+    match value {
+        None => Ok(default),
+        Some(PerInput::One(v)) => Ok(vec![v]),
+        Some(PerInput::Each(table)) => names::complete(inputs, &table, field),
+    }
+}
+
+/// Parses `[problem]` for a model with `info`.
+pub(crate) fn parse(table: &toml::Table, info: &ModelInfo) -> Result<ProblemSpec, ScenarioError> {
+    let section: ProblemSection = super::controllers::parse_table(
+        table,
+        "problem",
+        "the keys of [problem] (see docs/problem.md)",
+    )?;
+    let horizon = Horizon {
+        first_sample: count(
+            section.first_sample,
+            1,
+            "first_sample",
+            1,
+            "an integer N1 ≥ 1",
+        )?,
+        prediction: count(
+            section.prediction_horizon,
+            10,
+            "prediction_horizon",
+            1,
+            "an integer N2 ≥ 1",
+        )?,
+        control: count(
+            section.control_horizon,
+            1,
+            "control_horizon",
+            1,
+            "an integer Nu ≥ 1",
+        )?,
+    };
+    let kind = match (section.parametrization.as_deref(), &section.stair_constant) {
+        (Some(name), _) => name.to_string(),
+        (None, Some(_)) => "stair_like".into(),
+        (None, None) => "control_horizon".into(),
+    };
+    let parametrization = match kind.as_str() {
+        "stair_like" => {
+            if section.control_horizon.is_some() {
+                return Err(ScenarioError::invalid(
+                    "problem.control_horizon",
+                    "the stair-like plan has one decision per input; Nu has no effect on it",
+                    "control_horizon together with parametrization = \"control_horizon\"",
+                ));
+            }
+            if section.block.is_some() {
+                return Err(ScenarioError::invalid(
+                    "problem.block",
+                    "move blocking applies to the control_horizon parametrisation",
+                    "block together with parametrization = \"control_horizon\"",
+                ));
+            }
+            Parametrization::StairLike(StairLike {
+                stair_constant: per_input(
+                    section.stair_constant,
+                    vec![0.85],
+                    &info.inputs,
+                    "problem.stair_constant",
+                )?,
+            })
+        }
+        "control_horizon" => {
+            if section.stair_constant.is_some() {
+                return Err(ScenarioError::invalid(
+                    "problem.stair_constant",
+                    "the stair constant applies to the stair_like parametrisation",
+                    "stair_constant together with parametrization = \"stair_like\"",
+                ));
+            }
+            Parametrization::ControlHorizon(ControlHorizon {
+                block: count(
+                    section.block,
+                    1,
+                    "block",
+                    1,
+                    "an integer b ≥ 1 (samples each move is held)",
+                )?,
+            })
+        }
+        other => {
+            return Err(ScenarioError::invalid(
+                "problem.parametrization",
+                format!("`{other}` is not a parametrisation"),
+                "stair_like, control_horizon",
+            ));
+        }
+    };
+    let (objective, annotations) = match (section.levels, section.tracking) {
+        (Some(_), Some(_)) => {
+            return Err(ScenarioError::invalid(
+                "problem.tracking",
+                "both [problem.tracking] and [[problem.levels]] are given",
+                "one objective: [problem.tracking] or [[problem.levels]]",
+            ));
+        }
+        (None, None) => {
+            return Err(ScenarioError::invalid(
+                "problem",
+                "no objective",
+                "[problem.tracking] (track the references) or [[problem.levels]] (prioritised goals)",
+            ));
+        }
+        (Some(levels), None) => {
+            let priorities =
+                priorities(levels, section.in_level_rule, section.weight_exponent, info)?;
+            let annotations = goal_annotations(&priorities, info);
+            (Objective::Prioritised(priorities), annotations)
+        }
+        (None, Some(tracking)) => {
+            for (key, given) in [
+                ("in_level_rule", section.in_level_rule.is_some()),
+                ("weight_exponent", section.weight_exponent.is_some()),
+            ] {
+                if given {
+                    return Err(ScenarioError::invalid(
+                        format!("problem.{key}"),
+                        "applies to priority levels only",
+                        "no in-level key with [problem.tracking]",
+                    ));
+                }
+            }
+            (
+                Objective::Tracking(self::tracking(&tracking, info)?),
+                Vec::new(),
+            )
+        }
+    };
+    Ok(ProblemSpec {
+        horizon,
+        parametrization,
+        objective,
+        annotations,
+    })
+}
+
+fn tracking(section: &TrackingSection, info: &ModelInfo) -> Result<Tracking, ScenarioError> {
+    let f = "problem.tracking";
+    let optional = |table: &BTreeMap<String, f64>, signals: &[Signal], key: &str, default: f64| {
+        if table.is_empty() {
+            Ok(Vec::new())
+        } else {
+            names::partial(signals, table, &format!("{f}.{key}"), default)
+        }
+    };
+    Ok(Tracking {
+        output_weights: names::partial(
+            &info.outputs,
+            &section.output_weights,
+            &format!("{f}.output_weights"),
+            1.0,
+        )?,
+        move_weights: names::partial(
+            &info.inputs,
+            &section.move_weights,
+            &format!("{f}.move_weights"),
+            0.0,
+        )?,
+        input_weights: optional(&section.input_weights, &info.inputs, "input_weights", 0.0)?,
+        input_reference: optional(
+            &section.input_reference,
+            &info.inputs,
+            "input_reference",
+            f64::NAN,
+        )?,
+        terminal_weights: optional(
+            &section.terminal_weights,
+            &info.outputs,
+            "terminal_weights",
+            0.0,
+        )?,
+    })
+}
+
+fn priorities(
+    levels: Vec<LevelSection>,
+    rule: Option<String>,
+    weight_exponent: Option<f64>,
+    info: &ModelInfo,
+) -> Result<Priorities, ScenarioError> {
+    let mut out = Vec::with_capacity(levels.len());
+    for (l, level) in levels.iter().enumerate() {
+        let mut goals = Vec::with_capacity(level.goals.len());
+        for (g, s) in level.goals.iter().enumerate() {
+            let field = format!("problem.levels[{l}].goals[{g}]");
+            goals.push(WeightedGoal {
+                goal: goal(s, &field, info)?,
+                weight: s.weight,
+            });
+        }
+        out.push(PriorityLevel { goals });
+    }
+    let rule = match rule.as_deref() {
+        None => InLevelRule::default(),
+        Some(name) => InLevelRule::from_name(name).ok_or_else(|| {
+            ScenarioError::invalid(
+                "problem.in_level_rule",
+                format!("`{name}` is not a rule"),
+                "weighted_objective, weighted_fitness",
+            )
+        })?,
+    };
+    Ok(Priorities {
+        levels: out,
+        rule,
+        weight_exponent: weight_exponent.unwrap_or(1.0),
+    })
+}
+
+fn goal(section: &GoalSection, field: &str, info: &ModelInfo) -> Result<Goal, ScenarioError> {
+    let signal = match (&section.output, &section.input) {
+        (Some(name), None) => GoalSignal::Output(names::index(
+            &info.outputs,
+            name,
+            &format!("{field}.output"),
+        )?),
+        (None, Some(name)) => {
+            GoalSignal::Input(names::index(&info.inputs, name, &format!("{field}.input"))?)
+        }
+        _ => {
+            return Err(ScenarioError::invalid(
+                field,
+                "a goal needs exactly one of `output` and `input`",
+                "output = \"NAME\" or input = \"NAME\"",
+            ));
+        }
+    };
+    let kinds = [
+        section.range.is_some(),
+        section.setpoint.is_some(),
+        section.extremum.is_some(),
+    ];
+    if kinds.iter().filter(|k| **k).count() != 1 {
+        return Err(ScenarioError::invalid(
+            field,
+            "a goal needs exactly one of `range`, `setpoint` and `extremum`",
+            "range = [low, high], setpoint = value | \"reference\", extremum = \"minimize\" | \"maximize\"",
+        ));
+    }
+    if section.smoothing.is_some() && section.setpoint.is_none() {
+        return Err(ScenarioError::invalid(
+            format!("{field}.smoothing"),
+            "only setpoint goals have a reference trajectory",
+            "smoothing together with setpoint",
+        ));
+    }
+    if section.threshold.is_some() && section.extremum.is_none() {
+        return Err(ScenarioError::invalid(
+            format!("{field}.threshold"),
+            "only extremum goals have a threshold",
+            "threshold together with extremum",
+        ));
+    }
+    let kind = if let Some([low, high]) = section.range {
+        GoalKind::Range(Interval { low, high })
+    } else if let Some(value) = &section.setpoint {
+        let setpoint = match value {
+            SetpointValue::Number(v) => Setpoint::Fixed(*v),
+            SetpointValue::Word(w) if w == "reference" => Setpoint::FollowReference,
+            SetpointValue::Word(w) => {
+                return Err(ScenarioError::invalid(
+                    format!("{field}.setpoint"),
+                    format!("`{w}` is not a setpoint"),
+                    "a number or \"reference\"",
+                ));
+            }
+        };
+        GoalKind::Setpoint {
+            setpoint,
+            smoothing: section.smoothing.unwrap_or(DEFAULT_SMOOTHING),
+        }
+    } else {
+        let sense = match section.extremum.as_deref() {
+            Some("minimize") => ExtremumSense::Minimize,
+            Some("maximize") => ExtremumSense::Maximize,
+            other => {
+                return Err(ScenarioError::invalid(
+                    format!("{field}.extremum"),
+                    format!("`{}` is not accepted", other.unwrap_or_default()),
+                    "\"minimize\" or \"maximize\"",
+                ));
+            }
+        };
+        GoalKind::Extremum {
+            sense,
+            threshold: section.threshold,
+        }
+    };
+    Ok(Goal {
+        name: section.name.clone().unwrap_or_else(|| field.to_string()),
+        signal,
+        kind,
+    })
+}
+
+/// Plot lines for the goals: bands dash-dotted, setpoints and thresholds dotted.
+fn goal_annotations(priorities: &Priorities, info: &ModelInfo) -> Vec<Annotation> {
+    priorities
+        .goals()
+        .filter_map(|g| {
+            let signal = match g.signal {
+                GoalSignal::Output(i) => format!("y.{}", info.outputs[i].name),
+                GoalSignal::Input(i) => format!("u.{}", info.inputs[i].name),
+            };
+            let (kind, style) = match g.kind {
+                GoalKind::Range(b) => (
+                    AnnotationKind::Band {
+                        low: b.low,
+                        high: b.high,
+                    },
+                    LineStyle::DashDot,
+                ),
+                GoalKind::Setpoint {
+                    setpoint: Setpoint::Fixed(v),
+                    ..
+                } => (AnnotationKind::Level { value: v }, LineStyle::Dotted),
+                GoalKind::Extremum {
+                    threshold: Some(t), ..
+                } => (AnnotationKind::Level { value: t }, LineStyle::Dotted),
+                _ => return None,
+            };
+            Some(Annotation {
+                signal,
+                label: g.name.clone(),
+                kind,
+                style,
+            })
+        })
+        .collect()
+}
