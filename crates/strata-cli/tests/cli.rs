@@ -238,6 +238,64 @@ fn unknown_controller() {
 }
 
 #[test]
+fn problem_estimator_and_controller_errors_name_the_section() {
+    let problem = "[problem]\nprediction_horizon = 5\n[problem.tracking]\n\n";
+    let epsac = VALID.replace(
+        "[controller]\nkind = \"hold\"",
+        &format!("{problem}[controller]\nkind = \"epsac\""),
+    );
+    assert_bad_input(
+        "old-key",
+        &epsac.replace(
+            "kind = \"epsac\"",
+            "kind = \"epsac\"\nprediction_horizon = 5",
+        ),
+        &["controller.prediction_horizon", "[problem]"],
+    );
+    assert_bad_input(
+        "hard-soft-unknown-output",
+        &epsac.replace(
+            "[problem]",
+            "[bounds.output]\ny9 = { range = [0.0, 1.0], soft = false }\n\n[problem]",
+        ),
+        &["bounds.output.y9", "y1, y2"],
+    );
+    assert_bad_input(
+        "negative-slack-weight",
+        &epsac.replace(
+            "[problem]",
+            "[bounds.output]\ny1 = { range = [0.0, 100.0], weight = -1.0 }\n\n[problem]",
+        ),
+        &["bounds.output.y1.weight", "> 0"],
+    );
+    assert_bad_input(
+        "time-budget",
+        &epsac.replace("kind = \"epsac\"", "kind = \"epsac\"\nmax_duration = 0.0"),
+        &["controller.max_duration", "seconds"],
+    );
+    assert_bad_input(
+        "estimator",
+        &epsac.replace(
+            "[controller]",
+            "[estimator]\nkind = \"ekf\"\n\n[controller]",
+        ),
+        &["estimator.kind", "output_disturbance"],
+    );
+    let levels =
+        "[[problem.levels]]\ngoals = [{ name = \"g\", output = \"y1\", range = [40.0, 60.0] }]\n";
+    assert_bad_input(
+        "objective",
+        &epsac.replace("[problem.tracking]\n", levels),
+        &["problem.objective", "lmga"],
+    );
+    assert_bad_input(
+        "no-problem",
+        &VALID.replace("kind = \"hold\"", "kind = \"epsac\""),
+        &["problem", "missing"],
+    );
+}
+
+#[test]
 fn non_finite_plant_state_keeps_what_was_simulated() {
     // A dilution rate far outside the physical range makes one RK4 step per sample unstable:
     // the state overflows after some samples.

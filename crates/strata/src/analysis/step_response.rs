@@ -48,13 +48,13 @@ pub fn discrete_step_response(
     let mut u = u0.to_vec();
     u[input] += size;
     let y0 = model.output_vec(x0)[output];
-    let mut x = x0.to_vec();
-    let mut next = x.clone();
-    let mut out = Vec::with_capacity(samples);
-    for _ in 0..samples {
-        model.step(&x, &u, &mut next);
-        std::mem::swap(&mut x, &mut next);
-        out.push((model.output_vec(&x)[output] - y0) / size);
-    }
-    out
+    let plan: Vec<f64> = (0..samples).flat_map(|_| u.iter().copied()).collect();
+    let info = model.info();
+    let mut states = vec![0.0; (samples + 1) * info.state_dim()];
+    let mut outputs = vec![0.0; samples * info.output_dim()];
+    crate::predict::rollout(model, x0, &plan, &mut states, &mut outputs);
+    outputs
+        .chunks_exact(info.output_dim())
+        .map(|y| (y[output] - y0) / size)
+        .collect()
 }

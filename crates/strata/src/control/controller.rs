@@ -66,7 +66,9 @@ impl ControlStatus {
     }
 }
 
-/// The input computed at one sample, with diagnostics.
+/// The input computed at one sample, with diagnostics. Reused from step to step by
+/// [`Controller::compute_into`], so that a step allocates nothing once the buffers have their
+/// size.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ControlOutput {
     /// Input `u(k)` to apply.
@@ -80,6 +82,13 @@ pub struct ControlOutput {
     pub diagnostics: Vec<(&'static str, f64)>,
 }
 
+impl Default for ControlOutput {
+    /// No input, status `Open`.
+    fn default() -> Self {
+        Self::new(Vec::new(), ControlStatus::Open, 0)
+    }
+}
+
 impl ControlOutput {
     /// An output with no diagnostics.
     pub fn new(input: Vec<f64>, status: ControlStatus, iterations: usize) -> Self {
@@ -90,6 +99,22 @@ impl ControlOutput {
             diagnostics: Vec::new(),
         }
     }
+
+    /// Overwrites the output in place (no allocation once the buffers have their size).
+    pub fn set(
+        &mut self,
+        input: &[f64],
+        status: ControlStatus,
+        iterations: usize,
+        diagnostics: &[(&'static str, f64)],
+    ) {
+        self.input.clear();
+        self.input.extend_from_slice(input);
+        self.status = status;
+        self.iterations = iterations;
+        self.diagnostics.clear();
+        self.diagnostics.extend_from_slice(diagnostics);
+    }
 }
 
 /// A feedback controller, called once per sample by the simulator.
@@ -99,8 +124,19 @@ impl ControlOutput {
 pub trait Controller: Send {
     /// Short name for reports.
     fn name(&self) -> &str;
-    /// Computes `u(k)`.
-    fn compute(&mut self, observation: &Observation<'_>) -> Result<ControlOutput, ControlError>;
+    /// Computes `u(k)` into `output`, overwriting it (its buffers are reused: the optimising
+    /// controllers allocate nothing in a step after the first).
+    fn compute_into(
+        &mut self,
+        observation: &Observation<'_>,
+        output: &mut ControlOutput,
+    ) -> Result<(), ControlError>;
+    /// Computes `u(k)` into a new [`ControlOutput`].
+    fn compute(&mut self, observation: &Observation<'_>) -> Result<ControlOutput, ControlError> {
+        let mut output = ControlOutput::default();
+        self.compute_into(observation, &mut output)?;
+        Ok(output)
+    }
 }
 
 impl std::fmt::Debug for dyn Controller + '_ {

@@ -28,7 +28,11 @@ impl Controller for HoldController {
         "hold"
     }
 
-    fn compute(&mut self, observation: &Observation<'_>) -> Result<ControlOutput, ControlError> {
+    fn compute_into(
+        &mut self,
+        observation: &Observation<'_>,
+        output: &mut ControlOutput,
+    ) -> Result<(), ControlError> {
         if self.input.len() != observation.previous_input.len() {
             return Err(ControlError::DimensionMismatch {
                 what: "hold input".into(),
@@ -36,10 +40,7 @@ impl Controller for HoldController {
                 found: self.input.len(),
             });
         }
-        Ok(ControlOutput::new(
-            self.input.clone(),
-            ControlStatus::Open,
-            0,
-        ))
+        output.set(&self.input, ControlStatus::Open, 0, &[]);
+        Ok(())
     }
 }

@@ -60,7 +60,11 @@ impl Controller for ScheduleController {
         "schedule"
     }
 
-    fn compute(&mut self, observation: &Observation<'_>) -> Result<ControlOutput, ControlError> {
+    fn compute_into(
+        &mut self,
+        observation: &Observation<'_>,
+        output: &mut ControlOutput,
+    ) -> Result<(), ControlError> {
         // Half a microsecond of slack so that a point at exactly k·Ts applies at sample k.
         let t = observation.time + 5e-7;
         let input = self
@@ -68,8 +72,7 @@ impl Controller for ScheduleController {
             .iter()
             .rev()
             .find(|(time, _)| *time <= t)
-            .map(|(_, u)| u.clone())
-            .unwrap_or_else(|| self.points[0].1.clone());
+            .map_or(&self.points[0].1, |(_, u)| u);
         if input.len() != observation.previous_input.len() {
             return Err(ControlError::DimensionMismatch {
                 what: "schedule input".into(),
@@ -77,6 +80,7 @@ impl Controller for ScheduleController {
                 found: input.len(),
             });
         }
-        Ok(ControlOutput::new(input, ControlStatus::Open, 0))
+        output.set(input, ControlStatus::Open, 0, &[]);
+        Ok(())
     }
 }

@@ -6,20 +6,40 @@ use crate::control::Observation;
 use crate::error::ControlError;
 use crate::model::ModelInfo;
 
-/// `x̂(k) = x(k)`, the plant's true state (state feedback); no output offset.
+/// A state copied from the observation, and a zero output offset.
 #[derive(Debug, Clone, PartialEq)]
-pub struct StateFeedback {
+struct Copied {
     state: Vec<f64>,
     offset: Vec<f64>,
 }
 
-impl StateFeedback {
-    /// For a model of these dimensions.
-    pub fn new(info: &ModelInfo) -> Self {
+impl Copied {
+    fn new(info: &ModelInfo) -> Self {
         Self {
             state: vec![0.0; info.state_dim()],
             offset: vec![0.0; info.output_dim()],
         }
+    }
+
+    fn take(&mut self, what: &str, values: &[f64]) -> Result<EstimateStatus, ControlError> {
+        check_len(what, values.len(), self.state.len())?;
+        self.state.copy_from_slice(values);
+        Ok(if self.state.iter().all(|v| v.is_finite()) {
+            EstimateStatus::Updated
+        } else {
+            EstimateStatus::NonFiniteMeasurement
+        })
+    }
+}
+
+/// `x̂(k) = x(k)`, the plant's true state (state feedback); no output offset.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateFeedback(Copied);
+
+impl StateFeedback {
+    /// For a model of these dimensions.
+    pub fn new(info: &ModelInfo) -> Self {
+        Self(Copied::new(info))
     }
 }
 
@@ -28,19 +48,13 @@ impl Estimator for StateFeedback {
         "state_feedback"
     }
     fn estimate(&mut self, obs: &Observation<'_>) -> Result<EstimateStatus, ControlError> {
-        check_len("observation.state", obs.state.len(), self.state.len())?;
-        self.state.copy_from_slice(obs.state);
-        Ok(if self.state.iter().all(|v| v.is_finite()) {
-            EstimateStatus::Updated
-        } else {
-            EstimateStatus::NonFiniteMeasurement
-        })
+        self.0.take("observation.state", obs.state)
     }
     fn state(&self) -> &[f64] {
-        &self.state
+        &self.0.state
     }
     fn output_offset(&self) -> &[f64] {
-        &self.offset
+        &self.0.offset
     }
     fn clone_box(&self) -> Box<dyn Estimator> {
         Box::new(self.clone())
@@ -50,10 +64,7 @@ impl Estimator for StateFeedback {
 /// `x̂(k) = y(k)`: the measured outputs are the states, for a model whose outputs are its
 /// states by name (the two-tank levels, the CSTR); no output offset.
 #[derive(Debug, Clone, PartialEq)]
-pub struct OutputsAsStates {
-    state: Vec<f64>,
-    offset: Vec<f64>,
-}
+pub struct OutputsAsStates(Copied);
 
 impl OutputsAsStates {
     /// For a model whose outputs are its states; an error names what is missing otherwise.
@@ -81,10 +92,7 @@ impl OutputsAsStates {
                 accepted: "state_feedback or output_disturbance for this model".into(),
             });
         }
-        Ok(Self {
-            state: vec![0.0; info.state_dim()],
-            offset: vec![0.0; info.output_dim()],
-        })
+        Ok(Self(Copied::new(info)))
     }
 }
 
@@ -93,19 +101,13 @@ impl Estimator for OutputsAsStates {
         "outputs_as_states"
     }
     fn estimate(&mut self, obs: &Observation<'_>) -> Result<EstimateStatus, ControlError> {
-        check_len("observation.outputs", obs.outputs.len(), self.state.len())?;
-        self.state.copy_from_slice(obs.outputs);
-        Ok(if self.state.iter().all(|v| v.is_finite()) {
-            EstimateStatus::Updated
-        } else {
-            EstimateStatus::NonFiniteMeasurement
-        })
+        self.0.take("observation.outputs", obs.outputs)
     }
     fn state(&self) -> &[f64] {
-        &self.state
+        &self.0.state
     }
     fn output_offset(&self) -> &[f64] {
-        &self.offset
+        &self.0.offset
     }
     fn clone_box(&self) -> Box<dyn Estimator> {
         Box::new(self.clone())

@@ -10,6 +10,9 @@ use super::{ContinuousDynamics, DiscreteModel};
 /// which balances truncation (O(h²)) against rounding (O(ε/h)).
 const FD_RELATIVE_STEP: f64 = 6.0e-6;
 
+/// Most inputs and outputs of [`dual_jacobian`] held in stack buffers.
+const DUAL_STACK: usize = 32;
+
 fn fd_step(v: f64) -> f64 {
     FD_RELATIVE_STEP * v.abs().max(1.0)
 }
@@ -21,11 +24,24 @@ where
     F: FnMut(&[Dual64], &mut [Dual64]),
 {
     let nin = point.len();
-    let mut input: Vec<Dual64> = point.iter().map(|&v| Dual64::from(v)).collect();
-    let mut out = vec![Dual64::from(0.0); nout];
+    // Stack buffers for the usual small models (no allocation in a control step).
+    let zero = Dual64::from(0.0);
+    let mut stack = [zero; 2 * DUAL_STACK];
+    let mut heap = Vec::new();
+    let buffer: &mut [Dual64] = if nin <= DUAL_STACK && nout <= DUAL_STACK {
+        &mut stack
+    } else {
+        heap.resize(nin + nout, zero);
+        &mut heap
+    };
+    let (input, rest) = buffer.split_at_mut(nin);
+    let out = &mut rest[..nout];
+    for (d, &v) in input.iter_mut().zip(point) {
+        *d = Dual64::from(v);
+    }
     for j in 0..nin {
         input[j].eps = 1.0;
-        f(&input, &mut out);
+        f(input, out);
         for (i, o) in out.iter().enumerate() {
             jac[(i, j)] = o.eps;
         }

@@ -134,6 +134,10 @@ pub struct SensitivityBuffers {
     x_next: Vec<f64>,
     states: Vec<f64>,
     outputs: Vec<f64>,
+    /// Unit seeds of the `n + m` directions of `A`, `B` (LTI), and their tangents.
+    state_seeds: Vec<f64>,
+    input_seeds: Vec<f64>,
+    tangents: Vec<f64>,
 }
 
 impl SensitivityBuffers {
@@ -151,8 +155,20 @@ impl SensitivityBuffers {
             x_next: vec![0.0; d.n],
             states: vec![0.0; (d.n2 + 1) * d.n],
             outputs: vec![0.0; d.n2 * d.p],
+            state_seeds: unit_seeds(d.n, d.n + d.m, 0),
+            input_seeds: unit_seeds(d.m, d.n + d.m, d.n),
+            tangents: vec![0.0; d.n * (d.n + d.m)],
         }
     }
+}
+
+/// `rows × directions` seeds, row `i` the unit direction `offset + i`.
+fn unit_seeds(rows: usize, directions: usize, offset: usize) -> Vec<f64> {
+    let mut seeds = vec![0.0; rows * directions];
+    for i in 0..rows {
+        seeds[i * directions + offset + i] = 1.0;
+    }
+    seeds
 }
 
 /// `G` for the base plan `base` (level form of `plan`) with base states `states` (from
@@ -222,11 +238,32 @@ fn linearised<M: DiscreteModel + ?Sized>(
         s_next,
         e,
         x_next,
+        state_seeds,
+        input_seeds,
+        tangents,
         ..
     } = buffers;
     s.iter_mut().for_each(|v| *v = 0.0);
     if !varying {
-        model.jacobians(&states[..n], &base[..m], a, b);
+        // A and B at (x(t), u_base(t)): the tangents of the n + m unit directions.
+        let d = n + m;
+        model.step_tangents(
+            &states[..n],
+            &base[..m],
+            state_seeds,
+            input_seeds,
+            d,
+            x_next,
+            tangents,
+        );
+        for i in 0..n {
+            for j in 0..n {
+                a[(i, j)] = tangents[i * d + j];
+            }
+            for l in 0..m {
+                b[(i, l)] = tangents[i * d + n + l];
+            }
+        }
         model.output_jacobian(&states[..n], c);
     }
     for k in 0..d.n2 {

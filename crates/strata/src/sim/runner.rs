@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use super::noise::NoiseSource;
 use super::{Event, EventAction, MeasurementNoise, StepRecord, Trajectory};
-use crate::control::{Controller, Observation};
+use crate::control::{ControlOutput, Controller, Observation};
 use crate::error::{ModelError, SimError};
 use crate::model::DiscreteModel;
 
@@ -212,6 +212,7 @@ impl Simulation {
         let mut u_prev = self.initial_input.clone();
         let mut reference = self.initial_reference.clone();
         let mut measured: Vec<(String, f64)> = Vec::new();
+        let mut output = ControlOutput::default();
         let mut trajectory = Trajectory {
             info: info.clone(),
             sample_time: ts,
@@ -271,12 +272,11 @@ impl Simulation {
                 measured_disturbances: &measured,
             };
             let started = Instant::now();
-            let result = controller.compute(&observation);
+            let result = controller.compute_into(&observation, &mut output);
             let elapsed_us = started.elapsed().as_secs_f64() * 1e6;
-            let output = match result {
-                Ok(output) => output,
-                Err(source) => return fail(trajectory, SimError::Controller { step: k, source }),
-            };
+            if let Err(source) = result {
+                return fail(trajectory, SimError::Controller { step: k, source });
+            }
             if output.input.len() != info.input_dim() {
                 return fail(
                     trajectory,
@@ -316,7 +316,7 @@ impl Simulation {
                 status: output.status,
                 iterations: output.iterations,
                 compute_time_us: elapsed_us,
-                diagnostics: output.diagnostics,
+                diagnostics: output.diagnostics.clone(),
             });
             if let Some((i, v)) = x_next.iter().enumerate().find(|(_, v)| !v.is_finite()) {
                 return fail(
@@ -331,7 +331,7 @@ impl Simulation {
             }
             std::mem::swap(&mut x, &mut x_next);
             trajectory.final_state.copy_from_slice(&x);
-            u_prev = output.input;
+            u_prev.copy_from_slice(&output.input);
             progress(k + 1, self.steps);
         }
         SimOutcome {

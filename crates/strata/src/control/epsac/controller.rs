@@ -140,8 +140,10 @@ impl EpsacController {
         if let Some(budget) = settings.max_duration {
             qp_settings.time_limit = Some(budget.as_secs_f64());
         }
-        let qp = QpSolver::new(qp_settings, settings.qp_backend)
+        let mut qp = QpSolver::new(qp_settings, settings.qp_backend)
             .map_err(|e| invalid("qp", e, "valid QP settings"))?;
+        let (variables, rows) = EpsacWorkspace::largest_qp(dims);
+        qp.reserve(variables, rows);
         let estimator = Box::new(OutputDisturbance::new(
             problem.model.clone_box(),
             DisturbanceFilter::Integrating,
@@ -363,7 +365,11 @@ impl Controller for EpsacController {
         &self.name
     }
 
-    fn compute(&mut self, obs: &Observation<'_>) -> Result<ControlOutput, ControlError> {
+    fn compute_into(
+        &mut self,
+        obs: &Observation<'_>,
+        output: &mut ControlOutput,
+    ) -> Result<(), ControlError> {
         let started = Instant::now();
         self.check_dimensions(obs)?;
         let estimate = self.estimator.estimate(obs)?;
@@ -379,17 +385,17 @@ impl Controller for EpsacController {
                 obs.previous_input,
                 &mut self.workspace.input,
             );
-            let mut out = ControlOutput::new(
-                self.workspace.input.clone(),
+            output.set(
+                &self.workspace.input,
                 ControlStatus::NumericalFailure,
                 0,
+                &[
+                    ("converged", 0.0),
+                    ("non_finite_measurement", 1.0),
+                    ("estimate_status", estimate_code(estimate)),
+                ],
             );
-            out.diagnostics = vec![
-                ("converged", 0.0),
-                ("non_finite_measurement", 1.0),
-                ("estimate_status", estimate_code(estimate)),
-            ];
-            return Ok(out);
+            return Ok(());
         }
         let deadline = self.settings.max_duration.map(|d| started + d);
         let step = if estimate == EstimateStatus::NonFiniteModel {
@@ -415,15 +421,19 @@ impl Controller for EpsacController {
             }
             other => other,
         };
-        let mut out = ControlOutput::new(self.workspace.input.clone(), status, step.iterations);
-        out.diagnostics = vec![
-            ("converged", f64::from(u8::from(step.converged))),
-            ("final_du2", step.final_du2),
-            ("qp_iterations", step.qp_iterations as f64),
-            ("output_slack", step.slack),
-            ("qp_status", step.qp_status),
-            ("estimate_status", estimate_code(estimate)),
-        ];
-        Ok(out)
+        output.set(
+            &self.workspace.input,
+            status,
+            step.iterations,
+            &[
+                ("converged", f64::from(u8::from(step.converged))),
+                ("final_du2", step.final_du2),
+                ("qp_iterations", step.qp_iterations as f64),
+                ("output_slack", step.slack),
+                ("qp_status", step.qp_status),
+                ("estimate_status", estimate_code(estimate)),
+            ],
+        );
+        Ok(())
     }
 }

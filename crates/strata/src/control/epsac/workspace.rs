@@ -87,8 +87,22 @@ impl EpsacWorkspace {
             bounded_outputs,
             output_rows: Vec::with_capacity(2 * dims.p * dims.n2),
             slack_outputs: Vec::with_capacity(dims.p),
-            qp: QpProblem::new(0, 0),
+            qp: {
+                let (variables, rows) = Self::largest_qp(dims);
+                let mut qp = QpProblem::new(variables, rows);
+                qp.reset(0, 0);
+                qp
+            },
         }
+    }
+
+    /// The largest QP of these dimensions, `(variables, rows)`: every move, a slack per
+    /// output; input and rate rows for every move, two output rows per output and sample,
+    /// a sign row per slack.
+    pub(crate) fn largest_qp(dims: PredictionDims) -> (usize, usize) {
+        let variables = dims.cols() + dims.p;
+        let rows = 2 * dims.cols() + 2 * dims.rows() + dims.p;
+        (variables, rows)
     }
 
     /// The current base plan (`m` values per sample, `N2` samples).

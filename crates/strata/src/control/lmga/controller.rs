@@ -412,7 +412,11 @@ impl<M: DiscreteModel + ?Sized> Controller for LmgaController<M> {
         &self.name
     }
 
-    fn compute(&mut self, observation: &Observation<'_>) -> Result<ControlOutput, ControlError> {
+    fn compute_into(
+        &mut self,
+        observation: &Observation<'_>,
+        output: &mut ControlOutput,
+    ) -> Result<(), ControlError> {
         let started = Instant::now();
         self.prepare(observation)?;
         let usable = matches!(
@@ -421,15 +425,18 @@ impl<M: DiscreteModel + ?Sized> Controller for LmgaController<M> {
         );
         if !usable {
             self.write_safe_input();
-            let mut output =
-                ControlOutput::new(self.first_input.clone(), ControlStatus::NumericalFailure, 0);
-            output.diagnostics = vec![
-                ("fitness", f64::NAN),
-                ("levels_met", f64::NAN),
-                ("evaluations", 0.0),
-                ("estimate_status", estimate_code(self.estimate_status)),
-            ];
-            return Ok(output);
+            output.set(
+                &self.first_input,
+                ControlStatus::NumericalFailure,
+                0,
+                &[
+                    ("fitness", f64::NAN),
+                    ("levels_met", f64::NAN),
+                    ("evaluations", 0.0),
+                    ("estimate_status", estimate_code(self.estimate_status)),
+                ],
+            );
+            return Ok(());
         }
         let deadline = self.settings.max_duration.map(|d| started + d);
         let grid_fitness = self
@@ -446,21 +453,25 @@ impl<M: DiscreteModel + ?Sized> Controller for LmgaController<M> {
         } else {
             ControlStatus::Solved
         };
-        let mut output = ControlOutput::new(self.first_input.clone(), status, solution.generations);
         let levels_met = match (&self.scoring, solution.feasible) {
             (Scoring::Prioritised(_), true) => solution.fitness.floor(),
             _ => f64::NAN,
         };
-        output.diagnostics = vec![
-            ("fitness", solution.fitness),
-            ("levels_met", levels_met),
-            ("evaluations", solution.evaluations as f64),
-            ("estimate_status", estimate_code(self.estimate_status)),
-        ];
+        output.set(
+            &self.first_input,
+            status,
+            solution.generations,
+            &[
+                ("fitness", solution.fitness),
+                ("levels_met", levels_met),
+                ("evaluations", solution.evaluations as f64),
+                ("estimate_status", estimate_code(self.estimate_status)),
+            ],
+        );
         if let Some(f) = grid_fitness {
             output.diagnostics.push(("grid_fitness", f));
         }
-        Ok(output)
+        Ok(())
     }
 }
 

@@ -81,8 +81,7 @@ pub(crate) fn build(
             ));
         }
     }
-    let mut rest = table.clone();
-    rest.remove("kind");
+    let rest = settings_for(table, kind)?;
     match kind {
         "hold" => hold::build(&rest, context),
         "schedule" => schedule::build(&rest, context),
@@ -94,6 +93,44 @@ pub(crate) fn build(
             KINDS.join(", "),
         )),
     }
+}
+
+/// The algorithm keys of `kind`: the keys directly under `[controller]` plus those of the
+/// sub-table named after the kind (`[controller.epsac]`, `[controller.lmga]`; `psmga` reads
+/// `[controller.lmga]` too). Sub-tables of the other kinds are settings for another controller
+/// and are skipped, so that one file runs with either controller by changing `kind`.
+fn settings_for(table: &toml::Table, kind: &str) -> Result<toml::Table, ScenarioError> {
+    let own = |name: &str| name == kind || (kind == "psmga" && name == "lmga");
+    let mut rest = toml::Table::new();
+    let mut nested: Option<(&str, &toml::Table)> = None;
+    for (key, value) in table {
+        if key == "kind" {
+            continue;
+        }
+        match value {
+            toml::Value::Table(sub) if KINDS.contains(&key.as_str()) => {
+                if own(key) {
+                    nested = Some((key.as_str(), sub));
+                }
+            }
+            _ => {
+                rest.insert(key.clone(), value.clone());
+            }
+        }
+    }
+    if let Some((name, sub)) = nested {
+        for (key, value) in sub {
+            if rest.contains_key(key) {
+                return Err(ScenarioError::invalid(
+                    format!("controller.{name}.{key}"),
+                    format!("`{key}` is also given directly in [controller]"),
+                    "each key once: in [controller] or in its kind's sub-table",
+                ));
+            }
+            rest.insert(key.clone(), value.clone());
+        }
+    }
+    Ok(rest)
 }
 
 /// Deserialises a table into a section type, naming `field` in errors.

@@ -103,6 +103,32 @@ impl ActiveSetSolver {
     }
 
     /// Forgets the previous active set.
+    /// Reserves the buffers for problems of up to `variables` variables and `rows` rows, so
+    /// that solving them allocates nothing.
+    pub(crate) fn reserve(&mut self, variables: usize, rows: usize) {
+        let n = variables;
+        for v in [&mut self.j, &mut self.r, &mut self.l] {
+            v.reserve(n * n);
+        }
+        for v in [
+            &mut self.d,
+            &mut self.z,
+            &mut self.rv,
+            &mut self.np,
+            &mut self.u,
+            &mut self.x,
+        ] {
+            v.reserve(n + 1);
+        }
+        self.active.reserve(n + 1);
+        self.sides.reserve(2 * rows);
+        self.is_active.reserve(2 * rows);
+        self.slack.reserve(2 * rows);
+        self.preferred.reserve(2 * rows);
+        self.row_values.reserve(rows);
+        self.previous.reserve(n + 1);
+    }
+
     pub(crate) fn clear_warm_start(&mut self) {
         self.previous.clear();
     }
@@ -111,16 +137,22 @@ impl ActiveSetSolver {
         let n = problem.variables;
         if self.n != n || self.j.len() != n * n {
             self.n = n;
-            self.j = vec![0.0; n * n];
-            self.r = vec![0.0; n * n];
-            self.l = vec![0.0; n * n];
-            self.d = vec![0.0; n];
-            self.z = vec![0.0; n];
-            self.rv = vec![0.0; n];
-            self.np = vec![0.0; n];
-            self.u = vec![0.0; n + 1];
-            self.active = vec![0; n + 1];
-            self.x = vec![0.0; n];
+            // Zeroed in place: no allocation once the buffers have reached their size.
+            let zeroed = |v: &mut Vec<f64>, len: usize| {
+                v.clear();
+                v.resize(len, 0.0);
+            };
+            zeroed(&mut self.j, n * n);
+            zeroed(&mut self.r, n * n);
+            zeroed(&mut self.l, n * n);
+            zeroed(&mut self.d, n);
+            zeroed(&mut self.z, n);
+            zeroed(&mut self.rv, n);
+            zeroed(&mut self.np, n);
+            zeroed(&mut self.u, n + 1);
+            self.active.clear();
+            self.active.resize(n + 1, 0);
+            zeroed(&mut self.x, n);
             self.previous.clear();
         }
         self.sides.clear();

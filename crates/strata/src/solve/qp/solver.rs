@@ -119,6 +119,15 @@ impl QpSolver {
         Ok(&self.solution)
     }
 
+    /// Reserves the dense backend's buffers for problems of up to `variables` variables and
+    /// `rows` rows, so that solving them allocates nothing (the Clarabel backend allocates
+    /// when the structure changes).
+    pub fn reserve(&mut self, variables: usize, rows: usize) {
+        self.dense.reserve(variables, rows);
+        self.solution.point.reserve(variables);
+        self.solution.multipliers.reserve(rows);
+    }
+
     /// Forgets warm-start information and the cached Clarabel solver.
     pub fn reset(&mut self) {
         self.dense.clear_warm_start();

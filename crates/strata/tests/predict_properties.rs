@@ -1,0 +1,276 @@
+//! The shared prediction layer: exact output sensitivities against central finite
+//! differences of the rollout (relative 1e-6) for all three plants and every
+//! parametrisation; the projection onto the bounds always feasible and idempotent.
+
+use proptest::prelude::*;
+use strata::model::DiscreteModel;
+use strata::parametrize::{ControlHorizon, Parametrization};
+use strata::plants::{PlantKind, PlantSpec};
+use strata::predict::{
+    MovePlan, PredictionDims, SensitivityBuffers, SensitivityMethod, output_sensitivities, rollout,
+};
+use strata::problem::{Bounds, Horizon, Interval};
+
+/// Relative agreement of the exact sensitivities with central differences (SPEC: exact
+/// Jacobians through the integrator; the difference quotient's own error is ~h² ≈ 1e-10
+/// relative with h = 1e-5 of the input's scale).
+const RELATIVE: f64 = 1e-6;
+
+fn plans(inputs: usize) -> Vec<(&'static str, MovePlan)> {
+    let horizon = Horizon::new(6, 2);
+    let mut out = vec![
+        (
+            "control horizon",
+            MovePlan::new(&Parametrization::default(), &horizon, inputs),
+        ),
+        (
+            "move blocking b = 2",
+            MovePlan::new(
+                &Parametrization::ControlHorizon(ControlHorizon { block: 2 }),
+                &horizon,
+                inputs,
+            ),
+        ),
+        (
+            "stair-like β = 0.85",
+            MovePlan::new(&Parametrization::stair_like(0.85), &horizon, inputs),
+        ),
+    ];
+    out.push((
+        "stair-like β = 1.2",
+        MovePlan::new(&Parametrization::stair_like(1.2), &horizon, inputs),
+    ));
+    out
+}
+
+/// Central differences of the rollout's outputs along each decision of the level form.
+fn finite_difference(
+    model: &dyn DiscreteModel,
+    plan: &MovePlan,
+    x0: &[f64],
+    base: &[f64],
+    scales: &[f64],
+) -> Vec<f64> {
+    let d = PredictionDims::new(model, plan);
+    let cols = d.cols();
+    let mut g = vec![0.0; d.rows() * cols];
+    let mut states = vec![0.0; (d.n2 + 1) * d.n];
+    let (mut plus, mut minus) = (vec![0.0; d.n2 * d.p], vec![0.0; d.n2 * d.p]);
+    for q in 0..d.moves {
+        for l in 0..d.m {
+            let h = 1e-5 * scales[l];
+            let mut shifted = |sign: f64, out: &mut [f64]| {
+                let mut u = base.to_vec();
+                for k in 0..d.n2 {
+                    u[k * d.m + l] += sign * h * plan.level_weight(l, k, q);
+                }
+                assert!(rollout(model, x0, &u, &mut states, out));
+            };
+            shifted(1.0, &mut plus);
+            shifted(-1.0, &mut minus);
+            for k in d.n1..=d.n2 {
+                for i in 0..d.p {
+                    let at = (k - 1) * d.p + i;
+                    g[((k - d.n1) * d.p + i) * cols + q * d.m + l] =
+                        (plus[at] - minus[at]) / (2.0 * h);
+                }
+            }
+        }
+    }
+    g
+}
+
+fn exact(
+    model: &dyn DiscreteModel,
+    plan: &MovePlan,
+    method: SensitivityMethod,
+    x0: &[f64],
+    base: &[f64],
+    scales: &[f64],
+) -> Vec<f64> {
+    let d = PredictionDims::new(model, plan);
+    let mut states = vec![0.0; (d.n2 + 1) * d.n];
+    let mut outputs = vec![0.0; d.n2 * d.p];
+    assert!(rollout(model, x0, base, &mut states, &mut outputs));
+    let mut buffers = SensitivityBuffers::new(d);
+    let mut g = vec![0.0; d.rows() * d.cols()];
+    let steps: Vec<f64> = scales.iter().map(|s| 1e-7 * s).collect();
+    assert!(output_sensitivities(
+        model,
+        plan,
+        method,
+        &states,
+        base,
+        &outputs,
+        &steps,
+        &mut buffers,
+        &mut g
+    ));
+    g
+}
+
+/// The largest difference per column, relative to the column's largest entry.
+fn worst_relative(a: &[f64], b: &[f64], cols: usize) -> f64 {
+    let mut worst: f64 = 0.0;
+    for c in 0..cols {
+        let column = |m: &[f64]| m.iter().skip(c).step_by(cols).copied().collect::<Vec<_>>();
+        let (ca, cb) = (column(a), column(b));
+        let scale = ca.iter().fold(0.0f64, |s, v| s.max(v.abs())).max(1e-300);
+        for (x, y) in ca.iter().zip(&cb) {
+            let r = (x - y).abs() / scale;
+            worst = if r.is_nan() {
+                f64::INFINITY
+            } else {
+                worst.max(r)
+            };
+        }
+    }
+    worst
+}
+
+fn check(
+    kind: PlantKind,
+    x0: &[f64],
+    base_input: &[f64],
+    ramp: &[f64],
+    scales: &[f64],
+) -> Result<(), TestCaseError> {
+    let model = PlantSpec::new(kind).build().expect("plant");
+    let m = base_input.len();
+    for (name, plan) in plans(m) {
+        let n2 = plan.horizon().prediction;
+        // A moving base plan: the base input plus a ramp.
+        let base: Vec<f64> = (0..n2)
+            .flat_map(|k| (0..m).map(move |l| base_input[l] + ramp[l] * k as f64))
+            .collect();
+        let cols = plan.decision_dim();
+        let fd = finite_difference(model.as_ref(), &plan, x0, &base, scales);
+        let ltv = exact(
+            model.as_ref(),
+            &plan,
+            SensitivityMethod::Ltv,
+            x0,
+            &base,
+            scales,
+        );
+        let r = worst_relative(&ltv, &fd, cols);
+        prop_assert!(
+            r < RELATIVE,
+            "{kind:?}, {name}: exact LTV vs differences {r:e}"
+        );
+        // The forward-difference methods agree to their own step's accuracy.
+        for method in [
+            SensitivityMethod::LtvDirectional,
+            SensitivityMethod::Perturbation,
+        ] {
+            let g = exact(model.as_ref(), &plan, method, x0, &base, scales);
+            let r = worst_relative(&g, &fd, cols);
+            prop_assert!(r < 1e-4, "{kind:?}, {name}, {method:?}: {r:e}");
+        }
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+
+    #[test]
+    fn two_tank_sensitivities_match_differences(
+        y1 in 55.0..80.0f64, y2 in 10.0..40.0f64, u in 25.0..70.0f64, ramp in -0.5..0.5f64,
+    ) {
+        check(PlantKind::TwoTank, &[y1, y2], &[u], &[ramp], &[60.0])?;
+    }
+
+    #[test]
+    fn robot_sensitivities_match_differences(
+        phi in 0.0..3.0f64, r in 0.3..0.9f64, dphi in -1.0..1.0f64, dr in -0.5..0.5f64,
+        t1 in -15.0..15.0f64, t2 in -8.0..8.0f64, ramp in -1.0..1.0f64,
+    ) {
+        check(PlantKind::Robot, &[phi, r, dphi, dr], &[t1, t2], &[ramp, -ramp], &[40.0, 20.0])?;
+    }
+
+    #[test]
+    fn cstr_sensitivities_match_differences(
+        ca in 2.0..3.0f64, cb in 0.9..1.1f64, theta in 105.0..115.0f64, theta_k in 100.0..113.0f64,
+        dilution in 8.0..25.0f64, q in -4000.0..-500.0f64, ramp in -0.5..0.5f64,
+    ) {
+        check(
+            PlantKind::Cstr,
+            &[ca, cb, theta, theta_k],
+            &[dilution, q],
+            &[ramp, 100.0 * ramp],
+            &[32.0, 9000.0],
+        )?;
+    }
+
+    #[test]
+    fn projection_is_feasible_and_idempotent(
+        low in -50.0..50.0f64, width in 0.0..100.0f64,
+        rate_low in -10.0..=0.0f64, rate_high in 0.0..10.0f64,
+        previous in -200.0..200.0f64, candidate in -300.0..300.0f64,
+    ) {
+        let bounds = Bounds {
+            input: vec![Interval::new(low, low + width).expect("interval")],
+            input_rate: vec![Interval::new(rate_low, rate_high).expect("interval")],
+            output: vec![],
+        };
+        let mut out = [0.0];
+        bounds.project(&[previous], &[candidate], &mut out);
+        let u = out[0];
+        prop_assert!(bounds.input[0].contains(u, 0.0), "{u} outside the input bounds");
+        let reachable = bounds.input[0].intersect(&Interval {
+            low: previous + rate_low,
+            high: previous + rate_high,
+        });
+        if reachable.is_some() {
+            prop_assert!(bounds.input_rate[0].contains(u - previous, 1e-9), "move {}", u - previous);
+        }
+        let mut again = [0.0];
+        bounds.project(&[previous], &out, &mut again);
+        prop_assert_eq!(again[0].to_bits(), u.to_bits());
+        // A candidate that is already feasible is kept.
+        if let Some(r) = reachable {
+            let inside = r.clamp(candidate);
+            bounds.project(&[previous], &[inside], &mut again);
+            prop_assert_eq!(again[0].to_bits(), inside.to_bits());
+        }
+    }
+}
+
+/// The level form's weights are the derivatives of the move form's plan (unbounded, so
+/// nothing is clipped): for the stair-like plan directly; for a control horizon after the
+/// change of variables `level_q = Σ_{j≤q} move_j` (a level is the input held from its move on).
+#[test]
+fn level_weights_are_the_derivatives_of_the_move_plan() {
+    let bounds = Bounds {
+        input: vec![Interval::UNBOUNDED],
+        input_rate: vec![Interval::UNBOUNDED],
+        output: vec![],
+    };
+    let n2 = 7;
+    for (name, plan) in plans(1) {
+        let plan = MovePlan::new(plan.parametrization(), &Horizon::new(n2, 2), 1);
+        let moves = plan.moves_per_input();
+        let base = vec![0.3; moves];
+        let mut at = vec![0.0; n2];
+        plan.plan(&base, &[1.0], &bounds, n2, &mut at);
+        for q in 0..moves {
+            // Raise level q by one: move q by +1 and the next move by −1.
+            let mut shifted = base.clone();
+            shifted[q] += 1.0;
+            if q + 1 < moves {
+                shifted[q + 1] -= 1.0;
+            }
+            let mut after = vec![0.0; n2];
+            plan.plan(&shifted, &[1.0], &bounds, n2, &mut after);
+            for k in 0..n2 {
+                let derivative = after[k] - at[k];
+                let weight = plan.level_weight(0, k, q);
+                assert!(
+                    (derivative - weight).abs() < 1e-12,
+                    "{name}: sample {k}, decision {q}: plan {derivative} vs weight {weight}"
+                );
+            }
+        }
+    }
+}
