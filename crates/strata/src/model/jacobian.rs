@@ -11,7 +11,7 @@ use super::{ContinuousDynamics, DiscreteModel};
 const FD_RELATIVE_STEP: f64 = 6.0e-6;
 
 /// Most inputs and outputs of [`dual_jacobian`] held in stack buffers.
-const DUAL_STACK: usize = 32;
+const DUAL_STACK: usize = 16;
 
 fn fd_step(v: f64) -> f64 {
     FD_RELATIVE_STEP * v.abs().max(1.0)

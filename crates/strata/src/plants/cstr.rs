@@ -182,6 +182,10 @@ impl ContinuousDynamics for Cstr {
         y.copy_from_slice(x);
     }
 
+    fn outputs_are_states(&self) -> bool {
+        true
+    }
+
     fn parameters(&self) -> Vec<Parameter> {
         let p = Parameter::new;
         vec![

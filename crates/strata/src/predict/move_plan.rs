@@ -22,8 +22,8 @@ pub struct MovePlan {
     moves: usize,
     /// Stair-like partial sums `Σ_{j≤k} β^j` when every β ≤ 1 (the fast plan).
     stair_sums: Option<Vec<f64>>,
-    /// Stair-like partial sums for any β (the level form), `[i·N2 + k]`.
-    level_sums: Vec<f64>,
+    /// The level-form weights `w_iq(k)`, `[(i·N2 + k)·moves + q]`.
+    level_weights: Vec<f64>,
 }
 
 impl MovePlan {
@@ -47,13 +47,26 @@ impl MovePlan {
             }
             Parametrization::ControlHorizon(_) => (None, Vec::new()),
         };
+        let moves = parametrization.moves_per_input(horizon.control);
+        let mut level_weights = vec![0.0; inputs * n2 * moves];
+        for i in 0..inputs {
+            for k in 0..n2 {
+                for q in 0..moves {
+                    level_weights[(i * n2 + k) * moves + q] = match parametrization {
+                        Parametrization::StairLike(_) => level_sums[i * n2 + k],
+                        Parametrization::ControlHorizon(c) if c.move_at(moves, k) == q => 1.0,
+                        Parametrization::ControlHorizon(_) => 0.0,
+                    };
+                }
+            }
+        }
         Self {
-            moves: parametrization.moves_per_input(horizon.control),
+            moves,
             parametrization: parametrization.clone(),
             horizon: *horizon,
             inputs,
             stair_sums,
-            level_sums,
+            level_weights,
         }
     }
 
@@ -129,16 +142,7 @@ impl MovePlan {
     /// Level form: the weight of decision `q` of input `i` on `u_i(t+k)`.
     #[inline]
     pub fn level_weight(&self, i: usize, k: usize, q: usize) -> f64 {
-        match &self.parametrization {
-            Parametrization::StairLike(_) => self.level_sums[i * self.horizon.prediction + k],
-            Parametrization::ControlHorizon(_) => {
-                if self.move_at(k) == q {
-                    1.0
-                } else {
-                    0.0
-                }
-            }
-        }
+        self.level_weights[(i * self.horizon.prediction + k) * self.moves + q]
     }
 
     /// Level form: gives a plan (`m` values per sample) the structure of the parametrisation

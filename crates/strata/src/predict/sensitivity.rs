@@ -199,10 +199,22 @@ pub fn output_sensitivities<M: DiscreteModel + ?Sized>(
     }
 }
 
-/// Rows of `G` for sample `t + sample`: `C·S` (C is p×n, S is n×cols row-major).
-fn output_rows(d: PredictionDims, sample: usize, c: &DMatrix<f64>, s: &[f64], g: &mut [f64]) {
+/// Rows of `G` for sample `t + sample`: `C·S` (C is p×n, S is n×cols row-major); `S` itself
+/// when the outputs are the states (`identity`, C = I is not formed).
+fn output_rows(
+    d: PredictionDims,
+    sample: usize,
+    identity: bool,
+    c: &DMatrix<f64>,
+    s: &[f64],
+    g: &mut [f64],
+) {
     let (n, p, cols) = (d.n, d.p, d.cols());
     let row0 = (sample - d.n1) * p;
+    if identity {
+        g[row0 * cols..(row0 + p) * cols].copy_from_slice(&s[..p * cols]);
+        return;
+    }
     for i in 0..p {
         for col in 0..cols {
             let mut v = 0.0;
@@ -212,6 +224,11 @@ fn output_rows(d: PredictionDims, sample: usize, c: &DMatrix<f64>, s: &[f64], g:
             g[(row0 + i) * cols + col] = v;
         }
     }
+}
+
+/// Whether the model's outputs are its states (then `C = I`).
+fn outputs_are_states<M: DiscreteModel + ?Sized>(model: &M, d: PredictionDims) -> bool {
+    d.p == d.n && model.outputs_are_states()
 }
 
 /// `G` from the linearised model: `S_{k+1} = A_k·S_k + B_k·E_k`, rows `C_{k+1}·S_{k+1}`, with
@@ -244,6 +261,7 @@ fn linearised<M: DiscreteModel + ?Sized>(
         ..
     } = buffers;
     s.iter_mut().for_each(|v| *v = 0.0);
+    let identity = outputs_are_states(model, d);
     if !varying {
         // A and B at (x(t), u_base(t)): the tangents of the n + m unit directions.
         let d = n + m;
@@ -264,7 +282,9 @@ fn linearised<M: DiscreteModel + ?Sized>(
                 b[(i, l)] = tangents[i * d + n + l];
             }
         }
-        model.output_jacobian(&states[..n], c);
+        if !identity {
+            model.output_jacobian(&states[..n], c);
+        }
     }
     for k in 0..d.n2 {
         if varying {
@@ -307,10 +327,10 @@ fn linearised<M: DiscreteModel + ?Sized>(
         std::mem::swap(s, s_next);
         let sample = k + 1;
         if sample >= d.n1 {
-            if varying {
+            if varying && !identity {
                 model.output_jacobian(&states[sample * n..(sample + 1) * n], c);
             }
-            output_rows(d, sample, c, s, g);
+            output_rows(d, sample, identity, c, s, g);
         }
     }
     g.iter().all(|v| v.is_finite())
@@ -342,6 +362,7 @@ fn directional<M: DiscreteModel + ?Sized>(
         ..
     } = buffers;
     s.iter_mut().for_each(|v| *v = 0.0);
+    let identity = outputs_are_states(model, d);
     for k in 0..d.n2 {
         let xk = &states[k * n..(k + 1) * n];
         let x_base_next = &states[(k + 1) * n..(k + 2) * n];
@@ -364,8 +385,10 @@ fn directional<M: DiscreteModel + ?Sized>(
         std::mem::swap(s, s_next);
         let sample = k + 1;
         if sample >= d.n1 {
-            model.output_jacobian(x_base_next, c);
-            output_rows(d, sample, c, s, g);
+            if !identity {
+                model.output_jacobian(x_base_next, c);
+            }
+            output_rows(d, sample, identity, c, s, g);
         }
     }
     g.iter().all(|v| v.is_finite())
