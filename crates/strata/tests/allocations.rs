@@ -1,16 +1,9 @@
 //! No heap allocation inside a control step after the first, for the optimising controllers:
-//! a counting global allocator counts the allocations made while `compute_into` runs, over
-//! closed loops of the shipped scenarios. (One test in this binary, so no other test thread
-//! allocates meanwhile.)
+//! a counting global allocator (`allocation-counter`, counting the calling thread only) counts
+//! the allocations made while `compute_into` runs, over closed loops of the shipped scenarios.
 
-use std::alloc::System;
-
-use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
 use strata::control::{ControlOutput, Observation};
 use strata::scenario::Scenario;
-
-#[global_allocator]
-static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
 
 /// Runs the scenario's loop by hand and returns the allocations made inside each control
 /// step.
@@ -40,11 +33,12 @@ fn allocations_per_step(text: &str, steps: usize) -> Vec<usize> {
             reference: &reference,
             measured_disturbances: &[],
         };
-        let region = Region::new(GLOBAL);
-        let result = controller.compute_into(&observation, &mut output);
-        let change = region.change();
+        let mut result = Ok(());
+        let info = allocation_counter::measure(|| {
+            result = controller.compute_into(&observation, &mut output);
+        });
         result.expect("step");
-        counts.push(change.allocations + change.reallocations);
+        counts.push(usize::try_from(info.count_total).unwrap_or(usize::MAX));
         plant.step(&x, &output.input, &mut x_next);
         std::mem::swap(&mut x, &mut x_next);
         u.copy_from_slice(&output.input);
@@ -107,6 +101,12 @@ fn optimising_controllers_do_not_allocate_after_the_first_step() {
         .map(|(name, text, steps)| (*name, allocations_per_step(text, *steps)))
         .collect();
     eprintln!("{}", summary(&counted));
+    // The counter does count: the first steps size their buffers.
+    assert!(
+        counted.iter().all(|(_, c)| c[0] > 0),
+        "no allocation counted at all: {}",
+        summary(&counted)
+    );
     for (name, counts) in &counted {
         assert_none_after_the_first(name, counts);
     }
