@@ -273,3 +273,11 @@ fn move_blocking_holds_each_move_for_its_block() {
     );
     assert_eq!(field_of(&build_error(&too_long)), "problem.block");
 }
+
+#[test]
+fn a_rate_bound_must_allow_holding_the_input() {
+    let bad = replaced(FIG06, "u = [-5.0, 5.0]", "u = [1.0, 5.0]");
+    let error = build_error(&bad);
+    assert_eq!(field_of(&error), "bounds.input_rate.u");
+    assert!(error.to_string().contains("low ≤ 0 ≤ high"), "{error}");
+}

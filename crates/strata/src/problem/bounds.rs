@@ -101,7 +101,8 @@ impl Bounds {
                 return Err(ModelError::InvalidSetting {
                     field: format!("bounds.input_rate.{}", info.inputs[i].name),
                     value: format!("[{}, {}]", r.low, r.high),
-                    accepted: "an interval containing 0".into(),
+                    accepted: "an interval with low ≤ 0 ≤ high (holding the input must be allowed)"
+                        .into(),
                 });
             }
         }

@@ -244,15 +244,14 @@ impl Scenario {
             input_rate: intervals(&info.inputs, &raw.bounds.input_rate, "bounds.input_rate")?,
             output,
         };
-        for (i, r) in bounds.input_rate.iter().enumerate() {
-            if !r.contains(0.0, 0.0) {
-                return Err(ScenarioError::invalid(
-                    format!("bounds.input_rate.{}", info.inputs[i].name),
-                    format!("[{}, {}] does not contain 0", r.low, r.high),
-                    "an interval with low ≤ 0 ≤ high (holding the input must be allowed)",
-                ));
-            }
-        }
+        bounds.validate(&info).map_err(|e| match e {
+            crate::error::ModelError::InvalidSetting {
+                field,
+                value,
+                accepted,
+            } => ScenarioError::invalid(field, format!("{value} is not accepted"), accepted),
+            other => ScenarioError::invalid("bounds", other.to_string(), "one interval per signal"),
+        })?;
         let noise = match &raw.noise {
             None => None,
             Some(section) => {
