@@ -1,3 +1,7 @@
-//! Numerical solvers used by the controllers: the quadratic-programming layer.
+//! Numerical solvers used by the controllers: the quadratic-programming layer and the
+//! Gauss–Newton QP of the tracking objective shared by EPSAC and NMPC.
 
 pub mod qp;
+mod tracking_qp;
+
+pub use tracking_qp::{QpInputs, TrackingQp};

@@ -6,7 +6,7 @@
 use std::time::Instant;
 
 use super::settings::EpsacSettings;
-use super::workspace::{EpsacWorkspace, QpInputs};
+use super::workspace::EpsacWorkspace;
 use crate::control::lmga::estimate_code;
 use crate::control::{ControlOutput, ControlStatus, Controller, Observation};
 use crate::error::ControlError;
@@ -17,6 +17,7 @@ use crate::parametrize::Parametrization;
 use crate::predict::{MovePlan, PredictionDims, output_sensitivities, perturbation_steps, rollout};
 use crate::problem::{ControlProblem, Objective, OutputLimit, Tracking};
 use crate::solve::qp::{QpSolver, QpStatus};
+use crate::solve::{QpInputs, TrackingQp};
 
 /// Nonlinear EPSAC: per sample, starting from the previous optimal plan shifted by one
 /// sample, repeat
@@ -142,7 +143,7 @@ impl EpsacController {
         }
         let mut qp = QpSolver::new(qp_settings, settings.qp_backend)
             .map_err(|e| invalid("qp", e, "valid QP settings"))?;
-        let (variables, rows) = EpsacWorkspace::largest_qp(dims);
+        let (variables, rows) = TrackingQp::largest(dims);
         qp.reserve(variables, rows);
         let estimator = Box::new(OutputDisturbance::new(
             problem.model.clone_box(),
@@ -279,7 +280,7 @@ impl EpsacController {
                 if self.settings.sensitivity.uses_differences() {
                     perturbation_steps(
                         self.settings.perturbation_step,
-                        &ws.scales,
+                        &ws.tracking.scales,
                         &ws.plan[..d.m],
                         &mut ws.steps,
                     );
@@ -300,7 +301,7 @@ impl EpsacController {
                     return result;
                 }
             }
-            ws.assemble(&QpInputs {
+            ws.tracking.assemble(&QpInputs {
                 tracking: &self.tracking,
                 bounds: &self.problem.bounds,
                 limits: &self.limits,
@@ -308,8 +309,11 @@ impl EpsacController {
                 disturbance: offset,
                 previous_input: obs.previous_input,
                 regularisation: self.settings.hessian_regularisation,
+                plan: &ws.plan,
+                outputs: &ws.outputs,
+                g: &ws.g,
             });
-            let solution = match self.qp.solve_until(&ws.qp, deadline) {
+            let solution = match self.qp.solve_until(&ws.tracking.qp, deadline) {
                 Ok(solution) => solution,
                 Err(_) => {
                     result.status = ControlStatus::NumericalFailure;
@@ -346,7 +350,7 @@ impl EpsacController {
                         self.problem.bounds.input[l]
                     };
                     let v = &mut ws.plan[k * d.m + l];
-                    *v = bound.clamp(*v + scaled[q * d.m + l] * ws.scales[l]);
+                    *v = bound.clamp(*v + scaled[q * d.m + l] * ws.tracking.scales[l]);
                 }
             }
             result.final_du2 = du2;

@@ -1,0 +1,353 @@
+//! The quadratic program of one Gauss–Newton step on the tracking objective, shared by EPSAC
+//! and NMPC: in the scaled level-form moves `Ũ = D⁻¹·U` of the prediction layer plus one slack
+//! per soft-bounded output, `min ½ŨᵀHŨ + fᵀŨ` subject to the `u`, `Δu` and output-bound rows,
+//! with `Y = Ȳ + G·U` linearising the outputs about the base plan.
+
+// Dense linear algebra with index arithmetic across several arrays reads clearer as loops.
+#![allow(clippy::needless_range_loop)]
+
+use crate::predict::{MovePlan, PredictionDims};
+use crate::problem::{Bounds, OutputLimit, Tracking};
+use crate::solve::qp::QpProblem;
+
+/// What the QP assembly reads besides its own buffers.
+pub struct QpInputs<'a> {
+    /// The objective's weights.
+    pub tracking: &'a Tracking,
+    /// The problem's bounds.
+    pub bounds: &'a Bounds,
+    /// Hard or soft, per output.
+    pub limits: &'a [OutputLimit],
+    /// References `w`, one per output (NaN: none).
+    pub reference: &'a [f64],
+    /// The estimator's output offset, added to every predicted output.
+    pub disturbance: &'a [f64],
+    /// `u(t−1)`.
+    pub previous_input: &'a [f64],
+    /// Relative diagonal shift of the move block of `H`.
+    pub regularisation: f64,
+    /// The base plan `u_base(t+k|t)`, `k = 0..N2−1`.
+    pub plan: &'a [f64],
+    /// The base outputs `y_base(t+k|t)`, `k = 1..N2` (without the offset).
+    pub outputs: &'a [f64],
+    /// `G` in input units (row-major).
+    pub g: &'a [f64],
+}
+
+/// Buffers of the QP, allocated once for the largest QP of the problem.
+#[derive(Debug, Clone)]
+pub struct TrackingQp {
+    pub(crate) dims: PredictionDims,
+    /// Samples each move is held for.
+    pub(crate) block: usize,
+    /// Input scales `s_l`.
+    pub(crate) scales: Vec<f64>,
+    /// `G̃ = G·D` (scaled moves).
+    pub(crate) g_scaled: Vec<f64>,
+    /// Outputs with at least one finite bound, in slack order.
+    bounded_outputs: Vec<usize>,
+    /// Output-bound rows of the current QP: `(k, output, side (+1 lower, −1 upper), slack)`;
+    /// `slack` is `usize::MAX` for a hard bound.
+    output_rows: Vec<(usize, usize, f64, usize)>,
+    /// Soft outputs with a slack variable in the current QP.
+    slack_outputs: Vec<usize>,
+    /// The QP.
+    pub qp: QpProblem,
+}
+
+/// No slack (a hard output bound).
+const HARD: usize = usize::MAX;
+
+impl TrackingQp {
+    /// Buffers for `plan` with these dimensions, input scales and bounds.
+    pub fn new(plan: &MovePlan, dims: PredictionDims, scales: Vec<f64>, bounds: &Bounds) -> Self {
+        let block = match plan.parametrization() {
+            crate::parametrize::Parametrization::ControlHorizon(c) => c.block,
+            crate::parametrize::Parametrization::StairLike(_) => 1,
+        };
+        let bounded_outputs = (0..dims.p)
+            .filter(|i| !bounds.output[*i].is_unbounded())
+            .collect();
+        let (variables, rows) = Self::largest(dims);
+        let mut qp = QpProblem::new(variables, rows);
+        qp.reset(0, 0);
+        Self {
+            dims,
+            block,
+            scales,
+            g_scaled: vec![0.0; dims.rows() * dims.cols()],
+            bounded_outputs,
+            output_rows: Vec::with_capacity(2 * dims.p * dims.n2),
+            slack_outputs: Vec::with_capacity(dims.p),
+            qp,
+        }
+    }
+
+    /// The largest QP of these dimensions, `(variables, rows)`: every move, a slack per
+    /// output; input and rate rows for every move, two output rows per output and sample,
+    /// a sign row per slack.
+    pub fn largest(dims: PredictionDims) -> (usize, usize) {
+        let variables = dims.cols() + dims.p;
+        let rows = 2 * dims.cols() + 2 * dims.rows() + dims.p;
+        (variables, rows)
+    }
+
+    /// The input scales `s_l`.
+    pub fn scales(&self) -> &[f64] {
+        &self.scales
+    }
+
+    /// Number of move variables (the slacks follow them).
+    pub fn moves(&self) -> usize {
+        self.dims.cols()
+    }
+
+    /// Chooses the output-bound rows of the QP. A row enters only if the bound can be reached
+    /// by some move inside the input bounds: with every input bounded, `ȳ + G̃·Ũ` ranges over
+    /// an interval computable from the box of `Ũ`; a bound outside that interval can never be
+    /// active, and leaving its row out changes nothing but the size of the QP. Returns the
+    /// number of rows.
+    fn select_output_rows(
+        &mut self,
+        plan: &[f64],
+        outputs: &[f64],
+        bounds: &Bounds,
+        limits: &[OutputLimit],
+        disturbance: &[f64],
+    ) -> usize {
+        let d = self.dims;
+        let (m, p, cols) = (d.m, d.p, d.cols());
+        self.output_rows.clear();
+        self.slack_outputs.clear();
+        let all_bounded = bounds
+            .input
+            .iter()
+            .all(|b| b.low.is_finite() && b.high.is_finite());
+        for bi in 0..self.bounded_outputs.len() {
+            let i = self.bounded_outputs[bi];
+            let b = bounds.output[i];
+            let hard = limits.get(i).is_some_and(OutputLimit::is_hard);
+            let slack = if hard { HARD } else { self.slack_outputs.len() };
+            let mut used = false;
+            for k in d.n1..=d.n2 {
+                let row = (k - d.n1) * p + i;
+                let predicted = outputs[(k - 1) * p + i] + disturbance[i];
+                let (mut low, mut high) = (predicted, predicted);
+                if all_bounded {
+                    for j in 0..d.moves {
+                        for l in 0..m {
+                            let c = j * m + l;
+                            let base = plan[j * self.block * m + l];
+                            let lo = (bounds.input[l].low - base) / self.scales[l];
+                            let hi = (bounds.input[l].high - base) / self.scales[l];
+                            let gc = self.g_scaled[row * cols + c];
+                            low += (gc * lo).min(gc * hi);
+                            high += (gc * lo).max(gc * hi);
+                        }
+                    }
+                } else {
+                    low = f64::NEG_INFINITY;
+                    high = f64::INFINITY;
+                }
+                if b.low.is_finite() && low <= b.low {
+                    self.output_rows.push((k, i, 1.0, slack));
+                    used = true;
+                }
+                if b.high.is_finite() && high >= b.high {
+                    self.output_rows.push((k, i, -1.0, slack));
+                    used = true;
+                }
+            }
+            if used && !hard {
+                self.slack_outputs.push(i);
+            }
+        }
+        self.output_rows.len()
+    }
+
+    /// Fills the QP from the base response, `G`, the references `w`, the disturbance
+    /// prediction `n̂` and the previous input.
+    pub fn assemble(&mut self, inputs: &QpInputs<'_>) {
+        let QpInputs {
+            tracking,
+            bounds,
+            limits,
+            reference,
+            disturbance,
+            previous_input,
+            regularisation,
+            plan,
+            outputs,
+            g: g_input,
+        } = *inputs;
+        let d = self.dims;
+        let (m, p, cols) = (d.m, d.p, d.cols());
+        // G̃ = G·D.
+        for r in 0..d.rows() {
+            for j in 0..d.moves {
+                for l in 0..m {
+                    let c = r * cols + j * m + l;
+                    self.g_scaled[c] = g_input[c] * self.scales[l];
+                }
+            }
+        }
+        let finite_inputs = (0..m).filter(|l| !bounds.input[*l].is_unbounded()).count();
+        let finite_rates = (0..m)
+            .filter(|l| !bounds.input_rate[*l].is_unbounded())
+            .count();
+        let output_rows = self.select_output_rows(plan, outputs, bounds, limits, disturbance);
+        let ns = self.slack_outputs.len();
+        let nv = cols + ns;
+        let rows = d.moves * (finite_inputs + finite_rates) + output_rows + ns;
+        let block = self.block;
+        let qp = &mut self.qp;
+        qp.reset(nv, rows);
+        let g = &self.g_scaled;
+        // Tracking term.
+        for k in d.n1..=d.n2 {
+            for i in 0..p {
+                let w = reference.get(i).copied().unwrap_or(f64::NAN);
+                let mut gamma = tracking.output_weight(i);
+                if k == d.n2 {
+                    gamma += tracking.terminal_weight(i);
+                }
+                if !w.is_finite() || gamma <= 0.0 {
+                    continue;
+                }
+                let row = (k - d.n1) * p + i;
+                let error = w - (outputs[(k - 1) * p + i] + disturbance[i]);
+                let gr = &g[row * cols..(row + 1) * cols];
+                for a in 0..cols {
+                    qp.linear[a] -= 2.0 * gamma * gr[a] * error;
+                    for b in 0..cols {
+                        qp.hessian[a * nv + b] += 2.0 * gamma * gr[a] * gr[b];
+                    }
+                }
+            }
+        }
+        // Move term, Δu = A·U + b in scaled units, at the first sample of every move.
+        for l in 0..m {
+            let lambda = tracking.move_weight(l) * self.scales[l] * self.scales[l];
+            if lambda <= 0.0 {
+                continue;
+            }
+            for j in 0..d.moves {
+                let at = j * block;
+                let before = if j == 0 {
+                    previous_input[l]
+                } else {
+                    plan[(at - 1) * m + l]
+                };
+                let b = (plan[at * m + l] - before) / self.scales[l];
+                let c = j * m + l;
+                qp.hessian[c * nv + c] += 2.0 * lambda;
+                qp.linear[c] += 2.0 * lambda * b;
+                if j > 0 {
+                    let e = c - m;
+                    qp.hessian[e * nv + e] += 2.0 * lambda;
+                    qp.hessian[c * nv + e] -= 2.0 * lambda;
+                    qp.hessian[e * nv + c] -= 2.0 * lambda;
+                    qp.linear[e] -= 2.0 * lambda * b;
+                }
+            }
+        }
+        // Input term ρ (u(t+k) − u_ref)², u(t+k) = u_base(t+k) + s·Ũ of the move acting there.
+        for l in 0..m {
+            let rho = tracking.input_weight(l);
+            if rho <= 0.0 {
+                continue;
+            }
+            let s = self.scales[l];
+            for k in 0..d.n2 {
+                let c = ((k / block).min(d.moves - 1)) * m + l;
+                let e = plan[k * m + l] - tracking.input_reference[l];
+                qp.hessian[c * nv + c] += 2.0 * rho * s * s;
+                qp.linear[c] += 2.0 * rho * s * e;
+            }
+        }
+        let largest = (0..cols)
+            .map(|c| qp.hessian[c * nv + c])
+            .fold(0.0, f64::max);
+        let shift = regularisation * if largest > 0.0 { largest } else { 1.0 };
+        for c in 0..cols {
+            qp.hessian[c * nv + c] += shift;
+        }
+        for (s, &i) in self.slack_outputs.iter().enumerate() {
+            let (quadratic, linear) = match limits.get(i).copied().unwrap_or_default() {
+                OutputLimit::Soft { quadratic, linear } => (quadratic, linear),
+                OutputLimit::Hard => unreachable_soft(),
+            };
+            let c = cols + s;
+            qp.hessian[c * nv + c] = 2.0 * quadratic;
+            qp.linear[c] = linear;
+        }
+        // Constraint rows.
+        let mut row = 0;
+        for l in 0..m {
+            let b = bounds.input[l];
+            if b.is_unbounded() {
+                continue;
+            }
+            for j in 0..d.moves {
+                let base = plan[j * block * m + l];
+                qp.constraints[row * nv + j * m + l] = 1.0;
+                qp.lower[row] = (b.low - base) / self.scales[l];
+                qp.upper[row] = (b.high - base) / self.scales[l];
+                row += 1;
+            }
+        }
+        for l in 0..m {
+            let b = bounds.input_rate[l];
+            if b.is_unbounded() {
+                continue;
+            }
+            for j in 0..d.moves {
+                let at = j * block;
+                let before = if j == 0 {
+                    previous_input[l]
+                } else {
+                    plan[(at - 1) * m + l]
+                };
+                let base_move = plan[at * m + l] - before;
+                qp.constraints[row * nv + j * m + l] = 1.0;
+                if j > 0 {
+                    qp.constraints[row * nv + (j - 1) * m + l] = -1.0;
+                }
+                qp.lower[row] = (b.low - base_move) / self.scales[l];
+                qp.upper[row] = (b.high - base_move) / self.scales[l];
+                row += 1;
+            }
+        }
+        for &(k, i, side, s) in &self.output_rows {
+            let b = bounds.output[i];
+            let gr = (k - d.n1) * p + i;
+            let predicted = outputs[(k - 1) * p + i] + disturbance[i];
+            qp.constraints[row * nv..row * nv + cols]
+                .copy_from_slice(&g[gr * cols..(gr + 1) * cols]);
+            if s != HARD {
+                qp.constraints[row * nv + cols + s] = side;
+            }
+            if side > 0.0 {
+                qp.lower[row] = b.low - predicted;
+            } else {
+                qp.upper[row] = b.high - predicted;
+            }
+            row += 1;
+        }
+        for s in 0..ns {
+            qp.constraints[row * nv + cols + s] = 1.0;
+            qp.lower[row] = 0.0;
+            row += 1;
+        }
+        debug_assert_eq!(row, rows);
+    }
+}
+
+/// Slack outputs are soft by construction.
+#[inline]
+fn unreachable_soft() -> (f64, f64) {
+    (
+        crate::problem::DEFAULT_SOFT_QUADRATIC,
+        crate::problem::DEFAULT_SOFT_LINEAR,
+    )
+}
