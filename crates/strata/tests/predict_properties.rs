@@ -1,15 +1,17 @@
-//! The shared prediction layer: exact output sensitivities against central finite
-//! differences of the rollout (relative 1e-6) for all three plants and every
-//! parametrisation; the projection onto the bounds always feasible and idempotent.
+//! The shared prediction layer: exact output sensitivities, and the adjoint and forward
+//! gradients of the tracking objective, against central finite differences of the rollout
+//! (relative 1e-6) for all three plants and every parametrisation; the projection onto the
+//! bounds always feasible and idempotent.
 
 use proptest::prelude::*;
 use strata::model::DiscreteModel;
 use strata::parametrize::{ControlHorizon, Parametrization};
 use strata::plants::{PlantKind, PlantSpec};
 use strata::predict::{
-    MovePlan, PredictionDims, SensitivityBuffers, SensitivityMethod, output_sensitivities, rollout,
+    GradientBuffers, GradientMethod, MovePlan, PredictionDims, SensitivityBuffers,
+    SensitivityMethod, TrackingTerms, output_sensitivities, rollout, tracking_gradient,
 };
-use strata::problem::{Bounds, Horizon, Interval};
+use strata::problem::{Bounds, Horizon, Interval, Tracking};
 
 /// Relative agreement of the exact sensitivities with central differences (SPEC: exact
 /// Jacobians through the integrator; the difference quotient's own error is ~h² ≈ 1e-10
@@ -171,8 +173,168 @@ fn check(
     Ok(())
 }
 
+/// The tracking objective of a plan through the rollout.
+fn objective(
+    model: &dyn DiscreteModel,
+    plan: &MovePlan,
+    terms: &TrackingTerms<'_>,
+    x0: &[f64],
+    u: &[f64],
+) -> f64 {
+    let d = PredictionDims::new(model, plan);
+    let mut states = vec![0.0; (d.n2 + 1) * d.n];
+    let mut outputs = vec![0.0; d.n2 * d.p];
+    assert!(rollout(model, x0, u, &mut states, &mut outputs));
+    for y in outputs.chunks_exact_mut(d.p) {
+        for (v, o) in y.iter_mut().zip(terms.offset) {
+            *v += o;
+        }
+    }
+    terms
+        .tracking
+        .cost(plan.horizon(), &outputs, u, terms.reference, terms.previous)
+}
+
+/// Adjoint and forward gradients of the objective against central differences.
+fn check_gradient(
+    kind: PlantKind,
+    x0: &[f64],
+    base_input: &[f64],
+    ramp: &[f64],
+    scales: &[f64],
+    reference: &[f64],
+) -> Result<(), TestCaseError> {
+    let model = PlantSpec::new(kind).build().expect("plant");
+    let (m, p) = (base_input.len(), reference.len());
+    let tracking = Tracking {
+        output_weights: (0..p).map(|i| 1.0 + i as f64).collect(),
+        move_weights: scales.iter().map(|s| 0.01 / (s * s)).collect(),
+        input_weights: scales.iter().map(|s| 0.001 / (s * s)).collect(),
+        input_reference: base_input.to_vec(),
+        terminal_weights: vec![2.0; p],
+    };
+    let offset: Vec<f64> = (0..p).map(|i| 0.01 * (i as f64 + 1.0)).collect();
+    let previous: Vec<f64> = base_input
+        .iter()
+        .zip(scales)
+        .map(|(u, s)| u - 0.01 * s)
+        .collect();
+    let terms = TrackingTerms {
+        tracking: &tracking,
+        reference,
+        offset: &offset,
+        previous: &previous,
+    };
+    for (name, plan) in plans(m) {
+        let d = PredictionDims::new(model.as_ref(), &plan);
+        let base: Vec<f64> = (0..d.n2)
+            .flat_map(|k| (0..m).map(move |l| base_input[l] + ramp[l] * k as f64))
+            .collect();
+        let mut states = vec![0.0; (d.n2 + 1) * d.n];
+        let mut outputs = vec![0.0; d.n2 * d.p];
+        assert!(rollout(
+            model.as_ref(),
+            x0,
+            &base,
+            &mut states,
+            &mut outputs
+        ));
+        let mut buffers = GradientBuffers::new(d);
+        let mut adjoint = vec![0.0; d.cols()];
+        let mut forward = vec![0.0; d.cols()];
+        for (method, out) in [
+            (GradientMethod::Adjoint, &mut adjoint),
+            (GradientMethod::Forward, &mut forward),
+        ] {
+            prop_assert!(tracking_gradient(
+                model.as_ref(),
+                &plan,
+                method,
+                &terms,
+                &states,
+                &base,
+                &outputs,
+                &mut buffers,
+                out
+            ));
+        }
+        let scale = adjoint
+            .iter()
+            .fold(0.0f64, |a, v| a.max(v.abs()))
+            .max(1e-300);
+        for q in 0..d.moves {
+            for l in 0..m {
+                let col = q * m + l;
+                let h = 1e-5 * scales[l];
+                let shifted = |sign: f64| {
+                    let mut u = base.clone();
+                    for k in 0..d.n2 {
+                        u[k * m + l] += sign * h * plan.level_weight(l, k, q);
+                    }
+                    objective(model.as_ref(), &plan, &terms, x0, &u)
+                };
+                let fd = (shifted(1.0) - shifted(-1.0)) / (2.0 * h);
+                let (ra, rf) = (
+                    (adjoint[col] - fd).abs() / scale,
+                    (forward[col] - fd).abs() / scale,
+                );
+                prop_assert!(
+                    ra < RELATIVE,
+                    "{kind:?}, {name}, decision {col}: adjoint {} vs differences {fd} ({ra:e})",
+                    adjoint[col]
+                );
+                prop_assert!(
+                    rf < RELATIVE,
+                    "{kind:?}, {name}, decision {col}: forward {} vs differences {fd} ({rf:e})",
+                    forward[col]
+                );
+                prop_assert!(
+                    (adjoint[col] - forward[col]).abs() <= 1e-9 * scale,
+                    "adjoint {} forward {}",
+                    adjoint[col],
+                    forward[col]
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+
+    #[test]
+    fn two_tank_gradients_match_differences(
+        y1 in 55.0..80.0f64, y2 in 10.0..40.0f64, u in 25.0..70.0f64, ramp in -0.5..0.5f64,
+    ) {
+        check_gradient(PlantKind::TwoTank, &[y1, y2], &[u], &[ramp], &[60.0], &[f64::NAN, 30.0])?;
+    }
+
+    #[test]
+    fn robot_gradients_match_differences(
+        phi in 0.0..3.0f64, r in 0.3..0.9f64, dphi in -1.0..1.0f64, dr in -0.5..0.5f64,
+        t1 in -15.0..15.0f64, t2 in -8.0..8.0f64, ramp in -1.0..1.0f64,
+    ) {
+        check_gradient(
+            PlantKind::Robot, &[phi, r, dphi, dr], &[t1, t2], &[ramp, -ramp], &[40.0, 20.0],
+            &[1.5, 0.8],
+        )?;
+    }
+
+    #[test]
+    fn cstr_gradients_match_differences(
+        ca in 2.0..3.0f64, cb in 0.9..1.1f64, theta in 105.0..115.0f64, theta_k in 100.0..113.0f64,
+        dilution in 8.0..25.0f64, q in -4000.0..-500.0f64, ramp in -0.5..0.5f64,
+    ) {
+        check_gradient(
+            PlantKind::Cstr,
+            &[ca, cb, theta, theta_k],
+            &[dilution, q],
+            &[ramp, 100.0 * ramp],
+            &[32.0, 9000.0],
+            &[f64::NAN, 0.8, 110.0, f64::NAN],
+        )?;
+    }
 
     #[test]
     fn two_tank_sensitivities_match_differences(

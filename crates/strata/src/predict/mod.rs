@@ -3,10 +3,12 @@
 //! sensitivities of the predicted outputs to the decisions (exact through the integrator, or by
 //! finite differences with one perturbation rule).
 
+mod gradient;
 mod move_plan;
 mod rollout;
 mod sensitivity;
 
+pub use gradient::{GradientBuffers, GradientMethod, TrackingTerms, tracking_gradient};
 pub use move_plan::MovePlan;
 pub use rollout::{rollout, rollout_lockstep};
 pub use sensitivity::{
