@@ -144,3 +144,34 @@ impl std::fmt::Debug for dyn Controller + '_ {
         write!(f, "Controller({})", self.name())
     }
 }
+
+/// Checks the observation of a tracking controller: `outputs` outputs and references,
+/// `inputs` previous inputs, all previous inputs finite.
+pub(crate) fn check_observation(
+    obs: &Observation<'_>,
+    outputs: usize,
+    inputs: usize,
+) -> Result<(), ControlError> {
+    let checks = [
+        ("outputs", obs.outputs.len(), outputs),
+        ("previous_input", obs.previous_input.len(), inputs),
+        ("reference", obs.reference.len(), outputs),
+    ];
+    for (what, found, expected) in checks {
+        if found != expected {
+            return Err(ControlError::DimensionMismatch {
+                what: what.into(),
+                expected,
+                found,
+            });
+        }
+    }
+    if let Some(v) = obs.previous_input.iter().find(|v| !v.is_finite()) {
+        return Err(ControlError::InvalidSetting {
+            field: "previous_input".into(),
+            value: v.to_string(),
+            accepted: "finite inputs u(k−1) (the input applied at the previous sample)".into(),
+        });
+    }
+    Ok(())
+}

@@ -2,7 +2,7 @@
 //! prioritised GA-based NMPC ([`LmgaController`]) and nonlinear EPSAC
 //! ([`EpsacController`]).
 
-mod controller;
+pub(crate) mod controller;
 pub mod epsac;
 mod hold;
 pub mod lmga;

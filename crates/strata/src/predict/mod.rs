@@ -5,11 +5,13 @@
 
 mod gradient;
 mod move_plan;
+mod receding;
 mod rollout;
 mod sensitivity;
 
 pub use gradient::{GradientBuffers, GradientMethod, TrackingTerms, tracking_gradient};
 pub use move_plan::MovePlan;
+pub use receding::RecedingPlan;
 pub use rollout::{rollout, rollout_lockstep};
 pub use sensitivity::{
     PredictionDims, SensitivityBuffers, SensitivityMethod, output_sensitivities,

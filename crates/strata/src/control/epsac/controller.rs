@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use super::settings::EpsacSettings;
 use super::workspace::EpsacWorkspace;
+use crate::control::controller::check_observation;
 use crate::control::lmga::estimate_code;
 use crate::control::{ControlOutput, ControlStatus, Controller, Observation};
 use crate::error::ControlError;
@@ -50,7 +51,6 @@ pub struct EpsacController {
     estimator: Box<dyn Estimator>,
     measured: MeasuredDisturbances,
     qp: QpSolver,
-    started: bool,
     name: String,
 }
 
@@ -162,7 +162,6 @@ impl EpsacController {
             qp,
             estimator,
             measured: MeasuredDisturbances::default(),
-            started: false,
             problem,
             settings,
             name,
@@ -190,66 +189,6 @@ impl EpsacController {
         &self.workspace
     }
 
-    fn check_dimensions(&self, obs: &Observation<'_>) -> Result<(), ControlError> {
-        let d = self.workspace.dims;
-        let checks = [
-            ("outputs", obs.outputs.len(), d.p),
-            ("previous_input", obs.previous_input.len(), d.m),
-            ("reference", obs.reference.len(), d.p),
-        ];
-        for (what, found, expected) in checks {
-            if found != expected {
-                return Err(ControlError::DimensionMismatch {
-                    what: what.into(),
-                    expected,
-                    found,
-                });
-            }
-        }
-        if let Some(v) = obs.previous_input.iter().find(|v| !v.is_finite()) {
-            return Err(invalid(
-                "previous_input",
-                v,
-                "finite inputs u(k−1) (the input applied at the previous sample)",
-            ));
-        }
-        Ok(())
-    }
-
-    /// Shifts the previous plan by one sample, gives it the structure of the parametrisation,
-    /// clips it to the input bounds and keeps a copy as the fallback.
-    fn shift_plan(&mut self, previous_input: &[f64], first: bool) {
-        let d = self.workspace.dims;
-        let m = d.m;
-        let ws = &mut self.workspace;
-        if first {
-            for k in 0..d.n2 {
-                ws.plan[k * m..(k + 1) * m].copy_from_slice(previous_input);
-            }
-        } else {
-            ws.plan.copy_within(m.., 0);
-        }
-        self.move_plan.hold(&mut ws.plan);
-        for k in 0..d.n2 {
-            for l in 0..m {
-                let v = &mut ws.plan[k * m + l];
-                *v = self.problem.bounds.input[l].clamp(*v);
-            }
-        }
-        ws.fallback.copy_from_slice(&ws.plan);
-    }
-
-    /// The fallback: the shifted plan, its first input projected onto the bounds.
-    fn fallback_input(&mut self, previous_input: &[f64]) {
-        let m = self.workspace.dims.m;
-        let ws = &mut self.workspace;
-        ws.plan.copy_from_slice(&ws.fallback);
-        self.problem
-            .bounds
-            .project(previous_input, &ws.fallback[..m], &mut ws.plan[..m]);
-        ws.input.copy_from_slice(&ws.plan[..m]);
-    }
-
     fn iterate(&mut self, obs: &Observation<'_>, deadline: Option<Instant>) -> StepResult {
         let d = self.workspace.dims;
         let cols = d.cols();
@@ -268,7 +207,13 @@ impl EpsacController {
             }
             result.iterations = iteration;
             let ws = &mut self.workspace;
-            if !rollout(model, x0, &ws.plan, &mut ws.states, &mut ws.outputs) {
+            if !rollout(
+                model,
+                x0,
+                &ws.receding.plan,
+                &mut ws.states,
+                &mut ws.outputs,
+            ) {
                 result.status = ControlStatus::NumericalFailure;
                 return result;
             }
@@ -281,7 +226,7 @@ impl EpsacController {
                     perturbation_steps(
                         self.settings.perturbation_step,
                         &ws.tracking.scales,
-                        &ws.plan[..d.m],
+                        &ws.receding.plan[..d.m],
                         &mut ws.steps,
                     );
                 }
@@ -290,7 +235,7 @@ impl EpsacController {
                     &self.move_plan,
                     self.settings.sensitivity,
                     &ws.states,
-                    &ws.plan,
+                    &ws.receding.plan,
                     &ws.outputs,
                     &ws.steps,
                     &mut ws.buffers,
@@ -309,7 +254,7 @@ impl EpsacController {
                 disturbance: offset,
                 previous_input: obs.previous_input,
                 regularisation: self.settings.hessian_regularisation,
-                plan: &ws.plan,
+                plan: &ws.receding.plan,
                 outputs: &ws.outputs,
                 g: &ws.g,
             });
@@ -340,19 +285,14 @@ impl EpsacController {
             let scaled = &solution.point[..cols];
             result.slack = solution.point[cols..].iter().copied().fold(0.0, f64::max);
             let du2: f64 = scaled.iter().map(|v| v * v).sum();
-            for k in 0..d.n2 {
-                let q = self.move_plan.move_at(k);
-                for l in 0..d.m {
-                    // The QP meets the bounds up to rounding; the projection removes it.
-                    let bound = if k == 0 {
-                        self.problem.bounds.feasible_input(l, obs.previous_input[l])
-                    } else {
-                        self.problem.bounds.input[l]
-                    };
-                    let v = &mut ws.plan[k * d.m + l];
-                    *v = bound.clamp(*v + scaled[q * d.m + l] * ws.tracking.scales[l]);
-                }
-            }
+            ws.receding.step(
+                &self.move_plan,
+                &self.problem.bounds,
+                obs.previous_input,
+                scaled,
+                &ws.tracking.scales,
+                1.0,
+            );
             result.final_du2 = du2;
             if du2 < self.settings.tolerance {
                 result.converged = true;
@@ -375,22 +315,20 @@ impl Controller for EpsacController {
         output: &mut ControlOutput,
     ) -> Result<(), ControlError> {
         let started = Instant::now();
-        self.check_dimensions(obs)?;
+        let d = self.workspace.dims;
+        check_observation(obs, d.p, d.m)?;
         let estimate = self.estimator.estimate(obs)?;
         self.measured
             .apply(self.problem.model.as_mut(), obs.measured_disturbances);
-        let first = !self.started;
-        self.started = true;
-        self.shift_plan(obs.previous_input, first);
-        let m = self.workspace.dims.m;
+        self.workspace
+            .receding
+            .shift(&self.move_plan, &self.problem.bounds, obs.previous_input);
         if estimate == EstimateStatus::NonFiniteMeasurement {
-            self.problem.bounds.project(
-                obs.previous_input,
-                obs.previous_input,
-                &mut self.workspace.input,
-            );
+            self.workspace
+                .receding
+                .apply_held(&self.problem.bounds, obs.previous_input);
             output.set(
-                &self.workspace.input,
+                &self.workspace.receding.input,
                 ControlStatus::NumericalFailure,
                 0,
                 &[
@@ -411,12 +349,13 @@ impl Controller for EpsacController {
             ControlStatus::Solved | ControlStatus::MaxIterations | ControlStatus::OutOfTime
                 if step.iterations > 0 && step.final_du2.is_finite() =>
             {
-                let ws = &mut self.workspace;
-                ws.input.copy_from_slice(&ws.plan[..m]);
+                self.workspace.receding.apply_first();
             }
             _ => {
                 self.qp.reset();
-                self.fallback_input(obs.previous_input);
+                self.workspace
+                    .receding
+                    .apply_fallback(&self.problem.bounds, obs.previous_input);
             }
         }
         let status = match step.status {
@@ -426,7 +365,7 @@ impl Controller for EpsacController {
             other => other,
         };
         output.set(
-            &self.workspace.input,
+            &self.workspace.receding.input,
             status,
             step.iterations,
             &[

@@ -1,7 +1,7 @@
 //! Buffers of the EPSAC controller, allocated once per problem size: the base plan and
 //! response, `G`, and the shared Gauss–Newton QP ([`TrackingQp`]).
 
-use crate::predict::{MovePlan, PredictionDims, SensitivityBuffers};
+use crate::predict::{MovePlan, PredictionDims, RecedingPlan, SensitivityBuffers};
 use crate::problem::Bounds;
 use crate::solve::TrackingQp;
 
@@ -9,10 +9,8 @@ use crate::solve::TrackingQp;
 #[derive(Debug, Clone)]
 pub struct EpsacWorkspace {
     pub(crate) dims: PredictionDims,
-    /// Base plan `u_base(t+k|t)`, `k = 0..N2−1`.
-    pub(crate) plan: Vec<f64>,
-    /// The shifted previous plan clipped to the input bounds (the fallback).
-    pub(crate) fallback: Vec<f64>,
+    /// Base plan `u_base(t+k|t)`, `k = 0..N2−1`, its fallback and the applied input.
+    pub(crate) receding: RecedingPlan,
     /// Base states `x(t+k|t)`, `k = 0..N2`.
     pub(crate) states: Vec<f64>,
     /// Base outputs `y_base(t+k|t)`, `k = 1..N2` (without the disturbance).
@@ -22,8 +20,6 @@ pub struct EpsacWorkspace {
     pub(crate) buffers: SensitivityBuffers,
     /// Perturbation sizes per input.
     pub(crate) steps: Vec<f64>,
-    /// The applied input (the first sample of the plan, projected).
-    pub(crate) input: Vec<f64>,
     /// The QP of one iteration.
     pub(crate) tracking: TrackingQp,
 }
@@ -37,20 +33,18 @@ impl EpsacWorkspace {
     ) -> Self {
         Self {
             dims,
-            plan: vec![0.0; dims.n2 * dims.m],
-            fallback: vec![0.0; dims.n2 * dims.m],
+            receding: RecedingPlan::new(dims.n2, dims.m),
             states: vec![0.0; (dims.n2 + 1) * dims.n],
             outputs: vec![0.0; dims.n2 * dims.p],
             g: vec![0.0; dims.rows() * dims.cols()],
             buffers: SensitivityBuffers::new(dims),
             steps: vec![0.0; dims.m],
-            input: vec![0.0; dims.m],
             tracking: TrackingQp::new(plan, dims, scales, bounds),
         }
     }
 
     /// The current base plan (`m` values per sample, `N2` samples).
     pub fn plan(&self) -> &[f64] {
-        &self.plan
+        &self.receding.plan
     }
 }
