@@ -123,61 +123,9 @@ fn run_cstr() -> Result<ExperimentResult, StrataError> {
         return Ok(result);
     }
     let trajectory = &outcome.trajectory;
-    // The CSTR's outputs are its states (c_A, c_B, ϑ, ϑ_K).
-    let c_b = trajectory.info.output_index("c_B").unwrap_or(1);
-    // Segment ends: every event time after 0, and the end of the run.
-    let mut ends: Vec<(f64, String)> = Vec::new();
-    for event in built.simulation.events() {
-        if event.time <= 0.0 {
-            continue;
-        }
-        let label = match &event.action {
-            EventAction::SetReference { value, .. } => format!("c_B reference → {value}"),
-            EventAction::SetPlantParameter { name, value, .. } => format!("{name} → {value:.5e}"),
-        };
-        match ends.iter_mut().find(|(t, _)| (t - event.time).abs() < 1e-9) {
-            Some(entry) => entry.1 = format!("{}, {label}", entry.1),
-            None => ends.push((event.time, label)),
-        }
-    }
-    ends.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let end_time = trajectory.len() as f64 * trajectory.sample_time;
-    ends.push((end_time, "end of run".into()));
-    let mut start = 0.0;
-    for (end, label) in &ends {
-        let last = trajectory
-            .steps
-            .iter()
-            .rev()
-            .find(|s| s.time < *end - 1e-9 && s.time >= start);
-        if let Some(sample) = last {
-            let error = (sample.outputs[c_b] - sample.reference[c_b]).abs();
-            // First time from which c_B stays within the tolerance until the segment ends.
-            let segment: Vec<_> = trajectory
-                .steps
-                .iter()
-                .filter(|s| s.time >= start && s.time < *end - 1e-9)
-                .collect();
-            let settled = segment
-                .iter()
-                .rposition(|s| (s.outputs[c_b] - s.reference[c_b]).abs() > C_B_TOLERANCE)
-                .map_or(Some(start), |i| segment.get(i + 1).map(|s| s.time));
-            let settled = settled.map_or("never".to_string(), |t| format!("{:.0} s", t - start));
-            result.checks.push(
-                Check::at_most(
-                    &format!("{name}/c_B-error-before-{end:.0}s"),
-                    C_B_TOLERANCE,
-                    error,
-                )
-                .with_detail(format!(
-                    "|c_B − reference| at t = {:.0} s, the last sample before the next event ({label}); segment from {start:.0} s, reference {}, within 0.02 mol/l from {settled} after the segment start on",
-                    sample.time, sample.reference[c_b]
-                ))
-                .published("SPEC B.6: steady-state offset of c_B at most 0.02 mol/l (the study's requirement, Fig. 2 scenario)"),
-            );
-        }
-        start = *end;
-    }
+    result
+        .checks
+        .extend(segment_checks(&built, &outcome, &name));
     let summary = Summary::of(trajectory, &built.bounds);
     let input_violations: usize = summary
         .violations
@@ -218,4 +166,72 @@ fn run_cstr() -> Result<ExperimentResult, StrataError> {
             "u.Q_K",
         ]));
     Ok(result)
+}
+
+/// `|c_B − reference|` at the last sample before every event after 0 and before the end of
+/// the run, against the study's 0.02 mol/l (SPEC B.6), for the Fig. 2 scenario of any
+/// controller.
+pub(super) fn segment_checks(
+    built: &crate::scenario::BuiltScenario,
+    outcome: &SimOutcome,
+    name: &str,
+) -> Vec<Check> {
+    let mut checks = Vec::new();
+    let trajectory = &outcome.trajectory;
+    // The CSTR's outputs are its states (c_A, c_B, ϑ, ϑ_K).
+    let c_b = trajectory.info.output_index("c_B").unwrap_or(1);
+    // Segment ends: every event time after 0, and the end of the run.
+    let mut ends: Vec<(f64, String)> = Vec::new();
+    for event in built.simulation.events() {
+        if event.time <= 0.0 {
+            continue;
+        }
+        let label = match &event.action {
+            EventAction::SetReference { value, .. } => format!("c_B reference → {value}"),
+            EventAction::SetPlantParameter { name, value, .. } => format!("{name} → {value:.5e}"),
+        };
+        match ends.iter_mut().find(|(t, _)| (t - event.time).abs() < 1e-9) {
+            Some(entry) => entry.1 = format!("{}, {label}", entry.1),
+            None => ends.push((event.time, label)),
+        }
+    }
+    ends.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let end_time = trajectory.len() as f64 * trajectory.sample_time;
+    ends.push((end_time, "end of run".into()));
+    let mut start = 0.0;
+    for (end, label) in &ends {
+        let last = trajectory
+            .steps
+            .iter()
+            .rev()
+            .find(|s| s.time < *end - 1e-9 && s.time >= start);
+        if let Some(sample) = last {
+            let error = (sample.outputs[c_b] - sample.reference[c_b]).abs();
+            // First time from which c_B stays within the tolerance until the segment ends.
+            let segment: Vec<_> = trajectory
+                .steps
+                .iter()
+                .filter(|s| s.time >= start && s.time < *end - 1e-9)
+                .collect();
+            let settled = segment
+                .iter()
+                .rposition(|s| (s.outputs[c_b] - s.reference[c_b]).abs() > C_B_TOLERANCE)
+                .map_or(Some(start), |i| segment.get(i + 1).map(|s| s.time));
+            let settled = settled.map_or("never".to_string(), |t| format!("{:.0} s", t - start));
+            checks.push(
+                Check::at_most(
+                    &format!("{name}/c_B-error-before-{end:.0}s"),
+                    C_B_TOLERANCE,
+                    error,
+                )
+                .with_detail(format!(
+                    "|c_B − reference| at t = {:.0} s, the last sample before the next event ({label}); segment from {start:.0} s, reference {}, within 0.02 mol/l from {settled} after the segment start on",
+                    sample.time, sample.reference[c_b]
+                ))
+                .published("SPEC B.6: steady-state offset of c_B at most 0.02 mol/l (the study's requirement, Fig. 2 scenario)"),
+            );
+        }
+        start = *end;
+    }
+    checks
 }

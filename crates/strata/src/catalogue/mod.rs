@@ -8,6 +8,7 @@ mod epsac_study;
 mod experiment;
 mod lexicographic;
 mod model_checks;
+mod nmpc_study;
 mod study_problems;
 mod two_tank_problem;
 
@@ -31,5 +32,8 @@ pub fn experiments() -> Vec<Experiment> {
         epsac_g_vectors::PREDICTION_MATRIX,
         epsac_study::ROBOT,
         epsac_study::CSTR,
+        nmpc_study::ROBOT,
+        nmpc_study::CSTR_SETPOINT,
+        nmpc_study::CSTR_FIG2,
     ]
 }

@@ -62,8 +62,29 @@ impl RecedingPlan {
         scales: &[f64],
         alpha: f64,
     ) {
-        let m = self.inputs;
-        for k in 0..self.plan.len() / m {
+        Self::step_plan(
+            &mut self.plan,
+            move_plan,
+            bounds,
+            previous_input,
+            scaled,
+            scales,
+            alpha,
+        );
+    }
+
+    /// [`step`](Self::step) on any plan buffer (a line search's trial point).
+    pub fn step_plan(
+        plan: &mut [f64],
+        move_plan: &MovePlan,
+        bounds: &Bounds,
+        previous_input: &[f64],
+        scaled: &[f64],
+        scales: &[f64],
+        alpha: f64,
+    ) {
+        let m = previous_input.len();
+        for k in 0..plan.len() / m {
             let q = move_plan.move_at(k);
             for l in 0..m {
                 // The QP meets the bounds up to rounding; the projection removes it.
@@ -73,7 +94,7 @@ impl RecedingPlan {
                     bounds.input[l]
                 };
                 let delta = scaled[q * m + l] * scales[l];
-                let v = &mut self.plan[k * m + l];
+                let v = &mut plan[k * m + l];
                 *v = bound.clamp(*v + alpha * delta);
             }
         }

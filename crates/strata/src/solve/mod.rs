@@ -4,4 +4,4 @@
 pub mod qp;
 mod tracking_qp;
 
-pub use tracking_qp::{QpInputs, TrackingQp};
+pub use tracking_qp::{QpInputs, TrackingQp, input_scales};

@@ -55,6 +55,26 @@ pub struct TrackingQp {
     pub qp: QpProblem,
 }
 
+/// The input scales `s_l` of the QP: `given` when not empty, else the width of each input's
+/// bounds where finite, else 1.
+pub fn input_scales(given: &[f64], bounds: &Bounds) -> Vec<f64> {
+    if !given.is_empty() {
+        return given.to_vec();
+    }
+    bounds
+        .input
+        .iter()
+        .map(|b| {
+            let width = b.high - b.low;
+            if width.is_finite() && width > 0.0 {
+                width
+            } else {
+                1.0
+            }
+        })
+        .collect()
+}
+
 /// No slack (a hard output bound).
 const HARD: usize = usize::MAX;
 

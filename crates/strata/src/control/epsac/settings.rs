@@ -128,20 +128,6 @@ impl EpsacSettings {
 
     /// The input scales `s_i` in use with these bounds.
     pub fn input_scales(&self, bounds: &Bounds) -> Vec<f64> {
-        if !self.input_scaling.is_empty() {
-            return self.input_scaling.clone();
-        }
-        bounds
-            .input
-            .iter()
-            .map(|b| {
-                let width = b.high - b.low;
-                if width.is_finite() && width > 0.0 {
-                    width
-                } else {
-                    1.0
-                }
-            })
-            .collect()
+        crate::solve::input_scales(&self.input_scaling, bounds)
     }
 }

@@ -5,6 +5,7 @@
 mod epsac;
 mod hold;
 mod lmga;
+mod nmpc;
 mod schedule;
 
 use super::{BuildContext, BuiltController, ScenarioError};
@@ -12,7 +13,7 @@ use crate::error::ControlError;
 use crate::problem::ControlProblem;
 
 /// Every accepted controller kind.
-pub const KINDS: &[&str] = &["hold", "schedule", "lmga", "psmga", "epsac"];
+pub const KINDS: &[&str] = &["hold", "schedule", "lmga", "psmga", "epsac", "nmpc"];
 
 /// Keys that were once in `[controller]`, and where they are now.
 const MOVED: &[(&str, &str)] = &[
@@ -87,6 +88,7 @@ pub(crate) fn build(
         "schedule" => schedule::build(&rest, context),
         "lmga" | "psmga" => lmga::build(&rest, context, kind),
         "epsac" => epsac::build(&rest, context),
+        "nmpc" => nmpc::build(&rest, context),
         other => Err(ScenarioError::invalid(
             "controller.kind",
             format!("unknown controller `{other}`"),

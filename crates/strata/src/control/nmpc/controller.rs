@@ -1,0 +1,536 @@
+//! The NMPC controller: single shooting with an SQP solver (SPEC B.2).
+
+use std::time::Instant;
+
+use super::bfgs::Bfgs;
+use super::merit::{MeritTerms, merit};
+use super::settings::{HessianApproximation, NmpcSettings};
+use crate::control::controller::check_observation;
+use crate::control::lmga::estimate_code;
+use crate::control::{ControlOutput, ControlStatus, Controller, Observation};
+use crate::error::ControlError;
+use crate::estimate::{
+    DisturbanceFilter, EstimateStatus, Estimator, MeasuredDisturbances, OutputDisturbance,
+};
+use crate::parametrize::Parametrization;
+use crate::predict::{
+    GradientBuffers, MovePlan, PredictionDims, RecedingPlan, SensitivityBuffers, SensitivityMethod,
+    TrackingTerms, output_sensitivities, rollout, tracking_gradient,
+};
+use crate::problem::{ControlProblem, Objective, OutputLimit, Tracking};
+use crate::solve::qp::{QpSolver, QpStatus};
+use crate::solve::{QpInputs, TrackingQp};
+
+/// Standard NMPC: per sample, from the previous optimal plan shifted by one sample,
+/// sequential quadratic programming on the single-shooting problem — every iterate is a
+/// simulation of the model, so the model equations hold throughout:
+/// 1. the rollout of the plan from the estimator's state, and the output sensitivities `G`
+///    (exact, through the integrator);
+/// 2. the exact gradient by a discrete adjoint (or forward sensitivities);
+/// 3. the QP of the tracking objective with a Gauss–Newton or damped BFGS Hessian and the
+///    `u`, `Δu` and linearised `y` bounds (hard rows or softened by slacks);
+/// 4. an Armijo backtracking line search on the merit function (objective + soft-bound cost
+///    + ℓ1 penalty on hard bounds);
+///
+/// until the largest scaled step is below the tolerance, the iteration cap or the time budget.
+///
+/// Statuses: `solved`, `max_iterations` / `out_of_time` (the best iterate so far is
+/// applied), `not_converged` (the line search could not decrease the merit function: the
+/// current iterate is applied), `infeasible` / `numerical_failure` (the QP failed or the model
+/// gave non-finite values at the start: the shifted previous plan projected onto the bounds).
+#[derive(Debug, Clone)]
+pub struct NmpcController {
+    problem: ControlProblem,
+    tracking: Tracking,
+    limits: Vec<OutputLimit>,
+    move_plan: MovePlan,
+    settings: NmpcSettings,
+    dims: PredictionDims,
+    receding: RecedingPlan,
+    trial: Vec<f64>,
+    states: Vec<f64>,
+    outputs: Vec<f64>,
+    trial_states: Vec<f64>,
+    trial_outputs: Vec<f64>,
+    shifted: Vec<f64>,
+    g: Vec<f64>,
+    sensitivities: SensitivityBuffers,
+    gradient_buffers: GradientBuffers,
+    gradient: Vec<f64>,
+    previous_gradient: Vec<f64>,
+    step: Vec<f64>,
+    gradient_change: Vec<f64>,
+    bfgs: Bfgs,
+    tracking_qp: TrackingQp,
+    estimator: Box<dyn Estimator>,
+    measured: MeasuredDisturbances,
+    qp: QpSolver,
+    penalty: f64,
+    name: String,
+}
+
+/// How one SQP solve ended.
+struct SqpResult {
+    status: ControlStatus,
+    iterations: usize,
+    qp_iterations: usize,
+    qp_status: f64,
+    step_norm: f64,
+    step_length: f64,
+    objective: f64,
+    merit: f64,
+    active: usize,
+    /// The objective decrease the last QP predicted.
+    decrease: f64,
+    /// Whether the plan holds an iterate to apply.
+    usable: bool,
+}
+
+fn invalid(field: &str, value: impl ToString, accepted: &str) -> ControlError {
+    ControlError::InvalidSetting {
+        field: field.into(),
+        value: value.to_string(),
+        accepted: accepted.into(),
+    }
+}
+
+/// The `qp_status` diagnostic (the codes of `docs/epsac.md`).
+fn qp_code(status: QpStatus) -> f64 {
+    match status {
+        QpStatus::Solved => 0.0,
+        QpStatus::AlmostSolved => 1.0,
+        QpStatus::MaxIterations => 2.0,
+        QpStatus::MaxTime => 3.0,
+        QpStatus::InsufficientProgress => 4.0,
+        QpStatus::Infeasible => 5.0,
+        QpStatus::Unbounded => 6.0,
+        QpStatus::NotConvex => 7.0,
+        _ => 8.0,
+    }
+}
+
+impl NmpcController {
+    /// An NMPC controller for `problem` (a tracking objective, a control-horizon plan with or
+    /// without move blocking); the model in parallel of the default estimator
+    /// ([`OutputDisturbance`], integrating) starts at `initial_state`.
+    pub fn new(
+        problem: ControlProblem,
+        settings: NmpcSettings,
+        initial_state: Vec<f64>,
+    ) -> Result<Self, ControlError> {
+        problem.validate()?;
+        let info = problem.model.info().clone();
+        settings.validate(&info)?;
+        let tracking = match &problem.objective {
+            Objective::Tracking(t) => t.clone(),
+            Objective::Prioritised(_) => {
+                return Err(invalid(
+                    "objective",
+                    "prioritised goals",
+                    "a tracking objective (NMPC solves tracking objectives; use lmga or psmga \
+                     for priority levels)",
+                ));
+            }
+        };
+        if let Parametrization::StairLike(_) = problem.parametrization {
+            return Err(invalid(
+                "parametrization",
+                "stair_like",
+                "control_horizon (with or without move blocking); the stair-like plan is the \
+                 GA's (lmga, psmga)",
+            ));
+        }
+        let move_plan = problem.move_plan();
+        let d = PredictionDims::new(problem.model.as_ref(), &move_plan);
+        let scales = settings.input_scales(&problem.bounds);
+        let tracking_qp = TrackingQp::new(&move_plan, d, scales, &problem.bounds);
+        let mut qp_settings = settings.qp;
+        if let Some(budget) = settings.max_duration {
+            qp_settings.time_limit = Some(budget.as_secs_f64());
+        }
+        let mut qp = QpSolver::new(qp_settings, settings.qp_backend)
+            .map_err(|e| invalid("qp", e, "valid QP settings"))?;
+        let (variables, rows) = TrackingQp::largest(d);
+        qp.reserve(variables, rows);
+        let estimator = Box::new(OutputDisturbance::new(
+            problem.model.clone_box(),
+            DisturbanceFilter::Integrating,
+            initial_state,
+        )?);
+        let limits = (0..info.output_dim())
+            .map(|i| problem.output_limit(i))
+            .collect();
+        let cols = d.cols();
+        let name = match settings.hessian {
+            HessianApproximation::GaussNewton => "nmpc_sqp".to_string(),
+            HessianApproximation::Bfgs => "nmpc_sqp_bfgs".to_string(),
+        };
+        Ok(Self {
+            tracking,
+            limits,
+            move_plan,
+            dims: d,
+            receding: RecedingPlan::new(d.n2, d.m),
+            trial: vec![0.0; d.n2 * d.m],
+            states: vec![0.0; (d.n2 + 1) * d.n],
+            outputs: vec![0.0; d.n2 * d.p],
+            trial_states: vec![0.0; (d.n2 + 1) * d.n],
+            trial_outputs: vec![0.0; d.n2 * d.p],
+            shifted: vec![0.0; d.n2 * d.p],
+            g: vec![0.0; d.rows() * cols],
+            sensitivities: SensitivityBuffers::new(d),
+            gradient_buffers: GradientBuffers::new(d),
+            gradient: vec![0.0; cols],
+            previous_gradient: vec![0.0; cols],
+            step: vec![0.0; cols],
+            gradient_change: vec![0.0; cols],
+            bfgs: Bfgs::new(cols),
+            tracking_qp,
+            estimator,
+            measured: MeasuredDisturbances::default(),
+            qp,
+            penalty: 1.0,
+            problem,
+            settings,
+            name,
+        })
+    }
+
+    /// Replaces the estimator (default: [`OutputDisturbance`], integrating).
+    pub fn with_estimator(mut self, estimator: Box<dyn Estimator>) -> Self {
+        self.estimator = estimator;
+        self
+    }
+
+    /// Settings in use.
+    pub fn settings(&self) -> &NmpcSettings {
+        &self.settings
+    }
+
+    /// The problem.
+    pub fn problem(&self) -> &ControlProblem {
+        &self.problem
+    }
+
+    /// The current plan (`m` values per sample, `N2` samples).
+    pub fn plan(&self) -> &[f64] {
+        &self.receding.plan
+    }
+
+    fn solve(&mut self, obs: &Observation<'_>, deadline: Option<Instant>) -> SqpResult {
+        let d = self.dims;
+        let cols = d.cols();
+        let mut result = SqpResult {
+            status: ControlStatus::MaxIterations,
+            iterations: 0,
+            qp_iterations: 0,
+            qp_status: f64::NAN,
+            step_norm: f64::NAN,
+            step_length: f64::NAN,
+            objective: f64::NAN,
+            merit: f64::NAN,
+            active: 0,
+            decrease: f64::NAN,
+            usable: false,
+        };
+        let model = self.problem.model.as_ref();
+        let x0 = self.estimator.state();
+        let offset = self.estimator.output_offset();
+        let terms = MeritTerms {
+            tracking: &self.tracking,
+            horizon: &self.problem.horizon,
+            bounds: &self.problem.bounds,
+            limits: &self.limits,
+            reference: obs.reference,
+            offset,
+            previous: obs.previous_input,
+        };
+        let gradient_terms = TrackingTerms {
+            tracking: &self.tracking,
+            reference: obs.reference,
+            offset,
+            previous: obs.previous_input,
+        };
+        if !rollout(
+            model,
+            x0,
+            &self.receding.plan,
+            &mut self.states,
+            &mut self.outputs,
+        ) {
+            result.status = ControlStatus::NumericalFailure;
+            return result;
+        }
+        let mut objective = merit(
+            &terms,
+            &self.outputs,
+            &self.receding.plan,
+            &mut self.shifted,
+            self.penalty,
+        )
+        .0;
+        let mut current;
+        result.usable = true;
+        for iteration in 1..=self.settings.max_iterations {
+            if iteration > 1 && deadline.is_some_and(|t| Instant::now() >= t) {
+                result.status = ControlStatus::OutOfTime;
+                return result;
+            }
+            result.iterations = iteration;
+            let plan = &self.receding.plan;
+            let sensitivities_ok = output_sensitivities(
+                model,
+                &self.move_plan,
+                SensitivityMethod::Ltv,
+                &self.states,
+                plan,
+                &self.outputs,
+                &[],
+                &mut self.sensitivities,
+                &mut self.g,
+            );
+            let gradient_ok = tracking_gradient(
+                model,
+                &self.move_plan,
+                self.settings.gradient,
+                &gradient_terms,
+                &self.states,
+                plan,
+                &self.outputs,
+                &mut self.gradient_buffers,
+                &mut self.gradient,
+            );
+            if !(sensitivities_ok && gradient_ok) {
+                result.status = ControlStatus::NumericalFailure;
+                result.usable = iteration > 1;
+                return result;
+            }
+            self.tracking_qp.assemble(&QpInputs {
+                tracking: &self.tracking,
+                bounds: &self.problem.bounds,
+                limits: &self.limits,
+                reference: obs.reference,
+                disturbance: offset,
+                previous_input: obs.previous_input,
+                regularisation: self.settings.hessian_regularisation,
+                plan,
+                outputs: &self.outputs,
+                g: &self.g,
+            });
+            // The exact gradient in the scaled moves, ∂J/∂Ũ = s·∂J/∂δ.
+            let scales = self.tracking_qp.scales();
+            for c in 0..cols {
+                self.gradient[c] *= scales[c % d.m];
+            }
+            let qp = &mut self.tracking_qp.qp;
+            qp.linear[..cols].copy_from_slice(&self.gradient);
+            let nv = qp.variables;
+            if self.settings.hessian == HessianApproximation::Bfgs {
+                if iteration == 1 {
+                    self.bfgs.start(&qp.hessian, nv);
+                } else {
+                    for c in 0..cols {
+                        self.gradient_change[c] = self.gradient[c] - self.previous_gradient[c];
+                    }
+                    self.bfgs.update(&self.step, &self.gradient_change);
+                }
+                for a in 0..cols {
+                    qp.hessian[a * nv..a * nv + cols]
+                        .copy_from_slice(&self.bfgs.matrix[a * cols..(a + 1) * cols]);
+                }
+                self.previous_gradient.copy_from_slice(&self.gradient);
+            }
+            let solution = match self.qp.solve_until(qp, deadline) {
+                Ok(solution) => solution,
+                Err(_) => {
+                    result.status = ControlStatus::NumericalFailure;
+                    result.usable = iteration > 1;
+                    return result;
+                }
+            };
+            result.qp_iterations += solution.iterations;
+            result.qp_status = qp_code(solution.status);
+            match solution.status {
+                QpStatus::Solved => {}
+                QpStatus::Infeasible => {
+                    result.status = ControlStatus::Infeasible;
+                    result.usable = iteration > 1;
+                    return result;
+                }
+                QpStatus::MaxTime => {
+                    result.status = ControlStatus::OutOfTime;
+                    return result;
+                }
+                _ => {
+                    result.status = ControlStatus::NumericalFailure;
+                    result.usable = iteration > 1;
+                    return result;
+                }
+            }
+            let largest_multiplier = solution
+                .multipliers
+                .iter()
+                .fold(0.0f64, |a, v| a.max(v.abs()));
+            self.penalty = self.penalty.max(1.5 * largest_multiplier + 1.0);
+            result.active = solution.multipliers.iter().filter(|v| **v != 0.0).count();
+            let scaled = &solution.point[..cols];
+            let predicted = solution.objective.min(0.0);
+            result.decrease = -predicted;
+            let step_norm = scaled.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            result.step_norm = step_norm;
+            // The merit at the current iterate with the (possibly raised) penalty.
+            current = merit(
+                &terms,
+                &self.outputs,
+                &self.receding.plan,
+                &mut self.shifted,
+                self.penalty,
+            )
+            .1;
+            let mut alpha = 1.0;
+            let mut accepted = false;
+            while alpha >= self.settings.min_step {
+                self.trial.copy_from_slice(&self.receding.plan);
+                RecedingPlan::step_plan(
+                    &mut self.trial,
+                    &self.move_plan,
+                    &self.problem.bounds,
+                    obs.previous_input,
+                    scaled,
+                    self.tracking_qp.scales(),
+                    alpha,
+                );
+                let finite = rollout(
+                    model,
+                    x0,
+                    &self.trial,
+                    &mut self.trial_states,
+                    &mut self.trial_outputs,
+                );
+                if finite {
+                    let (j, phi) = merit(
+                        &terms,
+                        &self.trial_outputs,
+                        &self.trial,
+                        &mut self.shifted,
+                        self.penalty,
+                    );
+                    if phi <= current + self.settings.armijo * alpha * predicted {
+                        objective = j;
+                        current = phi;
+                        accepted = true;
+                        break;
+                    }
+                }
+                alpha *= 0.5;
+            }
+            if !accepted {
+                result.status = if step_norm < self.settings.tolerance {
+                    ControlStatus::Solved
+                } else {
+                    ControlStatus::NotConverged
+                };
+                result.objective = objective;
+                result.merit = current;
+                return result;
+            }
+            for (s, v) in self.step.iter_mut().zip(scaled) {
+                *s = alpha * v;
+            }
+            std::mem::swap(&mut self.receding.plan, &mut self.trial);
+            std::mem::swap(&mut self.states, &mut self.trial_states);
+            std::mem::swap(&mut self.outputs, &mut self.trial_outputs);
+            result.step_length = alpha;
+            let change = (result.objective - objective).abs();
+            result.objective = objective;
+            result.merit = current;
+            // Converged: the step vanishes, or a full step no longer changes the objective (the
+            // optima form a manifold when λ = 0 leaves more inputs than tracked outputs, and
+            // the Gauss-Newton step need not vanish along it).
+            let tol = self.settings.tolerance;
+            let flat = alpha >= 1.0 && change <= tol * tol * (1.0 + objective.abs());
+            if alpha * step_norm < tol || flat {
+                result.status = ControlStatus::Solved;
+                return result;
+            }
+        }
+        result
+    }
+}
+
+impl Controller for NmpcController {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn compute_into(
+        &mut self,
+        obs: &Observation<'_>,
+        output: &mut ControlOutput,
+    ) -> Result<(), ControlError> {
+        let started = Instant::now();
+        let d = self.dims;
+        check_observation(obs, d.p, d.m)?;
+        let estimate = self.estimator.estimate(obs)?;
+        self.measured
+            .apply(self.problem.model.as_mut(), obs.measured_disturbances);
+        self.receding
+            .shift(&self.move_plan, &self.problem.bounds, obs.previous_input);
+        if estimate == EstimateStatus::NonFiniteMeasurement {
+            self.receding
+                .apply_held(&self.problem.bounds, obs.previous_input);
+            output.set(
+                &self.receding.input,
+                ControlStatus::NumericalFailure,
+                0,
+                &[
+                    ("non_finite_measurement", 1.0),
+                    ("estimate_status", estimate_code(estimate)),
+                ],
+            );
+            return Ok(());
+        }
+        let deadline = self.settings.max_duration.map(|t| started + t);
+        let sqp = if estimate == EstimateStatus::NonFiniteModel {
+            None
+        } else {
+            Some(self.solve(obs, deadline))
+        };
+        let (status, usable) = match &sqp {
+            Some(r) => (r.status, r.usable),
+            None => (ControlStatus::NumericalFailure, false),
+        };
+        if usable {
+            self.receding.apply_first();
+        } else {
+            self.qp.reset();
+            self.receding
+                .apply_fallback(&self.problem.bounds, obs.previous_input);
+        }
+        let status = match status {
+            ControlStatus::Solved if estimate == EstimateStatus::OffsetDisabled => {
+                ControlStatus::DegradedEstimate
+            }
+            other => other,
+        };
+        let r = sqp.as_ref();
+        let get = |f: fn(&SqpResult) -> f64| r.map_or(f64::NAN, f);
+        output.set(
+            &self.receding.input,
+            status,
+            r.map_or(0, |r| r.iterations),
+            &[
+                ("kkt", get(|r| r.step_norm)),
+                ("step_length", get(|r| r.step_length)),
+                ("qp_iterations", get(|r| r.qp_iterations as f64)),
+                ("qp_status", get(|r| r.qp_status)),
+                ("active_constraints", get(|r| r.active as f64)),
+                ("predicted_decrease", get(|r| r.decrease)),
+                ("objective", get(|r| r.objective)),
+                ("merit", get(|r| r.merit)),
+                ("estimate_status", estimate_code(estimate)),
+            ],
+        );
+        Ok(())
+    }
+}

@@ -1,0 +1,162 @@
+//! Settings of the NMPC controller: the algorithm's knobs only.
+
+use std::time::Duration;
+
+use crate::error::ControlError;
+use crate::model::ModelInfo;
+use crate::predict::GradientMethod;
+use crate::problem::Bounds;
+use crate::solve::qp::{QpBackend, QpSettings};
+
+/// The Hessian of the SQP subproblems.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum HessianApproximation {
+    /// `2·GᵀΓG` (+ the move and input terms) from the output sensitivities: exact for the
+    /// quadratic objective up to the second derivatives of the model.
+    #[default]
+    GaussNewton,
+    /// Damped (Powell) BFGS updates from the exact gradients, started from the Gauss–Newton
+    /// Hessian at each sample.
+    Bfgs,
+}
+
+impl HessianApproximation {
+    /// `gauss_newton` or `bfgs`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::GaussNewton => "gauss_newton",
+            Self::Bfgs => "bfgs",
+        }
+    }
+
+    /// Parses [`as_str`](Self::as_str) names.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Self::GaussNewton, Self::Bfgs]
+            .into_iter()
+            .find(|h| h.as_str() == name)
+    }
+}
+
+/// Settings of [`NmpcController`](super::NmpcController).
+#[derive(Debug, Clone, PartialEq)]
+pub struct NmpcSettings {
+    /// How the gradient is computed (default the discrete adjoint).
+    pub gradient: GradientMethod,
+    /// The Hessian of the QP subproblems (default Gauss–Newton).
+    pub hessian: HessianApproximation,
+    /// Cap on SQP iterations per sample.
+    pub max_iterations: usize,
+    /// The SQP stops when the largest scaled step `|δu_l/s_l|` is below this (the QP step is
+    /// zero at a KKT point of the problem; where the optima form a manifold — λ = 0 with more
+    /// inputs than tracked outputs — give `hessian_regularisation` a value that removes it).
+    pub tolerance: f64,
+    /// Sufficient-decrease constant of the Armijo line search on the merit function.
+    pub armijo: f64,
+    /// Smallest step length tried by the line search before it gives up.
+    pub min_step: f64,
+    /// Added to the diagonal of the move block of the QP Hessian, relative to its largest
+    /// diagonal entry.
+    pub hessian_regularisation: f64,
+    /// Scale `s_i > 0` of each input (conditioning; empty: the width of the input bounds where
+    /// finite, else 1).
+    pub input_scaling: Vec<f64>,
+    /// QP backend.
+    pub qp_backend: QpBackend,
+    /// QP settings.
+    pub qp: QpSettings,
+    /// Time budget of one step (default none: a budget makes results depend on the machine).
+    pub max_duration: Option<Duration>,
+}
+
+impl Default for NmpcSettings {
+    fn default() -> Self {
+        Self {
+            gradient: GradientMethod::Adjoint,
+            hessian: HessianApproximation::GaussNewton,
+            max_iterations: 50,
+            tolerance: 1e-6,
+            armijo: 1e-4,
+            min_step: 1e-6,
+            hessian_regularisation: 1e-9,
+            input_scaling: Vec::new(),
+            qp_backend: QpBackend::Automatic,
+            qp: QpSettings::default(),
+            max_duration: None,
+        }
+    }
+}
+
+fn invalid(field: &str, value: impl ToString, accepted: &str) -> ControlError {
+    ControlError::InvalidSetting {
+        field: field.to_string(),
+        value: value.to_string(),
+        accepted: accepted.to_string(),
+    }
+}
+
+impl NmpcSettings {
+    /// Checks every field against the model's dimensions.
+    pub fn validate(&self, info: &ModelInfo) -> Result<(), ControlError> {
+        if self.max_iterations < 1 {
+            return Err(invalid(
+                "max_iterations",
+                self.max_iterations,
+                "an integer ≥ 1",
+            ));
+        }
+        for (field, v) in [("tolerance", self.tolerance), ("min_step", self.min_step)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(invalid(field, v, "a finite number > 0"));
+            }
+        }
+        if !(self.armijo.is_finite() && self.armijo > 0.0 && self.armijo < 0.5) {
+            return Err(invalid("armijo", self.armijo, "a number in (0, 0.5)"));
+        }
+        if self.min_step >= 1.0 {
+            return Err(invalid("min_step", self.min_step, "a number in (0, 1)"));
+        }
+        if !(self.hessian_regularisation.is_finite() && self.hessian_regularisation >= 0.0) {
+            return Err(invalid(
+                "hessian_regularisation",
+                self.hessian_regularisation,
+                "a finite number ≥ 0",
+            ));
+        }
+        if !self.input_scaling.is_empty() && self.input_scaling.len() != info.input_dim() {
+            return Err(ControlError::DimensionMismatch {
+                what: "input_scaling".into(),
+                expected: info.input_dim(),
+                found: self.input_scaling.len(),
+            });
+        }
+        if let Some(v) = self
+            .input_scaling
+            .iter()
+            .find(|v| !(v.is_finite() && **v > 0.0))
+        {
+            return Err(invalid("input_scaling", v, "finite numbers > 0"));
+        }
+        if let Some(d) = self.max_duration
+            && d.is_zero()
+        {
+            return Err(invalid(
+                "max_duration",
+                "0 s",
+                "a time budget > 0 seconds (or none)",
+            ));
+        }
+        self.qp.validate().map_err(|e| match e {
+            crate::solve::qp::QpError::InvalidSetting {
+                field,
+                value,
+                accepted,
+            } => invalid(&format!("qp.{field}"), value, accepted),
+            other => invalid("qp", other, "valid QP settings"),
+        })
+    }
+
+    /// The input scales `s_i` in use with these bounds.
+    pub fn input_scales(&self, bounds: &Bounds) -> Vec<f64> {
+        crate::solve::input_scales(&self.input_scaling, bounds)
+    }
+}
