@@ -36,6 +36,7 @@
 pub mod analysis;
 pub mod catalogue;
 pub mod control;
+pub mod equations;
 pub mod error;
 pub mod estimate;
 pub mod figure;

@@ -34,6 +34,9 @@ pub struct Parameter {
     /// Half-width of the published uncertainty interval, if the paper gives one; the "+" extreme
     /// is `nominal + uncertainty`, the "−" extreme `nominal − uncertainty`.
     pub uncertainty: Option<f64>,
+    /// An uncertainty interval `[low, high]` that need not be symmetric (equation plants);
+    /// when set, the "−" and "+" extremes are its ends.
+    pub interval: Option<[f64; 2]>,
     /// Unit.
     pub unit: String,
     /// What the parameter means, with the paper's symbol.
@@ -48,6 +51,7 @@ impl Parameter {
             value,
             nominal: value,
             uncertainty: None,
+            interval: None,
             unit: unit.to_string(),
             description: description.to_string(),
         }
@@ -63,6 +67,22 @@ impl Parameter {
     pub fn with_uncertainty(mut self, uncertainty: f64) -> Self {
         self.uncertainty = Some(uncertainty);
         self
+    }
+
+    /// Sets an uncertainty interval `[low, high]`.
+    pub fn with_interval(mut self, low: f64, high: f64) -> Self {
+        self.interval = Some([low, high]);
+        self
+    }
+
+    /// The "−" and "+" extremes: the interval's ends, else `nominal ∓ uncertainty`; `None`
+    /// when no uncertainty is known.
+    pub fn extremes(&self) -> Option<(f64, f64)> {
+        match (self.interval, self.uncertainty) {
+            (Some([low, high]), _) => Some((low, high)),
+            (None, Some(d)) => Some((self.nominal - d, self.nominal + d)),
+            (None, None) => None,
+        }
     }
 }
 

@@ -2,12 +2,11 @@
 
 use std::collections::BTreeMap;
 
-use super::file::{ParameterValue, ScenarioFile};
+use super::file::ScenarioFile;
+use super::plant::PlantModels;
 use super::{BuildContext, ScenarioError, controllers, names};
 use crate::control::Controller;
 use crate::figure::{Annotation, Figure};
-use crate::model::{DiscreteModel, Integrator, Parameter};
-use crate::plants::{PlantKind, PlantSpec};
 use crate::problem::{Bounds, Interval};
 use crate::sim::{Event, EventAction, MeasurementNoise, SimOutcome, Simulation};
 
@@ -18,6 +17,7 @@ const MAX_STEPS: usize = 10_000_000;
 #[derive(Debug, Clone)]
 pub struct Scenario {
     file: String,
+    text: String,
     raw: ScenarioFile,
 }
 
@@ -56,91 +56,6 @@ impl BuiltScenario {
     }
 }
 
-fn parameter_value(
-    parameters: &[Parameter],
-    name: &str,
-    value: &ParameterValue,
-    field: &str,
-) -> Result<f64, ScenarioError> {
-    let accepted_names = || {
-        parameters
-            .iter()
-            .map(|p| p.name.as_str())
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let Some(parameter) = parameters.iter().find(|p| p.name == name) else {
-        return Err(ScenarioError::invalid(
-            field,
-            format!("no parameter called `{name}`"),
-            accepted_names(),
-        ));
-    };
-    match value {
-        ParameterValue::Number(v) => Ok(*v),
-        ParameterValue::Text(text) => {
-            let extreme = |sign: f64| {
-                parameter
-                    .uncertainty
-                    .map(|d| parameter.nominal + sign * d)
-                    .ok_or_else(|| {
-                        ScenarioError::invalid(
-                            field,
-                            format!("`{name}` has no published uncertainty, so \"{text}\" has no meaning"),
-                            "a number",
-                        )
-                    })
-            };
-            match text.as_str() {
-                "nominal" => Ok(parameter.nominal),
-                "+" => extreme(1.0),
-                "-" | "−" => extreme(-1.0),
-                _ => Err(ScenarioError::invalid(
-                    field,
-                    format!("\"{text}\" is not a parameter value"),
-                    "a number, \"nominal\", or \"+\" / \"-\" (ends of the published uncertainty)",
-                )),
-            }
-        }
-    }
-}
-
-fn resolve_parameters(
-    kind: PlantKind,
-    table: &BTreeMap<String, ParameterValue>,
-    section: &str,
-) -> Result<Vec<(String, f64)>, ScenarioError> {
-    let defaults = kind.parameters();
-    table
-        .iter()
-        .map(|(name, value)| {
-            let field = format!("{section}.{name}");
-            parameter_value(&defaults, name, value, &field).map(|v| (name.clone(), v))
-        })
-        .collect()
-}
-
-fn substeps(value: Option<i64>, field: &str) -> Result<usize, ScenarioError> {
-    match value {
-        None => Ok(4),
-        Some(n) if (1..=100_000).contains(&n) => Ok(n as usize),
-        Some(n) => Err(ScenarioError::invalid(
-            field,
-            format!("{n} substeps"),
-            "an integer from 1 to 100000",
-        )),
-    }
-}
-
-fn integrator(value: &Option<String>, field: &str) -> Result<Integrator, ScenarioError> {
-    match value {
-        None => Ok(Integrator::Rk4),
-        Some(name) => Integrator::from_name(name).ok_or_else(|| {
-            ScenarioError::invalid(field, format!("unknown integrator `{name}`"), "rk4, euler")
-        }),
-    }
-}
-
 fn intervals(
     signals: &[crate::model::Signal],
     table: &BTreeMap<String, [f64; 2]>,
@@ -160,16 +75,6 @@ fn intervals(
     Ok(out)
 }
 
-fn build_model(spec: &PlantSpec, field: &str) -> Result<Box<dyn DiscreteModel>, ScenarioError> {
-    spec.build().map_err(|e| {
-        ScenarioError::invalid(
-            field,
-            e.to_string(),
-            "see the plant's parameters with `strata plants`",
-        )
-    })
-}
-
 impl Scenario {
     /// Parses TOML text; `file` names the source in messages.
     pub fn from_toml_str(text: &str, file: &str) -> Result<Self, ScenarioError> {
@@ -178,8 +83,17 @@ impl Scenario {
         })?;
         Ok(Self {
             file: file.to_string(),
+            text: text.to_string(),
             raw,
         })
+    }
+
+    pub(super) fn raw(&self) -> &ScenarioFile {
+        &self.raw
+    }
+
+    pub(super) fn text(&self) -> &str {
+        &self.text
     }
 
     /// Scenario name.
@@ -190,44 +104,11 @@ impl Scenario {
     /// Validates everything and builds the loop and the controller.
     pub fn build(&self) -> Result<BuiltScenario, ScenarioError> {
         let raw = &self.raw;
-        let kind = PlantKind::from_name(&raw.plant.kind).ok_or_else(|| {
-            ScenarioError::invalid(
-                "plant.kind",
-                format!("unknown plant `{}`", raw.plant.kind),
-                PlantKind::ALL.map(|k| k.name()).join(", "),
-            )
-        })?;
-        if let Some(ts) = raw.plant.sample_time
-            && !(ts.is_finite() && ts > 0.0)
-        {
-            return Err(ScenarioError::invalid(
-                "plant.sample_time",
-                format!("{ts} s"),
-                "a finite number of seconds > 0",
-            ));
-        }
-        let plant_spec = PlantSpec {
-            kind,
-            parameters: resolve_parameters(kind, &raw.plant.parameters, "plant.parameters")?,
-            sample_time: raw.plant.sample_time,
-            substeps: substeps(raw.plant.substeps, "plant.substeps")?,
-            integrator: integrator(&raw.plant.integrator, "plant.integrator")?,
-        };
-        let plant = build_model(&plant_spec, "plant")?;
-        let model_spec = match &raw.model {
-            None => PlantSpec {
-                substeps: 4,
-                ..plant_spec.clone()
-            },
-            Some(section) => PlantSpec {
-                kind,
-                parameters: resolve_parameters(kind, &section.parameters, "model.parameters")?,
-                sample_time: raw.plant.sample_time,
-                substeps: substeps(section.substeps, "model.substeps")?,
-                integrator: integrator(&section.integrator, "model.integrator")?,
-            },
-        };
-        let model = build_model(&model_spec, "model")?;
+        let PlantModels {
+            plant,
+            model,
+            parameters,
+        } = super::plant::build(&raw.plant, raw.model.as_ref(), &self.text)?;
         let info = plant.info().clone();
         let ts = plant.sample_time();
         if !(raw.duration.is_finite() && raw.duration > 0.0) {
@@ -312,10 +193,9 @@ impl Scenario {
                     action: EventAction::SetReference { output, value },
                 });
             }
-            let defaults = kind.parameters();
             for (name, value) in &section.plant {
                 let f = format!("{field}.plant.{name}");
-                let value = parameter_value(&defaults, name, value, &f)?;
+                let value = parameters.value(name, value, &f)?;
                 scratch.set_parameter(name, value).map_err(|err| {
                     ScenarioError::invalid(&f, err.to_string(), "see `strata plants`")
                 })?;

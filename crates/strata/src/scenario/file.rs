@@ -3,6 +3,7 @@
 use std::collections::BTreeMap;
 
 use serde::Deserialize;
+use toml::Spanned;
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -29,8 +30,43 @@ pub(crate) struct PlantSection {
     pub sample_time: Option<f64>,
     pub substeps: Option<i64>,
     pub integrator: Option<String>,
+    /// Built-in plants: overrides; equation plants: the parameters (spans give file order).
     #[serde(default)]
-    pub parameters: BTreeMap<String, ParameterValue>,
+    pub parameters: BTreeMap<String, Spanned<ParameterValue>>,
+    /// The fields below describe equation plants (`kind = "equations"` or
+    /// `"difference_equations"`); see `scenario/plant.rs`.
+    pub name: Option<String>,
+    pub description: Option<String>,
+    pub time_unit: Option<String>,
+    pub states: Option<Vec<SignalSection>>,
+    pub inputs: Option<Vec<SignalSection>>,
+    pub outputs: Option<Vec<SignalSection>>,
+    pub uncertainty: Option<BTreeMap<String, UncertaintyValue>>,
+    #[serde(rename = "let")]
+    pub lets: Option<BTreeMap<String, Spanned<String>>>,
+    pub der: Option<BTreeMap<String, Spanned<String>>>,
+    pub next: Option<BTreeMap<String, Spanned<String>>>,
+    pub output: Option<BTreeMap<String, Spanned<String>>>,
+}
+
+/// A signal of an equation plant.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct SignalSection {
+    pub name: String,
+    #[serde(default)]
+    pub unit: String,
+    #[serde(default)]
+    pub description: String,
+}
+
+/// The uncertainty of an equation plant's parameter: a half-width `d` (the interval
+/// `[value − d, value + d]`) or an interval `[low, high]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub(crate) enum UncertaintyValue {
+    HalfWidth(f64),
+    Interval([f64; 2]),
 }
 
 #[derive(Debug, Clone, Deserialize)]

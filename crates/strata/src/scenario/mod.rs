@@ -9,7 +9,9 @@ pub(crate) mod controllers;
 mod error;
 mod file;
 mod names;
+mod plant;
 
 pub use build::{BuiltScenario, Scenario};
 pub use context::{BuildContext, BuiltController};
 pub use error::ScenarioError;
+pub use plant::ScenarioPlant;

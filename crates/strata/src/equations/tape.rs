@@ -1,0 +1,252 @@
+//! The compiled form of a set of expressions: a straight-line list of register instructions,
+//! evaluated in any [`Scalar`] type (plain `f64` for simulation, dual numbers for exact
+//! Jacobians and sensitivities). There is no tree to walk at run time: one pass over the
+//! instructions computes every result.
+
+use crate::model::Scalar;
+
+/// Register index.
+pub(crate) type Reg = u32;
+
+/// Elementary one-argument functions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub(crate) enum Unary {
+    Negate,
+    Recip,
+    Sqrt,
+    Exp,
+    Ln,
+    Log10,
+    Sin,
+    Cos,
+    Tan,
+    Asin,
+    Acos,
+    Atan,
+    Sinh,
+    Cosh,
+    Tanh,
+    Abs,
+}
+
+/// Two-argument operations on registers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub(crate) enum Binary {
+    Add,
+    Subtract,
+    Multiply,
+    Divide,
+    Power,
+    Atan2,
+    Hypot,
+    Min,
+    Max,
+    Less,
+    LessEqual,
+    Greater,
+    GreaterEqual,
+    Equal,
+    NotEqual,
+}
+
+/// One operation; operands are registers (or SSA values while compiling) and inline constants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Op {
+    /// `x[i]`
+    State(u32),
+    /// `u[i]`
+    Input(u32),
+    /// A constant.
+    Constant(f64),
+    /// `f(a)`
+    Unary(Unary, Reg),
+    /// `a ∘ b`
+    Binary(Binary, Reg, Reg),
+    /// `a + c`
+    AddConstant(Reg, f64),
+    /// `a − c`
+    SubtractConstant(Reg, f64),
+    /// `c − a`
+    ConstantSubtract(f64, Reg),
+    /// `a · c`
+    MultiplyConstant(Reg, f64),
+    /// `a / c`
+    DivideConstant(Reg, f64),
+    /// `c / a`
+    ConstantDivide(f64, Reg),
+    /// `a^n` for an integer `n`
+    PowerInteger(Reg, i32),
+    /// `a^c` for a non-integer constant `c`
+    PowerConstant(Reg, f64),
+    /// `if(c ≠ 0, a, b)` (NaN when `c` is NaN)
+    Select(Reg, Reg, Reg),
+}
+
+impl Op {
+    /// The registers read.
+    pub(crate) fn operands(&self) -> [Option<Reg>; 3] {
+        match *self {
+            Op::State(_) | Op::Input(_) | Op::Constant(_) => [None, None, None],
+            Op::Unary(_, a)
+            | Op::AddConstant(a, _)
+            | Op::SubtractConstant(a, _)
+            | Op::ConstantSubtract(_, a)
+            | Op::MultiplyConstant(a, _)
+            | Op::DivideConstant(a, _)
+            | Op::ConstantDivide(_, a)
+            | Op::PowerInteger(a, _)
+            | Op::PowerConstant(a, _) => [Some(a), None, None],
+            Op::Binary(_, a, b) => [Some(a), Some(b), None],
+            Op::Select(c, a, b) => [Some(c), Some(a), Some(b)],
+        }
+    }
+
+    /// The same operation reading other registers.
+    pub(crate) fn map_operands(self, f: impl Fn(Reg) -> Reg) -> Op {
+        match self {
+            Op::State(_) | Op::Input(_) | Op::Constant(_) => self,
+            Op::Unary(g, a) => Op::Unary(g, f(a)),
+            Op::Binary(g, a, b) => Op::Binary(g, f(a), f(b)),
+            Op::AddConstant(a, c) => Op::AddConstant(f(a), c),
+            Op::SubtractConstant(a, c) => Op::SubtractConstant(f(a), c),
+            Op::ConstantSubtract(c, a) => Op::ConstantSubtract(c, f(a)),
+            Op::MultiplyConstant(a, c) => Op::MultiplyConstant(f(a), c),
+            Op::DivideConstant(a, c) => Op::DivideConstant(f(a), c),
+            Op::ConstantDivide(c, a) => Op::ConstantDivide(c, f(a)),
+            Op::PowerInteger(a, n) => Op::PowerInteger(f(a), n),
+            Op::PowerConstant(a, c) => Op::PowerConstant(f(a), c),
+            Op::Select(c, a, b) => Op::Select(f(c), f(a), f(b)),
+        }
+    }
+}
+
+/// `f(a)` in any scalar type (also used to fold constants while compiling, so that a folded
+/// constant is exactly what the run time would compute).
+#[inline]
+pub(crate) fn unary<S: Scalar>(f: Unary, a: S) -> S {
+    match f {
+        Unary::Negate => -a,
+        Unary::Recip => a.recip(),
+        Unary::Sqrt => a.sqrt(),
+        Unary::Exp => a.exp(),
+        Unary::Ln => a.ln(),
+        Unary::Log10 => a.log10(),
+        Unary::Sin => a.sin(),
+        Unary::Cos => a.cos(),
+        Unary::Tan => a.tan(),
+        Unary::Asin => a.asin(),
+        Unary::Acos => a.acos(),
+        Unary::Atan => a.atan(),
+        Unary::Sinh => a.sinh(),
+        Unary::Cosh => a.cosh(),
+        Unary::Tanh => a.tanh(),
+        Unary::Abs => a.abs(),
+    }
+}
+
+fn truth<S: Scalar>(condition: bool) -> S {
+    S::from(if condition { 1.0 } else { 0.0 })
+}
+
+/// The smaller (`smaller = true`) or larger argument by value, NaN if either is NaN (so that a
+/// non-finite value is never hidden).
+fn pick<S: Scalar>(a: S, b: S, smaller: bool) -> S {
+    let (x, y) = (a.value(), b.value());
+    if x.is_nan() || y.is_nan() {
+        return a + b;
+    }
+    if (x <= y) == smaller { a } else { b }
+}
+
+/// `a ∘ b` in any scalar type.
+#[inline]
+pub(crate) fn binary<S: Scalar>(f: Binary, a: S, b: S) -> S {
+    use std::cmp::Ordering;
+    let order = || a.value().partial_cmp(&b.value());
+    match f {
+        Binary::Add => a + b,
+        Binary::Subtract => a - b,
+        Binary::Multiply => a * b,
+        Binary::Divide => a / b,
+        Binary::Power => a.powd(b),
+        Binary::Atan2 => a.atan2(b),
+        Binary::Hypot => (a * a + b * b).sqrt(),
+        Binary::Min => pick(a, b, true),
+        Binary::Max => pick(a, b, false),
+        Binary::Less => truth(order() == Some(Ordering::Less)),
+        Binary::LessEqual => truth(matches!(order(), Some(Ordering::Less | Ordering::Equal))),
+        Binary::Greater => truth(order() == Some(Ordering::Greater)),
+        Binary::GreaterEqual => truth(matches!(order(), Some(Ordering::Greater | Ordering::Equal))),
+        Binary::Equal => truth(order() == Some(Ordering::Equal)),
+        Binary::NotEqual => truth(order() != Some(Ordering::Equal)),
+    }
+}
+
+/// Registers up to this count live on the stack; more use one allocation per evaluation.
+const SMALL: usize = 16;
+/// The second stack tier.
+const MEDIUM: usize = 64;
+
+/// A compiled list of instructions and the registers holding the results.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Tape {
+    /// `(destination, operation)` in execution order.
+    pub code: Vec<(Reg, Op)>,
+    /// Number of registers used.
+    pub registers: usize,
+    /// Register of each result, in result order.
+    pub results: Vec<Reg>,
+}
+
+impl Tape {
+    /// Evaluates every result: `out[i]` = result `i` at states `x`, inputs `u`.
+    #[inline]
+    pub(crate) fn evaluate<S: Scalar>(&self, x: &[S], u: &[S], out: &mut [S]) {
+        let zero = S::from(0.0);
+        if self.registers <= SMALL {
+            let mut registers = [zero; SMALL];
+            self.run(&mut registers, x, u, out);
+        } else if self.registers <= MEDIUM {
+            let mut registers = [zero; MEDIUM];
+            self.run(&mut registers, x, u, out);
+        } else {
+            let mut registers = vec![zero; self.registers];
+            self.run(&mut registers, x, u, out);
+        }
+    }
+
+    #[inline]
+    fn run<S: Scalar>(&self, r: &mut [S], x: &[S], u: &[S], out: &mut [S]) {
+        for &(dst, op) in &self.code {
+            let value = match op {
+                Op::State(i) => x[i as usize],
+                Op::Input(i) => u[i as usize],
+                Op::Constant(c) => S::from(c),
+                Op::Unary(f, a) => unary(f, r[a as usize]),
+                Op::Binary(f, a, b) => binary(f, r[a as usize], r[b as usize]),
+                Op::AddConstant(a, c) => r[a as usize] + c,
+                Op::SubtractConstant(a, c) => r[a as usize] - c,
+                Op::ConstantSubtract(c, a) => S::from(c) - r[a as usize],
+                Op::MultiplyConstant(a, c) => r[a as usize] * c,
+                Op::DivideConstant(a, c) => r[a as usize] / c,
+                Op::ConstantDivide(c, a) => S::from(c) / r[a as usize],
+                Op::PowerInteger(a, n) => r[a as usize].powi(n),
+                Op::PowerConstant(a, c) => r[a as usize].powf(c),
+                Op::Select(c, a, b) => {
+                    let condition = r[c as usize];
+                    if condition.value().is_nan() {
+                        condition
+                    } else if condition.value() == 0.0 {
+                        r[b as usize]
+                    } else {
+                        r[a as usize]
+                    }
+                }
+            };
+            r[dst as usize] = value;
+        }
+        for (o, &reg) in out.iter_mut().zip(&self.results) {
+            *o = r[reg as usize];
+        }
+    }
+}

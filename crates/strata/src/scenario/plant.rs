@@ -1,0 +1,532 @@
+//! Turns a scenario's `[plant]` and `[model]` sections into the simulated plant, the
+//! controller's prediction model and the parameter resolver used by events: built-in plants
+//! by name (`kind = "cstr"`), equation plants (`kind = "equations"` with `der.NAME`, or
+//! `kind = "difference_equations"` with `next.NAME`) from their expressions.
+
+use std::collections::BTreeMap;
+
+use toml::Spanned;
+
+use super::file::{ModelSection, ParameterValue, PlantSection, SignalSection, UncertaintyValue};
+use super::{Scenario, ScenarioError};
+use crate::equations::{
+    ContinuousEquations, DifferenceEquations, EquationError, EquationForm, EquationModel,
+    EquationSystem, ParameterDefinition,
+};
+use crate::model::{DiscreteModel, Discretized, ExactDiscrete, Integrator, Parameter, Signal};
+use crate::plants::{PlantKind, PlantSpec};
+
+/// The scenario-file names of the two equation kinds.
+const EQUATION_KINDS: [(&str, EquationForm); 2] = [
+    ("equations", EquationForm::Continuous),
+    ("difference_equations", EquationForm::Difference),
+];
+
+/// Accepted `time_unit` values and their seconds.
+const TIME_UNITS: [(&str, f64); 3] = [("s", 1.0), ("min", 60.0), ("h", 3600.0)];
+
+/// The plant, the controller's model and how to read parameter values of events.
+#[derive(Debug)]
+pub(crate) struct PlantModels {
+    /// The simulated plant.
+    pub plant: Box<dyn DiscreteModel>,
+    /// The controller's prediction model.
+    pub model: Box<dyn DiscreteModel>,
+    /// Resolves `name = value` of `[model.parameters]` and of plant events.
+    pub parameters: ParameterResolver,
+}
+
+/// Reads parameter values written in a scenario: numbers, or `"nominal"`, `"+"`, `"-"` for a
+/// parameter with a known uncertainty.
+#[derive(Debug, Clone)]
+pub(crate) struct ParameterResolver {
+    parameters: Vec<Parameter>,
+}
+
+impl ParameterResolver {
+    /// The value of parameter `name` written as `value` at `field`.
+    pub(crate) fn value(
+        &self,
+        name: &str,
+        value: &ParameterValue,
+        field: &str,
+    ) -> Result<f64, ScenarioError> {
+        let Some(parameter) = self.parameters.iter().find(|p| p.name == name) else {
+            return Err(ScenarioError::invalid(
+                field,
+                format!("no parameter called `{name}`"),
+                self.parameters
+                    .iter()
+                    .map(|p| p.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            ));
+        };
+        match value {
+            ParameterValue::Number(v) => Ok(*v),
+            ParameterValue::Text(text) => {
+                let extreme = |plus: bool| {
+                    parameter
+                        .extremes()
+                        .map(|(low, high)| if plus { high } else { low })
+                        .ok_or_else(|| {
+                            ScenarioError::invalid(
+                                field,
+                                format!("`{name}` has no published uncertainty, so \"{text}\" has no meaning"),
+                                "a number",
+                            )
+                        })
+                };
+                match text.as_str() {
+                    "nominal" => Ok(parameter.nominal),
+                    "+" => extreme(true),
+                    "-" | "−" => extreme(false),
+                    _ => Err(ScenarioError::invalid(
+                        field,
+                        format!("\"{text}\" is not a parameter value"),
+                        "a number, \"nominal\", or \"+\" / \"-\" (ends of the published uncertainty)",
+                    )),
+                }
+            }
+        }
+    }
+
+    fn resolve_all(
+        &self,
+        table: &BTreeMap<String, ParameterValue>,
+        section: &str,
+    ) -> Result<Vec<(String, f64)>, ScenarioError> {
+        table
+            .iter()
+            .map(|(name, value)| {
+                let field = format!("{section}.{name}");
+                self.value(name, value, &field).map(|v| (name.clone(), v))
+            })
+            .collect()
+    }
+}
+
+fn substeps(value: Option<i64>, field: &str) -> Result<usize, ScenarioError> {
+    match value {
+        None => Ok(4),
+        Some(n) if (1..=100_000).contains(&n) => Ok(n as usize),
+        Some(n) => Err(ScenarioError::invalid(
+            field,
+            format!("{n} substeps"),
+            "an integer from 1 to 100000",
+        )),
+    }
+}
+
+fn integrator(value: &Option<String>, field: &str) -> Result<Integrator, ScenarioError> {
+    match value {
+        None => Ok(Integrator::Rk4),
+        Some(name) => Integrator::from_name(name).ok_or_else(|| {
+            ScenarioError::invalid(field, format!("unknown integrator `{name}`"), "rk4, euler")
+        }),
+    }
+}
+
+fn build_model(spec: &PlantSpec, field: &str) -> Result<Box<dyn DiscreteModel>, ScenarioError> {
+    spec.build().map_err(|e| {
+        ScenarioError::invalid(
+            field,
+            e.to_string(),
+            "see the plant's parameters with `strata plants`",
+        )
+    })
+}
+
+fn kind_names() -> String {
+    let mut names: Vec<&str> = PlantKind::ALL.iter().map(|k| k.name()).collect();
+    names.extend(EQUATION_KINDS.iter().map(|(n, _)| *n));
+    names.join(", ")
+}
+
+/// Builds the plant, the model and the resolver. `text` is the scenario file's text (for the
+/// line of an expression in messages).
+pub(crate) fn build(
+    plant: &PlantSection,
+    model: Option<&ModelSection>,
+    text: &str,
+) -> Result<PlantModels, ScenarioError> {
+    if let Some(ts) = plant.sample_time
+        && !(ts.is_finite() && ts > 0.0)
+    {
+        return Err(ScenarioError::invalid(
+            "plant.sample_time",
+            format!("{ts} s"),
+            "a finite number of seconds > 0",
+        ));
+    }
+    if let Some((_, form)) = EQUATION_KINDS.iter().find(|(n, _)| *n == plant.kind) {
+        let compiled = compile(plant, *form, text)?;
+        return build_equations(plant, model, compiled);
+    }
+    let kind = PlantKind::from_name(&plant.kind).ok_or_else(|| {
+        ScenarioError::invalid(
+            "plant.kind",
+            format!("unknown plant `{}`", plant.kind),
+            kind_names(),
+        )
+    })?;
+    reject_equation_fields(plant)?;
+    let resolver = ParameterResolver {
+        parameters: kind.parameters(),
+    };
+    let overrides: BTreeMap<String, ParameterValue> = plant
+        .parameters
+        .iter()
+        .map(|(k, v)| (k.clone(), v.get_ref().clone()))
+        .collect();
+    let plant_spec = PlantSpec {
+        kind,
+        parameters: resolver.resolve_all(&overrides, "plant.parameters")?,
+        sample_time: plant.sample_time,
+        substeps: substeps(plant.substeps, "plant.substeps")?,
+        integrator: integrator(&plant.integrator, "plant.integrator")?,
+    };
+    let built_plant = build_model(&plant_spec, "plant")?;
+    let model_spec = match model {
+        None => PlantSpec {
+            substeps: 4,
+            ..plant_spec.clone()
+        },
+        Some(section) => PlantSpec {
+            kind,
+            parameters: resolver.resolve_all(&section.parameters, "model.parameters")?,
+            sample_time: plant.sample_time,
+            substeps: substeps(section.substeps, "model.substeps")?,
+            integrator: integrator(&section.integrator, "model.integrator")?,
+        },
+    };
+    let built_model = build_model(&model_spec, "model")?;
+    Ok(PlantModels {
+        plant: built_plant,
+        model: built_model,
+        parameters: resolver,
+    })
+}
+
+fn reject_equation_fields(plant: &PlantSection) -> Result<(), ScenarioError> {
+    let given = [
+        ("name", plant.name.is_some()),
+        ("description", plant.description.is_some()),
+        ("time_unit", plant.time_unit.is_some()),
+        ("states", plant.states.is_some()),
+        ("inputs", plant.inputs.is_some()),
+        ("outputs", plant.outputs.is_some()),
+        ("uncertainty", plant.uncertainty.is_some()),
+        ("let", plant.lets.is_some()),
+        ("der", plant.der.is_some()),
+        ("next", plant.next.is_some()),
+        ("output", plant.output.is_some()),
+    ];
+    if let Some((field, _)) = given.iter().find(|(_, g)| *g) {
+        return Err(ScenarioError::invalid(
+            format!("plant.{field}"),
+            format!(
+                "`{field}` describes an equation plant, but kind = \"{}\" is built in",
+                plant.kind
+            ),
+            "kind = \"equations\" or \"difference_equations\" to write the plant as equations; for a built-in plant: sample_time, substeps, integrator, parameters",
+        ));
+    }
+    Ok(())
+}
+
+fn signals(list: &Option<Vec<SignalSection>>) -> Vec<Signal> {
+    list.iter()
+        .flatten()
+        .map(|s| Signal::new(&s.name, &s.unit, &s.description))
+        .collect()
+}
+
+/// Entries of a spanned table in file order.
+fn in_file_order(table: &Option<BTreeMap<String, Spanned<String>>>) -> Vec<(String, String)> {
+    let mut entries: Vec<(usize, String, String)> = table
+        .iter()
+        .flatten()
+        .map(|(k, v)| (v.span().start, k.clone(), v.get_ref().clone()))
+        .collect();
+    entries.sort_by_key(|e| e.0);
+    entries.into_iter().map(|(_, k, v)| (k, v)).collect()
+}
+
+/// Line (1-based) of byte `offset` in `text`.
+fn line_of(text: &str, offset: usize) -> usize {
+    text.get(..offset)
+        .map_or(0, |before| before.matches('\n').count())
+        + 1
+}
+
+fn scenario_error(plant: &PlantSection, text: &str, error: EquationError) -> ScenarioError {
+    let span = error.field.split_once('.').and_then(|(table, name)| {
+        let map = match table {
+            "der" => &plant.der,
+            "next" => &plant.next,
+            "let" => &plant.lets,
+            "output" => &plant.output,
+            _ => return None,
+        };
+        map.as_ref()?.get(name).map(|v| v.span().start)
+    });
+    let mut problem = error.located_problem();
+    if let Some(start) = span {
+        problem = format!("line {} of the file, {problem}", line_of(text, start));
+    }
+    ScenarioError::invalid(format!("plant.{}", error.field), problem, error.accepted)
+}
+
+fn compile(
+    plant: &PlantSection,
+    form: EquationForm,
+    text: &str,
+) -> Result<EquationModel, ScenarioError> {
+    let (own, other) = match form {
+        EquationForm::Continuous => (&plant.der, ("next", &plant.next)),
+        EquationForm::Difference => (&plant.next, ("der", &plant.der)),
+    };
+    if other.1.is_some() {
+        return Err(ScenarioError::invalid(
+            format!("plant.{}", other.0),
+            format!(
+                "kind = \"{}\" takes {}.NAME equations",
+                plant.kind,
+                form.table()
+            ),
+            format!(
+                "[plant.{}] (or kind = \"{}\")",
+                form.table(),
+                if other.0 == "der" {
+                    "equations"
+                } else {
+                    "difference_equations"
+                }
+            ),
+        ));
+    }
+    let seconds_per_time_unit = match &plant.time_unit {
+        None => 1.0,
+        Some(unit) => TIME_UNITS
+            .iter()
+            .find(|(n, _)| n == unit)
+            .map(|(_, s)| *s)
+            .ok_or_else(|| {
+                ScenarioError::invalid(
+                    "plant.time_unit",
+                    format!("unknown time unit \"{}\"", unit.escape_debug()),
+                    "s, min, h (the unit of the model's own time; scenario times stay seconds)",
+                )
+            })?,
+    };
+    let uncertainty = plant.uncertainty.clone().unwrap_or_default();
+    if let Some(name) = uncertainty
+        .keys()
+        .find(|n| !plant.parameters.contains_key(*n))
+    {
+        return Err(ScenarioError::invalid(
+            format!("plant.uncertainty.{name}"),
+            format!("no parameter called `{name}`"),
+            plant
+                .parameters
+                .keys()
+                .cloned()
+                .collect::<Vec<_>>()
+                .join(", "),
+        ));
+    }
+    let mut parameters: Vec<(usize, ParameterDefinition)> = Vec::new();
+    for (name, spanned) in &plant.parameters {
+        let field = format!("plant.parameters.{name}");
+        let value = match spanned.get_ref() {
+            ParameterValue::Number(v) => *v,
+            ParameterValue::Text(t) => t.trim().parse::<f64>().map_err(|_| {
+                ScenarioError::invalid(
+                    &field,
+                    format!("\"{}\" is not a number", t.escape_debug()),
+                    "a number; \"nominal\", \"+\" and \"-\" select values in [model.parameters] and plant events, from plant.uncertainty",
+                )
+            })?,
+        };
+        let interval = match uncertainty.get(name) {
+            None => None,
+            Some(UncertaintyValue::HalfWidth(d)) => {
+                if !(d.is_finite() && *d >= 0.0) {
+                    return Err(ScenarioError::invalid(
+                        format!("plant.uncertainty.{name}"),
+                        format!("half-width {d}"),
+                        "a finite half-width ≥ 0, or [low, high]",
+                    ));
+                }
+                Some([value - d, value + d])
+            }
+            Some(UncertaintyValue::Interval(i)) => Some(*i),
+        };
+        parameters.push((
+            spanned.span().start,
+            ParameterDefinition {
+                name: name.clone(),
+                value,
+                interval,
+            },
+        ));
+    }
+    parameters.sort_by_key(|p| p.0);
+    let system = EquationSystem {
+        name: plant.name.clone().unwrap_or_else(|| plant.kind.clone()),
+        form,
+        seconds_per_time_unit,
+        states: signals(&plant.states),
+        inputs: signals(&plant.inputs),
+        outputs: plant.outputs.as_ref().map(|_| signals(&plant.outputs)),
+        parameters: parameters.into_iter().map(|p| p.1).collect(),
+        lets: in_file_order(&plant.lets),
+        equations: in_file_order(own),
+        output_expressions: in_file_order(&plant.output),
+    };
+    system.compile().map_err(|e| scenario_error(plant, text, e))
+}
+
+fn build_equations(
+    plant: &PlantSection,
+    model: Option<&ModelSection>,
+    compiled: EquationModel,
+) -> Result<PlantModels, ScenarioError> {
+    let Some(ts) = plant.sample_time else {
+        return Err(ScenarioError::invalid(
+            "plant.sample_time",
+            "missing",
+            "the sample time in seconds (equation plants have no default)",
+        ));
+    };
+    let resolver = ParameterResolver {
+        parameters: compiled.parameters(),
+    };
+    let mut model_compiled = compiled.clone();
+    let (model_substeps, model_integrator) = match model {
+        None => (4, None),
+        Some(section) => {
+            for (name, value) in resolver.resolve_all(&section.parameters, "model.parameters")? {
+                model_compiled.set_parameter(&name, value).map_err(|e| {
+                    ScenarioError::invalid(
+                        format!("model.parameters.{name}"),
+                        e.to_string(),
+                        "a finite number",
+                    )
+                })?;
+            }
+            (
+                substeps(section.substeps, "model.substeps")?,
+                section.integrator.clone(),
+            )
+        }
+    };
+    let setting = |field: &str, e: crate::error::ModelError| {
+        ScenarioError::invalid(field, e.to_string(), "see `strata plants --file`")
+    };
+    match compiled.form() {
+        EquationForm::Continuous => {
+            let plant_model = Discretized::new(
+                ContinuousEquations::new(compiled).map_err(|e| setting("plant", e))?,
+                ts,
+                substeps(plant.substeps, "plant.substeps")?,
+                integrator(&plant.integrator, "plant.integrator")?,
+            )
+            .map_err(|e| setting("plant", e))?;
+            let prediction_model = Discretized::new(
+                ContinuousEquations::new(model_compiled).map_err(|e| setting("model", e))?,
+                ts,
+                model_substeps,
+                match model {
+                    None => plant_model.integrator(),
+                    Some(_) => integrator(&model_integrator, "model.integrator")?,
+                },
+            )
+            .map_err(|e| setting("model", e))?;
+            Ok(PlantModels {
+                plant: Box::new(plant_model),
+                model: Box::new(prediction_model),
+                parameters: resolver,
+            })
+        }
+        EquationForm::Difference => {
+            let discrete_only = [
+                ("plant.substeps", plant.substeps.is_some()),
+                ("plant.integrator", plant.integrator.is_some()),
+                (
+                    "model.substeps",
+                    model.is_some_and(|m| m.substeps.is_some()),
+                ),
+                (
+                    "model.integrator",
+                    model.is_some_and(|m| m.integrator.is_some()),
+                ),
+            ];
+            if let Some((field, _)) = discrete_only.iter().find(|(_, g)| *g) {
+                return Err(ScenarioError::invalid(
+                    *field,
+                    "difference equations are not integrated",
+                    "sample_time and parameters (substeps and integrator are for kind = \"equations\")",
+                ));
+            }
+            let plant_model =
+                DifferenceEquations::new(compiled, ts).map_err(|e| setting("plant", e))?;
+            let prediction_model =
+                DifferenceEquations::new(model_compiled, ts).map_err(|e| setting("model", e))?;
+            Ok(PlantModels {
+                plant: Box::new(ExactDiscrete::new(plant_model)),
+                model: Box::new(ExactDiscrete::new(prediction_model)),
+                parameters: resolver,
+            })
+        }
+    }
+}
+
+/// A scenario's plant and the controller's model, built as for a run (the listing of
+/// `strata plants --file` shows the plant).
+#[derive(Debug)]
+pub struct ScenarioPlant {
+    /// `kind` as written (`cstr`, `equations`, …).
+    pub kind: String,
+    /// One-line description.
+    pub description: String,
+    /// Whether the plant is integrated (continuous) rather than a difference equation.
+    pub continuous: bool,
+    /// The simulated plant (signals, sample time, parameters with their uncertainty).
+    pub plant: Box<dyn DiscreteModel>,
+    /// The controller's prediction model (`[model]`).
+    pub model: Box<dyn DiscreteModel>,
+}
+
+impl Scenario {
+    /// The scenario's plant, built as for a run (`strata plants --file`).
+    pub fn plant(&self) -> Result<ScenarioPlant, ScenarioError> {
+        let section = &self.raw().plant;
+        let built = build(section, self.raw().model.as_ref(), self.text())?;
+        let (description, continuous) = match PlantKind::from_name(&section.kind) {
+            Some(kind) => (kind.description().to_string(), kind.is_continuous()),
+            None => (
+                section.description.clone().unwrap_or_default(),
+                section.kind == "equations",
+            ),
+        };
+        Ok(ScenarioPlant {
+            kind: section.kind.clone(),
+            description,
+            continuous,
+            plant: built.plant,
+            model: built.model,
+        })
+    }
+
+    /// The equations of an equation plant (`None` for a built-in plant), compiled with the
+    /// parameter values of `[plant.parameters]`.
+    pub fn equations(&self) -> Result<Option<EquationModel>, ScenarioError> {
+        let section = &self.raw().plant;
+        match EQUATION_KINDS.iter().find(|(n, _)| *n == section.kind) {
+            Some((_, form)) => compile(section, *form, self.text()).map(Some),
+            None => Ok(None),
+        }
+    }
+}
