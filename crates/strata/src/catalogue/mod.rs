@@ -3,6 +3,7 @@
 
 mod check;
 mod epsac_study;
+mod equations_equivalence;
 mod experiment;
 mod lexicographic;
 mod model_checks;
@@ -29,5 +30,6 @@ pub fn experiments() -> Vec<Experiment> {
         epsac_study::PREDICTION_MATRIX,
         epsac_study::ROBOT,
         epsac_study::CSTR,
+        equations_equivalence::EQUIVALENCE,
     ]
 }

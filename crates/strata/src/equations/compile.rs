@@ -228,7 +228,14 @@ impl TapeBuilder {
     }
 
     /// The tape computing `results` in order: unused instructions dropped, registers reused.
-    pub(crate) fn finish(mut self, results: &[Value]) -> Result<Tape, EquationError> {
+    /// Registers `0..states` hold the states and `states..states + inputs` the inputs (copied
+    /// in before the instructions run), so loads cost no instruction.
+    pub(crate) fn finish(
+        mut self,
+        results: &[Value],
+        states: usize,
+        inputs: usize,
+    ) -> Result<Tape, EquationError> {
         let mut result_ids = Vec::with_capacity(results.len());
         for &r in results {
             result_ids.push(self.node(r)?);
@@ -259,17 +266,29 @@ impl TapeBuilder {
         }
         let mut register = vec![Reg::MAX; count];
         let mut free: Vec<Reg> = Vec::new();
-        let mut registers = 0usize;
+        let mut registers = states + inputs;
         let mut code = Vec::new();
         for id in 0..count {
             if !live[id] {
                 continue;
+            }
+            match self.ops[id] {
+                Op::State(i) => {
+                    register[id] = i;
+                    continue;
+                }
+                Op::Input(i) => {
+                    register[id] = states as Reg + i;
+                    continue;
+                }
+                _ => {}
             }
             let op = self.ops[id].map_operands(|a| register[a as usize]);
             let mut released: [Option<Reg>; 3] = [None; 3];
             for (slot, a) in self.ops[id].operands().into_iter().enumerate() {
                 if let Some(a) = a
                     && last_use[a as usize] == id
+                    && register[a as usize] as usize >= states + inputs
                     && !released.contains(&Some(register[a as usize]))
                 {
                     released[slot] = Some(register[a as usize]);
@@ -285,6 +304,8 @@ impl TapeBuilder {
         }
         Ok(Tape {
             code,
+            states,
+            inputs,
             registers,
             results: result_ids.iter().map(|&id| register[id as usize]).collect(),
         })

@@ -158,7 +158,8 @@ fn build_tapes(
             .map_err(|e| e.in_expression(&format!("{table}.{state}"), text))?;
         results.push(value);
     }
-    let dynamics = builder.finish(&results).map_err(|e| EquationError {
+    let (n, m) = (system.states.len(), system.inputs.len());
+    let dynamics = builder.finish(&results, n, m).map_err(|e| EquationError {
         field: table.into(),
         ..e
     })?;
@@ -188,7 +189,7 @@ fn build_tapes(
         };
         results.push(value);
     }
-    let outputs = builder.finish(&results).map_err(|e| EquationError {
+    let outputs = builder.finish(&results, n, 0).map_err(|e| EquationError {
         field: "output".into(),
         ..e
     })?;

@@ -122,7 +122,7 @@ impl Op {
 
 /// `f(a)` in any scalar type (also used to fold constants while compiling, so that a folded
 /// constant is exactly what the run time would compute).
-#[inline]
+#[inline(always)]
 pub(crate) fn unary<S: Scalar>(f: Unary, a: S) -> S {
     match f {
         Unary::Negate => -a,
@@ -159,7 +159,7 @@ fn pick<S: Scalar>(a: S, b: S, smaller: bool) -> S {
 }
 
 /// `a ∘ b` in any scalar type.
-#[inline]
+#[inline(always)]
 pub(crate) fn binary<S: Scalar>(f: Binary, a: S, b: S) -> S {
     use std::cmp::Ordering;
     let order = || a.value().partial_cmp(&b.value());
@@ -190,8 +190,13 @@ const MEDIUM: usize = 64;
 /// A compiled list of instructions and the registers holding the results.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Tape {
-    /// `(destination, operation)` in execution order.
+    /// `(destination, operation)` in execution order (no `State`/`Input` loads: registers
+    /// `0..states` and `states..states + inputs` are filled before the instructions run).
     pub code: Vec<(Reg, Op)>,
+    /// Number of states copied into the first registers.
+    pub states: usize,
+    /// Number of inputs copied into the registers after the states.
+    pub inputs: usize,
     /// Number of registers used.
     pub registers: usize,
     /// Register of each result, in result order.
@@ -217,11 +222,20 @@ impl Tape {
 
     #[inline]
     fn run<S: Scalar>(&self, r: &mut [S], x: &[S], u: &[S], out: &mut [S]) {
+        r[..self.states].copy_from_slice(&x[..self.states]);
+        r[self.states..self.states + self.inputs].copy_from_slice(&u[..self.inputs]);
         for &(dst, op) in &self.code {
             let value = match op {
                 Op::State(i) => x[i as usize],
                 Op::Input(i) => u[i as usize],
                 Op::Constant(c) => S::from(c),
+                Op::Binary(Binary::Add, a, b) => r[a as usize] + r[b as usize],
+                Op::Binary(Binary::Subtract, a, b) => r[a as usize] - r[b as usize],
+                Op::Binary(Binary::Multiply, a, b) => r[a as usize] * r[b as usize],
+                Op::Binary(Binary::Divide, a, b) => r[a as usize] / r[b as usize],
+                Op::Unary(Unary::Negate, a) => -r[a as usize],
+                Op::Unary(Unary::Sqrt, a) => r[a as usize].sqrt(),
+                Op::Unary(Unary::Exp, a) => r[a as usize].exp(),
                 Op::Unary(f, a) => unary(f, r[a as usize]),
                 Op::Binary(f, a, b) => binary(f, r[a as usize], r[b as usize]),
                 Op::AddConstant(a, c) => r[a as usize] + c,
