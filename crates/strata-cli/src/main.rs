@@ -45,8 +45,13 @@ enum Command {
         #[arg(long)]
         only: Option<String>,
     },
-    /// List the built-in plants with their signals and parameters.
-    Plants,
+    /// List the built-in plants with their signals and parameters, or the plant of a scenario
+    /// file (`--file`), built-in or written as equations.
+    Plants {
+        /// Scenario file whose plant to list.
+        #[arg(long)]
+        file: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -54,7 +59,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run { scenario, out } => run::run(&scenario, &out),
         Command::Reproduce { out, only } => reproduce::reproduce(&out, only.as_deref()),
-        Command::Plants => plants_cmd::plants(),
+        Command::Plants { file } => plants_cmd::plants(file.as_deref()),
     };
     match result {
         Ok(code) => code,

@@ -323,3 +323,74 @@ fn plants_lists_every_plant() {
         assert!(text.contains(name), "{name} missing");
     }
 }
+
+#[test]
+fn plants_lists_a_scenario_files_equation_plant() {
+    let file = repo_file("scenarios/equations/quadruple_tank_epsac.toml");
+    let output = strata(&["plants", "--file", &file]);
+    assert!(output.status.success());
+    let text = String::from_utf8_lossy(&output.stdout);
+    for expected in [
+        "quadruple_tank (kind = \"equations\")",
+        "sample time 5 s",
+        "states: h1 [cm], h2 [cm], h3 [cm], h4 [cm]",
+        "outputs: y1 [V], y2 [V]",
+        "gamma1             0.7 ± 0.05",
+    ] {
+        assert!(text.contains(expected), "{expected} missing in\n{text}");
+    }
+    let file = repo_file("scenarios/cstr/epsac_fig2.toml");
+    let output = strata(&["plants", "--file", &file]);
+    assert!(output.status.success());
+    assert!(String::from_utf8_lossy(&output.stdout).contains("cstr (kind = \"cstr\")"));
+}
+
+#[test]
+fn an_equation_scenario_runs_and_writes_its_outputs() {
+    let out = temp_dir("equations-run").join("out");
+    let file = repo_file("scenarios/equations/two_tank_fig06.toml");
+    let output = strata(&["run", &file, "--out", out.to_str().unwrap()]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    assert!(csv.starts_with("t,x.y1,x.y2,y.y1,y.y2,u.u,"));
+    assert_eq!(csv.lines().count(), 151);
+    assert!(out.join("summary.json").exists() && out.join("plot.svg").exists());
+}
+
+#[test]
+fn a_bad_equation_names_field_line_and_column_and_writes_nothing() {
+    let text = r#"
+name = "bad"
+duration = 10.0
+[plant]
+kind = "equations"
+sample_time = 1.0
+states = [{ name = "h", unit = "cm" }]
+inputs = [{ name = "u", unit = "V" }]
+[plant.parameters]
+A = 28.0
+[plant.der]
+h = "(u - sqrt(h))/B"
+[initial]
+state = { h = 1.0 }
+input = { u = 1.0 }
+[controller]
+kind = "hold"
+"#;
+    let (code, stderr, written) = run_text("bad-equation", text);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(!written);
+    for expected in [
+        "plant.der.h",
+        "line 12 of the file",
+        "column 15",
+        "unknown name `B`",
+        "known names: h, u, A",
+    ] {
+        assert!(stderr.contains(expected), "{expected} missing in {stderr}");
+    }
+}

@@ -25,4 +25,4 @@ mod tape;
 pub use error::{EquationError, Limits};
 pub use model::EquationModel;
 pub use plant::{ContinuousEquations, DifferenceEquations};
-pub use system::{EquationForm, EquationSystem, ParameterDefinition};
+pub use system::{EquationForm, EquationSystem, ParameterDefinition, Uncertainty};

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use super::compile::{Resolved, TapeBuilder, Value};
 use super::error::EquationError;
 use super::syntax::{CONSTANTS, Function};
-use super::system::{EquationForm, EquationSystem, NameKind, OutputSource, Validated};
+use super::system::{EquationForm, EquationSystem, NameKind, OutputSource, Uncertainty, Validated};
 use super::tape::Tape;
 use crate::error::ModelError;
 use crate::model::{ModelInfo, Parameter, Scalar};
@@ -280,8 +280,9 @@ impl EquationModel {
             .zip(&self.values)
             .map(|(p, &value)| {
                 let parameter = Parameter::new(&p.name, value, "", "").with_nominal(p.value);
-                match p.interval {
-                    Some([low, high]) => parameter.with_interval(low, high),
+                match p.uncertainty {
+                    Some(Uncertainty::Interval(low, high)) => parameter.with_interval(low, high),
+                    Some(Uncertainty::HalfWidth(d)) => parameter.with_uncertainty(d),
                     None => parameter,
                 }
             })

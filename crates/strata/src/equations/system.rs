@@ -28,16 +28,24 @@ impl EquationForm {
     }
 }
 
-/// A parameter of an equation model: its value and, optionally, an uncertainty interval
-/// whose ends the scenario values `"-"` and `"+"` select.
+/// The uncertainty of a parameter, whose ends the scenario values `"-"` and `"+"` select.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Uncertainty {
+    /// `value ± d`.
+    HalfWidth(f64),
+    /// `[low, high]`, containing the value.
+    Interval(f64, f64),
+}
+
+/// A parameter of an equation model: its value and, optionally, its uncertainty.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParameterDefinition {
     /// Name used in the expressions.
     pub name: String,
     /// Value (the nominal value).
     pub value: f64,
-    /// `[low, high]`, containing `value`.
-    pub interval: Option<[f64; 2]>,
+    /// Uncertainty, if known.
+    pub uncertainty: Option<Uncertainty>,
 }
 
 /// An equation model as written: everything a scenario file's `[plant]` section states.
@@ -248,14 +256,27 @@ impl EquationSystem {
                     "a finite number",
                 ));
             }
-            if let Some([low, high]) = p.interval
-                && !(low.is_finite() && high.is_finite() && low <= p.value && p.value <= high)
-            {
-                return Err(EquationError::field(
-                    format!("uncertainty.{}", p.name),
-                    format!("[{low}, {high}] does not contain the value {}", p.value),
-                    "[low, high], finite, with low ≤ value ≤ high",
-                ));
+            match p.uncertainty {
+                Some(Uncertainty::Interval(low, high))
+                    if !(low.is_finite()
+                        && high.is_finite()
+                        && low <= p.value
+                        && p.value <= high) =>
+                {
+                    return Err(EquationError::field(
+                        format!("uncertainty.{}", p.name),
+                        format!("[{low}, {high}] does not contain the value {}", p.value),
+                        "[low, high], finite, with low ≤ value ≤ high",
+                    ));
+                }
+                Some(Uncertainty::HalfWidth(d)) if !(d.is_finite() && d >= 0.0) => {
+                    return Err(EquationError::field(
+                        format!("uncertainty.{}", p.name),
+                        format!("half-width {d}"),
+                        "a finite half-width ≥ 0, or [low, high]",
+                    ));
+                }
+                _ => {}
             }
             declare(&p.name, NameKind::Parameter(i), field)?;
         }

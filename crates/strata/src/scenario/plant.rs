@@ -11,7 +11,7 @@ use super::file::{ModelSection, ParameterValue, PlantSection, SignalSection, Unc
 use super::{Scenario, ScenarioError};
 use crate::equations::{
     ContinuousEquations, DifferenceEquations, EquationError, EquationForm, EquationModel,
-    EquationSystem, ParameterDefinition,
+    EquationSystem, ParameterDefinition, Uncertainty,
 };
 use crate::model::{DiscreteModel, Discretized, ExactDiscrete, Integrator, Parameter, Signal};
 use crate::plants::{PlantKind, PlantSpec};
@@ -349,26 +349,16 @@ fn compile(
                 )
             })?,
         };
-        let interval = match uncertainty.get(name) {
-            None => None,
-            Some(UncertaintyValue::HalfWidth(d)) => {
-                if !(d.is_finite() && *d >= 0.0) {
-                    return Err(ScenarioError::invalid(
-                        format!("plant.uncertainty.{name}"),
-                        format!("half-width {d}"),
-                        "a finite half-width ≥ 0, or [low, high]",
-                    ));
-                }
-                Some([value - d, value + d])
-            }
-            Some(UncertaintyValue::Interval(i)) => Some(*i),
-        };
+        let uncertainty = uncertainty.get(name).map(|u| match u {
+            UncertaintyValue::HalfWidth(d) => Uncertainty::HalfWidth(*d),
+            UncertaintyValue::Interval([low, high]) => Uncertainty::Interval(*low, *high),
+        });
         parameters.push((
             spanned.span().start,
             ParameterDefinition {
                 name: name.clone(),
                 value,
-                interval,
+                uncertainty,
             },
         ));
     }
