@@ -106,8 +106,8 @@ impl TapeBuilder {
     fn binary(&mut self, f: Binary, a: Value, b: Value) -> Result<Value, EquationError> {
         use Value::{Constant as C, Node as N};
         let op = match (f, a, b) {
-            (_, C(x), C(y)) => return Ok(C(binary(f, x, y))),
             (Binary::Power, a, b) => return self.power(a, b),
+            (_, C(x), C(y)) => return Ok(C(binary(f, x, y))),
             (Binary::Add, N(a), C(c)) | (Binary::Add, C(c), N(a)) => Op::AddConstant(a, c),
             (Binary::Subtract, N(a), C(c)) => Op::SubtractConstant(a, c),
             (Binary::Subtract, C(c), N(a)) => Op::ConstantSubtract(c, a),
@@ -127,25 +127,34 @@ impl TapeBuilder {
         self.push(op)
     }
 
+    /// `base ^ exponent`. A constant exponent picks the operation (`x·x` for 2, `sqrt` for ½,
+    /// `powi` for other integers, `powf` otherwise), and a constant base is folded with the
+    /// same operation, so folding never changes a result.
     fn power(&mut self, base: Value, exponent: Value) -> Result<Value, EquationError> {
-        match (base, exponent) {
-            (Value::Node(a), Value::Constant(c)) => {
-                if c.to_bits() == 1.0f64.to_bits() {
-                    Ok(base)
-                } else if c.to_bits() == 2.0f64.to_bits() {
-                    self.push(Op::Binary(Binary::Multiply, a, a))
-                } else if c.to_bits() == 0.5f64.to_bits() {
-                    self.push(Op::Unary(Unary::Sqrt, a))
-                } else if c.fract() == 0.0 && c.abs() <= MAX_INTEGER_EXPONENT {
-                    self.push(Op::PowerInteger(a, c as i32))
-                } else {
-                    self.push(Op::PowerConstant(a, c))
-                }
+        let Value::Constant(c) = exponent else {
+            let (a, b) = (self.node(base)?, self.node(exponent)?);
+            return self.push(Op::Binary(Binary::Power, a, b));
+        };
+        let op = |a: Reg| {
+            if c.to_bits() == 2.0f64.to_bits() {
+                Op::Binary(Binary::Multiply, a, a)
+            } else if c.to_bits() == 0.5f64.to_bits() {
+                Op::Unary(Unary::Sqrt, a)
+            } else if c.fract() == 0.0 && c.abs() <= MAX_INTEGER_EXPONENT {
+                Op::PowerInteger(a, c as i32)
+            } else {
+                Op::PowerConstant(a, c)
             }
-            (a, b) => {
-                let (a, b) = (self.node(a)?, self.node(b)?);
-                self.push(Op::Binary(Binary::Power, a, b))
-            }
+        };
+        match base {
+            _ if c.to_bits() == 1.0f64.to_bits() => Ok(base),
+            Value::Node(a) => self.push(op(a)),
+            Value::Constant(x) => Ok(Value::Constant(match op(0) {
+                Op::Binary(_, _, _) => x * x,
+                Op::Unary(_, _) => x.sqrt(),
+                Op::PowerInteger(_, n) => x.powi(n),
+                _ => x.powf(c),
+            })),
         }
     }
 

@@ -163,6 +163,19 @@ fn pick<S: Scalar>(a: S, b: S, smaller: bool) -> S {
 pub(crate) fn binary<S: Scalar>(f: Binary, a: S, b: S) -> S {
     use std::cmp::Ordering;
     let order = || a.value().partial_cmp(&b.value());
+    // A comparison with NaN is NaN, so that if() never hides a non-finite value.
+    let is_comparison = matches!(
+        f,
+        Binary::Less
+            | Binary::LessEqual
+            | Binary::Greater
+            | Binary::GreaterEqual
+            | Binary::Equal
+            | Binary::NotEqual
+    );
+    if is_comparison && order().is_none() {
+        return S::from(f64::NAN);
+    }
     match f {
         Binary::Add => a + b,
         Binary::Subtract => a - b,
