@@ -8,7 +8,8 @@ use strata::scenario::Scenario;
 use strata::sim::Summary;
 
 use crate::error::CliError;
-use crate::output::{summary_json, write_atomic, write_figure, write_trajectory};
+use crate::output::{write_figure, write_summary, write_trajectory};
+use strata::io::RunSummary;
 
 /// Samples between progress-bar updates.
 const PROGRESS_EVERY: usize = 25;
@@ -51,16 +52,18 @@ pub fn run(path: &Path, out: &Path) -> Result<ExitCode, CliError> {
     let trajectory = &outcome.trajectory;
     let summary = Summary::of(trajectory, &built.bounds);
     write_trajectory(&out.join("trajectory.csv"), trajectory)?;
-    let json = summary_json(
-        &built.name,
-        &built.description,
-        built.controller.name(),
-        trajectory,
-        &summary,
-        outcome.error.as_ref().map(|e| e.to_string()),
-    );
-    let text = serde_json::to_string_pretty(&json).unwrap_or_else(|_| "{}".into());
-    write_atomic(&out.join("summary.json"), text.as_bytes())?;
+    let error = outcome.error.as_ref().map(|e| e.to_string());
+    write_summary(
+        &out.join("summary.json"),
+        &RunSummary {
+            scenario: &built.name,
+            description: &built.description,
+            controller: built.controller.name(),
+            trajectory,
+            summary: &summary,
+            error: error.as_deref(),
+        },
+    )?;
     write_figure(&out.join("plot.svg"), &built.figure("plot", &outcome))?;
     if let Some(source) = outcome.error {
         return Err(CliError::Simulation {

@@ -1,13 +1,16 @@
 //! Nonlinear EPSAC on a user-written plant: a tank of cross-section 0.5 m² whose level h obeys
 //! `0.5·ḣ = q_in − sqrt(h)`, filled from 0.25 m to 1.5 m with the inflow q_in ∈ [0, 2].
-//! Run with `cargo run --example epsac_custom_plant`.
+//! Run with `cargo run --example epsac_custom_plant`; it prints a few samples and writes
+//! `trajectory.csv`, `summary.json` and `plot.svg` into a temporary directory.
 
 use strata::control::{EpsacController, EpsacSettings};
 use strata::error::ModelError;
+use strata::figure::Figure;
+use strata::io::{RunSummary, write_figure_svg, write_summary_json, write_trajectory_csv};
 use strata::model::{ContinuousDynamics, Discretized, Integrator, ModelInfo, Parameter};
 use strata::model::{Scalar, Signal};
 use strata::problem::{Bounds, Interval, TrackingCost};
-use strata::sim::Simulation;
+use strata::sim::{Simulation, Summary};
 
 /// The tank; its outflow coefficient c = 1 m^2.5/s is fixed (no tunable parameters).
 #[derive(Debug, Clone)]
@@ -63,7 +66,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         initial_reference: vec![1.5],
         steps: 60,
         events: vec![],
-        bounds,
+        bounds: bounds.clone(),
         noise: None,
     };
     let outcome = sim.run(&mut controller, &mut |_, _| {});
@@ -72,5 +75,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let (t, status, iterations) = (s.time, s.status, s.iterations);
         println!("t = {t:4.1} s  h = {h:.4}  q_in = {q:.4}  {status:?}, iterations {iterations}");
     }
+    let dir =
+        std::env::temp_dir().join(format!("strata-epsac-custom-plant-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let trajectory = &outcome.trajectory;
+    let mut csv = std::io::BufWriter::new(std::fs::File::create(dir.join("trajectory.csv"))?);
+    write_trajectory_csv(&mut csv, trajectory)?;
+    let summary = Summary::of(trajectory, &bounds);
+    let run = RunSummary {
+        scenario: "epsac_custom_plant",
+        description: "EPSAC fills a tank from 0.25 m to 1.5 m",
+        controller: "epsac_lti",
+        trajectory,
+        summary: &summary,
+        error: None,
+    };
+    write_summary_json(&mut std::fs::File::create(dir.join("summary.json"))?, &run)?;
+    let figure = Figure::standard("plot", "EPSAC on a tank", trajectory.clone(), &bounds, &[]);
+    write_figure_svg(&mut std::fs::File::create(dir.join("plot.svg"))?, &figure)?;
+    println!(
+        "wrote trajectory.csv, summary.json and plot.svg to {}",
+        dir.display()
+    );
     Ok(())
 }

@@ -41,6 +41,7 @@ pub mod error;
 pub mod estimate;
 pub mod figure;
 pub mod ga;
+pub mod io;
 pub mod model;
 pub mod parametrize;
 pub mod plants;

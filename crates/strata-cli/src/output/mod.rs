@@ -1,15 +1,12 @@
-//! File formats: trajectory CSV, summary JSON, SVG plots; every file is written to a temporary
-//! name and renamed, so a reader never sees a half-written file.
-
-mod csv;
-mod plot;
-mod summary;
-
-pub use csv::write_trajectory;
-pub use plot::write_figure;
-pub use summary::summary_json;
+//! Files of a run: trajectory CSV, summary JSON and SVG plots, produced by the library's
+//! writers ([`strata::io`]); every file is written to a temporary name and renamed, so a reader
+//! never sees a half-written file.
 
 use std::path::Path;
+
+use strata::figure::Figure;
+use strata::io::{RunSummary, figure_svg, summary_json, trajectory_csv};
+use strata::sim::Trajectory;
 
 use crate::error::CliError;
 
@@ -22,4 +19,26 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), CliError> {
     };
     std::fs::write(&tmp, contents).map_err(wrap)?;
     std::fs::rename(&tmp, path).map_err(wrap)
+}
+
+/// Writes `trajectory.csv`-style output to `path`.
+pub fn write_trajectory(path: &Path, trajectory: &Trajectory) -> Result<(), CliError> {
+    write_atomic(path, trajectory_csv(trajectory).as_bytes())
+}
+
+/// Writes `summary.json`-style output to `path`.
+pub fn write_summary(path: &Path, run: &RunSummary<'_>) -> Result<(), CliError> {
+    write_atomic(path, summary_json(run).as_bytes())
+}
+
+/// Renders a figure to `path`.
+pub fn write_figure(path: &Path, figure: &Figure) -> Result<(), CliError> {
+    let svg = figure_svg(figure).map_err(|e| CliError::Plot {
+        path: path.to_path_buf(),
+        message: match e {
+            strata::io::OutputError::Plot(message) => message,
+            other => other.to_string(),
+        },
+    })?;
+    write_atomic(path, svg.as_bytes())
 }

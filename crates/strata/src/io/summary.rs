@@ -3,21 +3,39 @@
 use std::collections::BTreeMap;
 
 use serde_json::{Value, json};
-use strata::sim::{Summary, Trajectory};
+
+use crate::sim::{Summary, TimingStats, Trajectory};
+
+/// What the summary of a run is made of.
+#[derive(Debug, Clone, Copy)]
+pub struct RunSummary<'a> {
+    /// Scenario name.
+    pub scenario: &'a str,
+    /// Scenario description.
+    pub description: &'a str,
+    /// Controller name.
+    pub controller: &'a str,
+    /// The recorded run.
+    pub trajectory: &'a Trajectory,
+    /// Its metrics.
+    pub summary: &'a Summary,
+    /// Why the run stopped early, if it did.
+    pub error: Option<&'a str>,
+}
 
 fn finite(v: f64) -> Value {
     if v.is_finite() { json!(v) } else { Value::Null }
 }
 
-/// The summary document of a run.
-pub fn summary_json(
-    scenario: &str,
-    description: &str,
-    controller: &str,
-    trajectory: &Trajectory,
-    summary: &Summary,
-    error: Option<String>,
-) -> Value {
+fn document(run: &RunSummary<'_>) -> Value {
+    let RunSummary {
+        scenario,
+        description,
+        controller,
+        trajectory,
+        summary,
+        error,
+    } = *run;
     let named = |pairs: &[(String, f64)]| -> BTreeMap<String, Value> {
         pairs.iter().map(|(n, v)| (n.clone(), finite(*v))).collect()
     };
@@ -27,7 +45,7 @@ pub fn summary_json(
         *statuses.entry(s.status.as_str()).or_default() += 1;
         iterations.push(s.iterations as f64);
     }
-    let iter_stats = strata::sim::TimingStats::of(&iterations);
+    let iter_stats = TimingStats::of(&iterations);
     json!({
         "scenario": scenario,
         "description": description,
@@ -52,4 +70,19 @@ pub fn summary_json(
         "total_violations": summary.total_violations(),
         "status_counts": statuses,
     })
+}
+
+/// The summary document of a run as pretty-printed JSON: scenario, plant, controller, steps,
+/// final outputs and inputs, computation time and iteration statistics, violation and status
+/// counts, `completed` and `error`.
+pub fn summary_json(run: &RunSummary<'_>) -> String {
+    serde_json::to_string_pretty(&document(run)).unwrap_or_else(|_| "{}".into())
+}
+
+/// Writes [`summary_json`] to `writer`.
+pub fn write_summary_json<W: std::io::Write>(
+    writer: &mut W,
+    run: &RunSummary<'_>,
+) -> std::io::Result<()> {
+    writer.write_all(summary_json(run).as_bytes())
 }

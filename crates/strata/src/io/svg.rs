@@ -1,14 +1,11 @@
 //! SVG rendering of a [`Figure`]: panels stacked vertically, each a signal over time with its
 //! reference (dotted), bounds (dashed), goal bands (dash-dotted) and setpoints (dotted).
 
-use std::path::Path;
-
 use plotters::prelude::*;
-use strata::figure::{AnnotationKind, Figure, LineStyle, Panel};
-use strata::sim::Trajectory;
 
-use super::write_atomic;
-use crate::error::CliError;
+use super::OutputError;
+use crate::figure::{AnnotationKind, Figure, LineStyle, Panel};
+use crate::sim::Trajectory;
 
 const WIDTH: u32 = 900;
 const PANEL_HEIGHT: u32 = 230;
@@ -191,7 +188,11 @@ where
 }
 
 /// The SVG text of a figure.
-pub fn figure_svg(figure: &Figure) -> Result<String, String> {
+pub fn figure_svg(figure: &Figure) -> Result<String, OutputError> {
+    svg_text(figure).map_err(OutputError::Plot)
+}
+
+fn svg_text(figure: &Figure) -> Result<String, String> {
     let panels = figure.panels.len().max(1) as u32;
     let height = TITLE_HEIGHT + PANEL_HEIGHT * panels;
     let mut svg = String::new();
@@ -215,11 +216,11 @@ pub fn figure_svg(figure: &Figure) -> Result<String, String> {
     Ok(svg)
 }
 
-/// Renders a figure to `path`.
-pub fn write_figure(path: &Path, figure: &Figure) -> Result<(), CliError> {
-    let svg = figure_svg(figure).map_err(|message| CliError::Plot {
-        path: path.to_path_buf(),
-        message,
-    })?;
-    write_atomic(path, svg.as_bytes())
+/// Writes the SVG text of a figure to `writer`.
+pub fn write_figure_svg<W: std::io::Write>(
+    writer: &mut W,
+    figure: &Figure,
+) -> Result<(), OutputError> {
+    writer.write_all(figure_svg(figure)?.as_bytes())?;
+    Ok(())
 }

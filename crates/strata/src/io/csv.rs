@@ -3,12 +3,8 @@
 //! empty cells.
 
 use std::fmt::Write as _;
-use std::path::Path;
 
-use strata::sim::Trajectory;
-
-use super::write_atomic;
-use crate::error::CliError;
+use crate::sim::Trajectory;
 
 fn cell(out: &mut String, v: f64) {
     out.push(',');
@@ -75,7 +71,10 @@ pub fn trajectory_csv(trajectory: &Trajectory) -> String {
     out
 }
 
-/// Writes `trajectory.csv`-style output to `path`.
-pub fn write_trajectory(path: &Path, trajectory: &Trajectory) -> Result<(), CliError> {
-    write_atomic(path, trajectory_csv(trajectory).as_bytes())
+/// Writes the CSV text of a trajectory to `writer`.
+pub fn write_trajectory_csv<W: std::io::Write>(
+    writer: &mut W,
+    trajectory: &Trajectory,
+) -> std::io::Result<()> {
+    writer.write_all(trajectory_csv(trajectory).as_bytes())
 }

@@ -1,0 +1,14 @@
+//! Errors of the output writers.
+
+use thiserror::Error;
+
+/// An output could not be produced or written.
+#[derive(Debug, Error)]
+pub enum OutputError {
+    /// The writer failed.
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+    /// A figure could not be drawn (for example a panel names an unknown signal).
+    #[error("cannot draw the figure: {0}")]
+    Plot(String),
+}

@@ -1,0 +1,73 @@
+//! Output writers: a trajectory as CSV, a run's summary as JSON, a figure as SVG. Each writes
+//! to any [`std::io::Write`]; where the bytes go (a file written atomically, a buffer, a
+//! socket) is the caller's policy.
+
+mod csv;
+mod error;
+mod summary;
+mod svg;
+
+pub use csv::{trajectory_csv, write_trajectory_csv};
+pub use error::OutputError;
+pub use summary::{RunSummary, summary_json, write_summary_json};
+pub use svg::{figure_svg, write_figure_svg};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::HoldController;
+    use crate::figure::Figure;
+    use crate::plants::{PlantKind, PlantSpec};
+    use crate::problem::Bounds;
+    use crate::sim::{Simulation, Summary};
+
+    fn run() -> (crate::sim::Trajectory, Bounds) {
+        let plant = PlantSpec::new(PlantKind::TwoTank).build().unwrap();
+        let bounds = Bounds::unbounded(plant.info());
+        let sim = Simulation {
+            plant,
+            initial_state: vec![80.0, 0.0],
+            initial_input: vec![20.0],
+            initial_reference: vec![f64::NAN, 30.0],
+            steps: 3,
+            events: vec![],
+            bounds: bounds.clone(),
+            noise: None,
+        };
+        let mut hold = HoldController::new(vec![20.0]).unwrap();
+        (sim.run(&mut hold, &mut |_, _| {}).trajectory, bounds)
+    }
+
+    #[test]
+    fn the_three_writers_write_to_any_writer() {
+        let (trajectory, bounds) = run();
+        let mut csv = Vec::new();
+        write_trajectory_csv(&mut csv, &trajectory).unwrap();
+        let csv = String::from_utf8(csv).unwrap();
+        let mut lines = csv.lines();
+        assert_eq!(
+            lines.next(),
+            Some("t,x.y1,x.y2,y.y1,y.y2,u.u,ref.y1,ref.y2,status,iterations,compute_us")
+        );
+        assert!(lines.next().unwrap().starts_with("0,80,0,80,0,20,,30,"));
+        assert_eq!(csv.lines().count(), 4);
+        let summary = Summary::of(&trajectory, &bounds);
+        let mut json = Vec::new();
+        let document = RunSummary {
+            scenario: "s",
+            description: "d",
+            controller: "hold",
+            trajectory: &trajectory,
+            summary: &summary,
+            error: None,
+        };
+        write_summary_json(&mut json, &document).unwrap();
+        let json = String::from_utf8(json).unwrap();
+        assert!(json.contains("\"completed\": true"));
+        assert!(json.contains("\"plant\": \"two_tank\""));
+        let figure = Figure::standard("plot", "title", trajectory, &bounds, &[]);
+        let mut svg = Vec::new();
+        write_figure_svg(&mut svg, &figure).unwrap();
+        assert!(String::from_utf8(svg).unwrap().starts_with("<svg"));
+    }
+}
