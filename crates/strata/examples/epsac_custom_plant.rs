@@ -4,15 +4,16 @@
 //! `trajectory.csv`, `summary.json` and `plot.svg` into a temporary directory.
 
 use strata::control::{EpsacController, EpsacSettings};
-use strata::error::ModelError;
 use strata::figure::Figure;
 use strata::io::{RunSummary, write_figure_svg, write_summary_json, write_trajectory_csv};
-use strata::model::{ContinuousDynamics, Discretized, Integrator, ModelInfo, Parameter};
+use strata::model::{ContinuousDynamics, Discretized, Integrator, ModelInfo, Real};
 use strata::model::{Scalar, Signal};
 use strata::problem::{Bounds, Interval, TrackingCost};
 use strata::sim::{Simulation, Summary};
 
-/// The tank; its outflow coefficient c = 1 m^2.5/s is fixed (no tunable parameters).
+/// The tank; its outflow coefficient c = 1 m^2.5/s is fixed. The output (the level) is the
+/// state and there are no tunable parameters, so the trait's defaults serve for `output`,
+/// `parameters` and `set_parameter`.
 #[derive(Debug, Clone)]
 struct Tank(ModelInfo);
 
@@ -21,17 +22,8 @@ impl ContinuousDynamics for Tank {
         &self.0
     }
     fn rhs<S: Scalar>(&self, x: &[S], u: &[S], dx: &mut [S]) {
-        dx[0] = (u[0] - x[0].sqrt()) / 0.5;
-    }
-    fn output<S: Scalar>(&self, x: &[S], y: &mut [S]) {
-        y[0] = x[0];
-    }
-    fn parameters(&self) -> Vec<Parameter> {
-        Vec::new()
-    }
-    fn set_parameter(&mut self, name: &str, _value: f64) -> Result<(), ModelError> {
-        let (model, name, known) = ("tank".into(), name.into(), String::new());
-        Err(ModelError::UnknownParameter { model, name, known })
+        // An empty tank has no outflow: max(h, 0) keeps the square root real.
+        dx[0] = Real(2.0) * (u[0] - x[0].max(S::from(0.0)).sqrt());
     }
 }
 

@@ -71,10 +71,15 @@ pub trait DiscreteModel: Send + Sync {
     fn output_jacobian(&self, x: &[f64], c: &mut DMatrix<f64>) {
         finite_difference_output_jacobian(self, x, c);
     }
-    /// Current parameter values.
-    fn parameters(&self) -> Vec<Parameter>;
-    /// Sets a parameter by name; unknown names and invalid values are errors.
-    fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), ModelError>;
+    /// Current parameter values. Default: none.
+    fn parameters(&self) -> Vec<Parameter> {
+        Vec::new()
+    }
+    /// Sets a parameter by name; unknown names and invalid values are errors. Default: every
+    /// name is unknown.
+    fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), ModelError> {
+        super::dynamics::no_parameter(self.info(), name, value)
+    }
     /// A boxed copy (models are cloned to give a controller its own prediction model).
     fn clone_box(&self) -> Box<dyn DiscreteModel>;
 

@@ -12,16 +12,24 @@ pub trait ContinuousDynamics: Clone + Send + Sync + 'static {
     fn info(&self) -> &ModelInfo;
     /// Writes `f(x, u)` into `dx` (in the model's own time unit).
     fn rhs<S: Scalar>(&self, x: &[S], u: &[S], dx: &mut [S]);
-    /// Writes `g(x)` into `y`.
-    fn output<S: Scalar>(&self, x: &[S], y: &mut [S]);
+    /// Writes `g(x)` into `y`. Default: the outputs are the states, in order (override
+    /// [`outputs_are_states`](Self::outputs_are_states) to say so and skip the copy).
+    fn output<S: Scalar>(&self, x: &[S], y: &mut [S]) {
+        copy_states(x, y);
+    }
     /// Whether `g(x) = x` (lets predictions skip the output map).
     fn outputs_are_states(&self) -> bool {
         false
     }
-    /// Current parameter values.
-    fn parameters(&self) -> Vec<Parameter>;
-    /// Sets a parameter by name; unknown names and invalid values are errors.
-    fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), ModelError>;
+    /// Current parameter values. Default: none.
+    fn parameters(&self) -> Vec<Parameter> {
+        Vec::new()
+    }
+    /// Sets a parameter by name; unknown names and invalid values are errors. Default: every
+    /// name is unknown.
+    fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), ModelError> {
+        no_parameter(self.info(), name, value)
+    }
 }
 
 /// Discrete-time dynamics `x(k+1) = F(x(k), u(k))`, `y = g(x)`, stated directly as a difference
@@ -33,14 +41,38 @@ pub trait DiscreteDynamics: Clone + Send + Sync + 'static {
     fn sample_time(&self) -> f64;
     /// Writes `F(x, u)` into `x_next`.
     fn step<S: Scalar>(&self, x: &[S], u: &[S], x_next: &mut [S]);
-    /// Writes `g(x)` into `y`.
-    fn output<S: Scalar>(&self, x: &[S], y: &mut [S]);
+    /// Writes `g(x)` into `y`. Default: the outputs are the states, in order (override
+    /// [`outputs_are_states`](Self::outputs_are_states) to say so and skip the copy).
+    fn output<S: Scalar>(&self, x: &[S], y: &mut [S]) {
+        copy_states(x, y);
+    }
     /// Whether `g(x) = x` (lets predictions skip the output map).
     fn outputs_are_states(&self) -> bool {
         false
     }
-    /// Current parameter values.
-    fn parameters(&self) -> Vec<Parameter>;
-    /// Sets a parameter by name; unknown names and invalid values are errors.
-    fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), ModelError>;
+    /// Current parameter values. Default: none.
+    fn parameters(&self) -> Vec<Parameter> {
+        Vec::new()
+    }
+    /// Sets a parameter by name; unknown names and invalid values are errors. Default: every
+    /// name is unknown.
+    fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), ModelError> {
+        no_parameter(self.info(), name, value)
+    }
+}
+
+/// The default output map: `y = x` (as many entries as both have).
+fn copy_states<S: Scalar>(x: &[S], y: &mut [S]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi = *xi;
+    }
+}
+
+/// The default answer of a model without parameters.
+pub(crate) fn no_parameter(info: &ModelInfo, name: &str, _value: f64) -> Result<(), ModelError> {
+    Err(ModelError::UnknownParameter {
+        model: info.name.clone(),
+        name: name.to_string(),
+        known: "(none: the model has no parameters)".into(),
+    })
 }

@@ -21,4 +21,4 @@ pub use jacobian::{
     continuous_jacobians, finite_difference_jacobians, finite_difference_jacobians_scaled,
     finite_difference_output_jacobian,
 };
-pub use scalar::Scalar;
+pub use scalar::{Real, Scalar};
