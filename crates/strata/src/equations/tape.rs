@@ -122,7 +122,7 @@ impl Op {
 
 /// `f(a)` in any scalar type (also used to fold constants while compiling, so that a folded
 /// constant is exactly what the run time would compute).
-#[inline(always)]
+#[inline]
 pub(crate) fn unary<S: Scalar>(f: Unary, a: S) -> S {
     match f {
         Unary::Negate => -a,
@@ -144,10 +144,6 @@ pub(crate) fn unary<S: Scalar>(f: Unary, a: S) -> S {
     }
 }
 
-fn truth<S: Scalar>(condition: bool) -> S {
-    S::from(if condition { 1.0 } else { 0.0 })
-}
-
 /// The smaller (`smaller = true`) or larger argument by value, NaN if either is NaN (so that a
 /// non-finite value is never hidden).
 fn pick<S: Scalar>(a: S, b: S, smaller: bool) -> S {
@@ -159,23 +155,8 @@ fn pick<S: Scalar>(a: S, b: S, smaller: bool) -> S {
 }
 
 /// `a ∘ b` in any scalar type.
-#[inline(always)]
+#[inline]
 pub(crate) fn binary<S: Scalar>(f: Binary, a: S, b: S) -> S {
-    use std::cmp::Ordering;
-    let order = || a.value().partial_cmp(&b.value());
-    // A comparison with NaN is NaN, so that if() never hides a non-finite value.
-    let is_comparison = matches!(
-        f,
-        Binary::Less
-            | Binary::LessEqual
-            | Binary::Greater
-            | Binary::GreaterEqual
-            | Binary::Equal
-            | Binary::NotEqual
-    );
-    if is_comparison && order().is_none() {
-        return S::from(f64::NAN);
-    }
     match f {
         Binary::Add => a + b,
         Binary::Subtract => a - b,
@@ -186,13 +167,27 @@ pub(crate) fn binary<S: Scalar>(f: Binary, a: S, b: S) -> S {
         Binary::Hypot => (a * a + b * b).sqrt(),
         Binary::Min => pick(a, b, true),
         Binary::Max => pick(a, b, false),
-        Binary::Less => truth(order() == Some(Ordering::Less)),
-        Binary::LessEqual => truth(matches!(order(), Some(Ordering::Less | Ordering::Equal))),
-        Binary::Greater => truth(order() == Some(Ordering::Greater)),
-        Binary::GreaterEqual => truth(matches!(order(), Some(Ordering::Greater | Ordering::Equal))),
-        Binary::Equal => truth(order() == Some(Ordering::Equal)),
-        Binary::NotEqual => truth(order() != Some(Ordering::Equal)),
+        _ => S::from(compare(f, a.value(), b.value())),
     }
+}
+
+/// A comparison: 1 or 0, NaN if an operand is NaN (so that if() never hides a non-finite
+/// value).
+#[inline(never)]
+fn compare(f: Binary, a: f64, b: f64) -> f64 {
+    use std::cmp::Ordering::{Equal, Greater, Less};
+    let Some(order) = a.partial_cmp(&b) else {
+        return f64::NAN;
+    };
+    let holds = match f {
+        Binary::Less => order == Less,
+        Binary::LessEqual => order != Greater,
+        Binary::Greater => order == Greater,
+        Binary::GreaterEqual => order != Less,
+        Binary::Equal => order == Equal,
+        _ => order != Equal,
+    };
+    if holds { 1.0 } else { 0.0 }
 }
 
 /// Registers up to this count live on the stack; more use one allocation per evaluation.
