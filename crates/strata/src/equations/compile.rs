@@ -52,6 +52,15 @@ fn key(op: &Op) -> (u8, u64, u64, u64) {
         Op::PowerInteger(a, n) => (11, r(a), u64::from(n as u32), 0),
         Op::PowerConstant(a, c) => (12, r(a), c.to_bits(), 0),
         Op::Select(c, a, b) => (13, r(c), r(a), r(b)),
+        // Finished-tape forms, never built before `finish`; keyed as what they stand for.
+        Op::Add(a, b) => key(&Op::Binary(Binary::Add, a, b)),
+        Op::Subtract(a, b) => key(&Op::Binary(Binary::Subtract, a, b)),
+        Op::Multiply(a, b) => key(&Op::Binary(Binary::Multiply, a, b)),
+        Op::Divide(a, b) => key(&Op::Binary(Binary::Divide, a, b)),
+        Op::Negate(a) => key(&Op::Unary(Unary::Negate, a)),
+        Op::Recip(a) => key(&Op::Unary(Unary::Recip, a)),
+        Op::Sqrt(a) => key(&Op::Unary(Unary::Sqrt, a)),
+        Op::Exp(a) => key(&Op::Unary(Unary::Exp, a)),
     }
 }
 
@@ -292,7 +301,7 @@ impl TapeBuilder {
                 }
                 _ => {}
             }
-            let op = self.ops[id].map_operands(|a| register[a as usize]);
+            let op = self.ops[id].map_operands(|a| register[a as usize]).flat();
             let mut released: [Option<Reg>; 3] = [None; 3];
             for (slot, a) in self.ops[id].operands().into_iter().enumerate() {
                 if let Some(a) = a

@@ -80,6 +80,24 @@ pub(crate) enum Op {
     PowerConstant(Reg, f64),
     /// `if(c ≠ 0, a, b)` (NaN when `c` is NaN)
     Select(Reg, Reg, Reg),
+    // The most frequent operations as variants of their own in a finished tape (one dispatch
+    // instead of two); the compiler builds `Binary` and `Unary` and `flat` converts them.
+    /// `a + b`
+    Add(Reg, Reg),
+    /// `a − b`
+    Subtract(Reg, Reg),
+    /// `a · b`
+    Multiply(Reg, Reg),
+    /// `a / b`
+    Divide(Reg, Reg),
+    /// `−a`
+    Negate(Reg),
+    /// `1 / a`
+    Recip(Reg),
+    /// `√a`
+    Sqrt(Reg),
+    /// `exp(a)`
+    Exp(Reg),
 }
 
 impl Op {
@@ -96,8 +114,28 @@ impl Op {
             | Op::ConstantDivide(_, a)
             | Op::PowerInteger(a, _)
             | Op::PowerConstant(a, _) => [Some(a), None, None],
-            Op::Binary(_, a, b) => [Some(a), Some(b), None],
+            Op::Binary(_, a, b)
+            | Op::Add(a, b)
+            | Op::Subtract(a, b)
+            | Op::Multiply(a, b)
+            | Op::Divide(a, b) => [Some(a), Some(b), None],
+            Op::Negate(a) | Op::Recip(a) | Op::Sqrt(a) | Op::Exp(a) => [Some(a), None, None],
             Op::Select(c, a, b) => [Some(c), Some(a), Some(b)],
+        }
+    }
+
+    /// The finished-tape form: frequent operations as variants of their own.
+    pub(crate) fn flat(self) -> Op {
+        match self {
+            Op::Binary(Binary::Add, a, b) => Op::Add(a, b),
+            Op::Binary(Binary::Subtract, a, b) => Op::Subtract(a, b),
+            Op::Binary(Binary::Multiply, a, b) => Op::Multiply(a, b),
+            Op::Binary(Binary::Divide, a, b) => Op::Divide(a, b),
+            Op::Unary(Unary::Negate, a) => Op::Negate(a),
+            Op::Unary(Unary::Recip, a) => Op::Recip(a),
+            Op::Unary(Unary::Sqrt, a) => Op::Sqrt(a),
+            Op::Unary(Unary::Exp, a) => Op::Exp(a),
+            other => other,
         }
     }
 
@@ -116,6 +154,14 @@ impl Op {
             Op::PowerInteger(a, n) => Op::PowerInteger(f(a), n),
             Op::PowerConstant(a, c) => Op::PowerConstant(f(a), c),
             Op::Select(c, a, b) => Op::Select(f(c), f(a), f(b)),
+            Op::Add(a, b) => Op::Add(f(a), f(b)),
+            Op::Subtract(a, b) => Op::Subtract(f(a), f(b)),
+            Op::Multiply(a, b) => Op::Multiply(f(a), f(b)),
+            Op::Divide(a, b) => Op::Divide(f(a), f(b)),
+            Op::Negate(a) => Op::Negate(f(a)),
+            Op::Recip(a) => Op::Recip(f(a)),
+            Op::Sqrt(a) => Op::Sqrt(f(a)),
+            Op::Exp(a) => Op::Exp(f(a)),
         }
     }
 }
@@ -237,13 +283,14 @@ impl Tape {
                 Op::State(i) => x[i as usize],
                 Op::Input(i) => u[i as usize],
                 Op::Constant(c) => S::from(c),
-                Op::Binary(Binary::Add, a, b) => r[a as usize] + r[b as usize],
-                Op::Binary(Binary::Subtract, a, b) => r[a as usize] - r[b as usize],
-                Op::Binary(Binary::Multiply, a, b) => r[a as usize] * r[b as usize],
-                Op::Binary(Binary::Divide, a, b) => r[a as usize] / r[b as usize],
-                Op::Unary(Unary::Negate, a) => -r[a as usize],
-                Op::Unary(Unary::Sqrt, a) => r[a as usize].sqrt(),
-                Op::Unary(Unary::Exp, a) => r[a as usize].exp(),
+                Op::Add(a, b) => r[a as usize] + r[b as usize],
+                Op::Subtract(a, b) => r[a as usize] - r[b as usize],
+                Op::Multiply(a, b) => r[a as usize] * r[b as usize],
+                Op::Divide(a, b) => r[a as usize] / r[b as usize],
+                Op::Negate(a) => -r[a as usize],
+                Op::Recip(a) => r[a as usize].recip(),
+                Op::Sqrt(a) => r[a as usize].sqrt(),
+                Op::Exp(a) => r[a as usize].exp(),
                 Op::Unary(f, a) => unary(f, r[a as usize]),
                 Op::Binary(f, a, b) => binary(f, r[a as usize], r[b as usize]),
                 Op::AddConstant(a, c) => r[a as usize] + c,
