@@ -1,5 +1,6 @@
 //! Lowers expression trees to a [`Tape`]: constants folded (parameters are constants of the
-//! tape), common subexpressions shared, unused values dropped, registers reused.
+//! tape), common subexpressions shared, unused values dropped, registers reused. Hand-written
+//! because the tape is ([`tape`](super::tape) says why): a few passes over straight-line code.
 
 use std::collections::HashMap;
 

@@ -1,4 +1,6 @@
-//! Splits an expression into tokens, each with the column where it starts.
+//! Splits an expression into tokens, each with the column where it starts. Hand-written with
+//! the parser (see there why no parser crate is used): sixteen token kinds, and the column of
+//! each is what the error messages need.
 
 use super::error::{EquationError, Limits};
 

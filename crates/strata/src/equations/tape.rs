@@ -1,7 +1,8 @@
 //! The compiled form of a set of expressions: a straight-line list of register instructions,
 //! evaluated in any [`Scalar`] type (plain `f64` for simulation, dual numbers for exact
 //! Jacobians and sensitivities). There is no tree to walk at run time: one pass over the
-//! instructions computes every result.
+//! instructions computes every result. No expression-evaluation crate is used: those evaluate
+//! in `f64` only, and the tape must run in every [`Scalar`] type so that derivatives are exact.
 
 use crate::model::Scalar;
 
