@@ -118,3 +118,62 @@ fn a_parameter_change_recompiles() {
     assert!(model.set_parameter("k", f64::NAN).is_err());
     assert!(model.set_parameter("q", 1.0).is_err());
 }
+
+/// A chain `next.x_i = x_{i−1}·k + sin(x_i)` of `n` states, evaluated at `x_i = i/n`.
+fn chain(n: usize) -> Vec<f64> {
+    let states = (0..n)
+        .map(|i| Signal::new(&format!("x{i}"), "", ""))
+        .collect();
+    let equations = (0..n)
+        .map(|i| {
+            let previous = if i == 0 {
+                "u".to_string()
+            } else {
+                format!("x{}", i - 1)
+            };
+            (format!("x{i}"), format!("{previous}*k + sin(x{i})"))
+        })
+        .collect();
+    let system = EquationSystem {
+        name: "chain".into(),
+        form: EquationForm::Difference,
+        seconds_per_time_unit: 1.0,
+        states,
+        inputs: vec![Signal::new("u", "", "")],
+        outputs: None,
+        parameters: vec![ParameterDefinition {
+            name: "k".into(),
+            value: 0.5,
+            uncertainty: None,
+        }],
+        lets: Vec::new(),
+        equations,
+        output_expressions: Vec::new(),
+    };
+    let model = system.compile().unwrap();
+    let x: Vec<f64> = (0..n).map(|i| i as f64 / n as f64).collect();
+    let mut out = vec![0.0; n];
+    model.evaluate(&x, &[1.0], &mut out);
+    out
+}
+
+#[test]
+fn models_larger_than_the_stack_registers_evaluate_alike() {
+    // 5 states fit the first stack tier, 30 the second, 100 need the heap.
+    for n in [5, 30, 100] {
+        let out = chain(n);
+        for (i, v) in out.iter().enumerate() {
+            let previous = if i == 0 {
+                1.0
+            } else {
+                (i - 1) as f64 / n as f64
+            };
+            let x = i as f64 / n as f64;
+            let expected = previous * 0.5 + x.sin();
+            assert!(
+                v.to_bits() == expected.to_bits(),
+                "n = {n}, i = {i}: {v} vs {expected}"
+            );
+        }
+    }
+}

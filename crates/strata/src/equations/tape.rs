@@ -262,16 +262,72 @@ impl Tape {
     /// Evaluates every result: `out[i]` = result `i` at states `x`, inputs `u`.
     #[inline]
     pub(crate) fn evaluate<S: Scalar>(&self, x: &[S], u: &[S], out: &mut [S]) {
-        let zero = S::from(0.0);
+        // Plain f64 runs fastest with the masked indices; for the larger dual numbers the
+        // plain loop is faster (measured: the masked loop makes the CSTR's Jacobian 3× slower).
+        // The size is a constant of each instantiation, so only one branch is compiled.
+        let plain_f64 = std::mem::size_of::<S>() == std::mem::size_of::<f64>();
         if self.registers <= SMALL {
-            let mut registers = [zero; SMALL];
-            self.run(&mut registers, x, u, out);
+            if plain_f64 {
+                self.run_small(x, u, out);
+            } else {
+                let mut registers = [S::from(0.0); SMALL];
+                self.run(&mut registers, x, u, out);
+            }
         } else if self.registers <= MEDIUM {
-            let mut registers = [zero; MEDIUM];
+            let mut registers = [S::from(0.0); MEDIUM];
             self.run(&mut registers, x, u, out);
         } else {
-            let mut registers = vec![zero; self.registers];
+            let mut registers = vec![S::from(0.0); self.registers];
             self.run(&mut registers, x, u, out);
+        }
+    }
+
+    /// Up to [`SMALL`] registers on the stack; masking an index with `SMALL − 1` changes
+    /// nothing (every register is below `SMALL`) but lets the compiler drop the bounds checks.
+    #[inline]
+    fn run_small<S: Scalar>(&self, x: &[S], u: &[S], out: &mut [S]) {
+        const M: usize = SMALL - 1;
+        let r = &mut [S::from(0.0); SMALL];
+        r[..self.states].copy_from_slice(&x[..self.states]);
+        r[self.states..self.states + self.inputs].copy_from_slice(&u[..self.inputs]);
+        for &(dst, op) in &self.code {
+            let d = dst as usize & M;
+            match op {
+                Op::State(i) => r[d] = x[i as usize],
+                Op::Input(i) => r[d] = u[i as usize],
+                Op::Constant(c) => r[d] = S::from(c),
+                Op::Add(a, b) => r[d] = r[a as usize & M] + r[b as usize & M],
+                Op::Subtract(a, b) => r[d] = r[a as usize & M] - r[b as usize & M],
+                Op::Multiply(a, b) => r[d] = r[a as usize & M] * r[b as usize & M],
+                Op::Divide(a, b) => r[d] = r[a as usize & M] / r[b as usize & M],
+                Op::Negate(a) => r[d] = -r[a as usize & M],
+                Op::Recip(a) => r[d] = r[a as usize & M].recip(),
+                Op::Sqrt(a) => r[d] = r[a as usize & M].sqrt(),
+                Op::Exp(a) => r[d] = r[a as usize & M].exp(),
+                Op::Unary(f, a) => r[d] = unary(f, r[a as usize & M]),
+                Op::Binary(f, a, b) => r[d] = binary(f, r[a as usize & M], r[b as usize & M]),
+                Op::AddConstant(a, c) => r[d] = r[a as usize & M] + c,
+                Op::SubtractConstant(a, c) => r[d] = r[a as usize & M] - c,
+                Op::ConstantSubtract(c, a) => r[d] = S::from(c) - r[a as usize & M],
+                Op::MultiplyConstant(a, c) => r[d] = r[a as usize & M] * c,
+                Op::DivideConstant(a, c) => r[d] = r[a as usize & M] / c,
+                Op::ConstantDivide(c, a) => r[d] = S::from(c) / r[a as usize & M],
+                Op::PowerInteger(a, n) => r[d] = r[a as usize & M].powi(n),
+                Op::PowerConstant(a, c) => r[d] = r[a as usize & M].powf(c),
+                Op::Select(c, a, b) => {
+                    let condition = r[c as usize & M];
+                    r[d] = if condition.value().is_nan() {
+                        condition
+                    } else if condition.value() == 0.0 {
+                        r[b as usize & M]
+                    } else {
+                        r[a as usize & M]
+                    };
+                }
+            }
+        }
+        for (o, &reg) in out.iter_mut().zip(&self.results) {
+            *o = r[reg as usize & M];
         }
     }
 
@@ -280,40 +336,40 @@ impl Tape {
         r[..self.states].copy_from_slice(&x[..self.states]);
         r[self.states..self.states + self.inputs].copy_from_slice(&u[..self.inputs]);
         for &(dst, op) in &self.code {
-            let value = match op {
-                Op::State(i) => x[i as usize],
-                Op::Input(i) => u[i as usize],
-                Op::Constant(c) => S::from(c),
-                Op::Add(a, b) => r[a as usize] + r[b as usize],
-                Op::Subtract(a, b) => r[a as usize] - r[b as usize],
-                Op::Multiply(a, b) => r[a as usize] * r[b as usize],
-                Op::Divide(a, b) => r[a as usize] / r[b as usize],
-                Op::Negate(a) => -r[a as usize],
-                Op::Recip(a) => r[a as usize].recip(),
-                Op::Sqrt(a) => r[a as usize].sqrt(),
-                Op::Exp(a) => r[a as usize].exp(),
-                Op::Unary(f, a) => unary(f, r[a as usize]),
-                Op::Binary(f, a, b) => binary(f, r[a as usize], r[b as usize]),
-                Op::AddConstant(a, c) => r[a as usize] + c,
-                Op::SubtractConstant(a, c) => r[a as usize] - c,
-                Op::ConstantSubtract(c, a) => S::from(c) - r[a as usize],
-                Op::MultiplyConstant(a, c) => r[a as usize] * c,
-                Op::DivideConstant(a, c) => r[a as usize] / c,
-                Op::ConstantDivide(c, a) => S::from(c) / r[a as usize],
-                Op::PowerInteger(a, n) => r[a as usize].powi(n),
-                Op::PowerConstant(a, c) => r[a as usize].powf(c),
+            let d = dst as usize;
+            match op {
+                Op::State(i) => r[d] = x[i as usize],
+                Op::Input(i) => r[d] = u[i as usize],
+                Op::Constant(c) => r[d] = S::from(c),
+                Op::Add(a, b) => r[d] = r[a as usize] + r[b as usize],
+                Op::Subtract(a, b) => r[d] = r[a as usize] - r[b as usize],
+                Op::Multiply(a, b) => r[d] = r[a as usize] * r[b as usize],
+                Op::Divide(a, b) => r[d] = r[a as usize] / r[b as usize],
+                Op::Negate(a) => r[d] = -r[a as usize],
+                Op::Recip(a) => r[d] = r[a as usize].recip(),
+                Op::Sqrt(a) => r[d] = r[a as usize].sqrt(),
+                Op::Exp(a) => r[d] = r[a as usize].exp(),
+                Op::Unary(f, a) => r[d] = unary(f, r[a as usize]),
+                Op::Binary(f, a, b) => r[d] = binary(f, r[a as usize], r[b as usize]),
+                Op::AddConstant(a, c) => r[d] = r[a as usize] + c,
+                Op::SubtractConstant(a, c) => r[d] = r[a as usize] - c,
+                Op::ConstantSubtract(c, a) => r[d] = S::from(c) - r[a as usize],
+                Op::MultiplyConstant(a, c) => r[d] = r[a as usize] * c,
+                Op::DivideConstant(a, c) => r[d] = r[a as usize] / c,
+                Op::ConstantDivide(c, a) => r[d] = S::from(c) / r[a as usize],
+                Op::PowerInteger(a, n) => r[d] = r[a as usize].powi(n),
+                Op::PowerConstant(a, c) => r[d] = r[a as usize].powf(c),
                 Op::Select(c, a, b) => {
                     let condition = r[c as usize];
-                    if condition.value().is_nan() {
+                    r[d] = if condition.value().is_nan() {
                         condition
                     } else if condition.value() == 0.0 {
                         r[b as usize]
                     } else {
                         r[a as usize]
-                    }
+                    };
                 }
-            };
-            r[dst as usize] = value;
+            }
         }
         for (o, &reg) in out.iter_mut().zip(&self.results) {
             *o = r[reg as usize];
