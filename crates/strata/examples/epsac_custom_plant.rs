@@ -1,17 +1,20 @@
 //! Nonlinear EPSAC on a user-written plant: a tank of cross-section 0.5 m² whose level h obeys
 //! `0.5·ḣ = q_in − sqrt(h)`, filled from 0.25 m to 1.5 m with the inflow q_in ∈ [0, 2].
-//! Run with `cargo run --example epsac_custom_plant`.
+//! Run with `cargo run --example epsac_custom_plant`; it prints a few samples and writes
+//! `trajectory.csv`, `summary.json` and `plot.svg` into a temporary directory.
 
 use strata::control::{EpsacController, EpsacSettings};
-use strata::error::ModelError;
-use strata::model::{
-    ContinuousDynamics, DiscreteModel, Discretized, Integrator, ModelInfo, Parameter,
-};
+use strata::figure::Figure;
+use strata::io::{RunSummary, write_figure_svg, write_summary_json, write_trajectory_csv};
+use strata::model::DiscreteModel;
+use strata::model::{ContinuousDynamics, Discretized, Integrator, ModelInfo, Real};
 use strata::model::{Scalar, Signal};
 use strata::problem::{Bounds, ControlProblem, Horizon, Interval, Objective, Tracking};
-use strata::sim::Simulation;
+use strata::sim::{Simulation, Summary};
 
-/// The tank; its outflow coefficient c = 1 m^2.5/s is fixed (no tunable parameters).
+/// The tank; its outflow coefficient c = 1 m^2.5/s is fixed. The output (the level) is the
+/// state and there are no tunable parameters, so the trait's defaults serve for `output`,
+/// `parameters` and `set_parameter`.
 #[derive(Debug, Clone)]
 struct Tank(ModelInfo);
 
@@ -20,17 +23,8 @@ impl ContinuousDynamics for Tank {
         &self.0
     }
     fn rhs<S: Scalar>(&self, x: &[S], u: &[S], dx: &mut [S]) {
-        dx[0] = (u[0] - x[0].sqrt()) / 0.5;
-    }
-    fn output<S: Scalar>(&self, x: &[S], y: &mut [S]) {
-        y[0] = x[0];
-    }
-    fn parameters(&self) -> Vec<Parameter> {
-        Vec::new()
-    }
-    fn set_parameter(&mut self, name: &str, _value: f64) -> Result<(), ModelError> {
-        let (model, name, known) = ("tank".into(), name.into(), String::new());
-        Err(ModelError::UnknownParameter { model, name, known })
+        // An empty tank has no outflow: max(h, 0) keeps the square root real.
+        dx[0] = Real(2.0) * (u[0] - x[0].max(S::from(0.0)).sqrt());
     }
 }
 
@@ -56,7 +50,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let mut problem = ControlProblem::new(plant.clone(), Objective::Tracking(tracking));
     problem.horizon = Horizon::new(10, 2);
-    problem.bounds = bounds;
+    problem.bounds = bounds.clone();
     let mut controller = EpsacController::new(problem, EpsacSettings::default(), vec![0.25])?;
     let sim = Simulation::new(plant, vec![0.25], vec![0.5], 60)?.with_reference("h", 1.5)?;
     let outcome = sim.run(&mut controller);
@@ -65,5 +59,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let (t, status, iterations) = (s.time, s.status, s.iterations);
         println!("t = {t:4.1} s  h = {h:.4}  q_in = {q:.4}  {status:?}, iterations {iterations}");
     }
+    let dir =
+        std::env::temp_dir().join(format!("strata-epsac-custom-plant-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let trajectory = &outcome.trajectory;
+    let mut csv = std::io::BufWriter::new(std::fs::File::create(dir.join("trajectory.csv"))?);
+    write_trajectory_csv(&mut csv, trajectory)?;
+    let summary = Summary::of(trajectory, &bounds);
+    let run = RunSummary {
+        scenario: "epsac_custom_plant",
+        description: "EPSAC fills a tank from 0.25 m to 1.5 m",
+        controller: "epsac_lti",
+        trajectory,
+        summary: &summary,
+        error: None,
+    };
+    write_summary_json(&mut std::fs::File::create(dir.join("summary.json"))?, &run)?;
+    let figure = Figure::standard("plot", "EPSAC on a tank", trajectory.clone(), &bounds, &[]);
+    write_figure_svg(&mut std::fs::File::create(dir.join("plot.svg"))?, &figure)?;
+    println!(
+        "wrote trajectory.csv, summary.json and plot.svg to {}",
+        dir.display()
+    );
     Ok(())
 }

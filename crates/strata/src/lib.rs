@@ -40,10 +40,12 @@
 pub mod analysis;
 pub mod catalogue;
 pub mod control;
+pub mod equations;
 pub mod error;
 pub mod estimate;
 pub mod figure;
 pub mod ga;
+pub mod io;
 pub mod model;
 pub mod parametrize;
 pub mod plants;

@@ -5,6 +5,7 @@ mod check;
 mod epsac_g_vectors;
 mod epsac_moving;
 mod epsac_study;
+mod equations_equivalence;
 mod experiment;
 mod lexicographic;
 mod model_checks;
@@ -35,5 +36,6 @@ pub fn experiments() -> Vec<Experiment> {
         nmpc_study::ROBOT,
         nmpc_study::CSTR_SETPOINT,
         nmpc_study::CSTR_FIG2,
+        equations_equivalence::EQUIVALENCE,
     ]
 }

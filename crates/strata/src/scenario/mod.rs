@@ -12,9 +12,11 @@ mod error;
 mod estimator;
 mod file;
 mod names;
+mod plant;
 mod problem;
 
 pub use build::{BuiltScenario, Scenario};
 pub use context::{BuildContext, BuiltController};
 pub use error::ScenarioError;
 pub use estimator::ESTIMATOR_KINDS;
+pub use plant::ScenarioPlant;
