@@ -16,7 +16,7 @@ use crate::estimate::{
 use crate::parametrize::Parametrization;
 use crate::predict::{MovePlan, PredictionDims, output_sensitivities, perturbation_steps, rollout};
 use crate::problem::{ControlProblem, Objective, OutputLimit, Tracking};
-use crate::solve::qp::{QpSolver, QpStatus};
+use crate::solve::qp::{QpRescue, QpSolver, QpStatus};
 
 /// Nonlinear EPSAC: per sample, starting from the previous optimal plan shifted by one
 /// sample, repeat
@@ -61,6 +61,8 @@ struct StepResult {
     final_du2: f64,
     qp_iterations: usize,
     qp_status: f64,
+    /// The largest [`QpRescue::code`] of the step's QPs.
+    qp_rescue: usize,
     slack: f64,
 }
 
@@ -73,6 +75,7 @@ impl StepResult {
             final_du2: f64::NAN,
             qp_iterations: 0,
             qp_status: f64::NAN,
+            qp_rescue: 0,
             slack: 0.0,
         }
     }
@@ -309,13 +312,19 @@ impl EpsacController {
                 previous_input: obs.previous_input,
                 regularisation: self.settings.hessian_regularisation,
             });
-            let solution = match self.qp.solve_until(&ws.qp, deadline) {
-                Ok(solution) => solution,
+            let (solution, rescue) = match self.qp.solve_with_rescue(&ws.qp, deadline) {
+                Ok(solved) => solved,
                 Err(_) => {
                     result.status = ControlStatus::NumericalFailure;
                     return result;
                 }
             };
+            result.qp_rescue = result.qp_rescue.max(rescue.code());
+            if rescue == QpRescue::Failed {
+                result.status = ControlStatus::NumericalFailure;
+                result.qp_status = qp_code(solution.status);
+                return result;
+            }
             result.qp_iterations += solution.iterations;
             result.qp_status = qp_code(solution.status);
             match solution.status {
@@ -431,6 +440,7 @@ impl Controller for EpsacController {
                 ("qp_iterations", step.qp_iterations as f64),
                 ("output_slack", step.slack),
                 ("qp_status", step.qp_status),
+                ("qp_rescue", step.qp_rescue as f64),
                 ("estimate_status", estimate_code(estimate)),
             ],
         );

@@ -8,7 +8,9 @@ mod active_set_tests;
 mod clarabel_backend;
 mod polish;
 mod problem;
+mod rescue;
 mod solver;
 
 pub use problem::{QpError, QpProblem, QpSettings, QpSolution, QpStatus};
+pub use rescue::{QpRescue, RESCUE_REGULARISATIONS, rescuable};
 pub use solver::{DENSE_VARIABLE_LIMIT, QpBackend, QpSolver};

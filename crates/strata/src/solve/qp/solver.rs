@@ -48,11 +48,11 @@ impl QpBackend {
 /// warm start of the dense backend and builds its own Clarabel solver.
 #[derive(Debug, Clone)]
 pub struct QpSolver {
-    settings: QpSettings,
+    pub(super) settings: QpSettings,
     backend: QpBackend,
-    dense: ActiveSetSolver,
-    clarabel: ClarabelBackend,
-    solution: QpSolution,
+    pub(super) dense: ActiveSetSolver,
+    pub(super) clarabel: ClarabelBackend,
+    pub(super) solution: QpSolution,
 }
 
 impl Default for QpSolver {
