@@ -2,7 +2,8 @@
 //!
 //! Exit status: 0 success; 1 a reproduction check failed; 2 bad input (the message names the
 //! file, the field and what is accepted; nothing is written); 3 a simulation stopped early
-//! (what was simulated is written).
+//! (what was simulated is written); 4 `run --strict` and a step did not end `solved` or `open`
+//! (everything is written).
 
 mod console;
 mod error;
@@ -34,6 +35,10 @@ enum Command {
         /// Output directory (created if missing).
         #[arg(long, default_value = "out")]
         out: PathBuf,
+        /// Exit with status 4 when a step did not end `solved` or `open` (the outputs are
+        /// written all the same).
+        #[arg(long)]
+        strict: bool,
     },
     /// Rerun every published experiment, compare with the papers, write report.md and
     /// checks.json; exit status 1 if any check fails.
@@ -52,7 +57,11 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run { scenario, out } => run::run(&scenario, &out),
+        Command::Run {
+            scenario,
+            out,
+            strict,
+        } => run::run(&scenario, &out, strict),
         Command::Reproduce { out, only } => reproduce::reproduce(&out, only.as_deref()),
         Command::Plants => plants_cmd::plants(),
     };

@@ -4,6 +4,7 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use indicatif::{ProgressBar, ProgressStyle};
+use strata::catalogue::UnsolvedSteps;
 use strata::scenario::Scenario;
 use strata::sim::Summary;
 
@@ -24,7 +25,12 @@ pub fn progress_bar(total: u64, message: &str) -> ProgressBar {
     bar
 }
 
-pub fn run(path: &Path, out: &Path) -> Result<ExitCode, CliError> {
+/// Exit status of a `--strict` run with unsolved steps.
+pub const UNSOLVED_EXIT: u8 = 4;
+
+/// Runs `path`, writes the outputs to `out`; with `strict`, a run with a step that did not end
+/// `solved` or `open` exits with [`UNSOLVED_EXIT`].
+pub fn run(path: &Path, out: &Path, strict: bool) -> Result<ExitCode, CliError> {
     let text = std::fs::read_to_string(path).map_err(|source| CliError::Read {
         path: path.to_path_buf(),
         source,
@@ -51,7 +57,8 @@ pub fn run(path: &Path, out: &Path) -> Result<ExitCode, CliError> {
     let trajectory = &outcome.trajectory;
     let summary = Summary::of(trajectory, &built.bounds);
     write_trajectory(&out.join("trajectory.csv"), trajectory)?;
-    let json = summary_json(
+    let unsolved = UnsolvedSteps::of(trajectory);
+    let mut json = summary_json(
         &built.name,
         &built.description,
         built.controller.name(),
@@ -59,6 +66,13 @@ pub fn run(path: &Path, out: &Path) -> Result<ExitCode, CliError> {
         &summary,
         outcome.error.as_ref().map(|e| e.to_string()),
     );
+    if let Some(object) = json.as_object_mut() {
+        object.insert("unsolved_steps".into(), unsolved.total().into());
+        object.insert(
+            "first_unsolved_step".into(),
+            unsolved.first.map_or(serde_json::Value::Null, Into::into),
+        );
+    }
     let text = serde_json::to_string_pretty(&json).unwrap_or_else(|_| "{}".into());
     write_atomic(&out.join("summary.json"), text.as_bytes())?;
     write_figure(&out.join("plot.svg"), &built.figure("plot", &outcome))?;
@@ -90,5 +104,20 @@ pub fn run(path: &Path, out: &Path) -> Result<ExitCode, CliError> {
         "wrote {0}/trajectory.csv, {0}/summary.json, {0}/plot.svg",
         out.display()
     ));
+    if let (Some(first), Some(status)) = (unsolved.first, unsolved.first_status) {
+        let time = trajectory.steps.get(first).map_or(f64::NAN, |s| s.time);
+        eprintln!(
+            "warning: {}: {} of {} steps did not end solved ({}); the first is step {first} (t = {time} s, {}); see the `status` column of {}/trajectory.csv",
+            built.name,
+            unsolved.total(),
+            trajectory.len(),
+            unsolved.describe(),
+            status.as_str(),
+            out.display()
+        );
+        if strict {
+            return Ok(ExitCode::from(UNSOLVED_EXIT));
+        }
+    }
     Ok(ExitCode::SUCCESS)
 }

@@ -401,3 +401,66 @@ fn plants_lists_every_plant() {
         assert!(text.contains(name), "{name} missing");
     }
 }
+
+/// The robot EPSAC scenario capped at one iteration per step: steps end `max_iterations`.
+fn capped_robot() -> String {
+    let text = std::fs::read_to_string(repo_file("scenarios/robot/epsac_setpoint.toml"))
+        .expect("robot scenario");
+    let from = "max_iterations = 10 ";
+    assert!(text.contains(from), "`{from}` not in the robot scenario");
+    text.replacen(from, "max_iterations = 1  ", 1)
+}
+
+#[test]
+fn unsolved_steps_are_reported_and_strict_exits_4() {
+    let dir = temp_dir("unsolved");
+    let file = dir.join("scenario.toml");
+    std::fs::write(&file, capped_robot()).expect("scenario written");
+    let out = dir.join("out");
+    let args = [
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let loose = strata(&args);
+    assert_eq!(loose.status.code(), Some(0));
+    let stderr = String::from_utf8_lossy(&loose.stderr);
+    assert!(
+        stderr.contains("warning:") && stderr.contains("max_iterations = "),
+        "{stderr}"
+    );
+    assert!(stderr.contains("the first is step 0"), "{stderr}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary"))
+            .expect("json");
+    let unsolved = summary["unsolved_steps"].as_u64().expect("unsolved_steps");
+    assert!(unsolved > 0);
+    assert_eq!(summary["first_unsolved_step"].as_u64(), Some(0));
+    assert!(summary.get("steps").is_some(), "existing fields kept");
+    let strict = strata(&[&args[..], &["--strict"]].concat());
+    assert_eq!(strict.status.code(), Some(4));
+    assert!(out.join("trajectory.csv").exists());
+}
+
+#[test]
+fn a_solved_run_has_no_warning_and_zero_unsolved_steps() {
+    let dir = temp_dir("solved");
+    let file = dir.join("scenario.toml");
+    std::fs::write(&file, VALID).expect("scenario written");
+    let out = dir.join("out");
+    let output = strata(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--strict",
+    ]);
+    assert_eq!(output.status.code(), Some(0));
+    assert!(!String::from_utf8_lossy(&output.stderr).contains("warning"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary"))
+            .expect("json");
+    assert_eq!(summary["unsolved_steps"].as_u64(), Some(0));
+    assert!(summary["first_unsolved_step"].is_null());
+}

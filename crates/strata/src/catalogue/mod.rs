@@ -8,11 +8,13 @@ mod epsac_study;
 mod experiment;
 mod lexicographic;
 mod model_checks;
+mod scenarios_solved;
 mod study_problems;
 mod two_tank_problem;
 
 pub use check::{Check, Source, SourceKind, passes};
 pub use experiment::{Experiment, ExperimentResult};
+pub use scenarios_solved::{UnsolvedSteps, counts_as_solved};
 pub use study_problems::{CSTR_OPERATING_INPUT, CSTR_OPERATING_STATE, cstr_bounds, robot_bounds};
 pub use two_tank_problem::{two_tank_bounds, two_tank_goals, two_tank_order_a, two_tank_order_b};
 
@@ -31,5 +33,6 @@ pub fn experiments() -> Vec<Experiment> {
         epsac_g_vectors::PREDICTION_MATRIX,
         epsac_study::ROBOT,
         epsac_study::CSTR,
+        scenarios_solved::SCENARIOS_SOLVED,
     ]
 }

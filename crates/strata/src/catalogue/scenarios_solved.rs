@@ -1,0 +1,226 @@
+//! Every shipped scenario ends every step with a status that counts as solved, unless its
+//! experiment expects otherwise (the chapter's scenarios whose published behaviour includes
+//! samples with no feasible candidate).
+//!
+//! A step counts as solved when its status is `solved` (the optimiser converged) or `open`
+//! (the controller holds or schedules inputs and optimises nothing). Every other status
+//! (`max_iterations`, `not_converged`, `no_feasible_candidate`, `infeasible`,
+//! `numerical_failure`, `out_of_time`, `degraded_estimate`) is unsolved: the input applied is
+//! a fallback, a last iterate or computed on a degraded estimate.
+
+use super::{Check, Experiment, ExperimentResult};
+use crate::control::ControlStatus;
+use crate::error::StrataError;
+use crate::scenario::Scenario;
+use crate::sim::Trajectory;
+
+/// The experiment.
+pub(super) const SCENARIOS_SOLVED: Experiment = Experiment {
+    id: "scenarios-solved",
+    title: "Every shipped scenario solves every step (statuses solved or open)",
+    run,
+};
+
+/// Every scenario file under `scenarios/`, with its path relative to that directory.
+const SCENARIOS: [(&str, &str); 25] = [
+    (
+        "cstr/epsac_fig2.toml",
+        include_str!("../../../../scenarios/cstr/epsac_fig2.toml"),
+    ),
+    (
+        "cstr/hold_disturbances.toml",
+        include_str!("../../../../scenarios/cstr/hold_disturbances.toml"),
+    ),
+    (
+        "cstr/lmga_two_inputs.toml",
+        include_str!("../../../../scenarios/cstr/lmga_two_inputs.toml"),
+    ),
+    (
+        "cstr/lmga_two_inputs_prioritised.toml",
+        include_str!("../../../../scenarios/cstr/lmga_two_inputs_prioritised.toml"),
+    ),
+    (
+        "robot/epsac_setpoint.toml",
+        include_str!("../../../../scenarios/robot/epsac_setpoint.toml"),
+    ),
+    (
+        "robot/epsac_setpoint_r027.toml",
+        include_str!("../../../../scenarios/robot/epsac_setpoint_r027.toml"),
+    ),
+    (
+        "robot/open_loop.toml",
+        include_str!("../../../../scenarios/robot/open_loop.toml"),
+    ),
+    (
+        "two_tank/fig05.toml",
+        include_str!("../../../../scenarios/two_tank/fig05.toml"),
+    ),
+    (
+        "two_tank/fig05_sequential.toml",
+        include_str!("../../../../scenarios/two_tank/fig05_sequential.toml"),
+    ),
+    (
+        "two_tank/fig06.toml",
+        include_str!("../../../../scenarios/two_tank/fig06.toml"),
+    ),
+    (
+        "two_tank/fig06_grid.toml",
+        include_str!("../../../../scenarios/two_tank/fig06_grid.toml"),
+    ),
+    (
+        "two_tank/fig07.toml",
+        include_str!("../../../../scenarios/two_tank/fig07.toml"),
+    ),
+    (
+        "two_tank/fig07_sequential.toml",
+        include_str!("../../../../scenarios/two_tank/fig07_sequential.toml"),
+    ),
+    (
+        "two_tank/fig08.toml",
+        include_str!("../../../../scenarios/two_tank/fig08.toml"),
+    ),
+    (
+        "two_tank/fig08_grid.toml",
+        include_str!("../../../../scenarios/two_tank/fig08_grid.toml"),
+    ),
+    (
+        "two_tank/fig09.toml",
+        include_str!("../../../../scenarios/two_tank/fig09.toml"),
+    ),
+    (
+        "two_tank/fig10.toml",
+        include_str!("../../../../scenarios/two_tank/fig10.toml"),
+    ),
+    (
+        "two_tank/fig11.toml",
+        include_str!("../../../../scenarios/two_tank/fig11.toml"),
+    ),
+    (
+        "two_tank/fig12.toml",
+        include_str!("../../../../scenarios/two_tank/fig12.toml"),
+    ),
+    (
+        "two_tank/fig13.toml",
+        include_str!("../../../../scenarios/two_tank/fig13.toml"),
+    ),
+    (
+        "two_tank/fig14.toml",
+        include_str!("../../../../scenarios/two_tank/fig14.toml"),
+    ),
+    (
+        "two_tank/fig15.toml",
+        include_str!("../../../../scenarios/two_tank/fig15.toml"),
+    ),
+    (
+        "two_tank/fig16.toml",
+        include_str!("../../../../scenarios/two_tank/fig16.toml"),
+    ),
+    (
+        "two_tank/fig16_weight_exponent.toml",
+        include_str!("../../../../scenarios/two_tank/fig16_weight_exponent.toml"),
+    ),
+    (
+        "two_tank/open_loop.toml",
+        include_str!("../../../../scenarios/two_tank/open_loop.toml"),
+    ),
+];
+
+/// Scenarios whose published behaviour includes unsolved steps, with the number expected
+/// and why.
+const EXPECTED_UNSOLVED: [(&str, usize, &str); 0] = [];
+
+/// Whether a step with this status counts as solved: `solved` or `open`.
+pub fn counts_as_solved(status: ControlStatus) -> bool {
+    matches!(status, ControlStatus::Solved | ControlStatus::Open)
+}
+
+/// The steps of a run that did not end solved (see [`counts_as_solved`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct UnsolvedSteps {
+    /// Count per status, in the order the statuses first occur.
+    pub counts: Vec<(ControlStatus, usize)>,
+    /// Index of the first unsolved step.
+    pub first: Option<usize>,
+    /// Status of the first unsolved step.
+    pub first_status: Option<ControlStatus>,
+}
+
+impl UnsolvedSteps {
+    /// Counts the unsolved steps of `trajectory`.
+    pub fn of(trajectory: &Trajectory) -> Self {
+        let mut result = Self::default();
+        for (k, step) in trajectory.steps.iter().enumerate() {
+            if counts_as_solved(step.status) {
+                continue;
+            }
+            if result.first.is_none() {
+                result.first = Some(k);
+                result.first_status = Some(step.status);
+            }
+            match result.counts.iter_mut().find(|(s, _)| *s == step.status) {
+                Some((_, n)) => *n += 1,
+                None => result.counts.push((step.status, 1)),
+            }
+        }
+        result
+    }
+
+    /// Total number of unsolved steps.
+    pub fn total(&self) -> usize {
+        self.counts.iter().map(|(_, n)| n).sum()
+    }
+
+    /// `status = count` pairs, comma-separated (empty when every step is solved).
+    pub fn describe(&self) -> String {
+        self.counts
+            .iter()
+            .map(|(s, n)| format!("{} = {n}", s.as_str()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+fn run() -> Result<ExperimentResult, StrataError> {
+    let mut result = ExperimentResult::default();
+    for (file, text) in SCENARIOS {
+        let name = format!("scenarios-solved/{file}");
+        let mut built = Scenario::from_toml_str(text, file).and_then(|s| s.build())?;
+        let outcome = built.run(&mut |_, _| {});
+        let unsolved = UnsolvedSteps::of(&outcome.trajectory);
+        let expected = EXPECTED_UNSOLVED.iter().find(|(f, _, _)| *f == file);
+        let (limit, reason) = match expected {
+            Some((_, n, why)) => (*n, *why),
+            None => (
+                0,
+                "a shipped scenario must solve every step (statuses solved or open)",
+            ),
+        };
+        let detail = match (&outcome.error, unsolved.first) {
+            (Some(e), _) => format!("stopped early: {e}"),
+            (None, None) => format!("{} steps, all solved or open", outcome.trajectory.len()),
+            (None, Some(k)) => format!(
+                "{} of {} steps unsolved ({}); the first at step {k}",
+                unsolved.total(),
+                outcome.trajectory.len(),
+                unsolved.describe()
+            ),
+        };
+        let measured = if outcome.error.is_some() {
+            f64::NAN
+        } else {
+            unsolved.total() as f64
+        };
+        let check = if limit == 0 {
+            Check::at_most(&format!("{name}/unsolved-steps"), 0.0, measured)
+        } else {
+            Check::absolute(
+                &format!("{name}/unsolved-steps"),
+                limit as f64,
+                measured,
+                0.0,
+            )
+        };
+        result.checks.push(check.with_detail(detail).chosen(reason));
+    }
+    Ok(result)
+}
