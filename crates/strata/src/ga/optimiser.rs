@@ -98,13 +98,30 @@ impl GeneticOptimiser {
         rng: &mut ChaCha8Rng,
         deadline: Option<Instant>,
     ) -> GaOutcome {
+        self.run_seeded_until(problem, dim, std_dev, rng, deadline, &[])
+    }
+
+    /// [`run_until`](Self::run_until) whose initial population starts with the individuals
+    /// in `seeds` (`dim` genes each, one after the other; at most `M` are used), the rest drawn
+    /// uniformly as in Step 1. A seed outside the feasible set dies at its evaluation.
+    pub fn run_seeded_until<P: GaProblem + ?Sized>(
+        &mut self,
+        problem: &mut P,
+        dim: usize,
+        std_dev: &[f64],
+        rng: &mut ChaCha8Rng,
+        deadline: Option<Instant>,
+        seeds: &[f64],
+    ) -> GaOutcome {
         let m = self.settings.population;
+        let seeded = seeds.len().checked_div(dim).unwrap_or(0).min(m);
         let lambda = self.settings.crossover;
         let pop = &mut self.population;
         pop.reset(m, dim);
         let mut evaluations = 0;
-        // Step 1: M individuals uniformly inside the feasible set.
-        for s in 0..m {
+        // Step 1: M individuals uniformly inside the feasible set (after the seeds).
+        pop.genes[..seeded * dim].copy_from_slice(&seeds[..seeded * dim]);
+        for s in seeded..m {
             let genes = &mut pop.genes[s * dim..(s + 1) * dim];
             for g in 0..dim {
                 let Some(interval) = problem.initial_interval(g, &genes[..g]) else {
@@ -259,5 +276,16 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let out = ga.run(&mut Empty, 1, &[1.0], &mut rng);
         assert!(!out.feasible);
+    }
+
+    #[test]
+    fn a_seed_at_the_optimum_is_kept() {
+        let mut ga = GeneticOptimiser::new(GaSettings::default());
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let out = ga.run_seeded_until(&mut Parabola, 1, &[1.0], &mut rng, None, &[3.0]);
+        assert!(out.feasible);
+        // Elitist selection keeps the seed's exact optimum.
+        assert!(ga.best()[0].to_bits() == 3.0f64.to_bits());
+        assert!(out.fitness.abs() < 1e-300);
     }
 }

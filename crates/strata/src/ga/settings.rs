@@ -12,8 +12,17 @@ pub struct GaSettings {
     /// Linear-crossover coefficient `λ ∈ [0, 1]` of eq. (10) (default 0.9).
     pub crossover: f64,
     /// Variance `σ²` of the Gaussian mutation `ξ`, in squared input units, one value for all
-    /// inputs or one per input (default `[5.0]`, the chapter's "variance is 5").
+    /// inputs or one per input (default `[5.0]`, the chapter's "variance is 5"). Not used when
+    /// [`mutation_scale`](Self::mutation_scale) is set.
     pub mutation_variance: Vec<f64>,
+    /// Mutation standard deviation relative to the input range, `σ_i = scale·(u_max,i −
+    /// u_min,i)`, one value for all inputs or one per input; `None` (default): the variance
+    /// form. A relative scale carries over between plants whose inputs have different units.
+    pub mutation_scale: Option<Vec<f64>>,
+    /// Seed the initial population with two individuals before the random ones: "hold"
+    /// (every move Δu = 0) and the previous step's best plan shifted by one sample. Default
+    /// `false` (the chapter's: every individual drawn uniformly, SPEC A.4 Step 1).
+    pub warm_start: bool,
     /// Seed of the random stream (ChaCha8).
     pub seed: u64,
 }
@@ -25,6 +34,8 @@ impl Default for GaSettings {
             generations: 20,
             crossover: 0.9,
             mutation_variance: vec![5.0],
+            mutation_scale: None,
+            warm_start: false,
             seed: 0,
         }
     }
@@ -77,10 +88,41 @@ impl GaSettings {
                 "a finite variance σ² ≥ 0",
             ));
         }
+        if let Some(scale) = &self.mutation_scale {
+            let n = scale.len();
+            if n != 1 && n != inputs {
+                return Err(invalid(
+                    "mutation_scale",
+                    format!("{n} values"),
+                    &format!("one value or one per input ({inputs})"),
+                ));
+            }
+            if let Some(v) = scale.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+                return Err(invalid(
+                    "mutation_scale",
+                    v.to_string(),
+                    "a finite scale > 0 (σ = scale·(u_max − u_min))",
+                ));
+            }
+        }
         Ok(())
     }
 
-    /// Mutation standard deviation `σ` for input `i`.
+    /// Mutation standard deviation `σ` for input `i` whose bounds are `range = u_max − u_min`
+    /// wide: `scale·range` with [`mutation_scale`](Self::mutation_scale), else
+    /// [`mutation_std_dev`](Self::mutation_std_dev). An infinite range with a scale gives an
+    /// infinite σ; the controllers reject it when they are built.
+    pub fn mutation_std_dev_for_range(&self, i: usize, range: f64) -> f64 {
+        match &self.mutation_scale {
+            Some(scale) => {
+                let s = if scale.len() == 1 { scale[0] } else { scale[i] };
+                s * range
+            }
+            None => self.mutation_std_dev(i),
+        }
+    }
+
+    /// Mutation standard deviation `σ` of the variance form for input `i`.
     pub fn mutation_std_dev(&self, i: usize) -> f64 {
         let v = if self.mutation_variance.len() == 1 {
             self.mutation_variance[0]
@@ -112,7 +154,21 @@ mod tests {
 
     #[test]
     fn bad_settings_name_the_field() {
-        let cases: [(GaSettings, &str); 5] = [
+        let cases: [(GaSettings, &str); 7] = [
+            (
+                GaSettings {
+                    mutation_scale: Some(vec![0.0]),
+                    ..Default::default()
+                },
+                "mutation_scale",
+            ),
+            (
+                GaSettings {
+                    mutation_scale: Some(vec![0.1, 0.1]),
+                    ..Default::default()
+                },
+                "mutation_scale",
+            ),
             (
                 GaSettings {
                     population: 1,

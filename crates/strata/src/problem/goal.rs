@@ -43,12 +43,19 @@ pub enum GoalKind {
     /// `J = Σ_j [pos(ŷ − high) + neg(ŷ − low)]²`.
     Range(Interval),
     /// `g_i: y_i = set_i` along the reference trajectory of eq. (7),
-    /// `w(k) = y(k)`, `w(k+j) = α·w(k+j−1) + (1 − α)·set`, with `J = Σ_j (ŷ − w)²`, eq. (8).
+    /// `w(k) = y(k)`, `w(k+j) = α·w(k+j−1) + (1 − α)·set`, with `J = Σ_j (ŷ − w)²`, eq. (8);
+    /// with a tolerance `τ > 0`, `J = Σ_j pos(|ŷ(k+j) − w(k+j)| − (1 − α^j)·τ)²`: a prediction
+    /// that stays within ±τ of the setpoint meets the goal (J = 0; the band around `w` grows
+    /// as `w` approaches the setpoint), so that lower levels are considered once it is
+    /// reached.
     Setpoint {
         /// The setpoint `set_i`.
         setpoint: Setpoint,
         /// Smoothing `α_i ∈ [0, 1)` of the reference trajectory (0: a step to the setpoint).
         smoothing: f64,
+        /// Tolerance `τ ≥ 0` around the reference trajectory within which the goal is met
+        /// (0: the chapter's eq. (8), met only exactly).
+        tolerance: f64,
     },
     /// Minimise or maximise the signal; values beyond `threshold` count as met (the chapter's
     /// "slack": satisfying a threshold instead of an extremum). Minimise:
@@ -158,8 +165,18 @@ impl Goal {
             kind: GoalKind::Setpoint {
                 setpoint: Setpoint::Fixed(setpoint),
                 smoothing,
+                tolerance: 0.0,
             },
         }
+    }
+
+    /// The same goal met within `±tolerance` of its reference trajectory (setpoint goals; the
+    /// other kinds are returned unchanged).
+    pub fn with_tolerance(mut self, tolerance: f64) -> Self {
+        if let GoalKind::Setpoint { tolerance: t, .. } = &mut self.kind {
+            *t = tolerance;
+        }
+        self
     }
 
     /// Minimise or maximise `signal`, met beyond `threshold` (or at the bound when `None`).
@@ -187,6 +204,7 @@ impl Goal {
         let GoalKind::Setpoint {
             setpoint,
             smoothing,
+            ..
         } = self.kind
         else {
             out.fill(f64::NAN);
@@ -218,6 +236,22 @@ impl Goal {
                 let v = value(j);
                 let e = pos(v - band.high) + neg(v - band.low);
                 e * e
+            }),
+            GoalKind::Setpoint {
+                tolerance,
+                smoothing,
+                ..
+            } if tolerance > 0.0 => sum_terms(n.min(reference.len()), |j| {
+                let w = reference[j];
+                if w.is_nan() {
+                    0.0
+                } else {
+                    // The band around w(k+j) that a constant prediction within ±τ of the
+                    // setpoint stays inside: |y − w(k+j)| = (1 − α^j)·|set − y|.
+                    let band = tolerance * (1.0 - smoothing.powi(j as i32 + 1));
+                    let e = pos((value(j) - w).abs() - band);
+                    e * e
+                }
             }),
             GoalKind::Setpoint { .. } => sum_terms(n.min(reference.len()), |j| {
                 let w = reference[j];
@@ -298,6 +332,7 @@ mod tests {
         g.kind = GoalKind::Setpoint {
             setpoint: Setpoint::FollowReference,
             smoothing: 0.9,
+            tolerance: 0.0,
         };
         let mut w = [0.0; 3];
         g.reference_trajectory(1.0, f64::NAN, &mut w);
@@ -325,5 +360,20 @@ mod tests {
         );
         let j = max.objective(&view(&outputs, &[20.0, 35.0, 40.0]), &[]);
         assert!((j - 10.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_setpoint_tolerance_is_a_dead_zone_around_the_reference() {
+        let g = Goal::setpoint("g3", GoalSignal::Output(1), 30.0, 0.0).with_tolerance(0.5);
+        let w = [30.0; 3];
+        let inside = [0.0, 29.6, 0.0, 30.5, 0.0, 30.2];
+        assert!(g.objective(&view(&inside, &[0.0; 3]), &w).to_bits() == 0.0f64.to_bits());
+        let outside = [0.0, 28.5, 0.0, 31.5, 0.0, 30.0];
+        let j = g.objective(&view(&outside, &[0.0; 3]), &w);
+        assert!((j - 2.0).abs() < 1e-12, "{j}");
+        // Without a tolerance the objective is the chapter's eq. (8).
+        let exact = Goal::setpoint("g3", GoalSignal::Output(1), 30.0, 0.0);
+        let j = exact.objective(&view(&inside, &[0.0; 3]), &w);
+        assert!((j - (0.16 + 0.25 + 0.04)).abs() < 1e-12, "{j}");
     }
 }

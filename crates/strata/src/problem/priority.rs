@@ -280,7 +280,15 @@ fn resolve_goal(
         GoalKind::Setpoint {
             setpoint,
             smoothing,
+            tolerance,
         } => {
+            if !(tolerance.is_finite() && *tolerance >= 0.0) {
+                return Err(invalid(
+                    format!("{field}.tolerance"),
+                    tolerance.to_string(),
+                    "a finite tolerance ≥ 0 in the signal's units (0: met only exactly)",
+                ));
+            }
             if !(*smoothing >= 0.0 && *smoothing < 1.0) {
                 return Err(invalid(
                     format!("{field}.smoothing"),

@@ -58,6 +58,7 @@ struct GoalSection {
     range: Option<[f64; 2]>,
     setpoint: Option<SetpointValue>,
     smoothing: Option<f64>,
+    tolerance: Option<f64>,
     extremum: Option<String>,
     threshold: Option<f64>,
     #[serde(default = "one")]
@@ -397,6 +398,22 @@ fn goal(section: &GoalSection, field: &str, info: &ModelInfo) -> Result<Goal, Sc
             "smoothing together with setpoint",
         ));
     }
+    if let Some(tolerance) = section.tolerance {
+        if section.setpoint.is_none() {
+            return Err(ScenarioError::invalid(
+                format!("{field}.tolerance"),
+                "only setpoint goals have a tolerance (a range goal is met inside its range)",
+                "tolerance together with setpoint",
+            ));
+        }
+        if !(tolerance.is_finite() && tolerance >= 0.0) {
+            return Err(ScenarioError::invalid(
+                format!("{field}.tolerance"),
+                format!("{tolerance} is not accepted"),
+                "a finite tolerance ≥ 0 in the signal's units (0 or absent: met only exactly)",
+            ));
+        }
+    }
     if section.threshold.is_some() && section.extremum.is_none() {
         return Err(ScenarioError::invalid(
             format!("{field}.threshold"),
@@ -421,6 +438,7 @@ fn goal(section: &GoalSection, field: &str, info: &ModelInfo) -> Result<Goal, Sc
         GoalKind::Setpoint {
             setpoint,
             smoothing: section.smoothing.unwrap_or(DEFAULT_SMOOTHING),
+            tolerance: section.tolerance.unwrap_or(0.0),
         }
     } else {
         let sense = match section.extremum.as_deref() {

@@ -47,6 +47,18 @@ pub struct LmgaController<M: DiscreteModel + ?Sized = dyn DiscreteModel> {
     best: Vec<f64>,
     first_input: Vec<f64>,
     estimate_status: EstimateStatus,
+    /// The warm start: the last applied step's decision vector, its first two planned inputs
+    /// (`u(k)`, `u(k+1)`), whether they are valid, and the seed individuals of a stage.
+    carry: Carry,
+}
+
+/// What a warm-started GA carries from one step to the next (buffers sized once).
+#[derive(Debug, Clone, Default)]
+struct Carry {
+    decision: Vec<f64>,
+    planned: Vec<f64>,
+    valid: bool,
+    seeds: Vec<f64>,
 }
 
 impl<M: DiscreteModel + ?Sized> std::fmt::Debug for LmgaController<M> {
@@ -88,6 +100,22 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
         let info = problem.model.info().clone();
         let plan = problem.move_plan();
         settings.validate(&info, plan.moves_per_input())?;
+        if settings.ga.mutation_scale.is_some() {
+            for (i, b) in problem.bounds.input.iter().enumerate() {
+                let width = b.high - b.low;
+                if !(width.is_finite() && width > 0.0) {
+                    return Err(ControlError::InvalidSetting {
+                        field: "mutation_scale".into(),
+                        value: format!(
+                            "input `{}` has bounds [{}, {}]",
+                            info.inputs[i].name, b.low, b.high
+                        ),
+                        accepted: "finite input bounds low < high (σ = scale·(u_max − u_min)),                                    or mutation_variance"
+                            .into(),
+                    });
+                }
+            }
+        }
         let (scoring, name) = match &problem.objective {
             Objective::Prioritised(priorities) => {
                 if problem.horizon.first_sample != 1 {
@@ -151,6 +179,12 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
             best: vec![0.0; decision_dim],
             first_input: vec![0.0; info.input_dim()],
             estimate_status: EstimateStatus::Updated,
+            carry: Carry {
+                decision: vec![0.0; decision_dim],
+                planned: vec![0.0; 2 * info.input_dim()],
+                valid: false,
+                seeds: Vec::with_capacity(2 * decision_dim),
+            },
             problem,
             settings,
         })
@@ -300,10 +334,19 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
                 for j in 0..moves {
                     ws.gene_position.push(i * moves + j);
                     ws.gene_input.push((i, j));
-                    ws.std_dev.push(self.settings.ga.mutation_std_dev(i));
+                    let b = self.problem.bounds.input[i];
+                    ws.std_dev.push(
+                        self.settings
+                            .ga
+                            .mutation_std_dev_for_range(i, b.high - b.low),
+                    );
                 }
             }
             let dim = ws.gene_position.len();
+            self.carry.seeds.clear();
+            if self.settings.ga.warm_start {
+                self.carry.seed_stage(&ws.gene_input, moves, nu);
+            }
             let std_dev = std::mem::take(&mut ws.std_dev);
             let mut problem = StageProblem {
                 model: &*self.problem.model,
@@ -315,9 +358,14 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
             };
             let (best_fitness, feasible, used) = match optimiser {
                 Optimiser::Genetic => {
-                    let outcome =
-                        self.ga
-                            .run_until(&mut problem, dim, &std_dev, &mut self.rng, deadline);
+                    let outcome = self.ga.run_seeded_until(
+                        &mut problem,
+                        dim,
+                        &std_dev,
+                        &mut self.rng,
+                        deadline,
+                        &self.carry.seeds,
+                    );
                     self.best[..dim].copy_from_slice(self.ga.best());
                     solution.generations = solution.generations.max(outcome.generations);
                     solution.out_of_time |= outcome.out_of_time;
@@ -332,6 +380,7 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
             if !feasible {
                 solution.fitness = f64::NEG_INFINITY;
                 solution.feasible = false;
+                self.carry.valid = false;
                 self.write_safe_input();
                 return solution;
             }
@@ -347,7 +396,44 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
             1,
             &mut self.first_input,
         );
+        if self.settings.ga.warm_start {
+            self.carry.decision.copy_from_slice(&ws.decision);
+            self.plan.plan(
+                &ws.decision,
+                &ws.previous_input,
+                &self.problem.bounds,
+                2.min(ws.horizon),
+                &mut self.carry.planned,
+            );
+            self.carry.valid = ws.horizon >= 2;
+        }
         solution
+    }
+}
+
+impl Carry {
+    /// Writes the seeds of a stage whose genes are `genes` (input, move): "hold" (every move
+    /// 0) and, when the previous step left a plan, that plan shifted by one sample — with
+    /// several moves per input the moves shift down one place and the last becomes 0; with one
+    /// move (stair-like control) it becomes the plan's next move `u(k+1) − u(k)` (β·Δu unless
+    /// a bound clipped it).
+    fn seed_stage(&mut self, genes: &[(usize, usize)], moves: usize, nu: usize) {
+        self.seeds.extend(genes.iter().map(|_| 0.0));
+        if !self.valid {
+            return;
+        }
+        for &(i, j) in genes {
+            let shifted = if moves > 1 {
+                if j + 1 < moves {
+                    self.decision[i * moves + j + 1]
+                } else {
+                    0.0
+                }
+            } else {
+                self.planned[nu + i] - self.planned[i]
+            };
+            self.seeds.push(shifted);
+        }
     }
 }
 

@@ -6,7 +6,9 @@
 //! population = 10                 # M
 //! generations = 20
 //! crossover = 0.9                 # λ of eq. (10)
-//! mutation_variance = 5.0         # σ²: a number or { u = 5.0 } per input
+//! mutation_variance = 5.0         # σ²: a number or { u = 5.0 } per input (the chapter's)
+//! # mutation_scale = 0.05         # or σ = scale·(u_max − u_min) per input (not both)
+//! # warm_start = true             # seed "hold" and the shifted previous best (default false)
 //! seed = 1
 //! # optimiser = "genetic"         # or "grid" (one decision per stage), grid_points = 2001
 //! # input_priority = ["dilution", "Q_K"]  # solve input by input, in this order
@@ -34,6 +36,8 @@ struct LmgaSection {
     generations: Option<i64>,
     crossover: Option<f64>,
     mutation_variance: Option<PerInput>,
+    mutation_scale: Option<PerInput>,
+    warm_start: Option<bool>,
     #[serde(default)]
     seed: u64,
     optimiser: Option<String>,
@@ -88,6 +92,35 @@ pub(super) fn build(
         }
     }
     let defaults = GaSettings::default();
+    if section.mutation_variance.is_some() && section.mutation_scale.is_some() {
+        return Err(ScenarioError::invalid(
+            "controller.mutation_scale",
+            "given together with mutation_variance",
+            "one of mutation_variance (σ² in input units, the chapter's) and mutation_scale              (σ = scale·(u_max − u_min), a number > 0 or one per input)",
+        ));
+    }
+    let mutation_scale = section
+        .mutation_scale
+        .map(|v| {
+            per_input(
+                Some(v),
+                Vec::new(),
+                &info.inputs,
+                "controller.mutation_scale",
+            )
+        })
+        .transpose()?;
+    if let Some(v) = mutation_scale
+        .iter()
+        .flatten()
+        .find(|v| !(v.is_finite() && **v > 0.0))
+    {
+        return Err(ScenarioError::invalid(
+            "controller.mutation_scale",
+            format!("{v} is not accepted"),
+            "a finite number > 0, or { input = number } per input (σ = scale·(u_max − u_min))",
+        ));
+    }
     let ga = GaSettings {
         population: count(
             section.population,
@@ -108,6 +141,8 @@ pub(super) fn build(
             &info.inputs,
             "controller.mutation_variance",
         )?,
+        mutation_scale,
+        warm_start: section.warm_start.unwrap_or(defaults.warm_start),
         seed: section.seed,
     };
     let optimiser = match section.optimiser.as_deref() {
