@@ -12,6 +12,9 @@ fn points(kind: PlantKind) -> (Vec<f64>, Vec<f64>) {
         PlantKind::TwoTank => (vec![50.0, 30.0], vec![60.0]),
         PlantKind::Robot => (vec![0.5, 0.6, 0.3, 0.1], vec![5.0, 1.0]),
         PlantKind::Cstr => (vec![2.14, 1.09, 114.2, 112.9], vec![14.19, -1113.5]),
+        PlantKind::Chemostat => (vec![7.2, 2.0], vec![0.3]),
+        PlantKind::QuadrupleTank => (vec![12.4, 12.7, 1.8, 1.4], vec![3.0, 3.0]),
+        PlantKind::ExothermicCstr => (vec![0.5, 350.0], vec![300.0]),
     }
 }
 

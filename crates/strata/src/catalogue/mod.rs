@@ -11,6 +11,7 @@ mod model_checks;
 mod scenarios_solved;
 mod study_problems;
 mod two_tank_problem;
+mod unseen_plants;
 
 pub use check::{Check, Source, SourceKind, passes};
 pub use experiment::{Experiment, ExperimentResult};
@@ -33,6 +34,7 @@ pub fn experiments() -> Vec<Experiment> {
         epsac_g_vectors::PREDICTION_MATRIX,
         epsac_study::ROBOT,
         epsac_study::CSTR,
+        unseen_plants::UNSEEN_PLANTS,
         scenarios_solved::SCENARIOS_SOLVED,
     ]
 }

@@ -22,7 +22,7 @@ pub(super) const SCENARIOS_SOLVED: Experiment = Experiment {
 };
 
 /// Every scenario file under `scenarios/`, with its path relative to that directory.
-const SCENARIOS: [(&str, &str); 25] = [
+const SCENARIOS: [(&str, &str); 31] = [
     (
         "cstr/epsac_fig2.toml",
         include_str!("../../../../scenarios/cstr/epsac_fig2.toml"),
@@ -122,6 +122,30 @@ const SCENARIOS: [(&str, &str); 25] = [
     (
         "two_tank/open_loop.toml",
         include_str!("../../../../scenarios/two_tank/open_loop.toml"),
+    ),
+    (
+        "unseen/chemostat_epsac.toml",
+        include_str!("../../../../scenarios/unseen/chemostat_epsac.toml"),
+    ),
+    (
+        "unseen/chemostat_lmga.toml",
+        include_str!("../../../../scenarios/unseen/chemostat_lmga.toml"),
+    ),
+    (
+        "unseen/exothermic_cstr_epsac.toml",
+        include_str!("../../../../scenarios/unseen/exothermic_cstr_epsac.toml"),
+    ),
+    (
+        "unseen/exothermic_cstr_lmga.toml",
+        include_str!("../../../../scenarios/unseen/exothermic_cstr_lmga.toml"),
+    ),
+    (
+        "unseen/quadruple_tank_epsac.toml",
+        include_str!("../../../../scenarios/unseen/quadruple_tank_epsac.toml"),
+    ),
+    (
+        "unseen/quadruple_tank_lmga.toml",
+        include_str!("../../../../scenarios/unseen/quadruple_tank_lmga.toml"),
     ),
 ];
 

@@ -1,6 +1,6 @@
 //! Builds the built-in plants by name, with parameter overrides and a discretisation.
 
-use super::{Cstr, Robot, TwoTank};
+use super::{Chemostat, Cstr, ExothermicCstr, QuadrupleTank, Robot, TwoTank};
 use crate::error::ModelError;
 use crate::model::{
     ContinuousDynamics, DiscreteDynamics, DiscreteModel, Discretized, ExactDiscrete, Integrator,
@@ -16,11 +16,24 @@ pub enum PlantKind {
     Robot,
     /// Van de Vusse CSTR (continuous, hours).
     Cstr,
+    /// Monod chemostat (continuous, hours; not in the two works).
+    Chemostat,
+    /// Quadruple-tank process (continuous, seconds; not in the two works).
+    QuadrupleTank,
+    /// Exothermic CSTR with a cooling jacket (continuous, minutes; not in the two works).
+    ExothermicCstr,
 }
 
 impl PlantKind {
     /// Every built-in plant.
-    pub const ALL: [PlantKind; 3] = [PlantKind::TwoTank, PlantKind::Robot, PlantKind::Cstr];
+    pub const ALL: [PlantKind; 6] = [
+        PlantKind::TwoTank,
+        PlantKind::Robot,
+        PlantKind::Cstr,
+        PlantKind::Chemostat,
+        PlantKind::QuadrupleTank,
+        PlantKind::ExothermicCstr,
+    ];
 
     /// Name used in scenario files.
     pub fn name(self) -> &'static str {
@@ -28,6 +41,9 @@ impl PlantKind {
             Self::TwoTank => "two_tank",
             Self::Robot => "robot",
             Self::Cstr => "cstr",
+            Self::Chemostat => "chemostat",
+            Self::QuadrupleTank => "quadruple_tank",
+            Self::ExothermicCstr => "exothermic_cstr",
         }
     }
 
@@ -46,6 +62,15 @@ impl PlantKind {
             Self::Cstr => {
                 "van de Vusse CSTR, continuous, time in hours (NMPC vs EPSAC study, Chen et al. 1995)"
             }
+            Self::Chemostat => {
+                "Monod chemostat, continuous, time in hours (unseen plant; Henson & Seborg 1992, 1997)"
+            }
+            Self::QuadrupleTank => {
+                "quadruple-tank process, continuous, seconds (unseen plant; Johansson 2000, P-)"
+            }
+            Self::ExothermicCstr => {
+                "exothermic CSTR A -> B with cooling jacket, continuous, minutes (unseen plant; Henson & Seborg 1997)"
+            }
         }
     }
 
@@ -60,6 +85,9 @@ impl PlantKind {
             Self::TwoTank => 1.0,
             Self::Robot => 0.1,
             Self::Cstr => 20.0,
+            Self::Chemostat => 1800.0,
+            Self::QuadrupleTank => 5.0,
+            Self::ExothermicCstr => 6.0,
         }
     }
 
@@ -69,6 +97,9 @@ impl PlantKind {
             Self::TwoTank => DiscreteDynamics::info(&TwoTank::default()).clone(),
             Self::Robot => ContinuousDynamics::info(&Robot::default()).clone(),
             Self::Cstr => ContinuousDynamics::info(&Cstr::default()).clone(),
+            Self::Chemostat => ContinuousDynamics::info(&Chemostat::default()).clone(),
+            Self::QuadrupleTank => ContinuousDynamics::info(&QuadrupleTank::default()).clone(),
+            Self::ExothermicCstr => ContinuousDynamics::info(&ExothermicCstr::default()).clone(),
         }
     }
 
@@ -78,6 +109,9 @@ impl PlantKind {
             Self::TwoTank => DiscreteDynamics::parameters(&TwoTank::default()),
             Self::Robot => ContinuousDynamics::parameters(&Robot::default()),
             Self::Cstr => ContinuousDynamics::parameters(&Cstr::default()),
+            Self::Chemostat => ContinuousDynamics::parameters(&Chemostat::default()),
+            Self::QuadrupleTank => ContinuousDynamics::parameters(&QuadrupleTank::default()),
+            Self::ExothermicCstr => ContinuousDynamics::parameters(&ExothermicCstr::default()),
         }
     }
 }
@@ -148,6 +182,9 @@ impl PlantSpec {
             }
             PlantKind::Robot => self.discretize(Robot::default(), ts),
             PlantKind::Cstr => self.discretize(Cstr::default(), ts),
+            PlantKind::Chemostat => self.discretize(Chemostat::default(), ts),
+            PlantKind::QuadrupleTank => self.discretize(QuadrupleTank::default(), ts),
+            PlantKind::ExothermicCstr => self.discretize(ExothermicCstr::default(), ts),
         }
     }
 

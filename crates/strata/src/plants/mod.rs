@@ -2,12 +2,18 @@
 //! them by name.
 
 mod catalogue;
+mod chemostat;
 mod cstr;
+mod exothermic_cstr;
+mod quadruple_tank;
 mod robot;
 mod two_tank;
 
 pub use catalogue::{PlantKind, PlantSpec};
+pub use chemostat::Chemostat;
 pub use cstr::{Cstr, CstrExtreme, UNCERTAIN_PARAMETERS};
+pub use exothermic_cstr::ExothermicCstr;
+pub use quadruple_tank::QuadrupleTank;
 pub use robot::Robot;
 pub use two_tank::{OUTFLOW_COEFFICIENT, OUTFLOW_COEFFICIENT_AS_PRINTED, TwoTank};
 
