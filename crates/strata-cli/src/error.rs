@@ -14,7 +14,7 @@ pub enum CliError {
         source: std::io::Error,
     },
     /// The scenario file is malformed or inconsistent.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {source}{}", path.display(), keys_hint(source))]
     Scenario {
         path: PathBuf,
         source: strata::scenario::ScenarioError,
@@ -36,17 +36,40 @@ pub enum CliError {
         steps: usize,
         source: Box<strata::SimError>,
     },
-    /// An experiment failed to run.
-    #[error("experiment `{id}` failed to run: {message}")]
-    Experiment { id: String, message: String },
+    /// `reproduce --only` matched no registered experiment.
+    #[error("no registered experiment id contains `{only}`; the ids are: {}", ids.join(", "))]
+    UnknownExperiment { only: String, ids: Vec<String> },
+}
+
+/// Where the keys of the section an error is in are listed, when the message does not say it
+/// already: `[problem]` in docs/problem.md, the GA's `[controller]` keys in
+/// docs/goals-and-priorities.md, EPSAC's in docs/epsac.md.
+fn keys_hint(error: &strata::scenario::ScenarioError) -> String {
+    let text = error.to_string();
+    if text.contains("docs/") {
+        return String::new();
+    }
+    let field = match error {
+        strata::scenario::ScenarioError::Invalid { field, .. } => field.as_str(),
+        _ => return String::new(),
+    };
+    let section = field.split(['.', '[']).next().unwrap_or("");
+    match section {
+        "problem" | "bounds" | "estimator" => {
+            " (the keys and what they accept: docs/problem.md)".to_string()
+        }
+        "controller" => " (the keys of [controller]: docs/goals-and-priorities.md for lmga and psmga, docs/epsac.md for epsac, docs/problem.md for all)"
+            .to_string(),
+        _ => String::new(),
+    }
 }
 
 impl CliError {
-    /// 2 for bad input and I/O, 3 for a simulation that stopped early.
+    /// 2 for bad input and I/O (an unknown experiment id included), 3 for a simulation that
+    /// stopped early.
     pub fn exit_code(&self) -> u8 {
         match self {
             Self::Simulation { .. } => 3,
-            Self::Experiment { .. } => 1,
             _ => 2,
         }
     }

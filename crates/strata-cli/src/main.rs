@@ -41,7 +41,7 @@ enum Command {
         strict: bool,
     },
     /// Rerun every published experiment, compare with the papers, write report.md and
-    /// checks.json; exit status 1 if any check fails.
+    /// checks.json; exit status 1 if any check fails, 2 if `--only` matches no experiment id.
     Reproduce {
         /// Output directory (created if missing).
         #[arg(long, default_value = "report")]
@@ -55,6 +55,14 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // `strata help --help` (and `strata help -h`): the help of the help command itself.
+    let args: Vec<String> = std::env::args().collect();
+    if args.len() == 3 && args[1] == "help" && (args[2] == "--help" || args[2] == "-h") {
+        crate::console::say(
+            "Print the help of strata or of one of its commands.\n\nUsage: strata help [COMMAND]\n\nCommands: run, reproduce, plants, help",
+        );
+        return ExitCode::SUCCESS;
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run {

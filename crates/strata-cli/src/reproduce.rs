@@ -40,20 +40,22 @@ struct Section {
 }
 
 pub fn reproduce(out: &Path, only: Option<&str>) -> Result<ExitCode, CliError> {
+    let registry = experiments();
+    let list: Vec<_> = registry
+        .iter()
+        .filter(|e| only.is_none_or(|o| e.id.contains(o)))
+        .copied()
+        .collect();
+    if list.is_empty() {
+        return Err(CliError::UnknownExperiment {
+            only: only.unwrap_or("").to_string(),
+            ids: registry.iter().map(|e| e.id.to_string()).collect(),
+        });
+    }
     std::fs::create_dir_all(out).map_err(|source| CliError::Write {
         path: out.to_path_buf(),
         source,
     })?;
-    let list: Vec<_> = experiments()
-        .into_iter()
-        .filter(|e| only.is_none_or(|o| e.id.contains(o)))
-        .collect();
-    if list.is_empty() {
-        return Err(CliError::Experiment {
-            id: only.unwrap_or("").to_string(),
-            message: "no registered experiment matches".into(),
-        });
-    }
     let bar = progress_bar(list.len() as u64, "reproducing");
     let mut sections = Vec::new();
     for experiment in &list {

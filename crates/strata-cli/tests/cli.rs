@@ -464,3 +464,63 @@ fn a_solved_run_has_no_warning_and_zero_unsolved_steps() {
     assert_eq!(summary["unsolved_steps"].as_u64(), Some(0));
     assert!(summary["first_unsolved_step"].is_null());
 }
+
+#[test]
+fn reproduce_with_an_unknown_id_exits_2_lists_the_ids_and_writes_nothing() {
+    let dir = temp_dir("unknown-id");
+    let out = dir.join("report");
+    let output = strata(&[
+        "reproduce",
+        "--only",
+        "no-such-id",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    for id in [
+        "cstr-model",
+        "epsac-cstr-fig2",
+        "unseen-plants",
+        "scenarios-solved",
+    ] {
+        assert!(stderr.contains(id), "{stderr}");
+    }
+    assert!(!out.exists(), "nothing is written");
+}
+
+#[test]
+fn help_of_help_works() {
+    let output = strata(&["help", "--help"]);
+    assert_eq!(output.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&output.stdout).contains("Usage: strata help"));
+}
+
+#[test]
+fn errors_in_controller_and_problem_point_at_the_documents() {
+    let base = VALID.replace(
+        "[controller]\nkind = \"hold\"",
+        "[problem]\nprediction_horizon = 5\n[[problem.levels]]\ngoals = [{ output = \"y1\", range = [40.0, 60.0] }]\n[controller]\nkind = \"lmga\"",
+    );
+    assert!(base.contains("kind = \"lmga\""));
+    let cases = [
+        (
+            base.replace("kind = \"lmga\"", "kind = \"lmga\"\npopulation = 1"),
+            "docs/goals-and-priorities.md",
+        ),
+        (
+            base.replace("kind = \"lmga\"", "kind = \"lmga\"\nmutation_scale = 0.0"),
+            "docs/goals-and-priorities.md",
+        ),
+        (
+            base.replace("prediction_horizon = 5", "prediction_horizon = 0"),
+            "docs/problem.md",
+        ),
+    ];
+    for (k, (text, doc)) in cases.iter().enumerate() {
+        let (code, stderr, written) = run_text(&format!("doc-hint-{k}"), text);
+        assert_eq!(code, 2, "{stderr}");
+        assert!(stderr.contains(doc), "{stderr}");
+        assert!(!written);
+    }
+}
