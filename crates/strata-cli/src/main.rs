@@ -9,6 +9,7 @@ mod console;
 mod error;
 mod output;
 mod plants_cmd;
+mod report_intro;
 mod reproduce;
 mod run;
 

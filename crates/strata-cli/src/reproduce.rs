@@ -6,10 +6,11 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use serde_json::{Value, json};
-use strata::catalogue::{Check, ExperimentResult, SourceKind, experiments};
+use strata::catalogue::{Check, ExperimentResult, SourceKind, experiments, scenario_description};
 
 use crate::error::CliError;
 use crate::output::{write_atomic, write_figure};
+use crate::report_intro::{INTRODUCTION, guide};
 use crate::run::progress_bar;
 
 fn number(v: f64) -> Value {
@@ -77,7 +78,7 @@ pub fn reproduce(out: &Path, only: Option<&str>) -> Result<ExitCode, CliError> {
         for figure in &result.figures {
             let file = format!("{}.svg", figure.name);
             match write_figure(&out.join(&file), figure) {
-                Ok(()) => figure_files.push((figure.title.clone(), file)),
+                Ok(()) => figure_files.push((figure_title(&figure.title), file)),
                 Err(error) => result.notes.push(format!("Figure not drawn: {error}")),
             }
         }
@@ -146,6 +147,15 @@ pub fn reproduce(out: &Path, only: Option<&str>) -> Result<ExitCode, CliError> {
     })
 }
 
+/// A human title for a figure: a figure titled with a shipped scenario's name gets that
+/// scenario's description (and keeps the name in brackets).
+fn figure_title(title: &str) -> String {
+    match scenario_description(title) {
+        Some(description) => format!("{description} ({title})"),
+        None => title.to_string(),
+    }
+}
+
 /// Where the expected values of every experiment come from, in the source tree.
 const CHECKS_DOC: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/checks.md");
 
@@ -192,9 +202,17 @@ fn report(sections: &[Section], total: usize, failed: usize) -> String {
         "Every expected value (or limit) sits in the column of its source: *published* (printed in one of the works, SPEC A or B), *derived* (computed from published equations or parameters), *chosen here* (a threshold of this project, with its reason). A tolerance is always chosen here. The source column says where each number comes from; {} lists them per experiment.\n",
         checks_doc_link()
     );
+    let _ = writeln!(md, "{INTRODUCTION}");
     for s in sections {
         let bad = s.result.checks.iter().filter(|c| !c.pass).count();
         let _ = writeln!(md, "## {} (`{}`)\n", s.title, s.id);
+        if let Some(g) = guide(&s.id) {
+            let _ = writeln!(
+                md,
+                "{}\n\nPlant: {}. Controller: {}.\n",
+                g.description, g.plant, g.controller
+            );
+        }
         let _ = writeln!(
             md,
             "{} checks, {} failed, {:.2} s.\n",

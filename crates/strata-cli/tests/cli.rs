@@ -383,6 +383,16 @@ fn reproduce_writes_report_and_checks() {
         "| check | published value | derived value | chosen here | measured | tolerance |"
     ));
     assert!(report.contains("docs/checks.md"));
+    // For a newcomer: the introduction, the glossary of the orders, a guide per experiment.
+    for text in [
+        "## What this report is",
+        "Priority order [A]",
+        "Priority order [B]",
+        "docs/goals-and-priorities.md",
+        "Plant: van de Vusse CSTR. Controller: none (open loop).",
+    ] {
+        assert!(report.contains(text), "`{text}` missing from the report");
+    }
 }
 
 #[test]

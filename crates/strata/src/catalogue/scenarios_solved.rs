@@ -153,6 +153,19 @@ const SCENARIOS: [(&str, &str); 31] = [
 /// and why.
 const EXPECTED_UNSOLVED: [(&str, usize, &str); 0] = [];
 
+/// The `description` of the shipped scenario whose `name` is `name` (a human title for its
+/// figures), `None` when no shipped scenario has that name.
+pub fn scenario_description(name: &str) -> Option<String> {
+    SCENARIOS.iter().find_map(|(_, text)| {
+        let table: toml::Table = toml::from_str(text).ok()?;
+        let named = table.get("name").and_then(|v| v.as_str()) == Some(name);
+        named
+            .then(|| table.get("description").and_then(|v| v.as_str()))
+            .flatten()
+            .map(str::to_string)
+    })
+}
+
 /// Whether a step with this status counts as solved: `solved` or `open`.
 pub fn counts_as_solved(status: ControlStatus) -> bool {
     matches!(status, ControlStatus::Solved | ControlStatus::Open)

@@ -169,7 +169,9 @@ fn run() -> Result<ExperimentResult, StrataError> {
         if let Some((_, _, finding)) = missed {
             result.notes.push(format!("{name}: {finding}."));
         }
-        result.figures.push(built.figure(&name, &outcome));
+        let mut figure = built.figure(&name, &outcome);
+        figure.title = format!("{} ({name})", built.description);
+        result.figures.push(figure);
     }
     Ok(result)
 }
