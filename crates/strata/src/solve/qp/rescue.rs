@@ -26,7 +26,8 @@ pub enum QpRescue {
     None,
     /// The dense backend with the `k`-th (0-based) shift of [`RESCUE_REGULARISATIONS`].
     Regularised(usize),
-    /// The Clarabel backend after every dense attempt failed.
+    /// The Clarabel backend after every dense attempt failed (not tried when `H` is still
+    /// not positive definite with the largest shift: the QP is not convex).
     Clarabel,
     /// Every attempt failed; the solution is the last attempt's (Clarabel's).
     Failed,
@@ -58,7 +59,8 @@ impl QpSolver {
     /// [`solve_until`](Self::solve_until), and when the dense backend ends with
     /// `not_convex`, `numerical_failure` or `max_iterations`: the dense backend again with the
     /// shifts of [`RESCUE_REGULARISATIONS`] added to the configured regularisation, then
-    /// Clarabel. Returns the solution and which attempt produced it. Without a failure this
+    /// Clarabel — unless the largest shift still leaves `H` indefinite (status `not_convex`,
+    /// rescue [`QpRescue::Failed`]). Returns the solution and which attempt produced it. Without a failure this
     /// is exactly [`solve_until`](Self::solve_until) (no allocation); a Clarabel rescue
     /// builds its solver.
     pub fn solve_with_rescue(
@@ -82,6 +84,12 @@ impl QpSolver {
             if !rescuable(self.solution.status) {
                 return Ok((&self.solution, QpRescue::Regularised(k)));
             }
+        }
+        // Still not positive definite with the largest shift: H has an eigenvalue below
+        // −1e-4 of its largest diagonal entry, the QP is not convex, and an interior-point
+        // solver would return a stationary point, not the minimum.
+        if self.solution.status == QpStatus::NotConvex {
+            return Ok((&self.solution, QpRescue::Failed));
         }
         self.dense.clear_warm_start();
         self.clarabel
