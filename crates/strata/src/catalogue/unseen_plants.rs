@@ -58,9 +58,11 @@ const MISSED: [(&str, f64, &str); 1] = [(
     "unseen_quadruple_tank_lmga",
     0.1,
     "FINDING: the LMGA misses the 2 % requirement on the quadruple tank: with σ = 5 % of the \
-     pump range (0.5 V) the GA finds no move small enough to remove the last offset, and the \
-     warm start's hold individual stays the best; the levels creep towards the reference \
-     (3 % and 7.5 % of the step at 600 s). The limit checked is 10 % of the step",
+     pump range (0.5 V) every offspring moves the pumps by about 0.5 V, too far to remove the \
+     last offset, so the levels creep towards the reference (3 % and 7.5 % of the step at \
+     600 s); with mutation_scale = 0.01 the same run ends within 0.3 % and 1.2 %, and without \
+     the warm start 24 steps find no individual inside the hard level bounds. The limit \
+     checked is 10 % of the step",
 )];
 
 /// `|mean of y over the final window − final reference| / |final − initial reference|` of
