@@ -2,12 +2,14 @@
 //!
 //! Exit status: 0 success; 1 a reproduction check failed; 2 bad input (the message names the
 //! file, the field and what is accepted; nothing is written); 3 a simulation stopped early
-//! (what was simulated is written).
+//! (what was simulated is written); 4 `run --strict` and a step did not end `solved` or `open`
+//! (everything is written).
 
 mod console;
 mod error;
 mod output;
 mod plants_cmd;
+mod report_intro;
 mod reproduce;
 mod run;
 
@@ -34,9 +36,13 @@ enum Command {
         /// Output directory (created if missing).
         #[arg(long, default_value = "out")]
         out: PathBuf,
+        /// Exit with status 4 when a step did not end `solved` or `open` (the outputs are
+        /// written all the same).
+        #[arg(long)]
+        strict: bool,
     },
     /// Rerun every published experiment, compare with the papers, write report.md and
-    /// checks.json; exit status 1 if any check fails.
+    /// checks.json; exit status 1 if any check fails, 2 if `--only` matches no experiment id.
     Reproduce {
         /// Output directory (created if missing).
         #[arg(long, default_value = "report")]
@@ -55,9 +61,21 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // `strata help --help` (and `strata help -h`): the help of the help command itself.
+    let args: Vec<String> = std::env::args().collect();
+    if args.len() == 3 && args[1] == "help" && (args[2] == "--help" || args[2] == "-h") {
+        crate::console::say(
+            "Print the help of strata or of one of its commands.\n\nUsage: strata help [COMMAND]\n\nCommands: run, reproduce, plants, help",
+        );
+        return ExitCode::SUCCESS;
+    }
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run { scenario, out } => run::run(&scenario, &out),
+        Command::Run {
+            scenario,
+            out,
+            strict,
+        } => run::run(&scenario, &out, strict),
         Command::Reproduce { out, only } => reproduce::reproduce(&out, only.as_deref()),
         Command::Plants { file } => plants_cmd::plants(file.as_deref()),
     };

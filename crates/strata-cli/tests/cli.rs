@@ -383,6 +383,16 @@ fn reproduce_writes_report_and_checks() {
         "| check | published value | derived value | chosen here | measured | tolerance |"
     ));
     assert!(report.contains("docs/checks.md"));
+    // For a newcomer: the introduction, the glossary of the orders, a guide per experiment.
+    for text in [
+        "## What this report is",
+        "Priority order [A]",
+        "Priority order [B]",
+        "docs/goals-and-priorities.md",
+        "Plant: van de Vusse CSTR. Controller: none (open loop).",
+    ] {
+        assert!(report.contains(text), "`{text}` missing from the report");
+    }
 }
 
 #[test]
@@ -470,5 +480,128 @@ kind = "hold"
         "known names: h, u, A",
     ] {
         assert!(stderr.contains(expected), "{expected} missing in {stderr}");
+    }
+}
+
+/// The robot EPSAC scenario capped at one iteration per step: steps end `max_iterations`.
+fn capped_robot() -> String {
+    let text = std::fs::read_to_string(repo_file("scenarios/robot/epsac_setpoint.toml"))
+        .expect("robot scenario");
+    let from = "max_iterations = 10 ";
+    assert!(text.contains(from), "`{from}` not in the robot scenario");
+    text.replacen(from, "max_iterations = 1  ", 1)
+}
+
+#[test]
+fn unsolved_steps_are_reported_and_strict_exits_4() {
+    let dir = temp_dir("unsolved");
+    let file = dir.join("scenario.toml");
+    std::fs::write(&file, capped_robot()).expect("scenario written");
+    let out = dir.join("out");
+    let args = [
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let loose = strata(&args);
+    assert_eq!(loose.status.code(), Some(0));
+    let stderr = String::from_utf8_lossy(&loose.stderr);
+    assert!(
+        stderr.contains("warning:") && stderr.contains("max_iterations = "),
+        "{stderr}"
+    );
+    assert!(stderr.contains("the first is step 0"), "{stderr}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary"))
+            .expect("json");
+    let unsolved = summary["unsolved_steps"].as_u64().expect("unsolved_steps");
+    assert!(unsolved > 0);
+    assert_eq!(summary["first_unsolved_step"].as_u64(), Some(0));
+    assert!(summary.get("steps").is_some(), "existing fields kept");
+    let strict = strata(&[&args[..], &["--strict"]].concat());
+    assert_eq!(strict.status.code(), Some(4));
+    assert!(out.join("trajectory.csv").exists());
+}
+
+#[test]
+fn a_solved_run_has_no_warning_and_zero_unsolved_steps() {
+    let dir = temp_dir("solved");
+    let file = dir.join("scenario.toml");
+    std::fs::write(&file, VALID).expect("scenario written");
+    let out = dir.join("out");
+    let output = strata(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--strict",
+    ]);
+    assert_eq!(output.status.code(), Some(0));
+    assert!(!String::from_utf8_lossy(&output.stderr).contains("warning"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary"))
+            .expect("json");
+    assert_eq!(summary["unsolved_steps"].as_u64(), Some(0));
+    assert!(summary["first_unsolved_step"].is_null());
+}
+
+#[test]
+fn reproduce_with_an_unknown_id_exits_2_lists_the_ids_and_writes_nothing() {
+    let dir = temp_dir("unknown-id");
+    let out = dir.join("report");
+    let output = strata(&[
+        "reproduce",
+        "--only",
+        "no-such-id",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    for id in [
+        "cstr-model",
+        "epsac-cstr-fig2",
+        "unseen-plants",
+        "scenarios-solved",
+    ] {
+        assert!(stderr.contains(id), "{stderr}");
+    }
+    assert!(!out.exists(), "nothing is written");
+}
+
+#[test]
+fn help_of_help_works() {
+    let output = strata(&["help", "--help"]);
+    assert_eq!(output.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&output.stdout).contains("Usage: strata help"));
+}
+
+#[test]
+fn errors_in_controller_and_problem_point_at_the_documents() {
+    let base = VALID.replace(
+        "[controller]\nkind = \"hold\"",
+        "[problem]\nprediction_horizon = 5\n[[problem.levels]]\ngoals = [{ output = \"y1\", range = [40.0, 60.0] }]\n[controller]\nkind = \"lmga\"",
+    );
+    assert!(base.contains("kind = \"lmga\""));
+    let cases = [
+        (
+            base.replace("kind = \"lmga\"", "kind = \"lmga\"\npopulation = 1"),
+            "docs/goals-and-priorities.md",
+        ),
+        (
+            base.replace("kind = \"lmga\"", "kind = \"lmga\"\nmutation_scale = 0.0"),
+            "docs/goals-and-priorities.md",
+        ),
+        (
+            base.replace("prediction_horizon = 5", "prediction_horizon = 0"),
+            "docs/problem.md",
+        ),
+    ];
+    for (k, (text, doc)) in cases.iter().enumerate() {
+        let (code, stderr, written) = run_text(&format!("doc-hint-{k}"), text);
+        assert_eq!(code, 2, "{stderr}");
+        assert!(stderr.contains(doc), "{stderr}");
+        assert!(!written);
     }
 }

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use strata::figure::Figure;
-use strata::io::{RunSummary, figure_svg, summary_json, trajectory_csv};
+use strata::io::{figure_svg, trajectory_csv};
 use strata::sim::Trajectory;
 
 use crate::error::CliError;
@@ -24,11 +24,6 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), CliError> {
 /// Writes `trajectory.csv`-style output to `path`.
 pub fn write_trajectory(path: &Path, trajectory: &Trajectory) -> Result<(), CliError> {
     write_atomic(path, trajectory_csv(trajectory).as_bytes())
-}
-
-/// Writes `summary.json`-style output to `path`.
-pub fn write_summary(path: &Path, run: &RunSummary<'_>) -> Result<(), CliError> {
-    write_atomic(path, summary_json(run).as_bytes())
 }
 
 /// Renders a figure to `path`.

@@ -10,11 +10,14 @@ mod experiment;
 mod lexicographic;
 mod model_checks;
 mod nmpc_study;
+mod scenarios_solved;
 mod study_problems;
 mod two_tank_problem;
+mod unseen_plants;
 
 pub use check::{Check, Source, SourceKind, passes};
 pub use experiment::{Experiment, ExperimentResult};
+pub use scenarios_solved::{UnsolvedSteps, counts_as_solved, scenario_description};
 pub use study_problems::{CSTR_OPERATING_INPUT, CSTR_OPERATING_STATE, cstr_bounds, robot_bounds};
 pub use two_tank_problem::{two_tank_bounds, two_tank_goals, two_tank_order_a, two_tank_order_b};
 
@@ -37,5 +40,7 @@ pub fn experiments() -> Vec<Experiment> {
         nmpc_study::CSTR_SETPOINT,
         nmpc_study::CSTR_FIG2,
         equations_equivalence::EQUIVALENCE,
+        unseen_plants::UNSEEN_PLANTS,
+        scenarios_solved::SCENARIOS_SOLVED,
     ]
 }
