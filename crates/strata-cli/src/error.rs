@@ -36,6 +36,9 @@ pub enum CliError {
         steps: usize,
         source: Box<strata::SimError>,
     },
+    /// `compare` was given scenarios it cannot compare.
+    #[error("compare: {message}")]
+    Compare { message: String },
     /// `reproduce --only` matched no registered experiment.
     #[error("no registered experiment id contains `{only}`; the ids are: {}", ids.join(", "))]
     UnknownExperiment { only: String, ids: Vec<String> },

@@ -5,6 +5,7 @@
 //! (what was simulated is written); 4 `run --strict` and a step did not end `solved` or `open`
 //! (everything is written).
 
+mod compare;
 mod console;
 mod error;
 mod output;
@@ -51,6 +52,17 @@ enum Command {
         #[arg(long)]
         only: Option<String>,
     },
+    /// Run scenarios of one plant (different controllers or settings) and write compare.md,
+    /// compare.json and compare.svg: closed-loop cost with the first scenario's weights, IAE,
+    /// violations, statuses and per-step times with their ratio to the first run.
+    Compare {
+        /// Two or more scenario files (TOML) of one plant.
+        #[arg(required = true, num_args = 1..)]
+        scenarios: Vec<PathBuf>,
+        /// Output directory (created if missing).
+        #[arg(long, default_value = "compare")]
+        out: PathBuf,
+    },
     /// List the built-in plants with their signals and parameters, or the plant of a scenario
     /// file (`--file`), built-in or written as equations.
     Plants {
@@ -65,7 +77,7 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
     if args.len() == 3 && args[1] == "help" && (args[2] == "--help" || args[2] == "-h") {
         crate::console::say(
-            "Print the help of strata or of one of its commands.\n\nUsage: strata help [COMMAND]\n\nCommands: run, reproduce, plants, help",
+            "Print the help of strata or of one of its commands.\n\nUsage: strata help [COMMAND]\n\nCommands: run, reproduce, compare, plants, help",
         );
         return ExitCode::SUCCESS;
     }
@@ -78,6 +90,7 @@ fn main() -> ExitCode {
         } => run::run(&scenario, &out, strict),
         Command::Reproduce { out, only } => reproduce::reproduce(&out, only.as_deref()),
         Command::Plants { file } => plants_cmd::plants(file.as_deref()),
+        Command::Compare { scenarios, out } => compare::compare(&scenarios, &out),
     };
     match result {
         Ok(code) => code,

@@ -605,3 +605,51 @@ fn errors_in_controller_and_problem_point_at_the_documents() {
         assert!(!written);
     }
 }
+
+#[test]
+fn compare_writes_the_table_the_json_and_the_overlay() {
+    let dir = temp_dir("compare");
+    let out = dir.join("out");
+    let output = strata(&[
+        "compare",
+        &repo_file("scenarios/robot/epsac_setpoint.toml"),
+        &repo_file("scenarios/robot/nmpc_setpoint.toml"),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("compare.json")).expect("compare.json"),
+    )
+    .expect("json");
+    let runs = json["runs"].as_array().expect("runs");
+    assert_eq!(runs.len(), 2);
+    assert_eq!(runs[0]["controller"], "epsac_lti");
+    assert_eq!(runs[1]["controller"], "nmpc_sqp");
+    let (a, b) = (
+        runs[0]["cost"].as_f64().expect("cost"),
+        runs[1]["cost"].as_f64().expect("cost"),
+    );
+    assert!(a > 0.0 && (a - b).abs() < 0.01 * a, "costs {a} and {b}");
+    assert!((runs[0]["time_ratio_to_first"].as_f64().unwrap() - 1.0).abs() < 1e-12);
+    let md = std::fs::read_to_string(out.join("compare.md")).expect("compare.md");
+    assert!(md.contains("| run |") && md.contains("nmpc_sqp"));
+    let svg = std::fs::read_to_string(out.join("compare.svg")).expect("compare.svg");
+    assert!(svg.starts_with("<svg") && svg.contains("reference"));
+    // Scenarios of different plants cannot be compared: exit 2, nothing written.
+    let bad = dir.join("bad");
+    let output = strata(&[
+        "compare",
+        &repo_file("scenarios/robot/epsac_setpoint.toml"),
+        &repo_file("scenarios/two_tank/fig06.toml"),
+        "--out",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("one plant"));
+    assert!(!bad.exists());
+}

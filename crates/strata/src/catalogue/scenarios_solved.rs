@@ -22,7 +22,7 @@ pub(super) const SCENARIOS_SOLVED: Experiment = Experiment {
 };
 
 /// Every scenario file under `scenarios/`, with its path relative to that directory.
-const SCENARIOS: [(&str, &str); 37] = [
+const SCENARIOS: [(&str, &str); 38] = [
     (
         "cstr/epsac_fig2.toml",
         include_str!("../../../../scenarios/cstr/epsac_fig2.toml"),
@@ -166,6 +166,10 @@ const SCENARIOS: [(&str, &str); 37] = [
     (
         "equations/quadruple_tank_epsac.toml",
         include_str!("../../../../scenarios/equations/quadruple_tank_epsac.toml"),
+    ),
+    (
+        "robot/nmpc_setpoint.toml",
+        include_str!("../../../../scenarios/robot/nmpc_setpoint.toml"),
     ),
     (
         "equations/two_tank_fig06.toml",

@@ -2,11 +2,13 @@
 //! to any [`std::io::Write`]; where the bytes go (a file written atomically, a buffer, a
 //! socket) is the caller's policy.
 
+mod comparison_svg;
 mod csv;
 mod error;
 mod summary;
 mod svg;
 
+pub use comparison_svg::comparison_svg;
 pub use csv::{trajectory_csv, write_trajectory_csv};
 pub use error::OutputError;
 pub use summary::{RunSummary, summary_json, write_summary_json};

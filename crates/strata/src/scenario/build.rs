@@ -37,6 +37,8 @@ pub struct BuiltScenario {
     pub bounds: Bounds,
     /// Hard or soft, per output.
     pub output_limits: Vec<OutputLimit>,
+    /// The control problem of `[problem]`, when the file has one.
+    pub problem: Option<ControlProblem>,
 }
 
 impl BuiltScenario {
@@ -253,6 +255,7 @@ impl Scenario {
             annotations,
             bounds,
             output_limits,
+            problem: control_problem,
         })
     }
 }

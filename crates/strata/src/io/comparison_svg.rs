@@ -1,0 +1,235 @@
+//! SVG of several runs of one plant overlaid: one panel per output and per input, every run in
+//! its own colour, the first run's reference dotted, bounds dashed, event times marked.
+
+use plotters::prelude::*;
+
+use super::OutputError;
+use crate::problem::Bounds;
+use crate::sim::Trajectory;
+
+const WIDTH: u32 = 900;
+const PANEL_HEIGHT: u32 = 220;
+const TITLE_HEIGHT: u32 = 40;
+/// Colours of the runs, in order (repeated beyond eight runs).
+const COLOURS: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
+];
+
+/// The SVG text: `runs` are `(label, trajectory)`, all of one plant; `events` the event times
+/// in seconds.
+pub fn comparison_svg(
+    title: &str,
+    runs: &[(String, &Trajectory)],
+    bounds: &Bounds,
+    events: &[f64],
+) -> Result<String, OutputError> {
+    render(title, runs, bounds, events).map_err(OutputError::Plot)
+}
+
+fn render(
+    title: &str,
+    runs: &[(String, &Trajectory)],
+    bounds: &Bounds,
+    events: &[f64],
+) -> Result<String, String> {
+    let Some((_, first)) = runs.first() else {
+        return Err("no run to draw".into());
+    };
+    let info = &first.info;
+    let mut signals: Vec<(String, bool, f64, f64)> = Vec::new();
+    for (i, s) in info.outputs.iter().enumerate() {
+        signals.push((
+            s.name.clone(),
+            true,
+            bounds.output[i].low,
+            bounds.output[i].high,
+        ));
+    }
+    for (i, s) in info.inputs.iter().enumerate() {
+        signals.push((
+            s.name.clone(),
+            false,
+            bounds.input[i].low,
+            bounds.input[i].high,
+        ));
+    }
+    let height = TITLE_HEIGHT + PANEL_HEIGHT * signals.len().max(1) as u32;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (WIDTH, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let (head, body) = root.split_vertically(TITLE_HEIGHT);
+        head.draw_text(
+            title,
+            &TextStyle::from(("sans-serif", 18).into_font()).color(&BLACK),
+            (10, 12),
+        )
+        .map_err(|e| e.to_string())?;
+        let areas = body.split_evenly((signals.len().max(1), 1));
+        for (area, (name, output, low, high)) in areas.iter().zip(&signals) {
+            panel(area, runs, name, *output, (*low, *high), events)?;
+        }
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(svg)
+}
+
+fn panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    runs: &[(String, &Trajectory)],
+    name: &str,
+    output: bool,
+    bound: (f64, f64),
+    events: &[f64],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let values = |t: &Trajectory| {
+        if output {
+            t.output(name)
+        } else {
+            t.input(name)
+        }
+    };
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    let mut t_end: f64 = 0.0;
+    for (_, t) in runs {
+        t_end = t_end.max(t.len() as f64 * t.sample_time);
+        for v in values(t)
+            .unwrap_or_default()
+            .iter()
+            .filter(|v| v.is_finite())
+        {
+            lo = lo.min(*v);
+            hi = hi.max(*v);
+        }
+    }
+    let reference = if output {
+        runs[0]
+            .1
+            .reference(name)
+            .filter(|r| r.iter().any(|v| v.is_finite()))
+    } else {
+        None
+    };
+    for v in reference.iter().flatten().filter(|v| v.is_finite()) {
+        lo = lo.min(*v);
+        hi = hi.max(*v);
+    }
+    if !(lo.is_finite() && hi.is_finite()) {
+        (lo, hi) = (0.0, 1.0);
+    }
+    let span = hi - lo;
+    let pad = if span.is_finite() && span > 0.0 {
+        0.06 * span
+    } else {
+        0.5 * lo.abs().max(1.0)
+    };
+    let (lo, hi) = (lo - pad, hi + pad);
+    if !(lo.is_finite() && hi.is_finite() && t_end > 0.0) {
+        return Err(format!("values of `{name}` out of plotting range"));
+    }
+    let unit = {
+        let info = &runs[0].1.info;
+        if output {
+            info.output_index(name)
+                .map(|i| info.outputs[i].unit.clone())
+        } else {
+            info.input_index(name).map(|i| info.inputs[i].unit.clone())
+        }
+        .unwrap_or_default()
+    };
+    let mut chart = ChartBuilder::on(area)
+        .margin(8)
+        .x_label_area_size(32)
+        .y_label_area_size(80)
+        .build_cartesian_2d(0.0..t_end, lo..hi)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("t [s]")
+        .y_desc(format!("{name} [{unit}]"))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(err)?;
+    for &t in events {
+        if t > 0.0 && t < t_end {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vec![(t, lo), (t, hi)],
+                    3,
+                    5,
+                    RGBColor(160, 160, 160).stroke_width(1),
+                ))
+                .map_err(err)?;
+        }
+    }
+    for v in [bound.0, bound.1] {
+        if v.is_finite() && v > lo && v < hi {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vec![(0.0, v), (t_end, v)],
+                    8,
+                    6,
+                    RGBColor(200, 30, 30).stroke_width(1),
+                ))
+                .map_err(err)?;
+        }
+    }
+    if let Some(r) = reference {
+        let points: Vec<(f64, f64)> = runs[0]
+            .1
+            .times()
+            .into_iter()
+            .zip(r)
+            .filter(|(_, y)| y.is_finite())
+            .collect();
+        chart
+            .draw_series(DashedLineSeries::new(points, 2, 4, BLACK.stroke_width(2)))
+            .map_err(err)?
+            .label("reference")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+    }
+    for (k, (label, t)) in runs.iter().enumerate() {
+        let colour = COLOURS[k % COLOURS.len()];
+        let ys = values(t).unwrap_or_default();
+        let mut points: Vec<(f64, f64)> = t
+            .times()
+            .into_iter()
+            .zip(ys)
+            .filter(|(_, y)| y.is_finite())
+            .collect();
+        if !output {
+            let ts = t.sample_time;
+            points = points
+                .iter()
+                .flat_map(|&(x, u)| [(x, u), (x + ts, u)])
+                .collect();
+        }
+        chart
+            .draw_series(LineSeries::new(points, colour.stroke_width(2)))
+            .map_err(err)?
+            .label(label.clone())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(180, 180, 180))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(err)?;
+    Ok(())
+}
