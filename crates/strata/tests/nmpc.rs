@@ -1,0 +1,141 @@
+//! Standard NMPC: settings errors name the field; the Hessian and gradient choices solve the
+//! same problem; time budgets and bad measurements end a step with a status and a safe input.
+
+use strata::control::{ControlStatus, Controller, Observation};
+use strata::scenario::{Scenario, ScenarioError};
+use strata::sim::{RunComparison, Trajectory, comparison_weights};
+
+const ROBOT: &str = include_str!("../../../scenarios/robot/nmpc_setpoint.toml");
+
+fn replaced(text: &str, from: &str, to: &str) -> String {
+    assert!(text.contains(from), "`{from}` not in the scenario");
+    text.replacen(from, to, 1)
+}
+
+fn with_keys(keys: &str) -> String {
+    replaced(
+        ROBOT,
+        "[controller.epsac]",
+        &format!("{keys}\n[controller.epsac]"),
+    )
+}
+
+fn field(text: &str) -> String {
+    match Scenario::from_toml_str(text, "nmpc.toml").and_then(|s| s.build()) {
+        Ok(_) => panic!("the scenario should be rejected"),
+        Err(ScenarioError::Invalid { field, .. }) => field,
+        Err(other) => format!("parse: {other}"),
+    }
+}
+
+fn run(text: &str) -> Trajectory {
+    let mut built = Scenario::from_toml_str(text, "nmpc.toml")
+        .and_then(|s| s.build())
+        .expect("builds");
+    let outcome = built.run(&mut |_, _| {});
+    assert!(outcome.error.is_none(), "{:?}", outcome.error);
+    outcome.trajectory
+}
+
+fn cost(t: &Trajectory) -> f64 {
+    let bounds = strata::catalogue::robot_bounds();
+    let (gamma, _) = comparison_weights(None, 2, 2);
+    RunComparison::of(t, &bounds, &gamma, &[0.01, 0.01]).cost
+}
+
+#[test]
+fn bad_settings_name_the_field() {
+    for (keys, expected) in [
+        ("gradient = \"reverse\"", "controller.gradient"),
+        ("hessian = \"newton\"", "controller.hessian"),
+        ("tolerance = 0.0", "controller.tolerance"),
+        ("armijo = 0.7", "controller.armijo"),
+        ("max_iterations = 0", "controller.max_iterations"),
+        ("max_duration = -1.0", "controller.max_duration"),
+    ] {
+        assert_eq!(field(&with_keys(keys)), expected, "{keys}");
+    }
+    let long = replaced(ROBOT, "control_horizon = 2 ", "control_horizon = 11 ");
+    assert_eq!(field(&long), "problem.control_horizon");
+    let blocks = replaced(
+        ROBOT,
+        "control_horizon = 2 ",
+        "control_horizon = 2\nblock = 6 ",
+    );
+    assert_eq!(field(&blocks), "problem.block");
+    let stair = replaced(ROBOT, "control_horizon = 2 ", "stair_constant = 0.85 ");
+    assert_eq!(field(&stair), "problem.parametrization");
+}
+
+#[test]
+fn hessians_and_gradients_solve_the_same_problem() {
+    let gauss_newton = run(ROBOT);
+    let bfgs = run(&with_keys("hessian = \"bfgs\""));
+    let forward = run(&with_keys("gradient = \"forward\""));
+    assert!(
+        gauss_newton
+            .steps
+            .iter()
+            .all(|s| s.status == ControlStatus::Solved)
+    );
+    let (cg, cb, cf) = (cost(&gauss_newton), cost(&bfgs), cost(&forward));
+    assert!(
+        (cb - cg).abs() < 1e-2 * cg,
+        "BFGS {cb} against Gauss-Newton {cg}"
+    );
+    // The two gradients are equal to rounding: the loops agree closely.
+    assert!(
+        (cf - cg).abs() < 1e-9 * cg,
+        "forward {cf} against adjoint {cg}"
+    );
+    let largest = gauss_newton
+        .steps
+        .iter()
+        .zip(&forward.steps)
+        .flat_map(|(a, b)| a.input.iter().zip(&b.input).map(|(x, y)| (x - y).abs()))
+        .fold(0.0f64, f64::max);
+    assert!(largest < 1e-6, "inputs differ by {largest}");
+}
+
+#[test]
+fn a_time_budget_that_runs_out_is_a_status_with_a_feasible_input() {
+    let t = run(&with_keys("max_duration = 1e-9"));
+    assert!(t.steps.iter().any(|s| s.status == ControlStatus::OutOfTime));
+    let bounds = strata::catalogue::robot_bounds();
+    for s in &t.steps {
+        for (u, b) in s.input.iter().zip(&bounds.input) {
+            assert!(b.contains(*u, 1e-12), "{u} outside {b:?}");
+        }
+    }
+}
+
+#[test]
+fn a_non_finite_measurement_holds_the_input() {
+    let mut built = Scenario::from_toml_str(ROBOT, "nmpc.toml")
+        .and_then(|s| s.build())
+        .expect("builds");
+    let x = [0.0, 0.5, 0.0, 0.0];
+    let w = [std::f64::consts::FRAC_PI_2, 0.8];
+    let obs = Observation {
+        step: 0,
+        time: 0.0,
+        outputs: &[0.0, 0.5],
+        state: &x,
+        previous_input: &[0.0, 0.0],
+        reference: &w,
+        measured_disturbances: &[],
+    };
+    let first = built.controller.compute(&obs).expect("step");
+    assert_eq!(first.status, ControlStatus::Solved);
+    let bad = Observation {
+        outputs: &[f64::NAN, 0.5],
+        previous_input: &[3.0, -2.0],
+        ..obs
+    };
+    let out = built
+        .controller
+        .compute(&bad)
+        .expect("a status, not an error");
+    assert_eq!(out.status, ControlStatus::NumericalFailure);
+    assert_eq!(out.input, vec![3.0, -2.0]);
+}
