@@ -1,7 +1,7 @@
 //! Standard NMPC: settings errors name the field; the Hessian and gradient choices solve the
 //! same problem; time budgets and bad measurements end a step with a status and a safe input.
 
-use strata::control::{ControlStatus, Controller, Observation};
+use strata::control::{ControlStatus, Observation};
 use strata::scenario::{Scenario, ScenarioError};
 use strata::sim::{RunComparison, Trajectory, comparison_weights};
 
