@@ -124,6 +124,26 @@ fn with_kind(text: &str, kind: &str) -> Result<String, StrataError> {
     variant(text, "\nkind = \"epsac\"", &format!("\nkind = \"{kind}\""))
 }
 
+/// Torque ranges of the robot, N m (SPEC B.5).
+const TORQUE_RANGES: [f64; 2] = [40.0, 20.0];
+
+/// A scenario text without its `[bounds.output]` table.
+fn remove_output_bounds(text: &str) -> String {
+    let mut out = String::new();
+    let mut skipping = false;
+    for line in text.lines() {
+        let trimmed = line.trim_start();
+        if trimmed.starts_with('[') {
+            skipping = trimmed.starts_with("[bounds.output]");
+        }
+        if !skipping {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    out
+}
+
 fn run_robot() -> Result<ExperimentResult, StrataError> {
     let mut result = ExperimentResult::default();
     const ROBOT_MOVE_WEIGHTS: [f64; 2] = [0.01, 0.01];
@@ -173,7 +193,6 @@ fn run_robot() -> Result<ExperimentResult, StrataError> {
             ))
             .chosen("\"almost identical\" (SPEC B.5) read as 1e-2 rad / m at every sample"),
         );
-        const TORQUE_RANGES: [f64; 2] = [40.0, 20.0];
         let first_moves = tn
             .steps
             .iter()
@@ -186,6 +205,47 @@ fn run_robot() -> Result<ExperimentResult, StrataError> {
             Check::at_most(&format!("{name}/first-move-nmpc-vs-exact-epsac"), FIRST_MOVE_TOLERANCE, first_moves)
                 .with_detail("largest |u_NMPC − u_EPSAC| over all samples, relative to the torque ranges (40 and 20 N m); EPSAC with exact LTV G iterated to convergence")
                 .derived("SPEC B.3: a converged fixed point of EPSAC with the exact sensitivity is a stationary point of the NMPC problem"),
+        );
+        // PANOC handles input bounds only: the robot without its (inactive) output bounds.
+        let free = remove_output_bounds(&with_kind(text, "nmpc")?);
+        let sqp_free = run(&free, file)?;
+        let panoc_free = run(
+            &variant(
+                &free,
+                "[controller.epsac]",
+                "nlp_solver = \"panoc\"\n[controller.epsac]",
+            )?,
+            file,
+        )?;
+        let (ts, tp) = (&sqp_free.outcome.trajectory, &panoc_free.outcome.trajectory);
+        let converged = |a: &crate::sim::StepRecord, b: &crate::sim::StepRecord| {
+            a.status == ControlStatus::Solved && b.status == ControlStatus::Solved
+        };
+        let panoc_moves = ts
+            .steps
+            .iter()
+            .zip(&tp.steps)
+            .filter(|(a, b)| converged(a, b))
+            .flat_map(|(a, b)| {
+                (0..2).map(move |l| (a.input[l] - b.input[l]).abs() / TORQUE_RANGES[l])
+            })
+            .fold(0.0f64, |m, v| if v.is_nan() { f64::NAN } else { m.max(v) });
+        let both = ts
+            .steps
+            .iter()
+            .zip(&tp.steps)
+            .filter(|(a, b)| converged(a, b))
+            .count();
+        result.checks.push(
+            Check::at_most(&format!("{name}/first-move-sqp-vs-panoc"), FIRST_MOVE_TOLERANCE, panoc_moves)
+                .with_detail(format!(
+                    "largest |u_SQP − u_PANOC| relative to the torque ranges over the samples where both converged ({both} of {}), the robot without its output bounds (PANOC handles input bounds only; the SQP's outputs with the soft output bounds differ from this run by at most {:.1e}); PANOC median step {:.0} µs against the SQP's {:.0} µs",
+                    ts.len(),
+                    distance(ts, tn),
+                    median_time(tp),
+                    median_time(ts)
+                ))
+                .chosen("two NLP solvers of one problem reach the same first move where both converge (1e-4 of the range)"),
         );
         result.checks.push(
             Check::at_most(
@@ -280,6 +340,49 @@ fn run_setpoint() -> Result<ExperimentResult, StrataError> {
                 .chosen("a step may end at the iteration cap only on the (flat) optimum: predicted cost ≤ 1e-8"),
         );
         if label == "n2-20-nu-20" {
+            // The second NLP solver on the same problem and gradient.
+            let panoc = run(
+                &variant(
+                    text,
+                    "[controller.nmpc]\n",
+                    "[controller.nmpc]\nnlp_solver = \"panoc\"\n",
+                )?,
+                file,
+            )?;
+            let tp = &panoc.outcome.trajectory;
+            let cp = closed_loop_cost(tp, &zero);
+            result.checks.push(
+                Check::relative(&format!("{name}/cost-sqp-vs-panoc"), cn, cp, SAME_COST)
+                    .with_detail(format!(
+                        "closed-loop cost: NMPC with PANOC (Optimization Engine) {cp:.9}, with the SQP {cn:.9}; PANOC median step {:.0} µs against the SQP's {:.0} µs ({:.1}×)",
+                        median_time(tp),
+                        median_time(tn),
+                        median_time(tp) / median_time(tn)
+                    ))
+                    .chosen("two NLP solvers of one problem reach one cost (0.1 %)"),
+            );
+            // With λ = 0 two inputs track one output: the optimal inputs are not unique (a
+            // manifold), the tracked c_B is. Compare c_B; the inputs are compared on the robot.
+            let c_b = tn.info.output_index("c_B").unwrap_or(1);
+            let outputs = tn
+                .steps
+                .iter()
+                .zip(&tp.steps)
+                .map(|(a, b)| (a.outputs[c_b] - b.outputs[c_b]).abs())
+                .fold(0.0f64, |m, v| if v.is_nan() { f64::NAN } else { m.max(v) });
+            let inputs = tn
+                .steps
+                .iter()
+                .zip(&tp.steps)
+                .map(|(a, b)| (a.input[0] - b.input[0]).abs() / 32.0)
+                .fold(0.0f64, f64::max);
+            result.checks.push(
+                Check::at_most(&format!("{name}/c_B-sqp-vs-panoc"), FIRST_MOVE_TOLERANCE, outputs)
+                    .with_detail(format!(
+                        "largest |c_B(SQP) − c_B(PANOC)| over all samples, mol/l; the inputs differ by up to {inputs:.2} of the V̇/V_R range: with λ = 0 and two inputs for one output the optimal inputs form a manifold"
+                    ))
+                    .chosen("the two solvers track c_B alike (1e-4 mol/l); the inputs, not unique here, are compared on the robot"),
+            );
             result.checks.push(
                 Check::relative(&format!("{name}/cost-nmpc-vs-epsac"), ce, cn, SAME_COST)
                     .with_detail(format!(
@@ -326,7 +429,7 @@ fn run_setpoint() -> Result<ExperimentResult, StrataError> {
             "the two horizons reach the setpoint along the same branch at the same cost (0.1 %)",
         ),
     );
-    result.notes.push("nmpc-cstr-setpoint: the Optimization Engine (PANOC) backend is not built yet; the SQP is compared with EPSAC only.".into());
+    result.notes.push("nmpc-cstr-setpoint: PANOC is cross-checked on N2 = 20, Nu = 20; with N2 = 200, Nu = 3 it needs hundreds of milliseconds per step and is left out of the report (see docs/nmpc.md).".into());
     Ok(result)
 }
 

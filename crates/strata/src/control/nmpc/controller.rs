@@ -4,7 +4,8 @@ use std::time::Instant;
 
 use super::bfgs::Bfgs;
 use super::merit::{MeritTerms, merit};
-use super::settings::{HessianApproximation, NmpcSettings};
+use super::panoc::PanocWorkspace;
+use super::settings::{HessianApproximation, NlpSolver, NmpcSettings};
 use crate::control::controller::check_observation;
 use crate::control::lmga::estimate_code;
 use crate::control::{ControlOutput, ControlStatus, Controller, Observation};
@@ -66,6 +67,7 @@ pub struct NmpcController {
     measured: MeasuredDisturbances,
     qp: QpSolver,
     penalty: f64,
+    panoc: Option<PanocWorkspace>,
     name: String,
 }
 
@@ -161,9 +163,35 @@ impl NmpcController {
             .map(|i| problem.output_limit(i))
             .collect();
         let cols = d.cols();
-        let name = match settings.hessian {
-            HessianApproximation::GaussNewton => "nmpc_sqp".to_string(),
-            HessianApproximation::Bfgs => "nmpc_sqp_bfgs".to_string(),
+        let panoc = match settings.nlp_solver {
+            NlpSolver::Sqp => None,
+            NlpSolver::Panoc => {
+                let bounded = |b: &crate::problem::Interval| !b.is_unbounded();
+                if problem.bounds.input_rate.iter().any(bounded)
+                    || problem.bounds.output.iter().any(bounded)
+                {
+                    return Err(invalid(
+                        "nlp_solver",
+                        "panoc",
+                        "sqp for problems with move (Δu) or output bounds: the PANOC backend \
+                         handles input bounds only",
+                    ));
+                }
+                let scales = tracking_qp.scales();
+                let mut low = vec![0.0; cols];
+                let mut high = vec![0.0; cols];
+                for c in 0..cols {
+                    let (l, s) = (c % d.m, scales[c % d.m]);
+                    low[c] = problem.bounds.input[l].low / s;
+                    high[c] = problem.bounds.input[l].high / s;
+                }
+                Some(PanocWorkspace::new(d, settings.tolerance, low, high))
+            }
+        };
+        let name = match (settings.nlp_solver, settings.hessian) {
+            (NlpSolver::Panoc, _) => "nmpc_panoc".to_string(),
+            (_, HessianApproximation::GaussNewton) => "nmpc_sqp".to_string(),
+            (_, HessianApproximation::Bfgs) => "nmpc_sqp_bfgs".to_string(),
         };
         Ok(Self {
             tracking,
@@ -190,6 +218,7 @@ impl NmpcController {
             measured: MeasuredDisturbances::default(),
             qp,
             penalty: 1.0,
+            panoc,
             problem,
             settings,
             name,
@@ -215,6 +244,56 @@ impl NmpcController {
     /// The current plan (`m` values per sample, `N2` samples).
     pub fn plan(&self) -> &[f64] {
         &self.receding.plan
+    }
+
+    /// One PANOC solve of the problem (the cross-check backend).
+    fn solve_panoc(&mut self, obs: &Observation<'_>, deadline: Option<Instant>) -> SqpResult {
+        let terms = TrackingTerms {
+            tracking: &self.tracking,
+            reference: obs.reference,
+            offset: self.estimator.output_offset(),
+            previous: obs.previous_input,
+        };
+        let Some(panoc) = self.panoc.as_mut() else {
+            return SqpResult {
+                status: ControlStatus::NumericalFailure,
+                iterations: 0,
+                qp_iterations: 0,
+                qp_status: f64::NAN,
+                step_norm: f64::NAN,
+                step_length: f64::NAN,
+                objective: f64::NAN,
+                merit: f64::NAN,
+                active: 0,
+                decrease: f64::NAN,
+                usable: false,
+            };
+        };
+        let r = panoc.solve(
+            self.problem.model.as_ref(),
+            &self.move_plan,
+            &self.tracking,
+            &terms,
+            self.estimator.state(),
+            self.tracking_qp.scales(),
+            &mut self.receding.plan,
+            self.settings.panoc_max_iterations,
+            deadline,
+        );
+        SqpResult {
+            usable: r.status != ControlStatus::NumericalFailure
+                && self.receding.plan.iter().all(|v| v.is_finite()),
+            status: r.status,
+            iterations: r.iterations,
+            qp_iterations: 0,
+            qp_status: f64::NAN,
+            step_norm: r.residual,
+            step_length: f64::NAN,
+            objective: r.objective,
+            merit: r.objective,
+            active: 0,
+            decrease: f64::NAN,
+        }
     }
 
     fn solve(&mut self, obs: &Observation<'_>, deadline: Option<Instant>) -> SqpResult {
@@ -493,6 +572,8 @@ impl Controller for NmpcController {
         let deadline = self.settings.max_duration.map(|t| started + t);
         let sqp = if estimate == EstimateStatus::NonFiniteModel {
             None
+        } else if self.panoc.is_some() {
+            Some(self.solve_panoc(obs, deadline))
         } else {
             Some(self.solve(obs, deadline))
         };

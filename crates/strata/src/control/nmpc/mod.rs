@@ -6,7 +6,8 @@
 mod bfgs;
 mod controller;
 mod merit;
+mod panoc;
 mod settings;
 
 pub use controller::NmpcController;
-pub use settings::{HessianApproximation, NmpcSettings};
+pub use settings::{HessianApproximation, NlpSolver, NmpcSettings};

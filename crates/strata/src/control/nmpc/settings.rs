@@ -37,6 +37,34 @@ impl HessianApproximation {
     }
 }
 
+/// The solver of the single-shooting problem.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum NlpSolver {
+    /// The project's SQP (Gauss–Newton or BFGS QPs, merit line search).
+    #[default]
+    Sqp,
+    /// PANOC of Optimization Engine on the same cost and exact gradient (input bounds only),
+    /// for cross-checks.
+    Panoc,
+}
+
+impl NlpSolver {
+    /// `sqp` or `panoc`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Sqp => "sqp",
+            Self::Panoc => "panoc",
+        }
+    }
+
+    /// Parses [`as_str`](Self::as_str) names.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Self::Sqp, Self::Panoc]
+            .into_iter()
+            .find(|s| s.as_str() == name)
+    }
+}
+
 /// Settings of [`NmpcController`](super::NmpcController).
 #[derive(Debug, Clone, PartialEq)]
 pub struct NmpcSettings {
@@ -66,6 +94,10 @@ pub struct NmpcSettings {
     pub qp: QpSettings,
     /// Time budget of one step (default none: a budget makes results depend on the machine).
     pub max_duration: Option<Duration>,
+    /// The NLP solver (default the SQP).
+    pub nlp_solver: NlpSolver,
+    /// Iteration cap of PANOC per sample (its iterations are much cheaper than SQP's).
+    pub panoc_max_iterations: usize,
 }
 
 impl Default for NmpcSettings {
@@ -82,6 +114,8 @@ impl Default for NmpcSettings {
             qp_backend: QpBackend::Automatic,
             qp: QpSettings::default(),
             max_duration: None,
+            nlp_solver: NlpSolver::Sqp,
+            panoc_max_iterations: 2000,
         }
     }
 }

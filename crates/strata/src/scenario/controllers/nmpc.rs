@@ -13,6 +13,8 @@
 //! hessian_regularisation = 1e-9    # relative diagonal shift of the move block of H
 //! input_scaling = { T1 = 40.0 }    # s per input (default: width of the input bounds, else 1)
 //! qp_backend = "automatic"         # automatic | active_set | clarabel
+//! nlp_solver = "sqp"               # sqp | panoc (Optimization Engine; input bounds only)
+//! panoc_max_iterations = 2000      # PANOC's iteration cap per sample
 //! # max_duration = 0.01            # time budget per step, seconds (default: none)
 //! ```
 
@@ -22,6 +24,7 @@ use serde::Deserialize;
 
 use super::super::names;
 use super::super::{BuildContext, BuiltController, ScenarioError};
+use crate::control::nmpc::NlpSolver;
 use crate::control::{HessianApproximation, NmpcController, NmpcSettings};
 use crate::predict::GradientMethod;
 use crate::solve::qp::QpBackend;
@@ -40,6 +43,8 @@ struct NmpcSection {
     hessian_regularisation: Option<f64>,
     qp_backend: Option<String>,
     max_duration: Option<f64>,
+    nlp_solver: Option<String>,
+    panoc_max_iterations: Option<usize>,
 }
 
 fn choice<T>(
@@ -117,6 +122,16 @@ pub(super) fn build(
         )?,
         qp: defaults.qp,
         max_duration: super::duration(section.max_duration, "controller.max_duration")?,
+        nlp_solver: choice(
+            &section.nlp_solver,
+            defaults.nlp_solver,
+            "nlp_solver",
+            NlpSolver::from_name,
+            "sqp, panoc",
+        )?,
+        panoc_max_iterations: section
+            .panoc_max_iterations
+            .unwrap_or(defaults.panoc_max_iterations),
     };
     let mut controller =
         NmpcController::new(problem.clone(), settings, context.initial_state.to_vec())
