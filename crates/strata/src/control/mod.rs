@@ -8,6 +8,7 @@ mod hold;
 pub mod lmga;
 pub mod nmpc;
 mod schedule;
+mod tracking_setup;
 
 pub use controller::{ControlOutput, ControlStatus, Controller, Observation};
 pub use epsac::{EpsacController, EpsacSettings, SensitivityMethod};

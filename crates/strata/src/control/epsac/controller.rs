@@ -9,22 +9,22 @@ use super::settings::EpsacSettings;
 use super::workspace::EpsacWorkspace;
 use crate::control::controller::check_observation;
 use crate::control::lmga::estimate_code;
+use crate::control::tracking_setup::{
+    TrackingSetup, default_estimator, tracking_qp_solver, tracking_setup,
+};
 use crate::control::{ControlOutput, ControlStatus, Controller, Observation};
 use crate::error::ControlError;
-use crate::estimate::{
-    DisturbanceFilter, EstimateStatus, Estimator, MeasuredDisturbances, OutputDisturbance,
-};
-use crate::parametrize::Parametrization;
-use crate::predict::{MovePlan, PredictionDims, output_sensitivities, perturbation_steps, rollout};
-use crate::problem::{ControlProblem, Objective, OutputLimit, Tracking};
+use crate::estimate::{EstimateStatus, Estimator, MeasuredDisturbances};
+use crate::predict::{MovePlan, output_sensitivities, perturbation_steps, rollout};
+use crate::problem::{ControlProblem, OutputLimit, Tracking};
+use crate::solve::QpInputs;
 use crate::solve::qp::{QpRescue, QpSolver, QpStatus};
-use crate::solve::{QpInputs, TrackingQp};
 
 /// Nonlinear EPSAC: per sample, starting from the previous optimal plan shifted by one
 /// sample, repeat
 /// 1. base response `y_base` of the nonlinear model driven by `u_base` from the estimator's
 ///    state, plus its output offset (by default the disturbance prediction `n(t+k|t)` of the
-///    model in parallel with the plant, [`OutputDisturbance`]);
+///    model in parallel with the plant, [`OutputDisturbance`](crate::estimate::OutputDisturbance));
 /// 2. `G` of `Y = Ȳ + G·U` (LTI, LTV or by perturbation, see
 ///    [`SensitivityMethod`](crate::predict::SensitivityMethod));
 /// 3. the QP in `U = [δu(t|t) … δu(t+Nu−1|t)]` of the tracking objective with the `u`, `Δu`
@@ -82,80 +82,31 @@ impl StepResult {
     }
 }
 
-/// The `qp_status` diagnostic of a QP status (documented in `docs/epsac.md`).
-fn qp_code(status: QpStatus) -> f64 {
-    match status {
-        QpStatus::Solved => 0.0,
-        QpStatus::AlmostSolved => 1.0,
-        QpStatus::MaxIterations => 2.0,
-        QpStatus::MaxTime => 3.0,
-        QpStatus::InsufficientProgress => 4.0,
-        QpStatus::Infeasible => 5.0,
-        QpStatus::Unbounded => 6.0,
-        QpStatus::NotConvex => 7.0,
-        _ => 8.0,
-    }
-}
-
-fn invalid(field: &str, value: impl ToString, accepted: &str) -> ControlError {
-    ControlError::InvalidSetting {
-        field: field.into(),
-        value: value.to_string(),
-        accepted: accepted.into(),
-    }
-}
-
 impl EpsacController {
     /// An EPSAC controller for `problem`; the model in parallel of the default estimator
-    /// ([`OutputDisturbance`], integrating) starts at `initial_state` (the plant's initial
+    /// ([`OutputDisturbance`](crate::estimate::OutputDisturbance), integrating) starts at `initial_state` (the plant's initial
     /// state as known to the controller).
     pub fn new(
         problem: ControlProblem,
         settings: EpsacSettings,
         initial_state: Vec<f64>,
     ) -> Result<Self, ControlError> {
-        problem.validate()?;
-        let info = problem.model.info().clone();
-        settings.validate(&info)?;
-        let tracking = match &problem.objective {
-            Objective::Tracking(t) => t.clone(),
-            Objective::Prioritised(_) => {
-                return Err(invalid(
-                    "objective",
-                    "prioritised goals",
-                    "a tracking objective (EPSAC solves tracking objectives; use lmga or psmga \
-                     for priority levels)",
-                ));
-            }
-        };
-        if let Parametrization::StairLike(_) = problem.parametrization {
-            return Err(invalid(
-                "parametrization",
-                "stair_like",
-                "control_horizon (with or without move blocking); the stair-like plan is the \
-                 GA's (lmga, psmga)",
-            ));
-        }
-        let move_plan = problem.move_plan();
-        let dims = PredictionDims::new(problem.model.as_ref(), &move_plan);
+        settings.validate(problem.model.info())?;
+        let TrackingSetup {
+            tracking,
+            move_plan,
+            dims,
+            limits,
+        } = tracking_setup(&problem, "EPSAC")?;
         let scales = settings.input_scales(&problem.bounds);
         let workspace = EpsacWorkspace::new(&move_plan, dims, scales, &problem.bounds);
-        let mut qp_settings = settings.qp;
-        if let Some(budget) = settings.max_duration {
-            qp_settings.time_limit = Some(budget.as_secs_f64());
-        }
-        let mut qp = QpSolver::new(qp_settings, settings.qp_backend)
-            .map_err(|e| invalid("qp", e, "valid QP settings"))?;
-        let (variables, rows) = TrackingQp::largest(dims);
-        qp.reserve(variables, rows);
-        let estimator = Box::new(OutputDisturbance::new(
-            problem.model.clone_box(),
-            DisturbanceFilter::Integrating,
-            initial_state,
-        )?);
-        let limits = (0..info.output_dim())
-            .map(|i| problem.output_limit(i))
-            .collect();
+        let qp = tracking_qp_solver(
+            settings.qp,
+            settings.qp_backend,
+            settings.max_duration,
+            dims,
+        )?;
+        let estimator = default_estimator(&problem, initial_state)?;
         let name = format!("epsac_{}", settings.sensitivity.as_str());
         Ok(Self {
             tracking,
@@ -171,7 +122,7 @@ impl EpsacController {
         })
     }
 
-    /// Replaces the estimator (default: [`OutputDisturbance`], integrating).
+    /// Replaces the estimator (default: [`OutputDisturbance`](crate::estimate::OutputDisturbance), integrating).
     pub fn with_estimator(mut self, estimator: Box<dyn Estimator>) -> Self {
         self.estimator = estimator;
         self
@@ -271,11 +222,11 @@ impl EpsacController {
             result.qp_rescue = result.qp_rescue.max(rescue.code());
             if rescue == QpRescue::Failed {
                 result.status = ControlStatus::NumericalFailure;
-                result.qp_status = qp_code(solution.status);
+                result.qp_status = solution.status.code();
                 return result;
             }
             result.qp_iterations += solution.iterations;
-            result.qp_status = qp_code(solution.status);
+            result.qp_status = solution.status.code();
             match solution.status {
                 QpStatus::Solved => {}
                 QpStatus::Infeasible => {

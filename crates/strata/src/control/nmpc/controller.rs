@@ -8,17 +8,17 @@ use super::panoc::PanocWorkspace;
 use super::settings::{HessianApproximation, NlpSolver, NmpcSettings};
 use crate::control::controller::check_observation;
 use crate::control::lmga::estimate_code;
+use crate::control::tracking_setup::{
+    TrackingSetup, default_estimator, tracking_qp_solver, tracking_setup,
+};
 use crate::control::{ControlOutput, ControlStatus, Controller, Observation};
 use crate::error::ControlError;
-use crate::estimate::{
-    DisturbanceFilter, EstimateStatus, Estimator, MeasuredDisturbances, OutputDisturbance,
-};
-use crate::parametrize::Parametrization;
+use crate::estimate::{EstimateStatus, Estimator, MeasuredDisturbances};
 use crate::predict::{
     GradientBuffers, MovePlan, PredictionDims, RecedingPlan, SensitivityBuffers, SensitivityMethod,
     TrackingTerms, output_sensitivities, rollout, tracking_gradient,
 };
-use crate::problem::{ControlProblem, Objective, OutputLimit, Tracking};
+use crate::problem::{ControlProblem, OutputLimit, Tracking};
 use crate::solve::qp::{QpSolver, QpStatus};
 use crate::solve::{QpInputs, TrackingQp};
 
@@ -96,72 +96,26 @@ fn invalid(field: &str, value: impl ToString, accepted: &str) -> ControlError {
     }
 }
 
-/// The `qp_status` diagnostic (the codes of `docs/epsac.md`).
-fn qp_code(status: QpStatus) -> f64 {
-    match status {
-        QpStatus::Solved => 0.0,
-        QpStatus::AlmostSolved => 1.0,
-        QpStatus::MaxIterations => 2.0,
-        QpStatus::MaxTime => 3.0,
-        QpStatus::InsufficientProgress => 4.0,
-        QpStatus::Infeasible => 5.0,
-        QpStatus::Unbounded => 6.0,
-        QpStatus::NotConvex => 7.0,
-        _ => 8.0,
-    }
-}
-
 impl NmpcController {
     /// An NMPC controller for `problem` (a tracking objective, a control-horizon plan with or
     /// without move blocking); the model in parallel of the default estimator
-    /// ([`OutputDisturbance`], integrating) starts at `initial_state`.
+    /// ([`OutputDisturbance`](crate::estimate::OutputDisturbance), integrating) starts at `initial_state`.
     pub fn new(
         problem: ControlProblem,
         settings: NmpcSettings,
         initial_state: Vec<f64>,
     ) -> Result<Self, ControlError> {
-        problem.validate()?;
-        let info = problem.model.info().clone();
-        settings.validate(&info)?;
-        let tracking = match &problem.objective {
-            Objective::Tracking(t) => t.clone(),
-            Objective::Prioritised(_) => {
-                return Err(invalid(
-                    "objective",
-                    "prioritised goals",
-                    "a tracking objective (NMPC solves tracking objectives; use lmga or psmga \
-                     for priority levels)",
-                ));
-            }
-        };
-        if let Parametrization::StairLike(_) = problem.parametrization {
-            return Err(invalid(
-                "parametrization",
-                "stair_like",
-                "control_horizon (with or without move blocking); the stair-like plan is the \
-                 GA's (lmga, psmga)",
-            ));
-        }
-        let move_plan = problem.move_plan();
-        let d = PredictionDims::new(problem.model.as_ref(), &move_plan);
+        settings.validate(problem.model.info())?;
+        let TrackingSetup {
+            tracking,
+            move_plan,
+            dims: d,
+            limits,
+        } = tracking_setup(&problem, "NMPC")?;
         let scales = settings.input_scales(&problem.bounds);
         let tracking_qp = TrackingQp::new(&move_plan, d, scales, &problem.bounds);
-        let mut qp_settings = settings.qp;
-        if let Some(budget) = settings.max_duration {
-            qp_settings.time_limit = Some(budget.as_secs_f64());
-        }
-        let mut qp = QpSolver::new(qp_settings, settings.qp_backend)
-            .map_err(|e| invalid("qp", e, "valid QP settings"))?;
-        let (variables, rows) = TrackingQp::largest(d);
-        qp.reserve(variables, rows);
-        let estimator = Box::new(OutputDisturbance::new(
-            problem.model.clone_box(),
-            DisturbanceFilter::Integrating,
-            initial_state,
-        )?);
-        let limits = (0..info.output_dim())
-            .map(|i| problem.output_limit(i))
-            .collect();
+        let qp = tracking_qp_solver(settings.qp, settings.qp_backend, settings.max_duration, d)?;
+        let estimator = default_estimator(&problem, initial_state)?;
         let cols = d.cols();
         let panoc = match settings.nlp_solver {
             NlpSolver::Sqp => None,
@@ -225,7 +179,7 @@ impl NmpcController {
         })
     }
 
-    /// Replaces the estimator (default: [`OutputDisturbance`], integrating).
+    /// Replaces the estimator (default: [`OutputDisturbance`](crate::estimate::OutputDisturbance), integrating).
     pub fn with_estimator(mut self, estimator: Box<dyn Estimator>) -> Self {
         self.estimator = estimator;
         self
@@ -428,7 +382,7 @@ impl NmpcController {
                 }
             };
             result.qp_iterations += solution.iterations;
-            result.qp_status = qp_code(solution.status);
+            result.qp_status = solution.status.code();
             match solution.status {
                 QpStatus::Solved => {}
                 QpStatus::Infeasible => {

@@ -256,6 +256,23 @@ pub enum QpStatus {
 }
 
 impl QpStatus {
+    /// The `qp_status` diagnostic of the controllers: 0 solved, 1 almost solved, 2 iteration
+    /// cap, 3 time limit, 4 insufficient progress, 5 infeasible, 6 unbounded, 7 not convex,
+    /// 8 numerical failure.
+    pub fn code(self) -> f64 {
+        match self {
+            Self::Solved => 0.0,
+            Self::AlmostSolved => 1.0,
+            Self::MaxIterations => 2.0,
+            Self::MaxTime => 3.0,
+            Self::InsufficientProgress => 4.0,
+            Self::Infeasible => 5.0,
+            Self::Unbounded => 6.0,
+            Self::NotConvex => 7.0,
+            Self::NumericalFailure => 8.0,
+        }
+    }
+
     /// Lower-case name.
     pub fn as_str(self) -> &'static str {
         match self {

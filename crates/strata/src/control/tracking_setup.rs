@@ -1,0 +1,106 @@
+//! What every tracking controller (EPSAC, NMPC) takes from a [`ControlProblem`] before its
+//! algorithm starts: the objective, the input plan, the dimensions, the output limits, a QP
+//! solver sized for the largest QP, and the default estimator.
+
+use std::time::Duration;
+
+use crate::error::ControlError;
+use crate::estimate::{DisturbanceFilter, Estimator, OutputDisturbance};
+use crate::parametrize::Parametrization;
+use crate::predict::{MovePlan, PredictionDims};
+use crate::problem::{ControlProblem, Objective, OutputLimit, Tracking};
+use crate::solve::TrackingQp;
+use crate::solve::qp::{QpBackend, QpSettings, QpSolver};
+
+/// The parts of a tracking problem a tracking controller works with.
+pub(crate) struct TrackingSetup {
+    pub tracking: Tracking,
+    pub move_plan: MovePlan,
+    pub dims: PredictionDims,
+    pub limits: Vec<OutputLimit>,
+}
+
+fn invalid(field: &str, value: &str, accepted: String) -> ControlError {
+    ControlError::InvalidSetting {
+        field: field.into(),
+        value: value.into(),
+        accepted,
+    }
+}
+
+/// Checks that `problem` is one `controller` (for messages: "EPSAC", "NMPC") can solve — a
+/// tracking objective, a control-horizon plan — and splits it.
+pub(crate) fn tracking_setup(
+    problem: &ControlProblem,
+    controller: &str,
+) -> Result<TrackingSetup, ControlError> {
+    problem.validate()?;
+    let tracking = match &problem.objective {
+        Objective::Tracking(t) => t.clone(),
+        Objective::Prioritised(_) => {
+            return Err(invalid(
+                "objective",
+                "prioritised goals",
+                format!(
+                    "a tracking objective ({controller} solves tracking objectives; use lmga or \
+                     psmga for priority levels)"
+                ),
+            ));
+        }
+    };
+    if let Parametrization::StairLike(_) = problem.parametrization {
+        return Err(invalid(
+            "parametrization",
+            "stair_like",
+            "control_horizon (with or without move blocking); the stair-like plan is the GA's \
+             (lmga, psmga)"
+                .into(),
+        ));
+    }
+    let move_plan = problem.move_plan();
+    let dims = PredictionDims::new(problem.model.as_ref(), &move_plan);
+    let limits = (0..problem.model.info().output_dim())
+        .map(|i| problem.output_limit(i))
+        .collect();
+    Ok(TrackingSetup {
+        tracking,
+        move_plan,
+        dims,
+        limits,
+    })
+}
+
+/// A QP solver for the tracking QP of `dims`, its buffers reserved for the largest one, with
+/// the step's time budget as Clarabel's time limit.
+pub(crate) fn tracking_qp_solver(
+    settings: QpSettings,
+    backend: QpBackend,
+    budget: Option<Duration>,
+    dims: PredictionDims,
+) -> Result<QpSolver, ControlError> {
+    let mut settings = settings;
+    if let Some(budget) = budget {
+        settings.time_limit = Some(budget.as_secs_f64());
+    }
+    let mut qp = QpSolver::new(settings, backend).map_err(|e| ControlError::InvalidSetting {
+        field: "qp".into(),
+        value: e.to_string(),
+        accepted: "valid QP settings".into(),
+    })?;
+    let (variables, rows) = TrackingQp::largest(dims);
+    qp.reserve(variables, rows);
+    Ok(qp)
+}
+
+/// The default estimator of the tracking controllers: the model in parallel with the plant,
+/// integrating disturbance, started at `initial_state`.
+pub(crate) fn default_estimator(
+    problem: &ControlProblem,
+    initial_state: Vec<f64>,
+) -> Result<Box<dyn Estimator>, ControlError> {
+    Ok(Box::new(OutputDisturbance::new(
+        problem.model.clone_box(),
+        DisturbanceFilter::Integrating,
+        initial_state,
+    )?))
+}
