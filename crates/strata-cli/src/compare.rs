@@ -36,10 +36,7 @@ fn number(v: f64) -> serde_json::Value {
 pub fn compare(paths: &[PathBuf], out: &Path) -> Result<ExitCode, CliError> {
     let mut built = Vec::new();
     for path in paths {
-        let text = std::fs::read_to_string(path).map_err(|source| CliError::Read {
-            path: path.clone(),
-            source,
-        })?;
+        let text = crate::run::read_scenario(path)?;
         let scenario_error = |source| CliError::Scenario {
             path: path.clone(),
             source,

@@ -95,7 +95,7 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(error) => {
-            eprintln!("error: {error}");
+            crate::console::warn(&format!("error: {error}"));
             ExitCode::from(error.exit_code())
         }
     }

@@ -26,16 +26,37 @@ pub fn progress_bar(total: u64, message: &str) -> ProgressBar {
     bar
 }
 
+/// Largest scenario file read, bytes (16 MiB).
+pub const MAX_SCENARIO_BYTES: u64 = 16 * 1024 * 1024;
+
+/// The text of the scenario file `path`, reading at most [`MAX_SCENARIO_BYTES`] of it (devices
+/// such as `/dev/zero` included); a larger file is an error naming the file and the limit.
+pub fn read_scenario(path: &Path) -> Result<String, CliError> {
+    use std::io::Read as _;
+    let error = |source| CliError::Read {
+        path: path.to_path_buf(),
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(error)?;
+    let mut text = String::new();
+    file.take(MAX_SCENARIO_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(error)?;
+    if text.len() as u64 > MAX_SCENARIO_BYTES {
+        return Err(error(std::io::Error::other(format!(
+            "the file is larger than the limit of 16 MiB ({MAX_SCENARIO_BYTES} bytes); accepted: a scenario file of at most 16 MiB"
+        ))));
+    }
+    Ok(text)
+}
+
 /// Exit status of a `--strict` run with unsolved steps.
 pub const UNSOLVED_EXIT: u8 = 4;
 
 /// Runs `path`, writes the outputs to `out`; with `strict`, a run with a step that did not end
 /// `solved` or `open` exits with [`UNSOLVED_EXIT`].
 pub fn run(path: &Path, out: &Path, strict: bool) -> Result<ExitCode, CliError> {
-    let text = std::fs::read_to_string(path).map_err(|source| CliError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = read_scenario(path)?;
     let scenario_error = |source| CliError::Scenario {
         path: path.to_path_buf(),
         source,
@@ -114,7 +135,7 @@ pub fn run(path: &Path, out: &Path, strict: bool) -> Result<ExitCode, CliError> 
     ));
     if let (Some(first), Some(status)) = (unsolved.first, unsolved.first_status) {
         let time = trajectory.steps.get(first).map_or(f64::NAN, |s| s.time);
-        eprintln!(
+        crate::console::warn(&format!(
             "warning: {}: {} of {} steps did not end solved ({}); the first is step {first} (t = {time} s, {}); see the `status` column of {}/trajectory.csv",
             built.name,
             unsolved.total(),
@@ -122,7 +143,7 @@ pub fn run(path: &Path, out: &Path, strict: bool) -> Result<ExitCode, CliError> 
             unsolved.describe(),
             status.as_str(),
             out.display()
-        );
+        ));
         if strict {
             return Ok(ExitCode::from(UNSOLVED_EXIT));
         }

@@ -3,7 +3,7 @@
 use super::bounds::{intervals, output_bounds};
 use super::file::ScenarioFile;
 use super::plant::PlantModels;
-use super::{BuildContext, ScenarioError, controllers, estimator, names, problem};
+use super::{BuildContext, ScenarioError, controllers, estimator, limits, names, problem};
 use crate::control::Controller;
 use crate::figure::{Annotation, Figure};
 use crate::problem::{Bounds, ControlProblem, OutputLimit};
@@ -63,8 +63,16 @@ impl BuiltScenario {
 impl Scenario {
     /// Parses TOML text; `file` names the source in messages.
     pub fn from_toml_str(text: &str, file: &str) -> Result<Self, ScenarioError> {
-        let raw: ScenarioFile = toml::from_str(text).map_err(|e| ScenarioError::Parse {
-            message: e.to_string().trim_end().to_string(),
+        let raw: ScenarioFile = toml::from_str(text).map_err(|e| {
+            // The column of the error in characters, to keep the quoted line around it.
+            let column = e.span().map_or(0, |span| {
+                let start = span.start.min(text.len());
+                let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
+                text.get(line_start..start).map_or(0, |s| s.chars().count())
+            });
+            ScenarioError::Parse {
+                message: limits::parse_message(e.to_string().trim_end(), column),
+            }
         })?;
         Ok(Self {
             file: file.to_string(),
@@ -150,6 +158,7 @@ impl Scenario {
                 })
             }
         };
+        limits::at_most(raw.events.len(), limits::MAX_EVENTS, "events (the number of [[events]])")?;
         let mut events = Vec::new();
         let mut scratch = plant.clone();
         let mut order: Vec<usize> = (0..raw.events.len()).collect();
@@ -215,6 +224,25 @@ impl Scenario {
             None => None,
             Some(table) => Some(problem::parse(table, model.info())?),
         };
+        // The work of the run, before the controller allocates anything.
+        let (horizon, decisions) = match &spec {
+            None => (1, 1),
+            Some(spec) => {
+                let moves = match spec.parametrization {
+                    crate::parametrize::Parametrization::StairLike(_) => 1,
+                    crate::parametrize::Parametrization::ControlHorizon(_) => {
+                        spec.horizon.control
+                    }
+                };
+                (
+                    spec.horizon.prediction,
+                    model.info().inputs.len().saturating_mul(moves),
+                )
+            }
+        };
+        if let Some(evaluations) = limits::evaluations_per_step(&raw.controller, decisions) {
+            limits::check_work(steps as usize, horizon, evaluations)?;
+        }
         let control_problem = match &spec {
             None => None,
             Some(spec) => {

@@ -25,16 +25,25 @@ pub enum ScenarioError {
 }
 
 impl ScenarioError {
-    /// Shorthand for [`ScenarioError::Invalid`].
+    /// Shorthand for [`ScenarioError::Invalid`]; a field, problem or accepted text longer than
+    /// twice [`MAX_QUOTED_CHARS`](super::limits::MAX_QUOTED_CHARS) (a quoted user value) is cut
+    /// to that many characters.
     pub fn invalid(
         field: impl Into<String>,
         problem: impl Into<String>,
         accepted: impl Into<String>,
     ) -> Self {
+        let cap = |text: String| {
+            if text.chars().count() > 2 * super::limits::MAX_QUOTED_CHARS {
+                super::limits::quote(&text)
+            } else {
+                text
+            }
+        };
         Self::Invalid {
-            field: field.into(),
-            problem: problem.into(),
-            accepted: accepted.into(),
+            field: cap(field.into()),
+            problem: cap(problem.into()),
+            accepted: cap(accepted.into()),
         }
     }
 }

@@ -11,6 +11,7 @@ pub(crate) mod controllers;
 mod error;
 mod estimator;
 mod file;
+pub mod limits;
 mod names;
 mod plant;
 mod problem;

@@ -22,7 +22,7 @@ use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
-use super::{ScenarioError, names};
+use super::{ScenarioError, limits, names};
 use crate::figure::{Annotation, AnnotationKind, LineStyle};
 use crate::model::{ModelInfo, Signal};
 use crate::parametrize::{ControlHorizon, Parametrization, StairLike};
@@ -115,23 +115,24 @@ pub(crate) struct ProblemSpec {
     pub annotations: Vec<Annotation>,
 }
 
-/// An integer key `problem.NAME` ≥ `min`.
+/// An integer key `problem.NAME`, `min` ≤ value ≤ `max`.
 fn count(
     value: Option<i64>,
     default: usize,
     field: &str,
-    min: i64,
+    (min, max): (i64, usize),
     accepted: &str,
 ) -> Result<usize, ScenarioError> {
     match value {
         None => Ok(default),
-        Some(v) if v >= min => usize::try_from(v).map_err(|_| {
-            ScenarioError::invalid(
+        Some(v) if v >= min => match usize::try_from(v) {
+            Ok(v) if v <= max => Ok(v),
+            _ => Err(ScenarioError::invalid(
                 format!("problem.{field}"),
-                format!("{v} is too large"),
-                accepted,
-            )
-        }),
+                format!("{v} is above the limit of {max}"),
+                format!("{accepted}, at most {max} (see Limits in docs/problem.md)"),
+            )),
+        },
         Some(v) => Err(ScenarioError::invalid(
             format!("problem.{field}"),
             format!("{v} is not accepted"),
@@ -166,21 +167,21 @@ pub(crate) fn parse(table: &toml::Table, info: &ModelInfo) -> Result<ProblemSpec
             section.first_sample,
             1,
             "first_sample",
-            1,
+            (1, limits::MAX_PREDICTION_HORIZON),
             "an integer N1 ≥ 1",
         )?,
         prediction: count(
             section.prediction_horizon,
             10,
             "prediction_horizon",
-            1,
+            (1, limits::MAX_PREDICTION_HORIZON),
             "an integer N2 ≥ 1",
         )?,
         control: count(
             section.control_horizon,
             1,
             "control_horizon",
-            1,
+            (1, limits::MAX_CONTROL_HORIZON),
             "an integer Nu ≥ 1",
         )?,
     };
@@ -227,8 +228,8 @@ pub(crate) fn parse(table: &toml::Table, info: &ModelInfo) -> Result<ProblemSpec
                     section.block,
                     1,
                     "block",
-                    1,
-                    "an integer b ≥ 1 (samples each move is held)",
+                    (1, horizon.prediction),
+                    "an integer b ≥ 1 (samples each move is held), b ≤ N2",
                 )?,
             })
         }

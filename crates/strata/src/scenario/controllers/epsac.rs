@@ -18,7 +18,7 @@ use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
-use super::super::names;
+use super::super::{limits, names};
 use super::super::{BuildContext, BuiltController, ScenarioError};
 use crate::control::{EpsacController, EpsacSettings, SensitivityMethod};
 use crate::solve::qp::QpBackend;
@@ -83,7 +83,11 @@ pub(super) fn build(
     };
     let settings = EpsacSettings {
         sensitivity,
-        max_iterations: section.max_iterations.unwrap_or(defaults.max_iterations),
+        max_iterations: limits::at_most(
+            section.max_iterations.unwrap_or(defaults.max_iterations),
+            limits::MAX_ITERATIONS,
+            "controller.max_iterations",
+        )?,
         tolerance: section.tolerance.unwrap_or(defaults.tolerance),
         perturbation_step: section
             .perturbation_step

@@ -18,7 +18,7 @@
 
 use serde::Deserialize;
 
-use super::super::names;
+use super::super::{limits, names};
 use super::super::problem::{PerInput, per_input};
 use super::super::{BuildContext, BuiltController, ScenarioError};
 use crate::control::LmgaController;
@@ -47,21 +47,24 @@ struct LmgaSection {
     max_duration: Option<f64>,
 }
 
+/// An integer key `controller.NAME`, 0 ≤ value ≤ `max`.
 fn count(
     value: Option<i64>,
     default: usize,
     field: &str,
+    max: usize,
     accepted: &str,
 ) -> Result<usize, ScenarioError> {
     match value {
         None => Ok(default),
-        Some(v) if v >= 0 => usize::try_from(v).map_err(|_| {
-            ScenarioError::invalid(
+        Some(v) if v >= 0 => match usize::try_from(v) {
+            Ok(v) if v <= max => Ok(v),
+            _ => Err(ScenarioError::invalid(
                 format!("controller.{field}"),
-                format!("{v} is too large"),
-                accepted,
-            )
-        }),
+                format!("{v} is above the limit of {max}"),
+                format!("{accepted}, at most {max} (see Limits in docs/problem.md)"),
+            )),
+        },
         Some(v) => Err(ScenarioError::invalid(
             format!("controller.{field}"),
             format!("{v} is negative"),
@@ -126,12 +129,14 @@ pub(super) fn build(
             section.population,
             defaults.population,
             "population",
+            limits::MAX_POPULATION,
             "M ≥ 2",
         )?,
         generations: count(
             section.generations,
             defaults.generations,
             "generations",
+            limits::MAX_GENERATIONS,
             "at least 1",
         )?,
         crossover: section.crossover.unwrap_or(defaults.crossover),
@@ -161,6 +166,7 @@ pub(super) fn build(
                 section.grid_points,
                 DEFAULT_GRID_POINTS,
                 "grid_points",
+                limits::MAX_GRID_POINTS,
                 "at least 2",
             )?,
         },
@@ -186,7 +192,13 @@ pub(super) fn build(
         optimiser,
         grid_comparison: section
             .grid_comparison_points
-            .map(|p| count(Some(p), 0, "grid_comparison_points", "at least 2"))
+            .map(|p| count(
+                    Some(p),
+                    0,
+                    "grid_comparison_points",
+                    limits::MAX_GRID_POINTS,
+                    "at least 2",
+                ))
             .transpose()?,
         max_duration: super::duration(section.max_duration, "controller.max_duration")?,
     };

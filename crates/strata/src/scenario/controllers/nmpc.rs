@@ -20,7 +20,7 @@ use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
-use super::super::names;
+use super::super::{limits, names};
 use super::super::{BuildContext, BuiltController, ScenarioError};
 use crate::control::{HessianApproximation, NmpcController, NmpcSettings};
 use crate::predict::GradientMethod;
@@ -100,7 +100,11 @@ pub(super) fn build(
             HessianApproximation::from_name,
             "gauss_newton, bfgs",
         )?,
-        max_iterations: section.max_iterations.unwrap_or(defaults.max_iterations),
+        max_iterations: limits::at_most(
+            section.max_iterations.unwrap_or(defaults.max_iterations),
+            limits::MAX_ITERATIONS,
+            "controller.max_iterations",
+        )?,
         tolerance: section.tolerance.unwrap_or(defaults.tolerance),
         armijo: section.armijo.unwrap_or(defaults.armijo),
         min_step: section.min_step.unwrap_or(defaults.min_step),
