@@ -653,3 +653,61 @@ fn compare_writes_the_table_the_json_and_the_overlay() {
     assert!(String::from_utf8_lossy(&output.stderr).contains("one plant"));
     assert!(!bad.exists());
 }
+
+#[test]
+fn a_scenario_file_over_16_mib_is_refused_and_nothing_is_written() {
+    let dir = temp_dir("too-large");
+    let file = dir.join("large.toml");
+    let mut text = VALID.to_string();
+    text.push_str(&format!("# {}\n", "x".repeat(17 * 1024 * 1024)));
+    std::fs::write(&file, &text).expect("written");
+    let out = dir.join("out");
+    for command in ["run", "compare"] {
+        let output = strata(&[
+            command,
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{command}: {stderr}");
+        assert!(stderr.contains("large.toml"), "{stderr}");
+        assert!(stderr.contains("16 MiB"), "{stderr}");
+        assert!(stderr.len() < 2_000, "{} bytes", stderr.len());
+        assert!(!out.exists(), "{command} wrote {}", out.display());
+    }
+}
+
+#[test]
+fn a_300_kb_value_gives_a_short_message() {
+    // As an unknown state name, and as an unterminated string (a parse error).
+    let name = "n".repeat(300_000);
+    let unknown = VALID.replace("y2 = 0.0 }", &format!("y2 = 0.0, {name} = 1.0 }}"));
+    let unterminated = VALID.replace("name = \"tank\"", &format!("name = \"{name}"));
+    for (case, text) in [("unknown", unknown), ("unterminated", unterminated)] {
+        let (code, stderr, wrote) = run_text(&format!("long-{case}"), &text);
+        assert_eq!(code, 2, "{case}: {stderr}");
+        assert!(!wrote, "{case}");
+        assert!(
+            stderr.len() < 2_000,
+            "{case}: {} bytes: {stderr}",
+            stderr.len()
+        );
+        assert!(stderr.contains("scenario.toml"), "{case}: {stderr}");
+    }
+}
+
+#[test]
+fn an_error_written_to_a_full_stderr_exits_2_without_a_panic() {
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .expect("/dev/full opens");
+    let status = Command::new(env!("CARGO_BIN_EXE_strata"))
+        .args(["run", "missing.toml", "--out", "/nonexistent/out"])
+        .stderr(full)
+        .stdout(std::process::Stdio::null())
+        .status()
+        .expect("the strata binary runs");
+    assert_eq!(status.code(), Some(2));
+}

@@ -158,7 +158,11 @@ impl Scenario {
                 })
             }
         };
-        limits::at_most(raw.events.len(), limits::MAX_EVENTS, "events (the number of [[events]])")?;
+        limits::at_most(
+            raw.events.len(),
+            limits::MAX_EVENTS,
+            "events (the number of [[events]])",
+        )?;
         let mut events = Vec::new();
         let mut scratch = plant.clone();
         let mut order: Vec<usize> = (0..raw.events.len()).collect();
@@ -230,9 +234,7 @@ impl Scenario {
             Some(spec) => {
                 let moves = match spec.parametrization {
                     crate::parametrize::Parametrization::StairLike(_) => 1,
-                    crate::parametrize::Parametrization::ControlHorizon(_) => {
-                        spec.horizon.control
-                    }
+                    crate::parametrize::Parametrization::ControlHorizon(_) => spec.horizon.control,
                 };
                 (
                     spec.horizon.prediction,

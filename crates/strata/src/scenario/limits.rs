@@ -19,7 +19,7 @@ pub const MAX_ITERATIONS: usize = 10_000;
 /// Largest number of `[[events]]`.
 pub const MAX_EVENTS: usize = 100_000;
 /// Largest estimated work of a run: samples × N2 × model predictions per step, in model steps.
-pub const MAX_WORK: u64 = 100_000_000_000;
+pub const MAX_WORK: u64 = 10_000_000_000;
 /// Most characters of user text quoted in a message.
 pub const MAX_QUOTED_CHARS: usize = 200;
 
@@ -102,7 +102,10 @@ pub(crate) fn check_work(
             "controller",
             format!(
                 "the run would take about {} model steps ({samples} samples × N2 = {horizon} × {evaluations} predictions per step)",
-                work.map_or_else(|| "more than 2^64".to_string(), |w| format!("{:.1e}", w as f64))
+                work.map_or_else(
+                    || "more than 2^64".to_string(),
+                    |w| format!("{:.1e}", w as f64)
+                )
             ),
             format!(
                 "at most {:.0e} model steps (see Limits in docs/problem.md): reduce duration, prediction_horizon, population × generations, grid_points or max_iterations",
@@ -139,16 +142,20 @@ pub(crate) fn evaluations_per_step(table: &toml::Table, decisions: usize) -> Opt
             let search = if grid {
                 get("grid_points", 2001, MAX_GRID_POINTS)?.checked_mul(decisions)?
             } else {
-                get("population", ga.population, MAX_POPULATION)?
-                    .checked_mul(get("generations", ga.generations, MAX_GENERATIONS)?)?
+                get("population", ga.population, MAX_POPULATION)?.checked_mul(get(
+                    "generations",
+                    ga.generations,
+                    MAX_GENERATIONS,
+                )?)?
             };
             let comparison = match table
                 .get("grid_comparison_points")
                 .or_else(|| sub.and_then(|s| s.get("grid_comparison_points")))
             {
                 None => 0,
-                Some(_) => get("grid_comparison_points", 0, MAX_GRID_POINTS)?
-                    .checked_mul(decisions)?,
+                Some(_) => {
+                    get("grid_comparison_points", 0, MAX_GRID_POINTS)?.checked_mul(decisions)?
+                }
             };
             search.checked_add(comparison)
         }

@@ -18,8 +18,8 @@ use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
-use super::super::{limits, names};
 use super::super::{BuildContext, BuiltController, ScenarioError};
+use super::super::{limits, names};
 use crate::control::{EpsacController, EpsacSettings, SensitivityMethod};
 use crate::solve::qp::QpBackend;
 

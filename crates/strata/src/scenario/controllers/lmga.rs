@@ -18,9 +18,9 @@
 
 use serde::Deserialize;
 
-use super::super::{limits, names};
 use super::super::problem::{PerInput, per_input};
 use super::super::{BuildContext, BuiltController, ScenarioError};
+use super::super::{limits, names};
 use crate::control::LmgaController;
 use crate::control::lmga::{InputPriority, LmgaSettings, Optimiser};
 use crate::ga::GaSettings;
@@ -192,13 +192,15 @@ pub(super) fn build(
         optimiser,
         grid_comparison: section
             .grid_comparison_points
-            .map(|p| count(
+            .map(|p| {
+                count(
                     Some(p),
                     0,
                     "grid_comparison_points",
                     limits::MAX_GRID_POINTS,
                     "at least 2",
-                ))
+                )
+            })
             .transpose()?,
         max_duration: super::duration(section.max_duration, "controller.max_duration")?,
     };

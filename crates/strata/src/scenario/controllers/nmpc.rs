@@ -20,8 +20,8 @@ use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
-use super::super::{limits, names};
 use super::super::{BuildContext, BuiltController, ScenarioError};
+use super::super::{limits, names};
 use crate::control::{HessianApproximation, NmpcController, NmpcSettings};
 use crate::predict::GradientMethod;
 use crate::solve::qp::QpBackend;
