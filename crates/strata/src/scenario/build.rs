@@ -2,15 +2,13 @@
 
 use super::bounds::{intervals, output_bounds};
 use super::file::ScenarioFile;
+use super::limits::MAX_STEPS;
 use super::plant::PlantModels;
 use super::{BuildContext, ScenarioError, controllers, estimator, limits, names, problem};
 use crate::control::Controller;
 use crate::figure::{Annotation, Figure};
 use crate::problem::{Bounds, ControlProblem, OutputLimit};
 use crate::sim::{Event, EventAction, MeasurementNoise, SimOutcome, Simulation};
-
-/// Longest accepted run, in samples (a typo in `duration` must not allocate gigabytes).
-const MAX_STEPS: usize = 10_000_000;
 
 /// A parsed scenario file, not yet validated against the plant.
 #[derive(Debug, Clone)]

@@ -4,6 +4,8 @@
 
 use super::ScenarioError;
 
+/// Longest accepted run, in samples (a typo in `duration` must not allocate gigabytes).
+pub const MAX_STEPS: usize = 10_000_000;
 /// Largest prediction horizon N2, samples.
 pub const MAX_PREDICTION_HORIZON: usize = 10_000;
 /// Largest control horizon Nu, free moves per input.
