@@ -22,8 +22,8 @@ use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
-use super::super::names;
 use super::super::{BuildContext, BuiltController, ScenarioError};
+use super::super::{limits, names};
 use crate::control::nmpc::NlpSolver;
 use crate::control::{HessianApproximation, NmpcController, NmpcSettings};
 use crate::predict::GradientMethod;
@@ -105,7 +105,11 @@ pub(super) fn build(
             HessianApproximation::from_name,
             "gauss_newton, bfgs",
         )?,
-        max_iterations: section.max_iterations.unwrap_or(defaults.max_iterations),
+        max_iterations: limits::at_most(
+            section.max_iterations.unwrap_or(defaults.max_iterations),
+            limits::MAX_ITERATIONS,
+            "controller.max_iterations",
+        )?,
         tolerance: section.tolerance.unwrap_or(defaults.tolerance),
         armijo: section.armijo.unwrap_or(defaults.armijo),
         min_step: section.min_step.unwrap_or(defaults.min_step),
@@ -129,9 +133,13 @@ pub(super) fn build(
             NlpSolver::from_name,
             "sqp, panoc",
         )?,
-        panoc_max_iterations: section
-            .panoc_max_iterations
-            .unwrap_or(defaults.panoc_max_iterations),
+        panoc_max_iterations: limits::at_most(
+            section
+                .panoc_max_iterations
+                .unwrap_or(defaults.panoc_max_iterations),
+            limits::MAX_PANOC_ITERATIONS,
+            "controller.panoc_max_iterations",
+        )?,
     };
     let mut controller =
         NmpcController::new(problem.clone(), settings, context.initial_state.to_vec())
