@@ -90,10 +90,7 @@ pub fn listing() -> String {
 
 /// The listing of a scenario file's plant as text.
 pub fn file_listing(path: &Path) -> Result<String, CliError> {
-    let text = std::fs::read_to_string(path).map_err(|source| CliError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = crate::run::read_scenario(path)?;
     let scenario_error = |source| CliError::Scenario {
         path: path.to_path_buf(),
         source,

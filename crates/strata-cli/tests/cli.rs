@@ -676,6 +676,12 @@ fn a_scenario_file_over_16_mib_is_refused_and_nothing_is_written() {
         assert!(stderr.len() < 2_000, "{} bytes", stderr.len());
         assert!(!out.exists(), "{command} wrote {}", out.display());
     }
+    let output = strata(&["plants", "--file", file.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "plants --file: {stderr}");
+    assert!(stderr.contains("large.toml"), "{stderr}");
+    assert!(stderr.contains("16 MiB"), "{stderr}");
+    assert!(output.stdout.is_empty(), "plants --file printed a listing");
 }
 
 #[test]
