@@ -86,44 +86,13 @@ impl EpsacSettings {
                 return Err(invalid(field, v, "a finite number > 0"));
             }
         }
-        if !(self.hessian_regularisation.is_finite() && self.hessian_regularisation >= 0.0) {
-            return Err(invalid(
-                "hessian_regularisation",
-                self.hessian_regularisation,
-                "a finite number ≥ 0",
-            ));
-        }
-        if !self.input_scaling.is_empty() && self.input_scaling.len() != info.input_dim() {
-            return Err(ControlError::DimensionMismatch {
-                what: "input_scaling".into(),
-                expected: info.input_dim(),
-                found: self.input_scaling.len(),
-            });
-        }
-        if let Some(v) = self
-            .input_scaling
-            .iter()
-            .find(|v| !(v.is_finite() && **v > 0.0))
-        {
-            return Err(invalid("input_scaling", v, "finite numbers > 0"));
-        }
-        if let Some(d) = self.max_duration
-            && d.is_zero()
-        {
-            return Err(invalid(
-                "max_duration",
-                "0 s",
-                "a time budget > 0 seconds (or none)",
-            ));
-        }
-        self.qp.validate().map_err(|e| match e {
-            crate::solve::qp::QpError::InvalidSetting {
-                field,
-                value,
-                accepted,
-            } => invalid(&format!("qp.{field}"), value, accepted),
-            other => invalid("qp", other, "valid QP settings"),
-        })
+        crate::control::tracking_setup::validate_common_settings(
+            info,
+            self.hessian_regularisation,
+            &self.input_scaling,
+            self.max_duration,
+            &self.qp,
+        )
     }
 
     /// The input scales `s_i` in use with these bounds.
