@@ -281,3 +281,45 @@ fn a_rate_bound_must_allow_holding_the_input() {
     assert_eq!(field_of(&error), "bounds.input_rate.u");
     assert!(error.to_string().contains("low ≤ 0 ≤ high"), "{error}");
 }
+
+#[test]
+fn input_scales_fill_in_the_bound_widths_and_name_unknown_inputs() {
+    for kind in ["epsac", "nmpc"] {
+        let file = replaced(ROBOT, "kind = \"epsac\" ", &format!("kind = \"{kind}\" "));
+        let table = format!("[controller.{kind}]");
+        let with = |scales: &str| {
+            if kind == "epsac" {
+                replaced(&file, "[controller.epsac]", &format!("{table}\n{scales}"))
+            } else {
+                replaced(
+                    &file,
+                    "[controller.lmga]",
+                    &format!("{table}\n{scales}\n[controller.lmga]"),
+                )
+            }
+        };
+        let default = run(&file);
+        // The widths of the torque bounds are the defaults, so naming them, or one of them,
+        // changes nothing.
+        for scales in [
+            "input_scaling = { T1 = 40.0, T2 = 20.0 }",
+            "input_scaling = { T2 = 20.0 }",
+        ] {
+            assert!(
+                run(&with(scales)).same_signals(&default),
+                "{kind}: {scales}"
+            );
+        }
+        let error = build_error(&with("input_scaling = { T3 = 1.0 }"));
+        assert_eq!(
+            field_of(&error),
+            "controller.input_scaling.T3",
+            "{kind}: {error}"
+        );
+        let error = build_error(&with("input_scaling = { T1 = -1.0 }"));
+        assert!(
+            error.to_string().contains("input_scaling"),
+            "{kind}: {error}"
+        );
+    }
+}

@@ -18,8 +18,8 @@ use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
+use super::super::limits;
 use super::super::{BuildContext, BuiltController, ScenarioError};
-use super::super::{limits, names};
 use crate::control::{EpsacController, EpsacSettings, SensitivityMethod};
 use crate::solve::qp::QpBackend;
 
@@ -43,7 +43,6 @@ pub(super) fn build(
 ) -> Result<BuiltController, ScenarioError> {
     let section: EpsacSection = super::section(table, "epsac")?;
     let problem = super::problem(context, "epsac")?;
-    let info = context.model.info();
     let defaults = EpsacSettings::default();
     let sensitivity = match &section.sensitivity {
         None => defaults.sensitivity,
@@ -65,22 +64,7 @@ pub(super) fn build(
             )
         })?,
     };
-    let input_scaling = if section.input_scaling.is_empty() {
-        Vec::new()
-    } else {
-        let scales = defaults.input_scales(context.bounds);
-        let given = names::partial(
-            &info.inputs,
-            &section.input_scaling,
-            "controller.input_scaling",
-            f64::NAN,
-        )?;
-        given
-            .iter()
-            .zip(scales)
-            .map(|(g, d)| if g.is_nan() { d } else { *g })
-            .collect()
-    };
+    let input_scaling = super::input_scaling(&section.input_scaling, context)?;
     let settings = EpsacSettings {
         sensitivity,
         max_iterations: limits::at_most(

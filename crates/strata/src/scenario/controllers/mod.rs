@@ -8,7 +8,9 @@ mod lmga;
 mod nmpc;
 mod schedule;
 
-use super::{BuildContext, BuiltController, ScenarioError};
+use std::collections::BTreeMap;
+
+use super::{BuildContext, BuiltController, ScenarioError, names};
 use crate::error::ControlError;
 use crate::problem::ControlProblem;
 
@@ -51,6 +53,29 @@ const MOVED: &[(&str, &str)] = &[
         "[estimator] kind = \"output_disturbance\", filter = c",
     ),
 ];
+
+/// `controller.input_scaling` of EPSAC and NMPC: the scales `s_i` named per input; an input
+/// left out keeps its default (the width of its bounds, else 1). Empty when none is given.
+fn input_scaling(
+    given: &BTreeMap<String, f64>,
+    context: &BuildContext<'_>,
+) -> Result<Vec<f64>, ScenarioError> {
+    if given.is_empty() {
+        return Ok(Vec::new());
+    }
+    let defaults = crate::solve::input_scales(&[], context.bounds);
+    let given = names::partial(
+        &context.model.info().inputs,
+        given,
+        "controller.input_scaling",
+        f64::NAN,
+    )?;
+    Ok(given
+        .iter()
+        .zip(defaults)
+        .map(|(g, d)| if g.is_nan() { d } else { *g })
+        .collect())
+}
 
 pub(crate) fn build(
     table: &toml::Table,

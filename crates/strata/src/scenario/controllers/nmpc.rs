@@ -22,8 +22,8 @@ use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
+use super::super::limits;
 use super::super::{BuildContext, BuiltController, ScenarioError};
-use super::super::{limits, names};
 use crate::control::nmpc::NlpSolver;
 use crate::control::{HessianApproximation, NmpcController, NmpcSettings};
 use crate::predict::GradientMethod;
@@ -72,24 +72,8 @@ pub(super) fn build(
 ) -> Result<BuiltController, ScenarioError> {
     let section: NmpcSection = super::section(table, "nmpc")?;
     let problem = super::problem(context, "nmpc")?;
-    let info = context.model.info();
     let defaults = NmpcSettings::default();
-    let input_scaling = if section.input_scaling.is_empty() {
-        Vec::new()
-    } else {
-        let scales = defaults.input_scales(context.bounds);
-        let given = names::partial(
-            &info.inputs,
-            &section.input_scaling,
-            "controller.input_scaling",
-            f64::NAN,
-        )?;
-        given
-            .iter()
-            .zip(scales)
-            .map(|(g, d)| if g.is_nan() { d } else { *g })
-            .collect()
-    };
+    let input_scaling = super::input_scaling(&section.input_scaling, context)?;
     let settings = NmpcSettings {
         gradient: choice(
             &section.gradient,
