@@ -50,7 +50,7 @@ pub struct Annotation {
 /// One panel: a signal over time with its annotations.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Panel {
-    /// `y.NAME`, `u.NAME`, `x.NAME` or `ref.NAME`.
+    /// `y.NAME`, `u.NAME`, `x.NAME`, `ref.NAME` or `diag.NAME`.
     pub signal: String,
     /// Whether to draw the reference of an output panel as a dotted line.
     pub show_reference: bool,
@@ -125,6 +125,17 @@ impl Figure {
             trajectory,
             panels,
         }
+    }
+
+    /// Adds a panel with the series of diagnostic `name` (for example the EKF's
+    /// `estimate_c_a0`), drawn as `diag.NAME`.
+    pub fn with_diagnostic_panel(mut self, name: &str) -> Self {
+        self.panels.push(Panel {
+            signal: format!("diag.{name}"),
+            show_reference: false,
+            annotations: Vec::new(),
+        });
+        self
     }
 
     /// Keeps only the panels whose signal is listed, in the listed order.

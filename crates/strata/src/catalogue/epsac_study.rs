@@ -178,8 +178,10 @@ pub(super) fn segment_checks(
 ) -> Vec<Check> {
     let mut checks = Vec::new();
     let trajectory = &outcome.trajectory;
-    // The CSTR's outputs are its states (c_A, c_B, ϑ, ϑ_K).
-    let c_b = trajectory.info.output_index("c_B").unwrap_or(1);
+    // The requirement is on the plant's c_B: the true state, which is the measured output
+    // when there is no measurement noise.
+    let c_b_output = trajectory.info.output_index("c_B").unwrap_or(1);
+    let c_b_state = trajectory.info.state_index("c_B").unwrap_or(1);
     // Segment ends: every event time after 0, and the end of the run.
     let mut ends: Vec<(f64, String)> = Vec::new();
     for event in built.simulation.events() {
@@ -206,7 +208,7 @@ pub(super) fn segment_checks(
             .rev()
             .find(|s| s.time < *end - 1e-9 && s.time >= start);
         if let Some(sample) = last {
-            let error = (sample.outputs[c_b] - sample.reference[c_b]).abs();
+            let error = (sample.state[c_b_state] - sample.reference[c_b_output]).abs();
             // First time from which c_B stays within the tolerance until the segment ends.
             let segment: Vec<_> = trajectory
                 .steps
@@ -215,7 +217,7 @@ pub(super) fn segment_checks(
                 .collect();
             let settled = segment
                 .iter()
-                .rposition(|s| (s.outputs[c_b] - s.reference[c_b]).abs() > C_B_TOLERANCE)
+                .rposition(|s| (s.state[c_b_state] - s.reference[c_b_output]).abs() > C_B_TOLERANCE)
                 .map_or(Some(start), |i| segment.get(i + 1).map(|s| s.time));
             let settled = settled.map_or("never".to_string(), |t| format!("{:.0} s", t - start));
             checks.push(
@@ -226,7 +228,7 @@ pub(super) fn segment_checks(
                 )
                 .with_detail(format!(
                     "|c_B − reference| at t = {:.0} s, the last sample before the next event ({label}); segment from {start:.0} s, reference {}, within 0.02 mol/l from {settled} after the segment start on",
-                    sample.time, sample.reference[c_b]
+                    sample.time, sample.reference[c_b_output]
                 ))
                 .published("SPEC B.6: steady-state offset of c_B at most 0.02 mol/l (the study's requirement, Fig. 2 scenario)"),
             );

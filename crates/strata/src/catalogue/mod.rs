@@ -2,6 +2,7 @@
 //! published numbers. `strata reproduce` runs every entry of [`experiments`].
 
 mod check;
+mod ekf_study;
 mod epsac_g_vectors;
 mod epsac_moving;
 mod epsac_study;
@@ -39,6 +40,7 @@ pub fn experiments() -> Vec<Experiment> {
         nmpc_study::ROBOT,
         nmpc_study::CSTR_SETPOINT,
         nmpc_study::CSTR_FIG2,
+        ekf_study::CSTR_EKF,
         equations_equivalence::EQUIVALENCE,
         unseen_plants::UNSEEN_PLANTS,
         scenarios_solved::SCENARIOS_SOLVED,

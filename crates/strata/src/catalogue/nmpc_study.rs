@@ -484,7 +484,7 @@ fn run_fig2() -> Result<ExperimentResult, StrataError> {
         .published("SPEC B.6 input constraints"),
     );
     result.notes.push(format!(
-        "{name}: {} of {} NMPC steps ended `solved` (the others reached the cap of 50 SQP iterations and applied their last iterate); median step {:.0} µs; the estimator is the model in parallel (the EKF of Chen et al. is not built yet)",
+        "{name}: {} of {} NMPC steps ended `solved` (the others reached the cap of 50 SQP iterations and applied their last iterate); median step {:.0} µs; the estimator is the model in parallel (the EKF run is experiment ekf-cstr)",
         t.len() - unsolved(t),
         t.len(),
         median_time(t)

@@ -17,6 +17,12 @@ pub enum EstimateStatus {
     /// The output offset came out non-finite and was set to 0 for this sample (the
     /// predictions are uncompensated).
     OffsetDisabled,
+    /// A measurement was not finite: a filter with a model of the state (the EKF) skipped the
+    /// update and kept its prediction, which the controller may use.
+    Predicted,
+    /// The filter diverged (non-finite estimate or covariance, or an innovation covariance
+    /// that is not positive definite) and was reset to its prediction and initial covariance.
+    Reset,
 }
 
 impl EstimateStatus {
@@ -27,7 +33,34 @@ impl EstimateStatus {
             Self::NonFiniteMeasurement => "non_finite_measurement",
             Self::NonFiniteModel => "non_finite_model",
             Self::OffsetDisabled => "offset_disabled",
+            Self::Predicted => "predicted",
+            Self::Reset => "reset",
         }
+    }
+
+    /// The `estimate_status` diagnostic of every controller: 0 updated, 1 non-finite
+    /// measurement, 2 non-finite model, 3 offset disabled, 4 predicted only, 5 reset.
+    pub fn code(self) -> f64 {
+        match self {
+            Self::Updated => 0.0,
+            Self::NonFiniteMeasurement => 1.0,
+            Self::NonFiniteModel => 2.0,
+            Self::OffsetDisabled => 3.0,
+            Self::Predicted => 4.0,
+            Self::Reset => 5.0,
+        }
+    }
+
+    /// Whether a controller may optimise on this estimate (every status but a non-finite
+    /// measurement or model).
+    pub fn is_usable(self) -> bool {
+        !matches!(self, Self::NonFiniteMeasurement | Self::NonFiniteModel)
+    }
+
+    /// Whether the estimate is usable but degraded, so that a solved step reports
+    /// [`ControlStatus::DegradedEstimate`](crate::control::ControlStatus::DegradedEstimate).
+    pub fn is_degraded(self) -> bool {
+        matches!(self, Self::OffsetDisabled | Self::Predicted | Self::Reset)
     }
 }
 
@@ -45,6 +78,17 @@ pub trait Estimator: Send + std::fmt::Debug {
     fn state(&self) -> &[f64];
     /// The output offset after the last [`estimate`](Self::estimate), one value per output.
     fn output_offset(&self) -> &[f64];
+    /// Model parameters estimated alongside the state (the EKF's augmented states, such as
+    /// the CSTR's feed concentration `c_A0`), as `(name, value)`: the controller writes them
+    /// into its prediction model. Default: none.
+    fn estimated_parameters(&self) -> &[(String, f64)] {
+        &[]
+    }
+    /// Diagnostics of the last update (the EKF's innovations and normalised innovation
+    /// squared), appended to the controller's. Default: none.
+    fn diagnostics(&self) -> &[(&'static str, f64)] {
+        &[]
+    }
     /// A boxed copy.
     fn clone_box(&self) -> Box<dyn Estimator>;
 }

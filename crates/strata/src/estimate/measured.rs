@@ -1,5 +1,6 @@
 //! Measured disturbances written into a model's parameters.
 
+use super::Estimator;
 use crate::model::DiscreteModel;
 
 /// The measured disturbances (for example the CSTR's feed temperature `theta0`) already
@@ -27,5 +28,18 @@ impl MeasuredDisturbances {
                 }
             }
         }
+    }
+
+    /// Writes this sample's measured disturbances and the parameters `estimator` estimates
+    /// alongside the state (the EKF's augmented states) into `model`, the controller's
+    /// prediction model.
+    pub fn apply_with_estimate<M: DiscreteModel + ?Sized>(
+        &mut self,
+        model: &mut M,
+        measured: &[(String, f64)],
+        estimator: &dyn Estimator,
+    ) {
+        self.apply(model, measured);
+        self.apply(model, estimator.estimated_parameters());
     }
 }

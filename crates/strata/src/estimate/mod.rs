@@ -7,6 +7,8 @@
 //!   states, by name).
 //! - [`OneStepCompensation`]: the chapter's feedback compensation `e(k) = y(k) − ŷ(k|k−1)`
 //!   added to every prediction (SPEC A.4, Step 3).
+//! - [`ExtendedKalmanFilter`]: the extended Kalman filter on the controller's model, with
+//!   parameters augmented as random walks (SPEC B.6).
 //! - [`OutputDisturbance`]: EPSAC's model run in parallel with the plant and the disturbance
 //!   `n = y − x`, integrating or filtered (SPEC B.4).
 //!
@@ -14,6 +16,7 @@
 //! ([`MeasuredDisturbances`]).
 
 mod disturbance;
+mod ekf;
 mod estimator;
 mod measured;
 mod one_step;
@@ -21,6 +24,7 @@ mod output_disturbance;
 mod state;
 
 pub use disturbance::{DisturbanceFilter, ParallelModelDisturbance};
+pub use ekf::{EkfSettings, ExtendedKalmanFilter};
 pub use estimator::{EstimateStatus, Estimator};
 pub use measured::MeasuredDisturbances;
 pub use one_step::{OneStepCompensation, StateSource};

@@ -31,6 +31,10 @@ fn series(trajectory: &Trajectory, signal: &str) -> Option<(Vec<f64>, String)> {
             trajectory.reference(name)?,
             &info.outputs[info.output_index(name)?].unit,
         ),
+        "diag" => {
+            let values = trajectory.diagnostic(name)?;
+            return Some((values, name.to_string()));
+        }
         _ => return None,
     };
     Some((values, format!("{name} [{unit}]")))

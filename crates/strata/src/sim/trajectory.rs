@@ -69,6 +69,23 @@ impl Trajectory {
         Some(self.steps.iter().map(|s| s.input[i]).collect())
     }
 
+    /// The series of diagnostic `name` (NaN at samples without it), or `None` when no sample
+    /// has it.
+    pub fn diagnostic(&self, name: &str) -> Option<Vec<f64>> {
+        let value = |s: &StepRecord| {
+            s.diagnostics
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map(|(_, v)| *v)
+        };
+        self.steps.iter().any(|s| value(s).is_some()).then(|| {
+            self.steps
+                .iter()
+                .map(|s| value(s).unwrap_or(f64::NAN))
+                .collect()
+        })
+    }
+
     /// The series of state `name`.
     pub fn state(&self, name: &str) -> Option<Vec<f64>> {
         let i = self.info.state_index(name)?;

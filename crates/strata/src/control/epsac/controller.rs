@@ -8,7 +8,6 @@ use std::time::Instant;
 use super::settings::EpsacSettings;
 use super::workspace::EpsacWorkspace;
 use crate::control::controller::check_observation;
-use crate::control::lmga::estimate_code;
 use crate::control::tracking_setup::{
     TrackingSetup, default_estimator, tracking_qp_solver, tracking_setup,
 };
@@ -278,8 +277,11 @@ impl Controller for EpsacController {
         let d = self.workspace.dims;
         check_observation(obs, d.p, d.m)?;
         let estimate = self.estimator.estimate(obs)?;
-        self.measured
-            .apply(self.problem.model.as_mut(), obs.measured_disturbances);
+        self.measured.apply_with_estimate(
+            self.problem.model.as_mut(),
+            obs.measured_disturbances,
+            self.estimator.as_ref(),
+        );
         self.workspace
             .receding
             .shift(&self.move_plan, &self.problem.bounds, obs.previous_input);
@@ -294,9 +296,12 @@ impl Controller for EpsacController {
                 &[
                     ("converged", 0.0),
                     ("non_finite_measurement", 1.0),
-                    ("estimate_status", estimate_code(estimate)),
+                    ("estimate_status", estimate.code()),
                 ],
             );
+            output
+                .diagnostics
+                .extend_from_slice(self.estimator.diagnostics());
             return Ok(());
         }
         let deadline = self.settings.max_duration.map(|d| started + d);
@@ -319,9 +324,7 @@ impl Controller for EpsacController {
             }
         }
         let status = match step.status {
-            ControlStatus::Solved if estimate == EstimateStatus::OffsetDisabled => {
-                ControlStatus::DegradedEstimate
-            }
+            ControlStatus::Solved if estimate.is_degraded() => ControlStatus::DegradedEstimate,
             other => other,
         };
         output.set(
@@ -335,9 +338,12 @@ impl Controller for EpsacController {
                 ("output_slack", step.slack),
                 ("qp_status", step.qp_status),
                 ("qp_rescue", step.qp_rescue as f64),
-                ("estimate_status", estimate_code(estimate)),
+                ("estimate_status", estimate.code()),
             ],
         );
+        output
+            .diagnostics
+            .extend_from_slice(self.estimator.diagnostics());
         Ok(())
     }
 }

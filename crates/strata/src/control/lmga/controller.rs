@@ -272,8 +272,11 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
     fn prepare(&mut self, observation: &Observation<'_>) -> Result<(), ControlError> {
         self.check_dimensions(observation)?;
         self.estimate_status = self.estimator.estimate(observation)?;
-        self.measured
-            .apply(&mut *self.problem.model, observation.measured_disturbances);
+        self.measured.apply_with_estimate(
+            &mut *self.problem.model,
+            observation.measured_disturbances,
+            self.estimator.as_ref(),
+        );
         let ws = &mut self.ws;
         ws.initial_state.copy_from_slice(self.estimator.state());
         ws.compensation
@@ -505,11 +508,7 @@ impl<M: DiscreteModel + ?Sized> Controller for LmgaController<M> {
     ) -> Result<(), ControlError> {
         let started = Instant::now();
         self.prepare(observation)?;
-        let usable = matches!(
-            self.estimate_status,
-            EstimateStatus::Updated | EstimateStatus::OffsetDisabled
-        );
-        if !usable {
+        if !self.estimate_status.is_usable() {
             self.write_safe_input();
             output.set(
                 &self.first_input,
@@ -519,9 +518,12 @@ impl<M: DiscreteModel + ?Sized> Controller for LmgaController<M> {
                     ("fitness", f64::NAN),
                     ("levels_met", f64::NAN),
                     ("evaluations", 0.0),
-                    ("estimate_status", estimate_code(self.estimate_status)),
+                    ("estimate_status", self.estimate_status.code()),
                 ],
             );
+            output
+                .diagnostics
+                .extend_from_slice(self.estimator.diagnostics());
             return Ok(());
         }
         let deadline = self.settings.max_duration.map(|d| started + d);
@@ -534,7 +536,7 @@ impl<M: DiscreteModel + ?Sized> Controller for LmgaController<M> {
             ControlStatus::NoFeasibleCandidate
         } else if solution.out_of_time {
             ControlStatus::OutOfTime
-        } else if self.estimate_status == EstimateStatus::OffsetDisabled {
+        } else if self.estimate_status.is_degraded() {
             ControlStatus::DegradedEstimate
         } else {
             ControlStatus::Solved
@@ -551,23 +553,15 @@ impl<M: DiscreteModel + ?Sized> Controller for LmgaController<M> {
                 ("fitness", solution.fitness),
                 ("levels_met", levels_met),
                 ("evaluations", solution.evaluations as f64),
-                ("estimate_status", estimate_code(self.estimate_status)),
+                ("estimate_status", self.estimate_status.code()),
             ],
         );
         if let Some(f) = grid_fitness {
             output.diagnostics.push(("grid_fitness", f));
         }
+        output
+            .diagnostics
+            .extend_from_slice(self.estimator.diagnostics());
         Ok(())
-    }
-}
-
-/// The `estimate_status` diagnostic: 0 updated, 1 non-finite measurement, 2 non-finite
-/// model, 3 offset disabled.
-pub(crate) fn estimate_code(status: EstimateStatus) -> f64 {
-    match status {
-        EstimateStatus::Updated => 0.0,
-        EstimateStatus::NonFiniteMeasurement => 1.0,
-        EstimateStatus::NonFiniteModel => 2.0,
-        EstimateStatus::OffsetDisabled => 3.0,
     }
 }

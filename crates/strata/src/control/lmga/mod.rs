@@ -13,6 +13,5 @@ mod controller;
 mod evaluator;
 mod settings;
 
-pub(crate) use controller::estimate_code;
 pub use controller::{GridOptimum, LmgaController};
 pub use settings::{InputPriority, LmgaSettings, Optimiser};

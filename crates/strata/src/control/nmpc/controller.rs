@@ -7,7 +7,6 @@ use super::merit::{MeritTerms, merit};
 use super::panoc::PanocWorkspace;
 use super::settings::{HessianApproximation, NlpSolver, NmpcSettings};
 use crate::control::controller::check_observation;
-use crate::control::lmga::estimate_code;
 use crate::control::tracking_setup::{
     TrackingSetup, default_estimator, tracking_qp_solver, tracking_setup,
 };
@@ -505,8 +504,11 @@ impl Controller for NmpcController {
         let d = self.dims;
         check_observation(obs, d.p, d.m)?;
         let estimate = self.estimator.estimate(obs)?;
-        self.measured
-            .apply(self.problem.model.as_mut(), obs.measured_disturbances);
+        self.measured.apply_with_estimate(
+            self.problem.model.as_mut(),
+            obs.measured_disturbances,
+            self.estimator.as_ref(),
+        );
         self.receding
             .shift(&self.move_plan, &self.problem.bounds, obs.previous_input);
         if estimate == EstimateStatus::NonFiniteMeasurement {
@@ -518,9 +520,12 @@ impl Controller for NmpcController {
                 0,
                 &[
                     ("non_finite_measurement", 1.0),
-                    ("estimate_status", estimate_code(estimate)),
+                    ("estimate_status", estimate.code()),
                 ],
             );
+            output
+                .diagnostics
+                .extend_from_slice(self.estimator.diagnostics());
             return Ok(());
         }
         let deadline = self.settings.max_duration.map(|t| started + t);
@@ -543,9 +548,7 @@ impl Controller for NmpcController {
                 .apply_fallback(&self.problem.bounds, obs.previous_input);
         }
         let status = match status {
-            ControlStatus::Solved if estimate == EstimateStatus::OffsetDisabled => {
-                ControlStatus::DegradedEstimate
-            }
+            ControlStatus::Solved if estimate.is_degraded() => ControlStatus::DegradedEstimate,
             other => other,
         };
         let r = sqp.as_ref();
@@ -563,9 +566,12 @@ impl Controller for NmpcController {
                 ("predicted_decrease", get(|r| r.decrease)),
                 ("objective", get(|r| r.objective)),
                 ("merit", get(|r| r.merit)),
-                ("estimate_status", estimate_code(estimate)),
+                ("estimate_status", estimate.code()),
             ],
         );
+        output
+            .diagnostics
+            .extend_from_slice(self.estimator.diagnostics());
         Ok(())
     }
 }

@@ -1,0 +1,238 @@
+//! The CSTR with an extended Kalman filter between plant and controller (SPEC B.6): EPSAC and
+//! Chen et al.'s NMPC on the Fig. 2 scenario, the EKF's estimate of c_B, the convergence of
+//! its random-walk estimate of the feed concentration c_A0 after an unmeasured step, and the
+//! bias of the estimate when only the temperatures are measured.
+
+use super::epsac_study::segment_checks;
+use super::{Check, Experiment, ExperimentResult};
+use crate::error::{SimError, StrataError};
+use crate::scenario::{BuiltScenario, Scenario};
+use crate::sim::{EventAction, SimOutcome, StepRecord};
+
+/// The experiment.
+pub(super) const CSTR_EKF: Experiment = Experiment {
+    id: "ekf-cstr",
+    title: "EPSAC and NMPC on an extended Kalman filter's estimate: the CSTR Fig. 2 scenario and an unmeasured feed step",
+    run: run_ekf,
+};
+
+const EPSAC_FIG2: &str = include_str!("../../../../scenarios/cstr/epsac_ekf_fig2.toml");
+const NMPC_FIG2: &str = include_str!("../../../../scenarios/cstr/nmpc_ekf_fig2.toml");
+const FEED_STEP: &str = include_str!("../../../../scenarios/cstr/epsac_ekf_feed_step.toml");
+
+/// The EKF's c_B estimate within 0.01 mol/l of the plant's over the last 100 s before each
+/// event (half the control tolerance; chosen).
+const ESTIMATE_TOLERANCE: f64 = 0.01;
+const ESTIMATE_WINDOW: f64 = 100.0;
+/// The mean c_A0 estimate over the last 600 s of the feed-step run within 0.05 mol/l (1 %) of
+/// the plant's value (chosen).
+const FEED_TOLERANCE: f64 = 0.05;
+const FEED_WINDOW: f64 = 600.0;
+
+struct Run {
+    built: BuiltScenario,
+    outcome: SimOutcome,
+}
+
+fn run(text: &str, file: &str) -> Result<Run, StrataError> {
+    let mut built = Scenario::from_toml_str(text, file)?.build()?;
+    let outcome = built.run(&mut |_, _| {});
+    if let Some(error) = outcome.error.clone() {
+        return Err(StrataError::Sim(error));
+    }
+    Ok(Run { built, outcome })
+}
+
+/// A diagnostic of one step by name (NaN when absent).
+pub(super) fn diagnostic(step: &StepRecord, name: &str) -> f64 {
+    step.diagnostics
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map_or(f64::NAN, |(_, v)| *v)
+}
+
+/// Ends of the segments between events, and the end of the run.
+fn segment_ends(run: &Run) -> Vec<f64> {
+    let mut ends: Vec<f64> = run
+        .built
+        .simulation
+        .events()
+        .iter()
+        .map(|e| e.time)
+        .filter(|&t| t > 0.0)
+        .collect();
+    let t = &run.outcome.trajectory;
+    ends.push(t.len() as f64 * t.sample_time);
+    ends.sort_by(f64::total_cmp);
+    ends.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    ends
+}
+
+/// Largest |ĉ_B − c_B| over the last `ESTIMATE_WINDOW` seconds before each segment end.
+fn estimate_errors(run: &Run) -> Vec<(f64, f64)> {
+    let t = &run.outcome.trajectory;
+    let c_b = t.info.state_index("c_B").unwrap_or(1);
+    segment_ends(run)
+        .into_iter()
+        .map(|end| {
+            let worst = t
+                .steps
+                .iter()
+                .filter(|s| s.time < end - 1e-9 && s.time >= end - ESTIMATE_WINDOW - 1e-9)
+                .map(|s| (diagnostic(s, "estimate_c_B") - s.state[c_b]).abs())
+                .fold(f64::NAN, f64::max);
+            (end, worst)
+        })
+        .collect()
+}
+
+fn fig2_checks(result: &mut ExperimentResult, run: &Run, label: &str) {
+    let name = run.built.name.clone();
+    result
+        .checks
+        .extend(segment_checks(&run.built, &run.outcome, &name));
+    for (end, worst) in estimate_errors(run) {
+        result.checks.push(
+            Check::at_most(
+                &format!("{name}/c_B-estimate-error-before-{end:.0}s"),
+                ESTIMATE_TOLERANCE,
+                worst,
+            )
+            .with_detail(format!(
+                "largest |ĉ_B − c_B| of the EKF ({label}) over the {ESTIMATE_WINDOW:.0} s before {end:.0} s"
+            ))
+            .chosen("the estimate must be well inside the 0.02 mol/l control tolerance: half of it"),
+        );
+    }
+    let t = &run.outcome.trajectory;
+    let resets = t
+        .steps
+        .iter()
+        .filter(|s| diagnostic(s, "estimate_status") >= 4.0)
+        .count();
+    let mut times: Vec<f64> = t.steps.iter().map(|s| s.compute_time_us).collect();
+    times.sort_by(f64::total_cmp);
+    result.notes.push(format!(
+        "{name}: {label}; median step {:.0} µs including the EKF update; {resets} steps with a skipped update or a reset; final ĉ_A0 = {:.3} mol/l, k̂10 = {:.4e} 1/h (the plant's c_A0 is 5.10 and its k10 {:.4e}: the random walks absorb the whole mismatch, so they are lumped disturbances, not the plant's parameters)",
+        times.get(times.len() / 2).copied().unwrap_or(f64::NAN),
+        t.steps.last().map_or(f64::NAN, |s| diagnostic(s, "estimate_c_a0")),
+        t.steps.last().map_or(f64::NAN, |s| diagnostic(s, "estimate_k10")),
+        run.built
+            .simulation
+            .plant()
+            .parameters()
+            .iter()
+            .find(|p| p.name == "k10")
+            .map_or(f64::NAN, |p| p.nominal - p.uncertainty.unwrap_or(0.0)),
+    ));
+    result
+        .figures
+        .push(run.built.figure(&name, &run.outcome).with_panels(&[
+            "y.c_B",
+            "y.theta",
+            "u.dilution",
+            "u.Q_K",
+        ]));
+}
+
+fn replaced(text: &str, from: &str, to: &str) -> Result<String, StrataError> {
+    if text.contains(from) {
+        Ok(text.replacen(from, to, 1))
+    } else {
+        Err(StrataError::Sim(SimError::Controller {
+            step: 0,
+            source: crate::error::ControlError::InvalidSetting {
+                field: "scenario".into(),
+                value: from.into(),
+                accepted: "a scenario line to replace".into(),
+            },
+        }))
+    }
+}
+
+fn run_ekf() -> Result<ExperimentResult, StrataError> {
+    let mut result = ExperimentResult::default();
+    let epsac = run(EPSAC_FIG2, "epsac_ekf_fig2.toml")?;
+    fig2_checks(&mut result, &epsac, "EPSAC LTV, N2 = 3, Nu = 1");
+    let nmpc = run(NMPC_FIG2, "nmpc_ekf_fig2.toml")?;
+    fig2_checks(
+        &mut result,
+        &nmpc,
+        "NMPC, N2 = 200, Nu = 3, blocks of 2 (Chen et al.)",
+    );
+
+    // c_A0 after an unmeasured feed step on a nominal plant.
+    let feed = run(FEED_STEP, "epsac_ekf_feed_step.toml")?;
+    let t = &feed.outcome.trajectory;
+    let plant_value = feed
+        .built
+        .simulation
+        .events()
+        .iter()
+        .find_map(|e| match &e.action {
+            EventAction::SetPlantParameter { name, value, .. } if name == "c_a0" => Some(*value),
+            _ => None,
+        })
+        .unwrap_or(f64::NAN);
+    let end = t.len() as f64 * t.sample_time;
+    let window: Vec<f64> = t
+        .steps
+        .iter()
+        .filter(|s| s.time >= end - FEED_WINDOW - 1e-9)
+        .map(|s| diagnostic(s, "estimate_c_a0"))
+        .collect();
+    let mean = window.iter().sum::<f64>() / window.len().max(1) as f64;
+    result.checks.push(
+        Check::absolute(
+            &format!("{}/c_A0-estimate-after-step", feed.built.name),
+            plant_value,
+            mean,
+            FEED_TOLERANCE,
+        )
+        .with_detail(format!(
+            "mean of the EKF's ĉ_A0 over the last {FEED_WINDOW:.0} s, after the plant's c_A0 stepped 5.10 → {plant_value} mol/l unannounced at 1200 s (nominal plant and model)"
+        ))
+        .chosen("the random walk must converge to the plant's feed concentration (1 %)"),
+    );
+    result
+        .checks
+        .extend(segment_checks(&feed.built, &feed.outcome, &feed.built.name));
+    result.figures.push(
+        feed.built
+            .figure(&feed.built.name, &feed.outcome)
+            .with_panels(&["y.c_B", "u.dilution", "u.Q_K"])
+            .with_diagnostic_panel("estimate_c_a0"),
+    );
+
+    // Chen et al.'s measurements alone: ϑ and ϑ_K, c_A0 augmented.
+    let temperatures = replaced(
+        EPSAC_FIG2,
+        "measured = [\"c_B\", \"theta\", \"theta_K\"]",
+        "measured = [\"theta\", \"theta_K\"]",
+    )?;
+    let temperatures = replaced(
+        &temperatures,
+        "measurement_noise = { c_B = 4e-6, theta = 0.0025, theta_K = 0.0025 }",
+        "measurement_noise = { theta = 0.0025, theta_K = 0.0025 }",
+    )?;
+    let temperatures = run(&temperatures, "epsac_ekf_fig2.toml")?;
+    let errors = estimate_errors(&temperatures);
+    let worst = errors.iter().map(|e| e.1).fold(f64::NAN, f64::max);
+    let offsets: Vec<f64> = segment_checks(
+        &temperatures.built,
+        &temperatures.outcome,
+        &temperatures.built.name,
+    )
+    .iter()
+    .map(|c| c.measured)
+    .collect();
+    result.notes.push(format!(
+        "ekf-cstr, ϑ and ϑ_K measured alone (Chen et al.'s measurements), same EKF otherwise (c_A0 and k10 augmented): the c_B estimate is off by up to {worst:.3} mol/l under the parameter mismatch and the c_B offsets before the events are {} mol/l, so the 0.02 mol/l requirement is not met with this EKF; the checked scenarios measure c_B as well (the option SPEC B.6 allows)",
+        offsets
+            .iter()
+            .map(|v| format!("{v:.3}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
+    Ok(result)
+}
