@@ -13,6 +13,7 @@ mod plants_cmd;
 mod report_intro;
 mod reproduce;
 mod run;
+mod sweep;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -63,6 +64,26 @@ enum Command {
         #[arg(long, default_value = "compare")]
         out: PathBuf,
     },
+    /// Run every variant of a scenario's [sweep] section (plant parameters, noise seeds, any
+    /// scalar key) in parallel and write sweep.csv, sweep.json and sweep.svg; or, with
+    /// --emit, one scenario file per variant and manifest.json.
+    Sweep {
+        /// Scenario file (TOML) with a [sweep] section.
+        scenario: PathBuf,
+        /// Output directory (created if missing).
+        #[arg(long, default_value = "sweep")]
+        out: PathBuf,
+        /// Threads (0: one per core). The results do not depend on it.
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Keep the runs already in OUT/sweep.csv and run only the others.
+        #[arg(long)]
+        resume: bool,
+        /// Write one scenario file per variant and manifest.json to this directory instead of
+        /// running them.
+        #[arg(long)]
+        emit: Option<PathBuf>,
+    },
     /// List the built-in plants with their signals and parameters, or the plant of a scenario
     /// file (`--file`), built-in or written as equations.
     Plants {
@@ -77,7 +98,7 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
     if args.len() == 3 && args[1] == "help" && (args[2] == "--help" || args[2] == "-h") {
         crate::console::say(
-            "Print the help of strata or of one of its commands.\n\nUsage: strata help [COMMAND]\n\nCommands: run, reproduce, compare, plants, help",
+            "Print the help of strata or of one of its commands.\n\nUsage: strata help [COMMAND]\n\nCommands: run, reproduce, compare, sweep, plants, help",
         );
         return ExitCode::SUCCESS;
     }
@@ -91,6 +112,13 @@ fn main() -> ExitCode {
         Command::Reproduce { out, only } => reproduce::reproduce(&out, only.as_deref()),
         Command::Plants { file } => plants_cmd::plants(file.as_deref()),
         Command::Compare { scenarios, out } => compare::compare(&scenarios, &out),
+        Command::Sweep {
+            scenario,
+            out,
+            threads,
+            resume,
+            emit,
+        } => sweep::sweep(&scenario, &out, threads, resume, emit.as_deref()),
     };
     match result {
         Ok(code) => code,

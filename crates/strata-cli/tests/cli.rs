@@ -717,3 +717,125 @@ fn an_error_written_to_a_full_stderr_exits_2_without_a_panic() {
         .expect("the strata binary runs");
     assert_eq!(status.code(), Some(2));
 }
+
+/// The EPSAC campaign cut to 4 plants and 800 s.
+fn small_sweep(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(repo_file("scenarios/cstr/epsac_ekf_sweep.toml"))
+        .unwrap()
+        .replace("duration = 3600.0", "duration = 800.0")
+        .replace(
+            "plant = { k10 = [\"+\", \"-\"], k20 = [\"+\", \"-\"], k30 = [\"+\", \"-\"], dh_ab = [\"+\", \"-\"], dh_bc = [\"+\", \"-\"], dh_ad = [\"+\", \"-\"] }",
+            "plant = { k10 = [\"+\", \"-\"], k20 = [\"+\", \"-\"] }",
+        );
+    let path = dir.join("small_sweep.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn sweep_writes_its_outputs_resumes_and_emits() {
+    let dir = temp_dir("sweep");
+    let scenario = small_sweep(&dir);
+    let out = dir.join("out");
+    let s = scenario.to_str().unwrap();
+    let o = out.to_str().unwrap();
+    let first = strata(&["sweep", s, "--out", o, "--threads", "2"]);
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 5, "{csv}");
+    assert!(
+        lines[0].starts_with("index,k10,k20,passed,iae.c_B,worst_offset.c_B,offset.c_B.before_400s,offset.c_B.before_800s,violations"),
+        "{}",
+        lines[0]
+    );
+    assert!(lines[1..].iter().all(|l| l.contains(",true,")), "{csv}");
+    for (i, line) in lines[1..].iter().enumerate() {
+        assert!(line.starts_with(&format!("{i},")), "{line}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
+    assert_eq!(json["runs"], 4);
+    assert!(
+        std::fs::read_to_string(out.join("sweep.svg"))
+            .unwrap()
+            .contains("<svg")
+    );
+    // An interrupted campaign: two rows kept, the last one cut in the middle.
+    let cut = format!(
+        "{}\n{}\n{}\n{}",
+        lines[0],
+        lines[1],
+        lines[3],
+        &lines[4][..10]
+    );
+    std::fs::write(out.join("sweep.csv"), cut).unwrap();
+    let resumed = strata(&["sweep", s, "--out", o, "--resume"]);
+    let said = String::from_utf8_lossy(&resumed.stdout).to_string()
+        + &String::from_utf8_lossy(&resumed.stderr);
+    assert!(resumed.status.success(), "{said}");
+    assert!(said.contains("2 of 4 runs already"), "{said}");
+    let again = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    // Everything but the per-step times (the last three columns) is the same.
+    let strip = |text: &str| -> Vec<String> {
+        text.lines()
+            .map(|l| {
+                let cells: Vec<&str> = l.split(',').collect();
+                cells[..cells.len() - 3].join(",")
+            })
+            .collect()
+    };
+    assert_eq!(
+        strip(&again),
+        strip(&csv),
+        "the resumed campaign gives the same table"
+    );
+    // --emit: one runnable file per variant.
+    let emitted = dir.join("emitted");
+    let e = strata(&["sweep", s, "--emit", emitted.to_str().unwrap()]);
+    assert!(e.status.success(), "{}", String::from_utf8_lossy(&e.stderr));
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(emitted.join("manifest.json")).unwrap())
+            .unwrap();
+    assert_eq!(manifest["variants"].as_array().unwrap().len(), 4);
+    let variant = emitted.join("variant_00003.toml");
+    let run = strata(&[
+        "run",
+        variant.to_str().unwrap(),
+        "--out",
+        dir.join("v3").to_str().unwrap(),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+}
+
+#[test]
+fn a_bad_sweep_exits_2_and_writes_nothing() {
+    let dir = temp_dir("bad_sweep");
+    let scenario = small_sweep(&dir);
+    let text = std::fs::read_to_string(&scenario)
+        .unwrap()
+        .replace("k20 = [\"+\", \"-\"]", "k99 = [\"+\", \"-\"]");
+    std::fs::write(&scenario, text).unwrap();
+    let out = dir.join("out");
+    let result = strata(&[
+        "sweep",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(result.status.code(), Some(2));
+    let message = String::from_utf8_lossy(&result.stderr);
+    assert!(
+        message.contains("small_sweep.toml") && message.contains("k99"),
+        "{message}"
+    );
+    assert!(!out.exists(), "nothing written");
+}

@@ -54,6 +54,7 @@ pub mod problem;
 pub mod scenario;
 pub mod sim;
 pub mod solve;
+pub mod sweep;
 
 /// The README's code blocks, compiled and run as documentation tests.
 #[cfg(doctest)]

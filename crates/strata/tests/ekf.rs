@@ -108,6 +108,7 @@ struct Kalman {
 }
 
 impl Kalman {
+    #[allow(clippy::too_many_arguments)]
     fn run(
         phi: &DMatrix<f64>,
         gamma: &DMatrix<f64>,

@@ -19,6 +19,23 @@ pub(super) const CSTR_EKF: Experiment = Experiment {
 const EPSAC_FIG2: &str = include_str!("../../../../scenarios/cstr/epsac_ekf_fig2.toml");
 const NMPC_FIG2: &str = include_str!("../../../../scenarios/cstr/nmpc_ekf_fig2.toml");
 const FEED_STEP: &str = include_str!("../../../../scenarios/cstr/epsac_ekf_feed_step.toml");
+const EPSAC_SWEEP: &str = include_str!("../../../../scenarios/cstr/epsac_ekf_sweep.toml");
+
+/// The campaign over the 64 extreme plants.
+pub(super) const CSTR_CAMPAIGN: Experiment = Experiment {
+    id: "ekf-cstr-campaign",
+    title: "EPSAC on the 64 extreme plants of Table 1, with state feedback and with the EKF",
+    run: run_campaign,
+};
+
+/// Fractions of the 64 plants meeting the 0.02 mol/l requirement before every event, as
+/// measured when these checks were written (2026-12-15): regression floors, not published
+/// numbers (the study shows one plant switch, not the campaign).
+const EPSAC_EKF_FLOOR: f64 = 59.0 / 64.0;
+/// State feedback has no disturbance model: the mismatch leaves offsets.
+const EPSAC_STATE_FEEDBACK_FLOOR: f64 = 33.0 / 64.0;
+/// EPSAC's own disturbance model (the study's setting).
+const EPSAC_OUTPUT_DISTURBANCE_FLOOR: f64 = 61.0 / 64.0;
 
 /// The EKF's c_B estimate within 0.01 mol/l of the plant's over the last 100 s before each
 /// event (half the control tolerance; chosen).
@@ -234,5 +251,82 @@ fn run_ekf() -> Result<ExperimentResult, StrataError> {
             .collect::<Vec<_>>()
             .join(", ")
     ));
+    Ok(result)
+}
+
+fn campaign(
+    result: &mut ExperimentResult,
+    text: &str,
+    label: &str,
+    floor: f64,
+) -> Result<(), StrataError> {
+    let sweep = crate::sweep::Sweep::from_toml_str(text, "epsac_ekf_sweep.toml")?;
+    let indices: Vec<usize> = (0..sweep.len()).collect();
+    let runs = crate::sweep::run_sweep(&sweep, &indices, 0, &|_| {})?;
+    let passed = runs.iter().filter(|r| r.passed).count();
+    let fraction = passed as f64 / runs.len().max(1) as f64;
+    let failing: Vec<String> = runs
+        .iter()
+        .filter(|r| !r.passed)
+        .map(|r| {
+            format!(
+                "[{}] worst {:.3}",
+                crate::sweep::describe_values(&r.values),
+                r.worst_offset("c_B")
+            )
+        })
+        .collect();
+    let worst = runs
+        .iter()
+        .map(|r| r.worst_offset("c_B"))
+        .fold(f64::NAN, f64::max);
+    result.checks.push(
+        Check::at_least(
+            &format!("ekf-cstr-campaign/{label}-fraction-within-tolerance"),
+            floor,
+            fraction,
+        )
+        .with_detail(format!(
+            "{passed} of {} plants with c_B within 0.02 mol/l of the reference at the last sample before every event and at the end; largest offset {worst:.4} mol/l{}",
+            runs.len(),
+            if failing.is_empty() {
+                String::new()
+            } else {
+                format!("; failing: {}", failing.join("; "))
+            }
+        ))
+        .chosen("regression floor: the fraction measured when the check was written (the study shows one plant switch, not a campaign)"),
+    );
+    Ok(())
+}
+
+fn run_campaign() -> Result<ExperimentResult, StrataError> {
+    let mut result = ExperimentResult::default();
+    campaign(&mut result, EPSAC_SWEEP, "epsac-ekf", EPSAC_EKF_FLOOR)?;
+    let start = EPSAC_SWEEP.find("[estimator]");
+    let end = EPSAC_SWEEP.find("[bounds.input]");
+    let (Some(start), Some(end)) = (start, end) else {
+        return Err(replaced(EPSAC_SWEEP, "[estimator]", "").unwrap_err());
+    };
+    for (kind, label, floor) in [
+        (
+            "state_feedback",
+            "epsac-state-feedback",
+            EPSAC_STATE_FEEDBACK_FLOOR,
+        ),
+        (
+            "output_disturbance",
+            "epsac-output-disturbance",
+            EPSAC_OUTPUT_DISTURBANCE_FLOOR,
+        ),
+    ] {
+        let text = format!(
+            "{}[estimator]\nkind = \"{kind}\"\n\n{}",
+            &EPSAC_SWEEP[..start],
+            &EPSAC_SWEEP[end..]
+        );
+        campaign(&mut result, &text, label, floor)?;
+    }
+    result.notes.push("ekf-cstr-campaign: the same campaign with Chen et al.'s NMPC (scenarios/cstr/nmpc_ekf_sweep.toml, N2 = 200) takes about 85 s per estimator on this 2-core machine and is run with `strata sweep`, not here (docs/ekf.md gives its figures).".into());
     Ok(result)
 }

@@ -41,6 +41,7 @@ pub fn experiments() -> Vec<Experiment> {
         nmpc_study::CSTR_SETPOINT,
         nmpc_study::CSTR_FIG2,
         ekf_study::CSTR_EKF,
+        ekf_study::CSTR_CAMPAIGN,
         equations_equivalence::EQUIVALENCE,
         unseen_plants::UNSEEN_PLANTS,
         scenarios_solved::SCENARIOS_SOLVED,

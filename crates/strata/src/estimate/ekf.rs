@@ -91,8 +91,11 @@ pub struct ExtendedKalmanFilter {
     x_plus: Vec<f64>,
     x_minus: Vec<f64>,
     y_model: Vec<f64>,
-    a: DMatrix<f64>,
-    b: DMatrix<f64>,
+    /// Identity seeds of the state directions, zero input seeds, and the tangents `∂F/∂x`
+    /// (row-major).
+    state_seeds: Vec<f64>,
+    input_seeds: Vec<f64>,
+    tangents: Vec<f64>,
     c: DMatrix<f64>,
     phi: DMatrix<f64>,
     phi_t: DMatrix<f64>,
@@ -302,8 +305,11 @@ impl ExtendedKalmanFilter {
             x_plus: vec![0.0; n],
             x_minus: vec![0.0; n],
             y_model: vec![0.0; p],
-            a: DMatrix::zeros(n, n),
-            b: DMatrix::zeros(n, m),
+            state_seeds: (0..n * n)
+                .map(|k| if k / n == k % n { 1.0 } else { 0.0 })
+                .collect(),
+            input_seeds: vec![0.0; m * n],
+            tangents: vec![0.0; n * n],
             c: DMatrix::zeros(p, n),
             phi: DMatrix::identity(nz, nz),
             phi_t: DMatrix::identity(nz, nz),
@@ -371,10 +377,23 @@ impl ExtendedKalmanFilter {
         if self.write_parameters().is_err() {
             return false;
         }
+        // x⁻ and ∂F/∂x in one forward pass along the n state directions (∂F/∂u is not
+        // needed).
         let x = &self.z.as_slice()[..n];
-        self.model.step(x, u, &mut self.x_next);
-        self.model.jacobians(x, u, &mut self.a, &mut self.b);
-        self.phi.view_mut((0, 0), (n, n)).copy_from(&self.a);
+        self.model.step_tangents(
+            x,
+            u,
+            &self.state_seeds,
+            &self.input_seeds,
+            n,
+            &mut self.x_next,
+            &mut self.tangents,
+        );
+        for i in 0..n {
+            for j in 0..n {
+                self.phi[(i, j)] = self.tangents[i * n + j];
+            }
+        }
         for j in 0..self.settings.augmented.len() {
             let name = &self.settings.augmented[j];
             let value = self.z[n + j];

@@ -7,12 +7,14 @@ mod csv;
 mod error;
 mod summary;
 mod svg;
+mod sweep_output;
 
 pub use comparison_svg::comparison_svg;
 pub use csv::{trajectory_csv, write_trajectory_csv};
 pub use error::OutputError;
 pub use summary::{RunSummary, summary_json, write_summary_json};
 pub use svg::{figure_svg, write_figure_svg};
+pub use sweep_output::{sweep_csv, sweep_csv_header, sweep_csv_row, sweep_json, sweep_svg};
 
 #[cfg(test)]
 mod tests {

@@ -1,0 +1,9 @@
+//! Robustness and tuning campaigns: one scenario, many variants (plant parameters, noise
+//! seeds, any scalar key), run in parallel with results that do not depend on the number of
+//! threads (SPEC B.6: the 64 extreme plants of Table 1).
+
+mod run;
+mod spec;
+
+pub use run::{SegmentOffset, SweepRun, run_sweep, run_variant};
+pub use spec::{MAX_VARIANTS, Sweep, Variant, describe_values};
