@@ -81,8 +81,13 @@ enum Command {
         resume: bool,
         /// Write one scenario file per variant and manifest.json to this directory instead of
         /// running them.
-        #[arg(long)]
+        #[arg(long, conflicts_with_all = ["collect", "resume"])]
         emit: Option<PathBuf>,
+        /// Build sweep.csv, sweep.json and sweep.svg from the run folders in this directory
+        /// (DIR/variant_NNNNN/, written by `strata run` on the files of --emit) instead of
+        /// running.
+        #[arg(long, conflicts_with = "resume")]
+        collect: Option<PathBuf>,
     },
     /// List the built-in plants with their signals and parameters, or the plant of a scenario
     /// file (`--file`), built-in or written as equations.
@@ -118,7 +123,17 @@ fn main() -> ExitCode {
             threads,
             resume,
             emit,
-        } => sweep::sweep(&scenario, &out, threads, resume, emit.as_deref()),
+            collect,
+        } => sweep::sweep(
+            &scenario,
+            &out,
+            &sweep::Mode {
+                threads,
+                resume,
+                emit: emit.as_deref(),
+                collect: collect.as_deref(),
+            },
+        ),
     };
     match result {
         Ok(code) => code,

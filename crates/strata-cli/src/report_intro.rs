@@ -15,7 +15,7 @@ pub struct ExperimentGuide {
 }
 
 /// One guide per registered experiment id.
-pub const GUIDES: [ExperimentGuide; 18] = [
+pub const GUIDES: [ExperimentGuide; 20] = [
     ExperimentGuide {
         id: "cstr-model",
         description: "Solves the van de Vusse CSTR's steady states by Newton's method and compares them, its linearisation and its step responses with the study's test vectors. Checks the plant model before any controller uses it.",
@@ -105,6 +105,18 @@ pub const GUIDES: [ExperimentGuide; 18] = [
         description: "The study's Fig. 2 scenario with Chen et al.'s NMPC settings (N2 = 200, Nu = 3, moves held for two samples). Checks c_B within 0.02 mol/l before every event and at steady state.",
         plant: "van de Vusse CSTR",
         controller: "NMPC",
+    },
+    ExperimentGuide {
+        id: "ekf-cstr",
+        description: "EPSAC and Chen et al.'s NMPC predicting from an extended Kalman filter's estimate (c_B, ϑ, ϑ_K measured with noise; c_A0 and k10 estimated as random walks) on the Fig. 2 scenario, and an unannounced feed-concentration step. Checks c_B within 0.02 mol/l before every event, the estimate within 0.01 mol/l, and ĉ_A0 converging to the plant's value.",
+        plant: "van de Vusse CSTR",
+        controller: "EPSAC (LTV) and NMPC, on the EKF",
+    },
+    ExperimentGuide {
+        id: "ekf-cstr-campaign",
+        description: "EPSAC on each of the 64 plants made of the \"+\"/\"−\" ends of Table 1's six uncertain parameters, with the EKF, EPSAC's own disturbance model and state feedback. Reports the fraction meeting 0.02 mol/l before every event, with the measured fractions as floors.",
+        plant: "van de Vusse CSTR (64 parameter extremes)",
+        controller: "EPSAC (LTV)",
     },
     ExperimentGuide {
         id: "equations-equivalence",

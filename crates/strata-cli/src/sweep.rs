@@ -47,21 +47,31 @@ fn finished(path: &Path) -> (Option<String>, Vec<(usize, String)>) {
     (Some(header.to_string()), rows)
 }
 
-pub fn sweep(
-    path: &Path,
-    out: &Path,
-    threads: usize,
-    resume: bool,
-    emit: Option<&Path>,
-) -> Result<ExitCode, CliError> {
+/// What `strata sweep` does besides running every variant here.
+pub struct Mode<'a> {
+    /// Threads (0: one per core).
+    pub threads: usize,
+    /// Keep the rows already in `sweep.csv`.
+    pub resume: bool,
+    /// Write the variants' scenario files instead of running them.
+    pub emit: Option<&'a Path>,
+    /// Build the outputs from run folders made elsewhere.
+    pub collect: Option<&'a Path>,
+}
+
+pub fn sweep(path: &Path, out: &Path, mode: &Mode<'_>) -> Result<ExitCode, CliError> {
+    let (threads, resume) = (mode.threads, mode.resume);
     let text = crate::run::read_scenario(path)?;
     let scenario_error = |source| CliError::Scenario {
         path: path.to_path_buf(),
         source,
     };
     let sweep = Sweep::from_toml_str(&text, &path.display().to_string()).map_err(scenario_error)?;
-    if let Some(dir) = emit {
+    if let Some(dir) = mode.emit {
         return emit_variants(&sweep, dir).map(|()| ExitCode::SUCCESS);
+    }
+    if let Some(dir) = mode.collect {
+        return collect(&sweep, dir, out).map(|()| ExitCode::SUCCESS);
     }
     std::fs::create_dir_all(out).map_err(write_error(out))?;
     let csv_path = out.join("sweep.csv");
@@ -153,18 +163,7 @@ pub fn sweep(
     }
     write_atomic(&csv_path, csv.as_bytes())?;
     let name = sweep.name().to_string();
-    write_atomic(
-        &out.join("sweep.json"),
-        strata::io::sweep_json(&name, &runs).as_bytes(),
-    )?;
-    if !runs.is_empty() {
-        let svg_path = out.join("sweep.svg");
-        let svg = strata::io::sweep_svg(&name, &runs).map_err(|e| CliError::Plot {
-            path: svg_path.clone(),
-            message: e.to_string(),
-        })?;
-        write_atomic(&svg_path, svg.as_bytes())?;
-    }
+    write_json_and_svg(&name, &runs, out)?;
     let passed = runs.iter().filter(|r| r.passed).count();
     crate::console::say(&format!(
         "{name}: {passed} of {} runs pass{} in {elapsed:.1} s on {} threads",
@@ -221,6 +220,87 @@ fn emit_variants(sweep: &Sweep, dir: &Path) -> Result<(), CliError> {
         "wrote {} scenario files and manifest.json to {}; run each with `strata run FILE --out DIR`",
         sweep.len(),
         dir.display()
+    ));
+    Ok(())
+}
+
+/// `sweep.json` and `sweep.svg` of `runs`.
+fn write_json_and_svg(name: &str, runs: &[SweepRun], out: &Path) -> Result<(), CliError> {
+    write_atomic(
+        &out.join("sweep.json"),
+        strata::io::sweep_json(name, runs).as_bytes(),
+    )?;
+    if !runs.is_empty() {
+        let svg_path = out.join("sweep.svg");
+        let svg = strata::io::sweep_svg(name, runs).map_err(|e| CliError::Plot {
+            path: svg_path.clone(),
+            message: e.to_string(),
+        })?;
+        write_atomic(&svg_path, svg.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// The outputs from `dir/variant_NNNNN/trajectory.csv` (and its `summary.json`), as written
+/// by `strata run` on the files of `--emit`; variants without a folder are listed as missing.
+fn collect(sweep: &Sweep, dir: &Path, out: &Path) -> Result<(), CliError> {
+    let mut runs = Vec::new();
+    let mut missing = Vec::new();
+    for i in 0..sweep.len() {
+        let folder = dir.join(format!("variant_{i:05}"));
+        let csv_path = folder.join("trajectory.csv");
+        let Ok(text) = std::fs::read_to_string(&csv_path) else {
+            missing.push(i);
+            continue;
+        };
+        let error = std::fs::read_to_string(folder.join("summary.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .and_then(|v| v.get("error").and_then(|e| e.as_str().map(String::from)));
+        let run = strata::sweep::collect_variant(sweep, i, &text, error).map_err(|message| {
+            CliError::Read {
+                path: csv_path.clone(),
+                source: std::io::Error::other(message),
+            }
+        })?;
+        runs.push(run);
+    }
+    if runs.is_empty() {
+        return Err(CliError::Read {
+            path: dir.to_path_buf(),
+            source: std::io::Error::other(format!(
+                "no run folder variant_NNNNN/trajectory.csv of the {} variants; accepted: the --out folders of `strata run` on the files of `strata sweep --emit`",
+                sweep.len()
+            )),
+        });
+    }
+    std::fs::create_dir_all(out).map_err(write_error(out))?;
+    let labels = sweep.labels();
+    let csv_path = out.join("sweep.csv");
+    write_atomic(&csv_path, strata::io::sweep_csv(&labels, &runs).as_bytes())?;
+    write_json_and_svg(sweep.name(), &runs, out)?;
+    let passed = runs.iter().filter(|r| r.passed).count();
+    crate::console::say(&format!(
+        "{}: {passed} of {} collected runs pass",
+        sweep.name(),
+        runs.len()
+    ));
+    if !missing.is_empty() {
+        let shown: Vec<String> = missing.iter().take(10).map(|i| i.to_string()).collect();
+        crate::console::warn(&format!(
+            "warning: {} of {} variants have no run folder in {} (variants {}{})",
+            missing.len(),
+            sweep.len(),
+            dir.display(),
+            shown.join(", "),
+            if missing.len() > 10 { ", …" } else { "" }
+        ));
+    }
+    crate::console::say(&format!(
+        "wrote {}, {}, {}",
+        csv_path.display(),
+        out.join("sweep.json").display(),
+        out.join("sweep.svg").display()
     ));
     Ok(())
 }

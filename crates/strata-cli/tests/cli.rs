@@ -277,9 +277,9 @@ fn problem_estimator_and_controller_errors_name_the_section() {
         "estimator",
         &epsac.replace(
             "[controller]",
-            "[estimator]\nkind = \"ekf\"\n\n[controller]",
+            "[estimator]\nkind = \"luenberger\"\n\n[controller]",
         ),
-        &["estimator.kind", "output_disturbance"],
+        &["estimator.kind", "output_disturbance", "ekf"],
     );
     let levels =
         "[[problem.levels]]\ngoals = [{ name = \"g\", output = \"y1\", range = [40.0, 60.0] }]\n";
@@ -802,18 +802,52 @@ fn sweep_writes_its_outputs_resumes_and_emits() {
         serde_json::from_str(&std::fs::read_to_string(emitted.join("manifest.json")).unwrap())
             .unwrap();
     assert_eq!(manifest["variants"].as_array().unwrap().len(), 4);
-    let variant = emitted.join("variant_00003.toml");
-    let run = strata(&[
-        "run",
-        variant.to_str().unwrap(),
-        "--out",
-        dir.join("v3").to_str().unwrap(),
-    ]);
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+    // Run every file as a scheduler would, then --collect gives the same table.
+    for i in 0..4 {
+        let name = format!("variant_{i:05}");
+        let run = strata(&[
+            "run",
+            emitted.join(format!("{name}.toml")).to_str().unwrap(),
+            "--out",
+            emitted.join(&name).to_str().unwrap(),
+        ]);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+    }
+    let collected = dir.join("collected");
+    let collect = || {
+        strata(&[
+            "sweep",
+            s,
+            "--collect",
+            emitted.to_str().unwrap(),
+            "--out",
+            collected.to_str().unwrap(),
+        ])
+    };
+    let c = collect();
+    assert!(c.status.success(), "{}", String::from_utf8_lossy(&c.stderr));
+    let table = std::fs::read_to_string(collected.join("sweep.csv")).unwrap();
+    assert_eq!(
+        strip(&table),
+        strip(&csv),
+        "collected runs give the same table"
     );
+    assert!(collected.join("sweep.svg").exists());
+    // A missing folder is reported, the others collected.
+    std::fs::remove_dir_all(emitted.join("variant_00002")).unwrap();
+    let partial = collect();
+    assert!(partial.status.success());
+    let said = String::from_utf8_lossy(&partial.stderr);
+    assert!(
+        said.contains("1 of 4 variants have no run folder"),
+        "{said}"
+    );
+    let table = std::fs::read_to_string(collected.join("sweep.csv")).unwrap();
+    assert_eq!(table.lines().count(), 4);
 }
 
 #[test]

@@ -69,6 +69,14 @@ fn every_shipped_scenario_is_within_the_limits() {
             let file = file.expect("entry").path();
             if file.extension().is_some_and(|e| e == "toml") {
                 let text = std::fs::read_to_string(&file).expect("readable");
+                if text.contains("\n[sweep]") {
+                    // A campaign: every variant is built.
+                    let sweep = strata::sweep::Sweep::from_toml_str(&text, "sweep.toml")
+                        .unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+                    assert!(!sweep.is_empty());
+                    count += 1;
+                    continue;
+                }
                 let scenario =
                     Scenario::from_toml_str(&text, &file.display().to_string()).expect("parses");
                 if let Err(e) = scenario.build() {

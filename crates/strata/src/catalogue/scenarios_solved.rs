@@ -21,8 +21,9 @@ pub(super) const SCENARIOS_SOLVED: Experiment = Experiment {
     run,
 };
 
-/// Every scenario file under `scenarios/`, with its path relative to that directory.
-const SCENARIOS: [(&str, &str); 38] = [
+/// Every scenario file under `scenarios/`, with its path relative to that directory (the
+/// campaigns `cstr/*_sweep.toml` are many runs each: experiment `ekf-cstr-campaign`).
+const SCENARIOS: [(&str, &str); 41] = [
     (
         "cstr/epsac_fig2.toml",
         include_str!("../../../../scenarios/cstr/epsac_fig2.toml"),
@@ -175,11 +176,23 @@ const SCENARIOS: [(&str, &str); 38] = [
         "equations/two_tank_fig06.toml",
         include_str!("../../../../scenarios/equations/two_tank_fig06.toml"),
     ),
+    (
+        "cstr/epsac_ekf_fig2.toml",
+        include_str!("../../../../scenarios/cstr/epsac_ekf_fig2.toml"),
+    ),
+    (
+        "cstr/epsac_ekf_feed_step.toml",
+        include_str!("../../../../scenarios/cstr/epsac_ekf_feed_step.toml"),
+    ),
+    (
+        "cstr/nmpc_ekf_fig2.toml",
+        include_str!("../../../../scenarios/cstr/nmpc_ekf_fig2.toml"),
+    ),
 ];
 
 /// Scenarios whose published behaviour includes unsolved steps, with the number expected
 /// and why.
-const EXPECTED_UNSOLVED: [(&str, usize, &str); 2] = [
+const EXPECTED_UNSOLVED: [(&str, usize, &str); 3] = [
     (
         "cstr/nmpc_setpoint_n200.toml",
         3,
@@ -191,6 +204,13 @@ const EXPECTED_UNSOLVED: [(&str, usize, &str); 2] = [
         "cstr/nmpc_fig2.toml",
         3,
         "NMPC with λ = 0, N2 = 200: the same flat optimum after the setpoint changes",
+    ),
+    (
+        "cstr/nmpc_ekf_fig2.toml",
+        1,
+        "NMPC with λ = 0, N2 = 200 on the EKF's estimate: at 320 s the SQP stalls 50 iterations \
+         at a KKT residual of 9e-6 (tolerance 1e-6) with a predicted decrease of 8e-11, in the \
+         approach to the 1.09 mol/l setpoint near the gain's change of sign",
     ),
 ];
 

@@ -50,6 +50,24 @@ pub enum ControlStatus {
 }
 
 impl ControlStatus {
+    /// Every status, in declaration order.
+    pub const ALL: [Self; 9] = [
+        Self::Solved,
+        Self::MaxIterations,
+        Self::NotConverged,
+        Self::NoFeasibleCandidate,
+        Self::Infeasible,
+        Self::NumericalFailure,
+        Self::Open,
+        Self::OutOfTime,
+        Self::DegradedEstimate,
+    ];
+
+    /// The status whose [`as_str`](Self::as_str) is `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|s| s.as_str() == name)
+    }
+
     /// Lower-case name for CSV and JSON.
     pub fn as_str(self) -> &'static str {
         match self {

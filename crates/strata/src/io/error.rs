@@ -11,4 +11,12 @@ pub enum OutputError {
     /// A figure could not be drawn (for example a panel names an unknown signal).
     #[error("cannot draw the figure: {0}")]
     Plot(String),
+    /// A file read back (a `trajectory.csv`) is not what the writer writes.
+    #[error("line {line}: {message}")]
+    Malformed {
+        /// 1-based line.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
 }

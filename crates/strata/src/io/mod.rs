@@ -10,7 +10,7 @@ mod svg;
 mod sweep_output;
 
 pub use comparison_svg::comparison_svg;
-pub use csv::{trajectory_csv, write_trajectory_csv};
+pub use csv::{read_trajectory_csv, trajectory_csv, write_trajectory_csv};
 pub use error::OutputError;
 pub use summary::{RunSummary, summary_json, write_summary_json};
 pub use svg::{figure_svg, write_figure_svg};

@@ -72,6 +72,13 @@ impl Scenario {
                 message: limits::parse_message(e.to_string().trim_end(), column),
             }
         })?;
+        if raw.sweep.is_some() {
+            return Err(ScenarioError::invalid(
+                "sweep",
+                "this file describes a campaign of runs",
+                "`strata sweep` for a file with [sweep], or one variant written by `strata sweep --emit`",
+            ));
+        }
         Ok(Self {
             file: file.to_string(),
             text: text.to_string(),

@@ -23,6 +23,8 @@ pub(crate) struct ScenarioFile {
     pub problem: Option<toml::Table>,
     pub estimator: Option<toml::Table>,
     pub controller: toml::Table,
+    /// The variants of `strata sweep` ([`crate::sweep`]); refused by a single run.
+    pub sweep: Option<toml::Value>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

@@ -5,5 +5,5 @@
 mod run;
 mod spec;
 
-pub use run::{SegmentOffset, SweepRun, run_sweep, run_variant};
+pub use run::{SegmentOffset, SweepRun, collect_variant, run_sweep, run_variant};
 pub use spec::{MAX_VARIANTS, Sweep, Variant, describe_values};

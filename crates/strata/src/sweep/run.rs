@@ -61,7 +61,57 @@ pub fn run_variant(sweep: &Sweep, index: usize) -> Result<SweepRun, ScenarioErro
     let variant = sweep.variant(index)?;
     let mut built = Scenario::from_toml_str(&variant.text, sweep.file())?.build()?;
     let outcome = built.run(&mut |_, _| {});
-    let t = &outcome.trajectory;
+    Ok(measure(
+        sweep,
+        variant,
+        &built,
+        outcome.trajectory,
+        outcome.error.map(|e| e.to_string()),
+    ))
+}
+
+/// The measures of variant `index` from a run made elsewhere: the text of the
+/// `trajectory.csv` that `strata run` wrote for the variant's scenario file, and the error
+/// its `summary.json` reports, if any (`strata sweep --collect`).
+pub fn collect_variant(
+    sweep: &Sweep,
+    index: usize,
+    trajectory_csv: &str,
+    error: Option<String>,
+) -> Result<SweepRun, String> {
+    let variant = sweep.variant(index).map_err(|e| e.to_string())?;
+    let built = Scenario::from_toml_str(&variant.text, sweep.file())
+        .and_then(|s| s.build())
+        .map_err(|e| e.to_string())?;
+    let trajectory = crate::io::read_trajectory_csv(
+        trajectory_csv,
+        built.simulation.plant().info(),
+        built.simulation.plant().sample_time(),
+        built.simulation.initial_input(),
+    )
+    .map_err(|e| format!("trajectory.csv, {e}"))?;
+    let complete = trajectory.len() == built.simulation.steps();
+    let error = error.or_else(|| {
+        (!complete).then(|| {
+            format!(
+                "{} of {} samples recorded",
+                trajectory.len(),
+                built.simulation.steps()
+            )
+        })
+    });
+    Ok(measure(sweep, variant, &built, trajectory, error))
+}
+
+fn measure(
+    sweep: &Sweep,
+    variant: super::Variant,
+    built: &crate::scenario::BuiltScenario,
+    trajectory: Trajectory,
+    error: Option<String>,
+) -> SweepRun {
+    let index = variant.index;
+    let t = &trajectory;
     let info = &t.info;
     let mut ends: Vec<f64> = built
         .simulation
@@ -114,7 +164,7 @@ pub fn run_variant(sweep: &Sweep, index: usize) -> Result<SweepRun, ScenarioErro
             start = end;
         }
     }
-    let passed = outcome.error.is_none()
+    let passed = error.is_none()
         && offsets
             .iter()
             .filter(|o| o.tolerance.is_finite())
@@ -129,7 +179,7 @@ pub fn run_variant(sweep: &Sweep, index: usize) -> Result<SweepRun, ScenarioErro
         .iter()
         .map(|&i| (info.outputs[i].name.clone(), measures.iae[i]))
         .collect();
-    Ok(SweepRun {
+    SweepRun {
         index,
         values: variant.values,
         offsets,
@@ -138,9 +188,9 @@ pub fn run_variant(sweep: &Sweep, index: usize) -> Result<SweepRun, ScenarioErro
         violations: measures.violations,
         statuses: measures.statuses,
         step_time_us: (measures.step_time_us.0, measures.step_time_us.2),
-        error: outcome.error.map(|e| e.to_string()),
-        trajectory: outcome.trajectory,
-    })
+        error,
+        trajectory,
+    }
 }
 
 /// Runs the variants `indices` of `sweep` on `threads` threads (0: one per core) and returns
