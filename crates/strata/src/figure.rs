@@ -58,6 +58,15 @@ pub struct Panel {
     pub annotations: Vec<Annotation>,
 }
 
+/// A vertical marker at an event of the run (a setpoint change, a disturbance).
+#[derive(Debug, Clone, PartialEq)]
+pub struct EventMarker {
+    /// Time in seconds.
+    pub time: f64,
+    /// Short label (`c_B → 0.8`).
+    pub label: String,
+}
+
 /// A figure: a trajectory and the panels to draw from it, stacked vertically.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Figure {
@@ -65,6 +74,10 @@ pub struct Figure {
     pub name: String,
     /// Title.
     pub title: String,
+    /// A line under the title (what the run is, which controller); empty for none.
+    pub subtitle: String,
+    /// Events marked on every panel (labelled on the first).
+    pub events: Vec<EventMarker>,
     /// The data.
     pub trajectory: Trajectory,
     /// Panels, top to bottom.
@@ -122,9 +135,23 @@ impl Figure {
         Self {
             name: name.to_string(),
             title: title.to_string(),
+            subtitle: String::new(),
+            events: Vec::new(),
             trajectory,
             panels,
         }
+    }
+
+    /// Sets the line under the title.
+    pub fn with_subtitle(mut self, subtitle: impl Into<String>) -> Self {
+        self.subtitle = subtitle.into();
+        self
+    }
+
+    /// Sets the events to mark.
+    pub fn with_events(mut self, events: Vec<EventMarker>) -> Self {
+        self.events = events;
+        self
     }
 
     /// Adds a panel with the series of diagnostic `name` (for example the EKF's

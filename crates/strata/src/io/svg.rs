@@ -9,7 +9,7 @@ use crate::sim::Trajectory;
 
 const WIDTH: u32 = 900;
 const PANEL_HEIGHT: u32 = 230;
-const TITLE_HEIGHT: u32 = 40;
+const TITLE_HEIGHT: u32 = 44;
 
 fn series(trajectory: &Trajectory, signal: &str) -> Option<(Vec<f64>, String)> {
     let (prefix, name) = signal.split_once('.')?;
@@ -50,10 +50,79 @@ fn style_of(style: LineStyle) -> (RGBColor, u32, u32) {
     }
 }
 
+/// Width of the legend column right of each panel, px.
+const LEGEND_WIDTH: u32 = 190;
+
+/// Tick labels with as many decimals as the axis range needs (`-9000`, `0.85`, `112.5`).
+pub(crate) fn tick_formatter(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
+    let range = (hi - lo).abs().max(f64::MIN_POSITIVE);
+    let decimals = (-(range / 10.0).log10()).ceil().clamp(0.0, 9.0) as usize;
+    move |v: &f64| {
+        let text = format!("{v:.decimals$}");
+        // No "-0".
+        if text
+            .trim_start_matches('-')
+            .chars()
+            .all(|c| c == '0' || c == '.')
+        {
+            text.trim_start_matches('-').to_string()
+        } else {
+            text
+        }
+    }
+}
+
+/// One legend entry: a sample of the line as drawn, and its text.
+struct Entry {
+    text: String,
+    colour: RGBColor,
+    width: u32,
+    dash: u32,
+    gap: u32,
+}
+
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    entries: &[Entry],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let font = ("sans-serif", 12).into_font();
+    for (row, entry) in entries.iter().enumerate() {
+        let y = 24 + 18 * row as i32;
+        let (x0, x1) = (6, 34);
+        let style = entry.colour.stroke_width(entry.width);
+        if entry.gap == 0 {
+            area.draw(&PathElement::new(vec![(x0, y), (x1, y)], style))
+                .map_err(err)?;
+        } else {
+            area.draw(&plotters::element::DashedPathElement::new(
+                vec![(x0, y), (x1, y)],
+                entry.dash,
+                entry.gap,
+                style,
+            ))
+            .map_err(err)?;
+        }
+        // Long goal descriptions are cut to the column.
+        let mut text = entry.text.clone();
+        if text.chars().count() > 26 {
+            text = text.chars().take(25).collect::<String>() + "…";
+        }
+        area.draw(&Text::new(text, (x1 + 6, y - 7), font.clone()))
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     trajectory: &Trajectory,
     panel: &Panel,
+    events: &[crate::figure::EventMarker],
+    label_events: bool,
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,
@@ -61,6 +130,8 @@ where
     let Some((values, label)) = series(trajectory, &panel.signal) else {
         return Err(format!("unknown signal `{}`", panel.signal));
     };
+    let (width, _) = area.dim_in_pixel();
+    let (plot_area, legend_area) = area.split_horizontally(width.saturating_sub(LEGEND_WIDTH));
     let times = trajectory.times();
     let t_end = (trajectory.len() as f64 * trajectory.sample_time).max(trajectory.sample_time);
     let staircase = panel.signal.starts_with("u.");
@@ -103,22 +174,60 @@ where
     if !lo.is_finite() {
         (lo, hi) = (0.0, 1.0);
     }
-    let pad = ((hi - lo) * 0.06).max(1e-9 * hi.abs().max(1.0));
+    // A constant signal gets a range of ±5 % of its value (±1 when it is 0), so that its
+    // ticks are distinct.
+    let pad = if hi - lo <= 1e-12 * hi.abs().max(1.0) {
+        if hi == 0.0 { 1.0 } else { 0.05 * hi.abs() }
+    } else {
+        (hi - lo) * 0.06
+    };
     let (lo, hi) = (lo - pad, hi + pad);
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-    let mut chart = ChartBuilder::on(area)
+    let mut chart = ChartBuilder::on(&plot_area)
         .margin(8)
+        .margin_right(18)
         .x_label_area_size(32)
         .y_label_area_size(80)
         .build_cartesian_2d(0.0..t_end, lo..hi)
         .map_err(err)?;
+    let y_format = tick_formatter(lo, hi);
+    let x_format = tick_formatter(0.0, t_end);
     chart
         .configure_mesh()
         .x_desc("t [s]")
         .y_desc(label.as_str())
+        .x_label_formatter(&x_format)
+        .y_label_formatter(&y_format)
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(err)?;
+    let mut entries: Vec<Entry> = Vec::new();
+    // Events: thin grey dashed verticals, labelled on the first panel.
+    for (k, event) in events.iter().enumerate() {
+        if event.time <= 0.0 || event.time >= t_end {
+            continue;
+        }
+        chart
+            .draw_series(DashedLineSeries::new(
+                vec![(event.time, lo), (event.time, hi)],
+                4,
+                4,
+                RGBColor(150, 150, 150).stroke_width(1),
+            ))
+            .map_err(err)?;
+        if label_events {
+            let (x, y) = chart.backend_coord(&(event.time, hi));
+            // Alternate rows so that neighbouring labels do not overlap.
+            let row = i32::try_from(k % 2).unwrap_or(0);
+            plot_area
+                .draw(&Text::new(
+                    event.label.clone(),
+                    (x + 3, y + 2 + 12 * row),
+                    ("sans-serif", 11).into_font().color(&RGBColor(90, 90, 90)),
+                ))
+                .map_err(err)?;
+        }
+    }
     let points = |ys: &[f64]| -> Vec<(f64, f64)> {
         times
             .iter()
@@ -143,9 +252,14 @@ where
     }
     chart
         .draw_series(LineSeries::new(line, BLUE.stroke_width(2)))
-        .map_err(err)?
-        .label(name)
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+        .map_err(err)?;
+    entries.push(Entry {
+        text: name,
+        colour: BLUE,
+        width: 2,
+        dash: 0,
+        gap: 0,
+    });
     if let Some(r) = reference {
         let (colour, dash, gap) = style_of(LineStyle::Dotted);
         chart
@@ -155,15 +269,19 @@ where
                 gap,
                 colour.stroke_width(2),
             ))
-            .map_err(err)?
-            .label("reference")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+            .map_err(err)?;
+        entries.push(Entry {
+            text: "reference".into(),
+            colour,
+            width: 2,
+            dash,
+            gap,
+        });
     }
-    let mut labelled: Vec<String> = Vec::new();
     for (value, style, text) in levels {
         let (colour, dash, gap) = style_of(style);
         let line = vec![(0.0, value), (t_end, value)];
-        let drawn = if gap == 0 {
+        if gap == 0 {
             chart.draw_series(LineSeries::new(line, colour.stroke_width(1)))
         } else {
             chart.draw_series(DashedLineSeries::new(
@@ -174,21 +292,17 @@ where
             ))
         }
         .map_err(err)?;
-        if !labelled.contains(&text) {
-            labelled.push(text.clone());
-            drawn
-                .label(text)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+        if !entries.iter().any(|e| e.text == text) {
+            entries.push(Entry {
+                text,
+                colour,
+                width: 1,
+                dash,
+                gap,
+            });
         }
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(180, 180, 180))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(err)?;
-    Ok(())
+    draw_legend(&legend_area, &entries)
 }
 
 /// The SVG text of a figure.
@@ -208,12 +322,25 @@ fn svg_text(figure: &Figure) -> Result<String, String> {
             .draw_text(
                 &figure.title,
                 &TextStyle::from(("sans-serif", 18).into_font()).color(&BLACK),
-                (10, 12),
+                (10, 4),
             )
             .map_err(|e| e.to_string())?;
+        if !figure.subtitle.is_empty() {
+            let mut subtitle = figure.subtitle.clone();
+            if subtitle.chars().count() > 140 {
+                subtitle = subtitle.chars().take(139).collect::<String>() + "…";
+            }
+            title
+                .draw_text(
+                    &subtitle,
+                    &TextStyle::from(("sans-serif", 12).into_font()).color(&RGBColor(80, 80, 80)),
+                    (10, 25),
+                )
+                .map_err(|e| e.to_string())?;
+        }
         let areas = body.split_evenly((panels as usize, 1));
-        for (area, panel) in areas.iter().zip(&figure.panels) {
-            draw_panel(area, &figure.trajectory, panel)?;
+        for (k, (area, panel)) in areas.iter().zip(&figure.panels).enumerate() {
+            draw_panel(area, &figure.trajectory, panel, &figure.events, k == 0)?;
         }
         root.present().map_err(|e| e.to_string())?;
     }

@@ -6,6 +6,7 @@ use super::limits::MAX_STEPS;
 use super::plant::PlantModels;
 use super::{BuildContext, ScenarioError, controllers, estimator, limits, names, problem};
 use crate::control::Controller;
+use crate::figure::EventMarker;
 use crate::figure::{Annotation, Figure};
 use crate::problem::{Bounds, ControlProblem, OutputLimit};
 use crate::sim::{Event, EventAction, MeasurementNoise, SimOutcome, Simulation};
@@ -48,6 +49,15 @@ impl BuiltScenario {
 
     /// The standard figure of a run of this scenario.
     pub fn figure(&self, name: &str, outcome: &SimOutcome) -> Figure {
+        let subtitle = if self.description.is_empty() {
+            format!("controller {}", self.controller.name())
+        } else {
+            format!(
+                "{} (controller {})",
+                self.description,
+                self.controller.name()
+            )
+        };
         Figure::standard(
             name,
             &self.name,
@@ -55,6 +65,46 @@ impl BuiltScenario {
             &self.bounds,
             &self.annotations,
         )
+        .with_subtitle(subtitle)
+        .with_events(self.event_markers())
+    }
+
+    /// One marker per event time after 0, its changes joined (`c_B → 0.8`; more than two
+    /// parameters at once: `8 parameters changed`).
+    pub fn event_markers(&self) -> Vec<EventMarker> {
+        let info = self.simulation.plant().info();
+        let mut markers: Vec<(f64, Vec<String>)> = Vec::new();
+        for event in self.simulation.events() {
+            if event.time <= 0.0 {
+                continue;
+            }
+            let change = match &event.action {
+                EventAction::SetReference { output, value } => format!(
+                    "{} → {value}",
+                    info.outputs.get(*output).map_or("?", |s| s.name.as_str())
+                ),
+                EventAction::SetPlantParameter { name, value, .. } => format!("{name} → {value}"),
+            };
+            match markers
+                .iter_mut()
+                .find(|(t, _)| (t - event.time).abs() < 1e-9)
+            {
+                Some((_, changes)) => changes.push(change),
+                None => markers.push((event.time, vec![change])),
+            }
+        }
+        markers.sort_by(|a, b| a.0.total_cmp(&b.0));
+        markers
+            .into_iter()
+            .map(|(time, changes)| EventMarker {
+                time,
+                label: if changes.len() > 2 {
+                    format!("{} parameters changed", changes.len())
+                } else {
+                    changes.join(", ")
+                },
+            })
+            .collect()
     }
 }
 

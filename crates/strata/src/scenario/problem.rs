@@ -470,10 +470,49 @@ fn goal_annotations(priorities: &Priorities, info: &ModelInfo) -> Vec<Annotation
     priorities
         .goals()
         .filter_map(|g| {
-            let signal = match g.signal {
-                GoalSignal::Output(i) => format!("y.{}", info.outputs[i].name),
-                GoalSignal::Input(i) => format!("u.{}", info.inputs[i].name),
+            let (signal, name, unit) = match g.signal {
+                GoalSignal::Output(i) => (
+                    format!("y.{}", info.outputs[i].name),
+                    &info.outputs[i].name,
+                    &info.outputs[i].unit,
+                ),
+                GoalSignal::Input(i) => (
+                    format!("u.{}", info.inputs[i].name),
+                    &info.inputs[i].name,
+                    &info.inputs[i].unit,
+                ),
             };
+            let number = |v: f64| {
+                if v.is_finite() {
+                    format!("{v}")
+                } else if v > 0.0 {
+                    "∞".to_string()
+                } else {
+                    "−∞".to_string()
+                }
+            };
+            let what = match g.kind {
+                GoalKind::Range(b) => {
+                    format!("{name} ∈ [{}, {}] {unit}", number(b.low), number(b.high))
+                }
+                GoalKind::Setpoint {
+                    setpoint: Setpoint::Fixed(v),
+                    ..
+                } => format!("{name} → {} {unit}", number(v)),
+                GoalKind::Extremum {
+                    threshold: Some(t),
+                    sense,
+                } => format!(
+                    "{} {name}, threshold {} {unit}",
+                    match sense {
+                        crate::problem::ExtremumSense::Minimize => "minimise",
+                        crate::problem::ExtremumSense::Maximize => "maximise",
+                    },
+                    number(t)
+                ),
+                _ => String::new(),
+            };
+            let label = format!("{}: {}", g.name, what.trim_end());
             let (kind, style) = match g.kind {
                 GoalKind::Range(b) => (
                     AnnotationKind::Band {
@@ -493,7 +532,7 @@ fn goal_annotations(priorities: &Priorities, info: &ModelInfo) -> Vec<Annotation
             };
             Some(Annotation {
                 signal,
-                label: g.name.clone(),
+                label,
                 kind,
                 style,
             })
