@@ -15,7 +15,7 @@ pub struct ExperimentGuide {
 }
 
 /// One guide per registered experiment id.
-pub const GUIDES: [ExperimentGuide; 20] = [
+pub const GUIDES: [ExperimentGuide; 21] = [
     ExperimentGuide {
         id: "cstr-model",
         description: "Solves the van de Vusse CSTR's steady states by Newton's method and compares them, its linearisation and its step responses with the study's test vectors. Checks the plant model before any controller uses it.",
@@ -117,6 +117,12 @@ pub const GUIDES: [ExperimentGuide; 20] = [
         description: "EPSAC on each of the 64 plants made of the \"+\"/\"−\" ends of Table 1's six uncertain parameters, with the EKF, EPSAC's own disturbance model and state feedback. Reports the fraction meeting 0.02 mol/l before every event, with the measured fractions as floors.",
         plant: "van de Vusse CSTR (64 parameter extremes)",
         controller: "EPSAC (LTV)",
+    },
+    ExperimentGuide {
+        id: "ekf-cstr-campaign-nmpc",
+        description: "The same 64-plant campaign with Chen et al.'s NMPC (N2 = 200, Nu = 3, moves held for two samples), on the EKF and with state feedback. Reports the fraction meeting 0.02 mol/l before every event, with the measured fractions as floors.",
+        plant: "van de Vusse CSTR (64 parameter extremes)",
+        controller: "NMPC",
     },
     ExperimentGuide {
         id: "equations-equivalence",

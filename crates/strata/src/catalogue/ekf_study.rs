@@ -20,6 +20,14 @@ const EPSAC_FIG2: &str = include_str!("../../../../scenarios/cstr/epsac_ekf_fig2
 const NMPC_FIG2: &str = include_str!("../../../../scenarios/cstr/nmpc_ekf_fig2.toml");
 const FEED_STEP: &str = include_str!("../../../../scenarios/cstr/epsac_ekf_feed_step.toml");
 const EPSAC_SWEEP: &str = include_str!("../../../../scenarios/cstr/epsac_ekf_sweep.toml");
+const NMPC_SWEEP: &str = include_str!("../../../../scenarios/cstr/nmpc_ekf_sweep.toml");
+
+/// The same campaign with Chen et al.'s NMPC (N2 = 200): about two minutes on two cores.
+pub(super) const CSTR_CAMPAIGN_NMPC: Experiment = Experiment {
+    id: "ekf-cstr-campaign-nmpc",
+    title: "Chen et al.'s NMPC (N2 = 200, Nu = 3, blocks of 2) on the 64 extreme plants of Table 1, with state feedback and with the EKF",
+    run: run_campaign_nmpc,
+};
 
 /// The campaign over the 64 extreme plants.
 pub(super) const CSTR_CAMPAIGN: Experiment = Experiment {
@@ -36,6 +44,8 @@ const EPSAC_EKF_FLOOR: f64 = 59.0 / 64.0;
 const EPSAC_STATE_FEEDBACK_FLOOR: f64 = 33.0 / 64.0;
 /// EPSAC's own disturbance model (the study's setting).
 const EPSAC_OUTPUT_DISTURBANCE_FLOOR: f64 = 61.0 / 64.0;
+const NMPC_EKF_FLOOR: f64 = 32.0 / 64.0;
+const NMPC_STATE_FEEDBACK_FLOOR: f64 = 24.0 / 64.0;
 
 /// The EKF's c_B estimate within 0.01 mol/l of the plant's over the last 100 s before each
 /// event (half the control tolerance; chosen).
@@ -256,11 +266,12 @@ fn run_ekf() -> Result<ExperimentResult, StrataError> {
 
 fn campaign(
     result: &mut ExperimentResult,
+    experiment: &str,
     text: &str,
     label: &str,
     floor: f64,
 ) -> Result<(), StrataError> {
-    let sweep = crate::sweep::Sweep::from_toml_str(text, "epsac_ekf_sweep.toml")?;
+    let sweep = crate::sweep::Sweep::from_toml_str(text, "cstr campaign")?;
     let indices: Vec<usize> = (0..sweep.len()).collect();
     let runs = crate::sweep::run_sweep(&sweep, &indices, 0, &|_| {})?;
     let passed = runs.iter().filter(|r| r.passed).count();
@@ -282,7 +293,7 @@ fn campaign(
         .fold(f64::NAN, f64::max);
     result.checks.push(
         Check::at_least(
-            &format!("ekf-cstr-campaign/{label}-fraction-within-tolerance"),
+            &format!("{experiment}/{label}-fraction-within-tolerance"),
             floor,
             fraction,
         )
@@ -300,14 +311,23 @@ fn campaign(
     Ok(())
 }
 
+/// `text` with its `[estimator]` section replaced by `kind = "KIND"` (the `[noise]` kept: it
+/// only perturbs the measurements, which state feedback does not read).
+fn with_estimator(text: &str, kind: &str) -> Result<String, StrataError> {
+    let (Some(start), Some(end)) = (text.find("[estimator]"), text.find("[bounds.input]")) else {
+        return Err(replaced(text, "[estimator]", "").unwrap_err());
+    };
+    Ok(format!(
+        "{}[estimator]\nkind = \"{kind}\"\n\n{}",
+        &text[..start],
+        &text[end..]
+    ))
+}
+
 fn run_campaign() -> Result<ExperimentResult, StrataError> {
     let mut result = ExperimentResult::default();
-    campaign(&mut result, EPSAC_SWEEP, "epsac-ekf", EPSAC_EKF_FLOOR)?;
-    let start = EPSAC_SWEEP.find("[estimator]");
-    let end = EPSAC_SWEEP.find("[bounds.input]");
-    let (Some(start), Some(end)) = (start, end) else {
-        return Err(replaced(EPSAC_SWEEP, "[estimator]", "").unwrap_err());
-    };
+    let id = CSTR_CAMPAIGN.id;
+    campaign(&mut result, id, EPSAC_SWEEP, "epsac-ekf", EPSAC_EKF_FLOOR)?;
     for (kind, label, floor) in [
         (
             "state_feedback",
@@ -320,13 +340,28 @@ fn run_campaign() -> Result<ExperimentResult, StrataError> {
             EPSAC_OUTPUT_DISTURBANCE_FLOOR,
         ),
     ] {
-        let text = format!(
-            "{}[estimator]\nkind = \"{kind}\"\n\n{}",
-            &EPSAC_SWEEP[..start],
-            &EPSAC_SWEEP[end..]
-        );
-        campaign(&mut result, &text, label, floor)?;
+        campaign(
+            &mut result,
+            id,
+            &with_estimator(EPSAC_SWEEP, kind)?,
+            label,
+            floor,
+        )?;
     }
-    result.notes.push("ekf-cstr-campaign: the same campaign with Chen et al.'s NMPC (scenarios/cstr/nmpc_ekf_sweep.toml, N2 = 200) takes about 85 s per estimator on this 2-core machine and is run with `strata sweep`, not here (docs/ekf.md gives its figures).".into());
+    Ok(result)
+}
+
+fn run_campaign_nmpc() -> Result<ExperimentResult, StrataError> {
+    let mut result = ExperimentResult::default();
+    let id = CSTR_CAMPAIGN_NMPC.id;
+    campaign(&mut result, id, NMPC_SWEEP, "nmpc-ekf", NMPC_EKF_FLOOR)?;
+    campaign(
+        &mut result,
+        id,
+        &with_estimator(NMPC_SWEEP, "state_feedback")?,
+        "nmpc-state-feedback",
+        NMPC_STATE_FEEDBACK_FLOOR,
+    )?;
+    result.notes.push("ekf-cstr-campaign-nmpc: most NMPC failures are in the last segment, where the 600 s after the ϑ0 step to 115 °C are short for N2 = 200 (see nmpc-cstr-fig2, which judges that segment on a run extended to 7200 s), and before 400 s, while the estimate and the long horizon settle.".into());
     Ok(result)
 }

@@ -42,6 +42,7 @@ pub fn experiments() -> Vec<Experiment> {
         nmpc_study::CSTR_FIG2,
         ekf_study::CSTR_EKF,
         ekf_study::CSTR_CAMPAIGN,
+        ekf_study::CSTR_CAMPAIGN_NMPC,
         equations_equivalence::EQUIVALENCE,
         unseen_plants::UNSEEN_PLANTS,
         scenarios_solved::SCENARIOS_SOLVED,
