@@ -10,6 +10,7 @@ use strata::plants::{PlantKind, PlantSpec};
 use strata::predict::{
     GradientBuffers, GradientMethod, MovePlan, PredictionDims, SensitivityBuffers,
     SensitivityMethod, TrackingTerms, output_sensitivities, rollout, tracking_gradient,
+    tracking_gradient_from_sensitivities,
 };
 use strata::problem::{Bounds, Horizon, Interval, Tracking};
 
@@ -257,6 +258,42 @@ fn check_gradient(
                 &mut buffers,
                 out
             ));
+        }
+        // From a G computed beforehand (what the SQP does): the forward gradient bit for bit.
+        let mut g = vec![0.0; d.rows() * d.cols()];
+        let mut sensitivity_buffers = SensitivityBuffers::new(d);
+        prop_assert!(output_sensitivities(
+            model.as_ref(),
+            &plan,
+            SensitivityMethod::Ltv,
+            &states,
+            &base,
+            &outputs,
+            &[],
+            &mut sensitivity_buffers,
+            &mut g
+        ));
+        let mut from_g = vec![0.0; d.cols()];
+        prop_assert!(tracking_gradient_from_sensitivities(
+            model.as_ref(),
+            &plan,
+            &terms,
+            &base,
+            &outputs,
+            &g,
+            &mut buffers,
+            &mut from_g
+        ));
+        for (a, b) in from_g.iter().zip(&forward) {
+            prop_assert_eq!(
+                a.to_bits(),
+                b.to_bits(),
+                "{:?}, {}: {} vs {}",
+                kind,
+                name,
+                a,
+                b
+            );
         }
         let scale = adjoint
             .iter()

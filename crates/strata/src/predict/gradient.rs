@@ -175,7 +175,6 @@ pub fn tracking_gradient<M: DiscreteModel + ?Sized>(
 ) -> bool {
     let d = PredictionDims::new(model, plan);
     let (n, m, p) = (d.n, d.m, d.p);
-    let cols = d.cols();
     let GradientBuffers {
         a,
         b,
@@ -267,6 +266,47 @@ pub fn tracking_gradient<M: DiscreteModel + ?Sized>(
             }
         }
     }
+    assemble(
+        d,
+        plan,
+        dy,
+        du,
+        (method == GradientMethod::Forward).then_some(&g[..]),
+        gradient,
+    )
+}
+
+/// The gradient `∂J/∂δ` from sensitivities `g` of the outputs to the decisions that are
+/// already known: the exact LTV `G` of [`output_sensitivities`] at this base plan (an SQP has
+/// it for its QP). The same value as [`tracking_gradient`] with [`GradientMethod::Forward`],
+/// bit for bit, without computing `G` again.
+#[allow(clippy::too_many_arguments)]
+pub fn tracking_gradient_from_sensitivities<M: DiscreteModel + ?Sized>(
+    model: &M,
+    plan: &MovePlan,
+    terms: &TrackingTerms<'_>,
+    base: &[f64],
+    outputs: &[f64],
+    g: &[f64],
+    buffers: &mut GradientBuffers,
+    gradient: &mut [f64],
+) -> bool {
+    let d = PredictionDims::new(model, plan);
+    direct_terms(d, terms, base, outputs, &mut buffers.dy, &mut buffers.du);
+    assemble(d, plan, &buffers.dy, &buffers.du, Some(g), gradient)
+}
+
+/// `∂J/∂δ = Σ_k w(k)·∂J/∂u(k)` (+ `Gᵀ·∂J/∂Y` when `g` is given).
+fn assemble(
+    d: PredictionDims,
+    plan: &MovePlan,
+    dy: &[f64],
+    du: &[f64],
+    g: Option<&[f64]>,
+    gradient: &mut [f64],
+) -> bool {
+    let (m, p) = (d.m, d.p);
+    let cols = d.cols();
     for q in 0..d.moves {
         for l in 0..m {
             let mut v = 0.0;
@@ -279,7 +319,7 @@ pub fn tracking_gradient<M: DiscreteModel + ?Sized>(
             gradient[q * m + l] = v;
         }
     }
-    if method == GradientMethod::Forward {
+    if let Some(g) = g {
         for row in 0..d.rows() {
             let at = (d.n1 - 1) * p + row;
             let e = dy[at];

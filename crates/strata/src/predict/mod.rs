@@ -9,7 +9,10 @@ mod receding;
 mod rollout;
 mod sensitivity;
 
-pub use gradient::{GradientBuffers, GradientMethod, TrackingTerms, tracking_gradient};
+pub use gradient::{
+    GradientBuffers, GradientMethod, TrackingTerms, tracking_gradient,
+    tracking_gradient_from_sensitivities,
+};
 pub use move_plan::MovePlan;
 pub use receding::RecedingPlan;
 pub use rollout::{rollout, rollout_lockstep};

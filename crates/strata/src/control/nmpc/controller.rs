@@ -14,8 +14,9 @@ use crate::control::{ControlOutput, ControlStatus, Controller, Observation};
 use crate::error::ControlError;
 use crate::estimate::{EstimateStatus, Estimator, MeasuredDisturbances};
 use crate::predict::{
-    GradientBuffers, MovePlan, PredictionDims, RecedingPlan, SensitivityBuffers, SensitivityMethod,
-    TrackingTerms, output_sensitivities, rollout, tracking_gradient,
+    GradientBuffers, GradientMethod, MovePlan, PredictionDims, RecedingPlan, SensitivityBuffers,
+    SensitivityMethod, TrackingTerms, output_sensitivities, rollout, tracking_gradient,
+    tracking_gradient_from_sensitivities,
 };
 use crate::problem::{ControlProblem, OutputLimit, Tracking};
 use crate::solve::qp::{QpSolver, QpStatus};
@@ -321,17 +322,30 @@ impl NmpcController {
                 &mut self.sensitivities,
                 &mut self.g,
             );
-            let gradient_ok = tracking_gradient(
-                model,
-                &self.move_plan,
-                self.settings.gradient,
-                &gradient_terms,
-                &self.states,
-                plan,
-                &self.outputs,
-                &mut self.gradient_buffers,
-                &mut self.gradient,
-            );
+            // Forward sensitivities are the G just computed for the QP: no second pass.
+            let gradient_ok = match self.settings.gradient {
+                GradientMethod::Forward => tracking_gradient_from_sensitivities(
+                    model,
+                    &self.move_plan,
+                    &gradient_terms,
+                    plan,
+                    &self.outputs,
+                    &self.g,
+                    &mut self.gradient_buffers,
+                    &mut self.gradient,
+                ),
+                method => tracking_gradient(
+                    model,
+                    &self.move_plan,
+                    method,
+                    &gradient_terms,
+                    &self.states,
+                    plan,
+                    &self.outputs,
+                    &mut self.gradient_buffers,
+                    &mut self.gradient,
+                ),
+            };
             if !(sensitivities_ok && gradient_ok) {
                 result.status = ControlStatus::NumericalFailure;
                 result.usable = iteration > 1;
