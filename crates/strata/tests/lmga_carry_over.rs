@@ -165,6 +165,14 @@ fn bad_values_of_the_new_keys_name_the_field() {
             "controller.mutation_scale",
         ),
         (
+            replaced(FIG13, "seed = 1", "seed = 1\nmutation_fine = 0.0"),
+            "controller.mutation_fine",
+        ),
+        (
+            replaced(FIG13, "seed = 1", "seed = 1\nmutation_fine = 2.0"),
+            "controller.mutation_fine",
+        ),
+        (
             with_g4(", tolerance = -0.5"),
             "problem.levels[2].goals[0].tolerance",
         ),

@@ -53,17 +53,10 @@ const FINAL_WINDOW: f64 = 0.1;
 
 /// Scenarios that miss the 2 % requirement, with the limit that is checked instead and the
 /// finding. The limit is what the run shows it meets, recorded so that a regression beyond
-/// it fails.
-const MISSED: [(&str, f64, &str); 1] = [(
-    "unseen_quadruple_tank_lmga",
-    0.1,
-    "FINDING: the LMGA misses the 2 % requirement on the quadruple tank: with σ = 5 % of the \
-     pump range (0.5 V) every offspring moves the pumps by about 0.5 V, too far to remove the \
-     last offset, so the levels creep towards the reference (3 % and 7.5 % of the step at \
-     600 s); with mutation_scale = 0.01 the same run ends within 0.3 % and 1.2 %, and without \
-     the warm start 24 steps find no individual inside the hard level bounds. The limit \
-     checked is 10 % of the step",
-)];
+/// it fails. None today: the quadruple tank with the LMGA missed it (3 % and 7.5 % of the
+/// step) until the fine second mutation (`mutation_fine = 0.1`, on every unseen LMGA
+/// scenario) removed the last offset (0.18 % and 0.99 %).
+const MISSED: [(&str, f64, &str); 0] = [];
 
 /// `|mean of y over the final window − final reference| / |final − initial reference|` of
 /// output `index`, and the span.

@@ -116,6 +116,7 @@ impl GeneticOptimiser {
         let m = self.settings.population;
         let seeded = seeds.len().checked_div(dim).unwrap_or(0).min(m);
         let lambda = self.settings.crossover;
+        let fine = self.settings.mutation_fine;
         let pop = &mut self.population;
         pop.reset(m, dim);
         let mut evaluations = 0;
@@ -159,6 +160,7 @@ impl GeneticOptimiser {
                     rng,
                     lambda,
                     std_dev,
+                    fine,
                     parent(self.pairing[q]),
                     parent(self.pairing[q + 1]),
                     o1,
@@ -171,6 +173,7 @@ impl GeneticOptimiser {
                     rng,
                     lambda,
                     std_dev,
+                    fine,
                     parent(self.pairing[q]),
                     parent(self.pairing[0]),
                     &mut offspring[q * dim..(q + 1) * dim],

@@ -19,6 +19,12 @@ pub struct GaSettings {
     /// u_min,i)`, one value for all inputs or one per input; `None` (default): the variance
     /// form. A relative scale carries over between plants whose inputs have different units.
     pub mutation_scale: Option<Vec<f64>>,
+    /// Factor `f ∈ (0, 1]` on the mutation of the second offspring of every pair
+    /// (`ξ2 ~ N(0, (f·σ)²)`): with `f < 1` half of the offspring search finely around the
+    /// blend of their parents, so that the last offset is removed once the coarse mutation
+    /// has found the region (this project's extension of eq. (10)). Default 1: the chapter's
+    /// one variance for all offspring, draw for draw.
+    pub mutation_fine: f64,
     /// Seed the initial population with two individuals before the random ones: "hold"
     /// (every move Δu = 0) and the previous step's best plan shifted by one sample. Default
     /// `false` (the chapter's: every individual drawn uniformly, SPEC A.4 Step 1).
@@ -35,6 +41,7 @@ impl Default for GaSettings {
             crossover: 0.9,
             mutation_variance: vec![5.0],
             mutation_scale: None,
+            mutation_fine: 1.0,
             warm_start: false,
             seed: 0,
         }
@@ -86,6 +93,13 @@ impl GaSettings {
                 "mutation_variance",
                 v.to_string(),
                 "a finite variance σ² ≥ 0",
+            ));
+        }
+        if !(self.mutation_fine > 0.0 && self.mutation_fine <= 1.0) {
+            return Err(invalid(
+                "mutation_fine",
+                self.mutation_fine.to_string(),
+                "a factor 0 < f ≤ 1 on the second offspring's mutation (1: off)",
             ));
         }
         if let Some(scale) = &self.mutation_scale {
@@ -154,7 +168,21 @@ mod tests {
 
     #[test]
     fn bad_settings_name_the_field() {
-        let cases: [(GaSettings, &str); 7] = [
+        let cases: [(GaSettings, &str); 9] = [
+            (
+                GaSettings {
+                    mutation_fine: 0.0,
+                    ..Default::default()
+                },
+                "mutation_fine",
+            ),
+            (
+                GaSettings {
+                    mutation_fine: 1.5,
+                    ..Default::default()
+                },
+                "mutation_fine",
+            ),
             (
                 GaSettings {
                     mutation_scale: Some(vec![0.0]),

@@ -8,6 +8,7 @@
 //! crossover = 0.9                 # λ of eq. (10)
 //! mutation_variance = 5.0         # σ²: a number or { u = 5.0 } per input (the chapter's)
 //! # mutation_scale = 0.05         # or σ = scale·(u_max − u_min) per input (not both)
+//! # mutation_fine = 0.1           # the second offspring of a pair mutates with f·σ (default 1)
 //! # warm_start = true             # seed "hold" and the shifted previous best (default false)
 //! seed = 1
 //! # optimiser = "genetic"         # or "grid" (one decision per stage), grid_points = 2001
@@ -37,6 +38,7 @@ struct LmgaSection {
     crossover: Option<f64>,
     mutation_variance: Option<PerInput>,
     mutation_scale: Option<PerInput>,
+    mutation_fine: Option<f64>,
     warm_start: Option<bool>,
     #[serde(default)]
     seed: u64,
@@ -147,6 +149,7 @@ pub(super) fn build(
             "controller.mutation_variance",
         )?,
         mutation_scale,
+        mutation_fine: section.mutation_fine.unwrap_or(defaults.mutation_fine),
         warm_start: section.warm_start.unwrap_or(defaults.warm_start),
         seed: section.seed,
     };
