@@ -4,6 +4,7 @@
 use plotters::prelude::*;
 
 use super::OutputError;
+use super::svg::{Entry, LEGEND_WIDTH, draw_legend, tick_formatter};
 use crate::problem::Bounds;
 use crate::sim::Trajectory;
 
@@ -149,16 +150,24 @@ where
         }
         .unwrap_or_default()
     };
-    let mut chart = ChartBuilder::on(area)
+    let (width, _) = area.dim_in_pixel();
+    let (plot_area, legend_area) = area.split_horizontally(width.saturating_sub(LEGEND_WIDTH));
+    let mut entries: Vec<Entry> = Vec::new();
+    let mut chart = ChartBuilder::on(&plot_area)
         .margin(8)
+        .margin_right(18)
         .x_label_area_size(32)
         .y_label_area_size(80)
         .build_cartesian_2d(0.0..t_end, lo..hi)
         .map_err(err)?;
+    let y_format = tick_formatter(lo, hi);
+    let x_format = tick_formatter(0.0, t_end);
     chart
         .configure_mesh()
         .x_desc("t [s]")
         .y_desc(format!("{name} [{unit}]"))
+        .x_label_formatter(&x_format)
+        .y_label_formatter(&y_format)
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(err)?;
@@ -174,8 +183,10 @@ where
                 .map_err(err)?;
         }
     }
+    let mut bounded = false;
     for v in [bound.0, bound.1] {
         if v.is_finite() && v > lo && v < hi {
+            bounded = true;
             chart
                 .draw_series(DashedLineSeries::new(
                     vec![(0.0, v), (t_end, v)],
@@ -196,9 +207,14 @@ where
             .collect();
         chart
             .draw_series(DashedLineSeries::new(points, 2, 4, BLACK.stroke_width(2)))
-            .map_err(err)?
-            .label("reference")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+            .map_err(err)?;
+        entries.push(Entry {
+            text: "reference".into(),
+            colour: BLACK,
+            width: 2,
+            dash: 2,
+            gap: 4,
+        });
     }
     for (k, (label, t)) in runs.iter().enumerate() {
         let colour = COLOURS[k % COLOURS.len()];
@@ -218,18 +234,32 @@ where
         }
         chart
             .draw_series(LineSeries::new(points, colour.stroke_width(2)))
-            .map_err(err)?
-            .label(label.clone())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-            });
+            .map_err(err)?;
+        entries.push(Entry {
+            text: label.clone(),
+            colour,
+            width: 2,
+            dash: 0,
+            gap: 0,
+        });
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(180, 180, 180))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(err)?;
-    Ok(())
+    if bounded {
+        entries.push(Entry {
+            text: "bounds".into(),
+            colour: RGBColor(200, 30, 30),
+            width: 1,
+            dash: 8,
+            gap: 6,
+        });
+    }
+    if events.iter().any(|&t| t > 0.0 && t < t_end) {
+        entries.push(Entry {
+            text: "events".into(),
+            colour: RGBColor(160, 160, 160),
+            width: 1,
+            dash: 3,
+            gap: 5,
+        });
+    }
+    draw_legend(&legend_area, &entries)
 }

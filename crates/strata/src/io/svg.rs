@@ -51,10 +51,12 @@ fn style_of(style: LineStyle) -> (RGBColor, u32, u32) {
 }
 
 /// Width of the legend column right of each panel, px.
-const LEGEND_WIDTH: u32 = 190;
+pub(super) const LEGEND_WIDTH: u32 = 190;
+/// Characters per legend line (longer texts wrap, at most two lines).
+const LEGEND_CHARS: usize = 26;
 
 /// Tick labels with as many decimals as the axis range needs (`-9000`, `0.85`, `112.5`).
-pub(crate) fn tick_formatter(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
+pub(super) fn tick_formatter(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
     let range = (hi - lo).abs().max(f64::MIN_POSITIVE);
     let decimals = (-(range / 10.0).log10()).ceil().clamp(0.0, 9.0) as usize;
     move |v: &f64| {
@@ -73,15 +75,50 @@ pub(crate) fn tick_formatter(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
 }
 
 /// One legend entry: a sample of the line as drawn, and its text.
-struct Entry {
-    text: String,
-    colour: RGBColor,
-    width: u32,
-    dash: u32,
-    gap: u32,
+pub(super) struct Entry {
+    /// The text.
+    pub text: String,
+    /// Line colour.
+    pub colour: RGBColor,
+    /// Line width, px.
+    pub width: u32,
+    /// Dash and gap lengths, px (gap 0: solid).
+    pub dash: u32,
+    /// See `dash`.
+    pub gap: u32,
 }
 
-fn draw_legend<DB: DrawingBackend>(
+/// `text` in lines of at most [`LEGEND_CHARS`] characters, broken after a space (else after
+/// `_` or `,`) where possible; at most two lines, the second cut with "…".
+fn wrap(text: &str) -> Vec<String> {
+    let chars: Vec<char> = text.chars().collect();
+    if chars.len() <= LEGEND_CHARS {
+        return vec![text.to_string()];
+    }
+    let head = &chars[..LEGEND_CHARS];
+    let after = |breaks: &[char]| {
+        head.iter()
+            .rposition(|c| breaks.contains(c))
+            .filter(|&i| i > LEGEND_CHARS / 2)
+            .map(|i| i + 1)
+    };
+    let cut = after(&[' '])
+        .or_else(|| after(&['_', ',']))
+        .unwrap_or(LEGEND_CHARS);
+    let first: String = chars[..cut].iter().collect();
+    let rest: Vec<char> = chars[cut..].to_vec();
+    let second: String = if rest.len() > LEGEND_CHARS {
+        rest[..LEGEND_CHARS - 1].iter().collect::<String>() + "…"
+    } else {
+        rest.iter().collect()
+    };
+    vec![
+        first.trim_end().to_string(),
+        second.trim_start().to_string(),
+    ]
+}
+
+pub(super) fn draw_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     entries: &[Entry],
 ) -> Result<(), String>
@@ -90,8 +127,8 @@ where
 {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     let font = ("sans-serif", 12).into_font();
-    for (row, entry) in entries.iter().enumerate() {
-        let y = 24 + 18 * row as i32;
+    let mut y = 24;
+    for entry in entries {
         let (x0, x1) = (6, 34);
         let style = entry.colour.stroke_width(entry.width);
         if entry.gap == 0 {
@@ -106,13 +143,12 @@ where
             ))
             .map_err(err)?;
         }
-        // Long goal descriptions are cut to the column.
-        let mut text = entry.text.clone();
-        if text.chars().count() > 26 {
-            text = text.chars().take(25).collect::<String>() + "…";
+        for line in wrap(&entry.text) {
+            area.draw(&Text::new(line, (x1 + 6, y - 7), font.clone()))
+                .map_err(err)?;
+            y += 15;
         }
-        area.draw(&Text::new(text, (x1 + 6, y - 7), font.clone()))
-            .map_err(err)?;
+        y += 3;
     }
     Ok(())
 }

@@ -5,6 +5,7 @@ use plotters::prelude::*;
 use serde_json::{Value, json};
 
 use super::OutputError;
+use super::svg::{Entry, LEGEND_WIDTH, draw_legend, tick_formatter};
 use crate::sweep::SweepRun;
 
 fn finite(v: f64) -> Value {
@@ -179,19 +180,64 @@ fn render(title: &str, runs: &[SweepRun]) -> Result<String, String> {
                 (lo, hi) = (0.0, 1.0);
             }
             let pad = ((hi - lo) * 0.06).max(1e-9);
-            let mut chart = ChartBuilder::on(area)
+            let (width, _) = area.dim_in_pixel();
+            let (plot_area, legend_area) =
+                area.split_horizontally(width.saturating_sub(LEGEND_WIDTH));
+            let (lo, hi) = (lo - pad, hi + pad);
+            let t_end = t_end.max(1.0);
+            let mut chart = ChartBuilder::on(&plot_area)
                 .margin(8)
+                .margin_right(18)
                 .x_label_area_size(32)
                 .y_label_area_size(80)
-                .build_cartesian_2d(0.0..t_end.max(1.0), (lo - pad)..(hi + pad))
+                .build_cartesian_2d(0.0..t_end, lo..hi)
                 .map_err(err)?;
             let unit = &t.info.outputs[i].unit;
+            let y_format = tick_formatter(lo, hi);
+            let x_format = tick_formatter(0.0, t_end);
             chart
                 .configure_mesh()
                 .x_desc("t [s]")
                 .y_desc(format!("{name} [{unit}]"))
+                .x_label_formatter(&x_format)
+                .y_label_formatter(&y_format)
+                .light_line_style(RGBColor(235, 235, 235))
                 .draw()
                 .map_err(err)?;
+            let failing = runs.iter().filter(|r| !r.passed).count();
+            let mut entries = vec![Entry {
+                text: format!("{} passing", runs.len() - failing),
+                colour: RGBColor(31, 119, 180),
+                width: 1,
+                dash: 0,
+                gap: 0,
+            }];
+            if failing > 0 {
+                entries.push(Entry {
+                    text: format!("{failing} failing"),
+                    colour: RGBColor(214, 39, 40),
+                    width: 1,
+                    dash: 0,
+                    gap: 0,
+                });
+            }
+            entries.push(Entry {
+                text: "reference".into(),
+                colour: BLACK,
+                width: 2,
+                dash: 2,
+                gap: 4,
+            });
+            if tolerance.is_finite() {
+                entries.push(Entry {
+                    text: format!("tolerance ±{tolerance}"),
+                    colour: RGBColor(120, 120, 120),
+                    width: 1,
+                    dash: 8,
+                    gap: 6,
+                });
+            }
+            draw_legend(&legend_area, &entries)?;
             // Passing runs first, failing ones on top.
             for run in runs
                 .iter()
