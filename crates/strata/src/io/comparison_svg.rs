@@ -4,7 +4,7 @@
 use plotters::prelude::*;
 
 use super::OutputError;
-use super::svg::{Entry, LEGEND_WIDTH, draw_legend, tick_formatter};
+use super::svg::{Entry, LEGEND_WIDTH, draw_legend, plot_range, tick_formatter, unplottable};
 use crate::problem::Bounds;
 use crate::sim::Trajectory;
 
@@ -127,19 +127,9 @@ where
         lo = lo.min(*v);
         hi = hi.max(*v);
     }
-    if !(lo.is_finite() && hi.is_finite()) {
-        (lo, hi) = (0.0, 1.0);
-    }
-    let span = hi - lo;
-    let pad = if span.is_finite() && span > 0.0 {
-        0.06 * span
-    } else {
-        0.5 * lo.abs().max(1.0)
+    let Some((lo, hi)) = plot_range(lo, hi).filter(|_| t_end > 0.0) else {
+        return unplottable(area, name);
     };
-    let (lo, hi) = (lo - pad, hi + pad);
-    if !(lo.is_finite() && hi.is_finite() && t_end > 0.0) {
-        return Err(format!("values of `{name}` out of plotting range"));
-    }
     let unit = {
         let info = &runs[0].1.info;
         if output {

@@ -74,6 +74,47 @@ pub(super) fn tick_formatter(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
     }
 }
 
+/// Largest magnitude drawn on an axis; beyond it a panel says that its values are out of
+/// plotting range (the padding and tick arithmetic would overflow near `f64::MAX`).
+const PLOT_LIMIT: f64 = 1e300;
+
+/// The axis range for values in `[lo, hi]`, padded by 6 % (a constant signal by ±5 % of its
+/// value, a zero or subnormal one by ±1); `None` when a value is beyond [`PLOT_LIMIT`].
+pub(super) fn plot_range(lo: f64, hi: f64) -> Option<(f64, f64)> {
+    let (lo, hi) = if lo.is_finite() && hi.is_finite() && lo <= hi {
+        (lo, hi)
+    } else {
+        (0.0, 1.0)
+    };
+    if lo.abs() > PLOT_LIMIT || hi.abs() > PLOT_LIMIT {
+        return None;
+    }
+    let scale = lo.abs().max(hi.abs());
+    let span = hi - lo;
+    let pad = if span <= 1e-12 * scale || span < 1e-250 {
+        if scale < 1e-250 { 1.0 } else { 0.05 * scale }
+    } else {
+        0.06 * span
+    };
+    Some((lo - pad, hi + pad))
+}
+
+/// A panel whose values cannot be drawn: the reason, in place of the chart.
+pub(super) fn unplottable<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    signal: &str,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    area.draw(&Text::new(
+        format!("{signal}: values out of plotting range (|v| > {PLOT_LIMIT:e}); see the CSV"),
+        (90, 40),
+        ("sans-serif", 14).into_font().color(&RGBColor(160, 30, 30)),
+    ))
+    .map_err(|e| e.to_string())
+}
+
 /// One legend entry: a sample of the line as drawn, and its text.
 pub(super) struct Entry {
     /// The text.
@@ -185,12 +226,12 @@ where
         match a.kind {
             AnnotationKind::Band { low, high } => {
                 for v in [low, high] {
-                    if v.is_finite() {
+                    if v.is_finite() && v.abs() <= PLOT_LIMIT {
                         levels.push((v, a.style, a.label.clone()));
                     }
                 }
             }
-            AnnotationKind::Level { value } if value.is_finite() => {
+            AnnotationKind::Level { value } if value.is_finite() && value.abs() <= PLOT_LIMIT => {
                 levels.push((value, a.style, a.label.clone()))
             }
             AnnotationKind::Level { .. } => {}
@@ -207,17 +248,11 @@ where
         lo = lo.min(*v);
         hi = hi.max(*v);
     }
-    if !lo.is_finite() {
-        (lo, hi) = (0.0, 1.0);
-    }
     // A constant signal gets a range of ±5 % of its value (±1 when it is 0), so that its
     // ticks are distinct.
-    let pad = if hi - lo <= 1e-12 * hi.abs().max(1.0) {
-        if hi == 0.0 { 1.0 } else { 0.05 * hi.abs() }
-    } else {
-        (hi - lo) * 0.06
+    let Some((lo, hi)) = plot_range(lo, hi) else {
+        return unplottable(&plot_area, &panel.signal);
     };
-    let (lo, hi) = (lo - pad, hi + pad);
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     let mut chart = ChartBuilder::on(&plot_area)
         .margin(8)
@@ -390,4 +425,31 @@ pub fn write_figure_svg<W: std::io::Write>(
 ) -> Result<(), OutputError> {
     writer.write_all(figure_svg(figure)?.as_bytes())?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::plot_range;
+
+    #[test]
+    fn axis_ranges_are_finite_and_distinct_for_any_finite_values() {
+        for (lo, hi) in [
+            (0.0, 0.0),
+            (20.0, 20.0),
+            (1e-310, 1e-310),
+            (0.0, 1e-300),
+            (-1e300, 1e300),
+            (-5.0, 3.0),
+            (f64::NAN, 1.0),
+        ] {
+            let (a, b) = plot_range(lo, hi).expect("drawable");
+            assert!(
+                a.is_finite() && b.is_finite() && b > a,
+                "{lo}, {hi}: {a}, {b}"
+            );
+            assert!(b - a >= 1e-250 && (b - a).is_finite(), "{lo}, {hi}");
+        }
+        assert_eq!(plot_range(1.7e308, 1.7e308), None);
+        assert_eq!(plot_range(-f64::MAX, 0.0), None);
+    }
 }

@@ -5,7 +5,7 @@ use plotters::prelude::*;
 use serde_json::{Value, json};
 
 use super::OutputError;
-use super::svg::{Entry, LEGEND_WIDTH, draw_legend, tick_formatter};
+use super::svg::{Entry, LEGEND_WIDTH, draw_legend, plot_range, tick_formatter, unplottable};
 use crate::sweep::SweepRun;
 
 fn finite(v: f64) -> Value {
@@ -176,14 +176,13 @@ fn render(title: &str, runs: &[SweepRun]) -> Result<String, String> {
                 }
                 t_end = t_end.max(run.trajectory.len() as f64 * run.trajectory.sample_time);
             }
-            if !lo.is_finite() {
-                (lo, hi) = (0.0, 1.0);
-            }
-            let pad = ((hi - lo) * 0.06).max(1e-9);
             let (width, _) = area.dim_in_pixel();
             let (plot_area, legend_area) =
                 area.split_horizontally(width.saturating_sub(LEGEND_WIDTH));
-            let (lo, hi) = (lo - pad, hi + pad);
+            let Some((lo, hi)) = plot_range(lo, hi) else {
+                unplottable(&plot_area, name)?;
+                continue;
+            };
             let t_end = t_end.max(1.0);
             let mut chart = ChartBuilder::on(&plot_area)
                 .margin(8)

@@ -178,6 +178,12 @@ impl Simulation {
         &self.initial_reference
     }
 
+    /// The same loop over `steps` samples instead (a shorter look at a long scenario).
+    pub fn with_steps(mut self, steps: usize) -> Self {
+        self.steps = steps;
+        self
+    }
+
     /// Number of samples.
     pub fn steps(&self) -> usize {
         self.steps
