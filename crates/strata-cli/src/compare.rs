@@ -82,10 +82,8 @@ pub fn compare(paths: &[PathBuf], out: &Path) -> Result<ExitCode, CliError> {
         inputs,
     );
     let bounds = first.bounds.clone();
-    std::fs::create_dir_all(out).map_err(|source| CliError::Write {
-        path: out.to_path_buf(),
-        source,
-    })?;
+    let _claimed =
+        crate::output::OutputDir::claim_for(out, &["compare.md", "compare.json", "compare.svg"])?;
     let mut runs = Vec::new();
     for (path, mut b) in built {
         let bar = progress_bar(b.simulation.steps() as u64, &b.name);

@@ -39,6 +39,9 @@ pub enum CliError {
     /// `compare` was given scenarios it cannot compare.
     #[error("compare: {message}")]
     Compare { message: String },
+    /// Another strata command is writing to the output folder.
+    #[error("`{}` is being written by another strata command (it holds the lock on `{}/.strata.lock`); wait for it to finish or choose another --out", path.display(), path.display())]
+    Busy { path: PathBuf },
     /// `reproduce --only` matched no registered experiment.
     #[error("no registered experiment id contains `{only}`; the ids are: {}", ids.join(", "))]
     UnknownExperiment { only: String, ids: Vec<String> },

@@ -53,10 +53,7 @@ pub fn reproduce(out: &Path, only: Option<&str>) -> Result<ExitCode, CliError> {
             ids: registry.iter().map(|e| e.id.to_string()).collect(),
         });
     }
-    std::fs::create_dir_all(out).map_err(|source| CliError::Write {
-        path: out.to_path_buf(),
-        source,
-    })?;
+    let _claimed = crate::output::OutputDir::claim_for(out, &["report.md", "checks.json"])?;
     let bar = progress_bar(list.len() as u64, "reproducing");
     let mut sections = Vec::new();
     for experiment in &list {

@@ -64,10 +64,8 @@ pub fn run(path: &Path, out: &Path, strict: bool) -> Result<ExitCode, CliError> 
     let scenario =
         Scenario::from_toml_str(&text, &path.display().to_string()).map_err(scenario_error)?;
     let mut built = scenario.build().map_err(scenario_error)?;
-    std::fs::create_dir_all(out).map_err(|source| CliError::Write {
-        path: out.to_path_buf(),
-        source,
-    })?;
+    let _claimed =
+        crate::output::OutputDir::claim_for(out, &["trajectory.csv", "summary.json", "plot.svg"])?;
     let steps = built.simulation.steps();
     let bar = progress_bar(steps as u64, &built.name);
     let outcome = built.run(&mut |done, _| {

@@ -73,7 +73,8 @@ pub fn sweep(path: &Path, out: &Path, mode: &Mode<'_>) -> Result<ExitCode, CliEr
     if let Some(dir) = mode.collect {
         return collect(&sweep, dir, out).map(|()| ExitCode::SUCCESS);
     }
-    std::fs::create_dir_all(out).map_err(write_error(out))?;
+    let _claimed =
+        crate::output::OutputDir::claim_for(out, &["sweep.csv", "sweep.json", "sweep.svg"])?;
     let csv_path = out.join("sweep.csv");
     let labels = sweep.labels();
     let (header, done) = if resume {
@@ -274,7 +275,8 @@ fn collect(sweep: &Sweep, dir: &Path, out: &Path) -> Result<(), CliError> {
             )),
         });
     }
-    std::fs::create_dir_all(out).map_err(write_error(out))?;
+    let _claimed =
+        crate::output::OutputDir::claim_for(out, &["sweep.csv", "sweep.json", "sweep.svg"])?;
     let labels = sweep.labels();
     let csv_path = out.join("sweep.csv");
     write_atomic(&csv_path, strata::io::sweep_csv(&labels, &runs).as_bytes())?;

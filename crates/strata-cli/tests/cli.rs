@@ -873,3 +873,65 @@ fn a_bad_sweep_exits_2_and_writes_nothing() {
     );
     assert!(!out.exists(), "nothing written");
 }
+
+#[test]
+fn a_second_command_into_a_busy_folder_is_refused_and_a_folder_in_the_way_is_found_first() {
+    let dir = temp_dir("busy");
+    let out = dir.join("out");
+    let scenario = repo_file("scenarios/cstr/nmpc_ekf_fig2.toml");
+    let mut first = Command::new(env!("CARGO_BIN_EXE_strata"))
+        .args(["run", &scenario, "--out", out.to_str().unwrap()])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("spawn");
+    // Wait until the first run holds the folder.
+    let lock = out.join(".strata.lock");
+    let start = std::time::Instant::now();
+    while !lock.exists() && start.elapsed().as_secs() < 20 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let second = strata(&[
+        "run",
+        &repo_file("scenarios/cstr/epsac_fig2.toml"),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let first_status = first.wait().expect("first run");
+    assert!(first_status.success());
+    // The second either found the folder busy (exit 2, saying so) or, if the first had
+    // already finished, ran normally; in both cases the folder holds one complete result.
+    if second.status.code() == Some(2) {
+        let message = String::from_utf8_lossy(&second.stderr);
+        assert!(
+            message.contains("being written by another strata command"),
+            "{message}"
+        );
+    } else {
+        assert!(second.status.success());
+    }
+    for name in ["trajectory.csv", "summary.json", "plot.svg"] {
+        assert!(out.join(name).is_file(), "{name}");
+    }
+    assert!(!lock.exists(), "the lock is removed");
+    let leftovers: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp-"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+
+    // A folder where plot.svg should go: refused before the simulation, nothing written.
+    let blocked = dir.join("blocked");
+    std::fs::create_dir_all(blocked.join("plot.svg")).unwrap();
+    let result = strata(&[
+        "run",
+        &repo_file("scenarios/two_tank/open_loop.toml"),
+        "--out",
+        blocked.to_str().unwrap(),
+    ]);
+    assert_eq!(result.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&result.stderr).contains("plot.svg"));
+    assert!(!blocked.join("trajectory.csv").exists());
+    assert!(!blocked.join("summary.json").exists());
+}
