@@ -43,7 +43,11 @@ pub fn compare(paths: &[PathBuf], out: &Path) -> Result<ExitCode, CliError> {
         };
         let scenario =
             Scenario::from_toml_str(&text, &path.display().to_string()).map_err(scenario_error)?;
-        built.push((path.clone(), scenario.build().map_err(scenario_error)?));
+        let one = scenario.build().map_err(scenario_error)?;
+        for warning in &one.warnings {
+            crate::console::warn(&format!("warning: {}: {warning}", path.display()));
+        }
+        built.push((path.clone(), one));
     }
     let Some((first_path, first)) = built.first() else {
         return Err(CliError::Compare {

@@ -64,6 +64,9 @@ pub fn run(path: &Path, out: &Path, strict: bool) -> Result<ExitCode, CliError> 
     let scenario =
         Scenario::from_toml_str(&text, &path.display().to_string()).map_err(scenario_error)?;
     let mut built = scenario.build().map_err(scenario_error)?;
+    for warning in &built.warnings {
+        crate::console::warn(&format!("warning: {}: {warning}", path.display()));
+    }
     let _claimed =
         crate::output::OutputDir::claim_for(out, &["trajectory.csv", "summary.json", "plot.svg"])?;
     let steps = built.simulation.steps();

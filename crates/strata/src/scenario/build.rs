@@ -38,6 +38,9 @@ pub struct BuiltScenario {
     pub output_limits: Vec<OutputLimit>,
     /// The control problem of `[problem]`, when the file has one.
     pub problem: Option<ControlProblem>,
+    /// Things the file says that will not happen as written (an event after the end of the
+    /// run), for the caller to show; the run is valid all the same.
+    pub warnings: Vec<String>,
 }
 
 impl BuiltScenario {
@@ -222,6 +225,10 @@ impl Scenario {
         let mut scratch = plant.clone();
         let mut order: Vec<usize> = (0..raw.events.len()).collect();
         order.sort_by(|&a, &b| raw.events[a].t.total_cmp(&raw.events[b].t));
+        let mut warnings = Vec::new();
+        let end = steps * ts;
+        // What each event changes, to refuse two events changing one thing at one time.
+        let mut changed: Vec<(f64, String, usize)> = Vec::new();
         for &e in &order {
             let section = &raw.events[e];
             let field = format!("events[{e}]");
@@ -231,6 +238,40 @@ impl Scenario {
                     format!("{} s", section.t),
                     "a finite time ≥ 0 in seconds",
                 ));
+            }
+            if section.reference.is_empty() && section.plant.is_empty() {
+                return Err(ScenarioError::invalid(
+                    &field,
+                    format!("the event at t = {} s changes nothing", section.t),
+                    "reference = { output = value } and/or plant = { parameter = value }",
+                ));
+            }
+            if section.t >= end - 1e-9 {
+                warnings.push(format!(
+                    "{field} at t = {} s is at or after the end of the run ({end} s): it never happens",
+                    section.t
+                ));
+            }
+            let targets = section
+                .reference
+                .keys()
+                .map(|n| format!("reference.{n}"))
+                .chain(section.plant.keys().map(|n| format!("plant.{n}")));
+            for target in targets {
+                if let Some((_, _, other)) = changed
+                    .iter()
+                    .find(|(t, what, _)| (t - section.t).abs() < 1e-9 && *what == target)
+                {
+                    return Err(ScenarioError::invalid(
+                        format!("{field}.{target}"),
+                        format!(
+                            "also set by events[{other}] at the same time t = {} s (which one wins would be arbitrary)",
+                            section.t
+                        ),
+                        "one event per change and time",
+                    ));
+                }
+                changed.push((section.t, target, e));
             }
             for (name, &value) in &section.reference {
                 let output = names::index(&info.outputs, name, &format!("{field}.reference"))?;
@@ -341,6 +382,7 @@ impl Scenario {
             bounds,
             output_limits,
             problem: control_problem,
+            warnings,
         })
     }
 }

@@ -171,6 +171,30 @@ pub(crate) fn build(
         )
     })?;
     reject_equation_fields(plant)?;
+    if !kind.is_continuous() {
+        let integrated = [
+            ("plant.substeps", plant.substeps.is_some()),
+            ("plant.integrator", plant.integrator.is_some()),
+            (
+                "model.substeps",
+                model.is_some_and(|m| m.substeps.is_some()),
+            ),
+            (
+                "model.integrator",
+                model.is_some_and(|m| m.integrator.is_some()),
+            ),
+        ];
+        if let Some((field, _)) = integrated.iter().find(|(_, given)| *given) {
+            return Err(ScenarioError::invalid(
+                *field,
+                format!(
+                    "has no effect: `{}` is a discrete plant, it is not integrated",
+                    kind.name()
+                ),
+                "substeps and integrator with a continuous plant (see `strata plants`)",
+            ));
+        }
+    }
     let resolver = ParameterResolver {
         parameters: kind.parameters(),
     };

@@ -334,12 +334,22 @@ fn priorities(
     info: &ModelInfo,
 ) -> Result<Priorities, ScenarioError> {
     let mut out = Vec::with_capacity(levels.len());
+    let mut names: Vec<(String, String)> = Vec::new();
     for (l, level) in levels.iter().enumerate() {
         let mut goals = Vec::with_capacity(level.goals.len());
         for (g, s) in level.goals.iter().enumerate() {
             let field = format!("problem.levels[{l}].goals[{g}]");
+            let parsed = goal(s, &field, info)?;
+            if let Some((_, first)) = names.iter().find(|(n, _)| *n == parsed.name) {
+                return Err(ScenarioError::invalid(
+                    format!("{field}.name"),
+                    format!("`{}` is also the name of {first}", parsed.name),
+                    "a name per goal (the report and the figures tell goals apart by it)",
+                ));
+            }
+            names.push((parsed.name.clone(), field.clone()));
             goals.push(WeightedGoal {
-                goal: goal(s, &field, info)?,
+                goal: parsed,
                 weight: s.weight,
             });
         }
