@@ -935,3 +935,50 @@ fn a_second_command_into_a_busy_folder_is_refused_and_a_folder_in_the_way_is_fou
     assert!(!blocked.join("trajectory.csv").exists());
     assert!(!blocked.join("summary.json").exists());
 }
+
+#[test]
+fn an_interrupted_reproduce_leaves_the_previous_report() {
+    let dir = temp_dir("interrupted");
+    let out = dir.join("report");
+    let o = out.to_str().unwrap();
+    let first = strata(&["reproduce", "--only", "two-tank-model", "--out", o]);
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let before = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let mut second = Command::new(env!("CARGO_BIN_EXE_strata"))
+        .args(["reproduce", "--only", "nmpc-cstr-fig2", "--out", o])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let start = std::time::Instant::now();
+    let staged = || {
+        std::fs::read_dir(&out)
+            .unwrap()
+            .flatten()
+            .any(|e| e.file_name().to_string_lossy().starts_with(".staging-"))
+    };
+    while !staged() && start.elapsed().as_secs() < 20 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let killed = Command::new("kill")
+        .args(["-INT", &second.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(killed.success());
+    let output = second.wait_with_output().expect("second run");
+    let after = std::fs::read_to_string(out.join("report.md")).unwrap();
+    if output.status.code() == Some(130) {
+        assert_eq!(after, before, "the previous report is untouched");
+        assert!(String::from_utf8_lossy(&output.stderr).contains("interrupted"));
+    } else {
+        // It finished before the signal: the new report, complete.
+        assert!(output.status.success());
+        assert!(after.contains("nmpc-cstr-fig2"));
+    }
+    assert!(!staged(), "no staging folder is left");
+    assert!(!out.join(".strata.lock").exists());
+}
