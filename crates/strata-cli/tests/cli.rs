@@ -948,7 +948,7 @@ fn an_interrupted_reproduce_leaves_the_previous_report() {
         String::from_utf8_lossy(&first.stderr)
     );
     let before = std::fs::read_to_string(out.join("report.md")).unwrap();
-    let mut second = Command::new(env!("CARGO_BIN_EXE_strata"))
+    let second = Command::new(env!("CARGO_BIN_EXE_strata"))
         .args(["reproduce", "--only", "nmpc-cstr-fig2", "--out", o])
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
