@@ -77,3 +77,25 @@ fn integration_keys_on_a_discrete_plant_are_refused() {
     );
     assert_eq!(field_of(&text), "plant.integrator");
 }
+
+#[test]
+fn a_tracking_controller_with_no_reference_is_refused() {
+    let text = CSTR.replacen("reference = { c_B = 1.09 }\n", "", 1);
+    assert_ne!(text, CSTR);
+    // The events still set references: accepted.
+    assert!(
+        Scenario::from_toml_str(&text, "ok.toml")
+            .unwrap()
+            .build()
+            .is_ok()
+    );
+    let none = text
+        .replace("[[events]]\nt = 400.0\nreference = { c_B = 0.8 }\n", "")
+        .replace("[[events]]\nt = 2300.0\nreference = { c_B = 1.09 }\n", "");
+    assert_eq!(field_of(&none), "initial.reference");
+    let nmpc = include_str!("../../../scenarios/cstr/nmpc_fig2.toml")
+        .replacen("reference = { c_B = 1.09 }\n", "", 1)
+        .replace("[[events]]\nt = 400.0\nreference = { c_B = 0.8 }\n", "")
+        .replace("[[events]]\nt = 2300.0\nreference = { c_B = 1.09 }\n", "");
+    assert_eq!(field_of(&nmpc), "initial.reference");
+}

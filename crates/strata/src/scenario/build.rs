@@ -369,6 +369,33 @@ impl Scenario {
             initial_reference: simulation.initial_reference(),
         };
         let built = controllers::build(&raw.controller, &context)?;
+        // A tracking controller with nothing to track would never move the plant.
+        let tracking_kind = raw
+            .controller
+            .get("kind")
+            .and_then(|k| k.as_str())
+            .filter(|k| matches!(*k, "epsac" | "nmpc"));
+        let tracks = matches!(
+            control_problem.as_ref().map(|p| &p.objective),
+            Some(crate::problem::Objective::Tracking(_))
+        );
+        let referenced = simulation.initial_reference().iter().any(|r| r.is_finite())
+            || simulation
+                .events()
+                .iter()
+                .any(|e| matches!(e.action, EventAction::SetReference { .. }));
+        if let Some(kind) = tracking_kind
+            && tracks
+            && !referenced
+        {
+            return Err(ScenarioError::invalid(
+                "initial.reference",
+                format!(
+                    "no output has a reference, at t = 0 or in an event: the tracking cost of `{kind}` is empty and the plant would never be moved"
+                ),
+                "a reference for at least one output (initial.reference or [[events]] reference)",
+            ));
+        }
         let mut annotations = built.annotations;
         if let Some(spec) = spec {
             annotations.extend(spec.annotations);
