@@ -24,7 +24,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::estimator::check_len;
+use super::estimator::{check_len, check_observation};
 use super::{EstimateStatus, Estimator, MeasuredDisturbances};
 use crate::control::Observation;
 use crate::error::ControlError;
@@ -500,16 +500,7 @@ impl Estimator for ExtendedKalmanFilter {
     }
 
     fn estimate(&mut self, obs: &Observation<'_>) -> Result<EstimateStatus, ControlError> {
-        check_len(
-            "observation.outputs",
-            obs.outputs.len(),
-            self.model.info().output_dim(),
-        )?;
-        check_len(
-            "observation.previous_input",
-            obs.previous_input.len(),
-            self.model.info().input_dim(),
-        )?;
+        check_observation(obs, self.model.info())?;
         let mut status = EstimateStatus::Updated;
         if self.started {
             if self.predict(obs.previous_input) {

@@ -111,3 +111,16 @@ pub(crate) fn check_len(what: &str, found: usize, expected: usize) -> Result<(),
         })
     }
 }
+
+/// Checks that an observation has one output and one previous input per signal of `info`.
+pub(crate) fn check_observation(
+    obs: &Observation<'_>,
+    info: &crate::model::ModelInfo,
+) -> Result<(), ControlError> {
+    check_len("observation.outputs", obs.outputs.len(), info.output_dim())?;
+    check_len(
+        "observation.previous_input",
+        obs.previous_input.len(),
+        info.input_dim(),
+    )
+}

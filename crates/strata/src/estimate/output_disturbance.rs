@@ -1,6 +1,6 @@
 //! EPSAC's disturbance model as an estimator (SPEC B.4).
 
-use super::estimator::check_len;
+use super::estimator::{check_len, check_observation};
 use super::{
     DisturbanceFilter, EstimateStatus, Estimator, MeasuredDisturbances, ParallelModelDisturbance,
 };
@@ -56,16 +56,7 @@ impl Estimator for OutputDisturbance {
     }
 
     fn estimate(&mut self, obs: &Observation<'_>) -> Result<EstimateStatus, ControlError> {
-        check_len(
-            "observation.outputs",
-            obs.outputs.len(),
-            self.model.info().output_dim(),
-        )?;
-        check_len(
-            "observation.previous_input",
-            obs.previous_input.len(),
-            self.model.info().input_dim(),
-        )?;
+        check_observation(obs, self.model.info())?;
         if self.parallel.is_started() {
             self.parallel
                 .advance(self.model.as_ref(), obs.previous_input);

@@ -4,7 +4,7 @@
 use plotters::prelude::*;
 
 use super::OutputError;
-use super::svg::{Entry, LEGEND_WIDTH, draw_legend, plot_range, tick_formatter, unplottable};
+use super::svg::{Entry, LEGEND_WIDTH, draw_legend, panel_chart, plot_range, unplottable};
 use crate::problem::Bounds;
 use crate::sim::Trajectory;
 
@@ -143,24 +143,7 @@ where
     let (width, _) = area.dim_in_pixel();
     let (plot_area, legend_area) = area.split_horizontally(width.saturating_sub(LEGEND_WIDTH));
     let mut entries: Vec<Entry> = Vec::new();
-    let mut chart = ChartBuilder::on(&plot_area)
-        .margin(8)
-        .margin_right(18)
-        .x_label_area_size(32)
-        .y_label_area_size(80)
-        .build_cartesian_2d(0.0..t_end, lo..hi)
-        .map_err(err)?;
-    let y_format = tick_formatter(lo, hi);
-    let x_format = tick_formatter(0.0, t_end);
-    chart
-        .configure_mesh()
-        .x_desc("t [s]")
-        .y_desc(format!("{name} [{unit}]"))
-        .x_label_formatter(&x_format)
-        .y_label_formatter(&y_format)
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(err)?;
+    let mut chart = panel_chart(&plot_area, t_end, (lo, hi), &format!("{name} [{unit}]"))?;
     for &t in events {
         if t > 0.0 && t < t_end {
             chart

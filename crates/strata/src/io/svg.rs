@@ -115,6 +115,49 @@ where
     .map_err(|e| e.to_string())
 }
 
+/// The chart of one panel over `[0, t_end] × [lo, hi]`: the margins, tick labels and mesh every
+/// figure of the project shares.
+pub(super) fn panel_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, plotters::coord::Shift>,
+    t_end: f64,
+    (lo, hi): (f64, f64),
+    y_desc: &str,
+) -> Result<
+    ChartContext<
+        'a,
+        DB,
+        plotters::coord::cartesian::Cartesian2d<
+            plotters::coord::types::RangedCoordf64,
+            plotters::coord::types::RangedCoordf64,
+        >,
+    >,
+    String,
+>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let mut chart = ChartBuilder::on(area)
+        .margin(8)
+        .margin_right(18)
+        .x_label_area_size(32)
+        .y_label_area_size(80)
+        .build_cartesian_2d(0.0..t_end, lo..hi)
+        .map_err(err)?;
+    let y_format = tick_formatter(lo, hi);
+    let x_format = tick_formatter(0.0, t_end);
+    chart
+        .configure_mesh()
+        .x_desc("t [s]")
+        .y_desc(y_desc)
+        .x_label_formatter(&x_format)
+        .y_label_formatter(&y_format)
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(err)?;
+    Ok(chart)
+}
+
 /// One legend entry: a sample of the line as drawn, and its text.
 pub(super) struct Entry {
     /// The text.
@@ -254,24 +297,7 @@ where
         return unplottable(&plot_area, &panel.signal);
     };
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-    let mut chart = ChartBuilder::on(&plot_area)
-        .margin(8)
-        .margin_right(18)
-        .x_label_area_size(32)
-        .y_label_area_size(80)
-        .build_cartesian_2d(0.0..t_end, lo..hi)
-        .map_err(err)?;
-    let y_format = tick_formatter(lo, hi);
-    let x_format = tick_formatter(0.0, t_end);
-    chart
-        .configure_mesh()
-        .x_desc("t [s]")
-        .y_desc(label.as_str())
-        .x_label_formatter(&x_format)
-        .y_label_formatter(&y_format)
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(err)?;
+    let mut chart = panel_chart(&plot_area, t_end, (lo, hi), &label)?;
     let mut entries: Vec<Entry> = Vec::new();
     // Events: thin grey dashed verticals, labelled on the first panel.
     for (k, event) in events.iter().enumerate() {

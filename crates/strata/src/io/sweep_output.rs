@@ -5,7 +5,7 @@ use plotters::prelude::*;
 use serde_json::{Value, json};
 
 use super::OutputError;
-use super::svg::{Entry, LEGEND_WIDTH, draw_legend, plot_range, tick_formatter, unplottable};
+use super::svg::{Entry, LEGEND_WIDTH, draw_legend, panel_chart, plot_range, unplottable};
 use crate::sweep::SweepRun;
 
 fn finite(v: f64) -> Value {
@@ -184,25 +184,8 @@ fn render(title: &str, runs: &[SweepRun]) -> Result<String, String> {
                 continue;
             };
             let t_end = t_end.max(1.0);
-            let mut chart = ChartBuilder::on(&plot_area)
-                .margin(8)
-                .margin_right(18)
-                .x_label_area_size(32)
-                .y_label_area_size(80)
-                .build_cartesian_2d(0.0..t_end, lo..hi)
-                .map_err(err)?;
             let unit = &t.info.outputs[i].unit;
-            let y_format = tick_formatter(lo, hi);
-            let x_format = tick_formatter(0.0, t_end);
-            chart
-                .configure_mesh()
-                .x_desc("t [s]")
-                .y_desc(format!("{name} [{unit}]"))
-                .x_label_formatter(&x_format)
-                .y_label_formatter(&y_format)
-                .light_line_style(RGBColor(235, 235, 235))
-                .draw()
-                .map_err(err)?;
+            let mut chart = panel_chart(&plot_area, t_end, (lo, hi), &format!("{name} [{unit}]"))?;
             let failing = runs.iter().filter(|r| !r.passed).count();
             let mut entries = vec![Entry {
                 text: format!("{} passing", runs.len() - failing),
