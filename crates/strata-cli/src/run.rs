@@ -90,20 +90,6 @@ pub fn run(path: &Path, out: &Path, strict: bool) -> Result<ExitCode, CliError> 
         summary: &summary,
         error: error.as_deref(),
     });
-    // The unsolved-step fields extend the library's document.
-    let text = match serde_json::from_str::<serde_json::Value>(&text) {
-        Ok(mut json) => {
-            if let Some(object) = json.as_object_mut() {
-                object.insert("unsolved_steps".into(), unsolved.total().into());
-                object.insert(
-                    "first_unsolved_step".into(),
-                    unsolved.first.map_or(serde_json::Value::Null, Into::into),
-                );
-            }
-            serde_json::to_string_pretty(&json).unwrap_or(text)
-        }
-        Err(_) => text,
-    };
     write_atomic(&out.join("summary.json"), text.as_bytes())?;
     write_figure(&out.join("plot.svg"), &built.figure("plot", &outcome))?;
     if let Some(source) = outcome.error {

@@ -16,18 +16,22 @@ fn cell(out: &mut String, v: f64) {
     }
 }
 
-/// The CSV text of a trajectory.
-pub fn trajectory_csv(trajectory: &Trajectory) -> String {
-    let info = &trajectory.info;
-    let mut diag_names: Vec<&'static str> = Vec::new();
+/// Diagnostic names in the order they first occur.
+fn diagnostic_names(trajectory: &Trajectory) -> Vec<&'static str> {
+    let mut names: Vec<&'static str> = Vec::new();
     for step in &trajectory.steps {
         for (name, _) in &step.diagnostics {
-            if !diag_names.contains(name) {
-                diag_names.push(name);
+            if !names.contains(name) {
+                names.push(name);
             }
         }
     }
-    let mut out = String::from("t");
+    names
+}
+
+/// The signal columns' names: `x.NAME`, `y.NAME`, `u.NAME`, `ref.NAME`.
+fn signal_columns(info: &ModelInfo) -> Vec<String> {
+    let mut names = Vec::new();
     for (prefix, signals) in [
         ("x", &info.states),
         ("y", &info.outputs),
@@ -35,8 +39,69 @@ pub fn trajectory_csv(trajectory: &Trajectory) -> String {
         ("ref", &info.outputs),
     ] {
         for s in signals {
-            let _ = write!(out, ",{prefix}.{}", s.name);
+            names.push(format!("{prefix}.{}", s.name));
         }
+    }
+    names
+}
+
+/// One column of a trajectory table.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Column {
+    /// Numbers (NaN where the CSV has an empty cell).
+    Numbers(Vec<f64>),
+    /// The `status` column.
+    Statuses(Vec<ControlStatus>),
+}
+
+/// The columns of [`trajectory_csv`], by the same names and in the same order, with the
+/// numbers unrounded (the CSV rounds `compute_us` to 3 decimals; every other number in it
+/// reads back to the same bits).
+pub fn trajectory_columns(trajectory: &Trajectory) -> Vec<(String, Column)> {
+    let steps = &trajectory.steps;
+    let numbers = |f: &dyn Fn(&StepRecord) -> f64| Column::Numbers(steps.iter().map(f).collect());
+    let mut columns = vec![("t".to_string(), numbers(&|s| s.time))];
+    for (i, name) in signal_columns(&trajectory.info).into_iter().enumerate() {
+        columns.push((
+            name,
+            numbers(&|s: &StepRecord| {
+                s.state
+                    .iter()
+                    .chain(&s.outputs)
+                    .chain(&s.input)
+                    .chain(&s.reference)
+                    .nth(i)
+                    .copied()
+                    .unwrap_or(f64::NAN)
+            }),
+        ));
+    }
+    columns.push((
+        "status".into(),
+        Column::Statuses(steps.iter().map(|s| s.status).collect()),
+    ));
+    columns.push(("iterations".into(), numbers(&|s| s.iterations as f64)));
+    columns.push(("compute_us".into(), numbers(&|s| s.compute_time_us)));
+    for name in diagnostic_names(trajectory) {
+        columns.push((
+            format!("diag.{name}"),
+            numbers(&|s: &StepRecord| {
+                s.diagnostics
+                    .iter()
+                    .find(|(n, _)| *n == name)
+                    .map_or(f64::NAN, |(_, v)| *v)
+            }),
+        ));
+    }
+    columns
+}
+
+/// The CSV text of a trajectory.
+pub fn trajectory_csv(trajectory: &Trajectory) -> String {
+    let diag_names = diagnostic_names(trajectory);
+    let mut out = String::from("t");
+    for name in signal_columns(&trajectory.info) {
+        let _ = write!(out, ",{name}");
     }
     out.push_str(",status,iterations,compute_us");
     for name in &diag_names {

@@ -10,7 +10,9 @@ mod svg;
 mod sweep_output;
 
 pub use comparison_svg::comparison_svg;
-pub use csv::{read_trajectory_csv, trajectory_csv, write_trajectory_csv};
+pub use csv::{
+    Column, read_trajectory_csv, trajectory_columns, trajectory_csv, write_trajectory_csv,
+};
 pub use error::OutputError;
 pub use summary::{RunSummary, summary_json, write_summary_json};
 pub use svg::{figure_svg, write_figure_svg};
@@ -34,6 +36,36 @@ mod tests {
             .unwrap();
         let mut hold = HoldController::new(vec![20.0]).unwrap();
         (sim.run(&mut hold).trajectory, bounds)
+    }
+
+    #[test]
+    fn the_columns_are_the_csv_columns_with_the_same_numbers() {
+        let (trajectory, _) = run();
+        let csv = trajectory_csv(&trajectory);
+        let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let columns = trajectory_columns(&trajectory);
+        let names: Vec<&str> = columns.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, header);
+        for (row, line) in csv.lines().skip(1).enumerate() {
+            for ((name, column), cell) in columns.iter().zip(line.split(',')) {
+                match column {
+                    Column::Numbers(values) if name != "compute_us" => {
+                        let v = values[row];
+                        let read = if cell.is_empty() {
+                            f64::NAN
+                        } else {
+                            cell.parse().unwrap()
+                        };
+                        assert!(
+                            v.to_bits() == read.to_bits() || (v.is_nan() && read.is_nan()),
+                            "{name}"
+                        );
+                    }
+                    Column::Numbers(_) => {}
+                    Column::Statuses(s) => assert_eq!(s[row].as_str(), cell),
+                }
+            }
+        }
     }
 
     #[test]

@@ -4,6 +4,7 @@ use std::collections::BTreeMap;
 
 use serde_json::{Value, json};
 
+use crate::catalogue::UnsolvedSteps;
 use crate::sim::{Summary, TimingStats, Trajectory};
 
 /// What the summary of a run is made of.
@@ -46,6 +47,7 @@ fn document(run: &RunSummary<'_>) -> Value {
         iterations.push(s.iterations as f64);
     }
     let iter_stats = TimingStats::of(&iterations);
+    let unsolved = UnsolvedSteps::of(trajectory);
     json!({
         "scenario": scenario,
         "description": description,
@@ -69,12 +71,15 @@ fn document(run: &RunSummary<'_>) -> Value {
         "violations": summary.violations.iter().map(|v| (v.bound.clone(), v.count)).collect::<BTreeMap<_, _>>(),
         "total_violations": summary.total_violations(),
         "status_counts": statuses,
+        "unsolved_steps": unsolved.total(),
+        "first_unsolved_step": unsolved.first,
     })
 }
 
 /// The summary document of a run as pretty-printed JSON: scenario, plant, controller, steps,
 /// final outputs and inputs, computation time and iteration statistics, violation and status
-/// counts, `completed` and `error`.
+/// counts, `completed` and `error`, and the steps that did not end solved or open
+/// (`unsolved_steps`, `first_unsolved_step`).
 pub fn summary_json(run: &RunSummary<'_>) -> String {
     serde_json::to_string_pretty(&document(run)).unwrap_or_else(|_| "{}".into())
 }
