@@ -1,0 +1,638 @@
+//! `strata._strata`: the Python bindings. Scenarios run and controllers step in Rust with the
+//! interpreter released; results come back as NumPy arrays and plain dicts. The Python package
+//! (`python/strata/__init__.py`) wraps these in its public classes.
+
+use std::collections::BTreeMap;
+
+use numpy::{IntoPyArray, PyReadonlyArray1};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyException, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use strata::catalogue::experiments;
+use strata::control::{ControlOutput, Controller as RustController, Observation};
+use strata::io::{
+    Column, RunSummary, figure_svg, summary_json, trajectory_columns, trajectory_csv,
+};
+use strata::plants::{PlantKind, PlantSpec};
+use strata::scenario::{BuiltScenario, Scenario, ScenarioError as RustScenarioError};
+use strata::sim::Summary;
+
+create_exception!(
+    _strata,
+    StrataError,
+    PyException,
+    "Any error raised by strata."
+);
+create_exception!(
+    _strata,
+    ScenarioError,
+    StrataError,
+    "A scenario that cannot be read or built; `.file`, `.field` (None for a syntax error) and `.line` (None where the message has none) say where."
+);
+create_exception!(
+    _strata,
+    SimulationStopped,
+    StrataError,
+    "A run that stopped before its end (a non-finite state, a controller error); `.result` holds the samples recorded until then."
+);
+
+/// Samples between two calls of a progress callback.
+const PROGRESS_EVERY: usize = 25;
+
+/// The line number in a parser message ("… at line 3, column 7"), if any.
+fn line_of(message: &str) -> Option<usize> {
+    let at = message.find("line ")?;
+    let digits: String = message[at + 5..]
+        .chars()
+        .take_while(char::is_ascii_digit)
+        .collect();
+    digits.parse().ok()
+}
+
+fn scenario_error(py: Python<'_>, file: &str, error: &RustScenarioError) -> PyErr {
+    let message = format!("{file}: {error}");
+    let (field, line) = match error {
+        RustScenarioError::Parse { message } => (None, line_of(message)),
+        RustScenarioError::Invalid { field, .. } => (Some(field.clone()), None),
+    };
+    let err = ScenarioError::new_err(message);
+    let value = err.value(py);
+    let _ = value.setattr("file", file);
+    let _ = value.setattr("field", field);
+    let _ = value.setattr("line", line);
+    err
+}
+
+/// Parses and builds a scenario.
+fn build(py: Python<'_>, text: &str, file: &str) -> PyResult<BuiltScenario> {
+    Scenario::from_toml_str(text, file)
+        .and_then(|s| s.build())
+        .map_err(|e| scenario_error(py, file, &e))
+}
+
+/// A finished (or stopped) run: the three documents of `strata run` and the table.
+#[pyclass(module = "strata._strata", frozen)]
+struct RunOutput {
+    name: String,
+    controller: String,
+    columns: Vec<(String, Column)>,
+    csv: String,
+    summary: String,
+    svg: Result<String, String>,
+    error: Option<String>,
+}
+
+#[pymethods]
+impl RunOutput {
+    /// Scenario name.
+    #[getter]
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Controller name.
+    #[getter]
+    fn controller(&self) -> &str {
+        &self.controller
+    }
+
+    /// Why the run stopped early, or None.
+    #[getter]
+    fn error(&self) -> Option<&str> {
+        self.error.as_deref()
+    }
+
+    /// The columns of `trajectory.csv` by name: NumPy float arrays (NaN for empty cells),
+    /// `status` as a list of str.
+    fn columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let dict = PyDict::new(py);
+        for (name, column) in &self.columns {
+            match column {
+                Column::Numbers(values) => {
+                    dict.set_item(name, values.clone().into_pyarray(py))?;
+                }
+                Column::Statuses(statuses) => {
+                    let names: Vec<&str> = statuses.iter().map(|s| s.as_str()).collect();
+                    dict.set_item(name, PyList::new(py, names)?)?;
+                }
+            }
+        }
+        Ok(dict)
+    }
+
+    /// The text of `trajectory.csv`.
+    fn csv(&self) -> &str {
+        &self.csv
+    }
+
+    /// The text of `summary.json`.
+    fn summary_json(&self) -> &str {
+        &self.summary
+    }
+
+    /// The text of `plot.svg`.
+    fn figure_svg(&self) -> PyResult<String> {
+        self.svg
+            .clone()
+            .map_err(|e| StrataError::new_err(format!("the figure could not be drawn: {e}")))
+    }
+}
+
+/// Calls `progress(done, total)` with the interpreter held; a callback that raises stops
+/// nothing (the run goes on) and its error is raised when the call returns.
+struct Progress {
+    callback: Option<Py<PyAny>>,
+    failed: Option<PyErr>,
+}
+
+impl Progress {
+    fn call(&mut self, done: usize, total: usize) {
+        if self.failed.is_some() {
+            return;
+        }
+        if let Some(callback) = &self.callback {
+            let result = Python::attach(|py| callback.call1(py, (done, total)).map(|_| ()));
+            if let Err(e) = result {
+                self.failed = Some(e);
+            }
+        }
+    }
+}
+
+/// Runs a scenario given as TOML text; `file` names it in messages.
+#[pyfunction]
+#[pyo3(signature = (text, file, progress = None))]
+fn run(py: Python<'_>, text: &str, file: &str, progress: Option<Py<PyAny>>) -> PyResult<RunOutput> {
+    let mut built = build(py, text, file)?;
+    let mut progress = Progress {
+        callback: progress,
+        failed: None,
+    };
+    let (output, stopped) = py.detach(|| {
+        let outcome = built.run(&mut |done, total| {
+            if done % PROGRESS_EVERY == 0 || done == total {
+                progress.call(done, total);
+            }
+        });
+        let trajectory = &outcome.trajectory;
+        let summary = Summary::of(trajectory, &built.bounds);
+        let error = outcome.error.as_ref().map(|e| e.to_string());
+        let summary = summary_json(&RunSummary {
+            scenario: &built.name,
+            description: &built.description,
+            controller: built.controller.name(),
+            trajectory,
+            summary: &summary,
+            error: error.as_deref(),
+        });
+        let output = RunOutput {
+            name: built.name.clone(),
+            controller: built.controller.name().to_string(),
+            columns: trajectory_columns(trajectory),
+            csv: trajectory_csv(trajectory),
+            summary,
+            svg: figure_svg(&built.figure("plot", &outcome)).map_err(|e| e.to_string()),
+            error: error.clone(),
+        };
+        (output, error)
+    });
+    if let Some(e) = progress.failed {
+        return Err(e);
+    }
+    if let Some(message) = stopped {
+        let err = SimulationStopped::new_err(format!("{file}: {message}"));
+        err.value(py).setattr("result", Py::new(py, output)?)?;
+        return Err(err);
+    }
+    Ok(output)
+}
+
+/// Reruns the published experiments (ids containing `only`, or all) and returns their checks.
+#[pyfunction]
+#[pyo3(signature = (only = None, progress = None))]
+fn reproduce<'py>(
+    py: Python<'py>,
+    only: Option<&str>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyList>> {
+    let registry = experiments();
+    let list: Vec<_> = registry
+        .iter()
+        .filter(|e| only.is_none_or(|o| e.id.contains(o)))
+        .copied()
+        .collect();
+    if list.is_empty() {
+        let ids: Vec<&str> = registry.iter().map(|e| e.id).collect();
+        return Err(PyValueError::new_err(format!(
+            "no experiment id contains `{}`; accepted: a part of one of {}",
+            only.unwrap_or(""),
+            ids.join(", ")
+        )));
+    }
+    let mut progress = Progress {
+        callback: progress,
+        failed: None,
+    };
+    let total = list.len();
+    let results = py.detach(|| {
+        let mut results = Vec::with_capacity(total);
+        for (i, experiment) in list.iter().enumerate() {
+            results.push((experiment.id, (experiment.run)()));
+            progress.call(i + 1, total);
+        }
+        results
+    });
+    if let Some(e) = progress.failed {
+        return Err(e);
+    }
+    let checks = PyList::empty(py);
+    for (id, result) in results {
+        let result = result.map_err(|e| StrataError::new_err(format!("{id}: {e}")))?;
+        for c in result.checks {
+            let d = PyDict::new(py);
+            d.set_item("name", &c.name)?;
+            d.set_item("expected", c.expected)?;
+            d.set_item("measured", c.measured)?;
+            d.set_item("tolerance", c.tolerance)?;
+            d.set_item("pass", c.pass)?;
+            d.set_item("comparison", c.comparison)?;
+            d.set_item("detail", &c.detail)?;
+            d.set_item("experiment", id)?;
+            d.set_item("source", c.source.kind.as_str())?;
+            d.set_item("source_detail", &c.source.detail)?;
+            checks.append(d)?;
+        }
+    }
+    Ok(checks)
+}
+
+/// The built-in plants with their signals and parameters.
+#[pyfunction]
+fn plants(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
+    let list = PyList::empty(py);
+    for kind in PlantKind::ALL {
+        let model = PlantSpec::new(kind)
+            .build()
+            .map_err(|e| StrataError::new_err(e.to_string()))?;
+        let info = model.info();
+        let d = PyDict::new(py);
+        d.set_item("kind", kind.name())?;
+        d.set_item("name", &info.name)?;
+        d.set_item("sample_time", model.sample_time())?;
+        for (key, signals) in [
+            ("states", &info.states),
+            ("inputs", &info.inputs),
+            ("outputs", &info.outputs),
+        ] {
+            let entries = PyList::empty(py);
+            for s in signals {
+                let e = PyDict::new(py);
+                e.set_item("name", &s.name)?;
+                e.set_item("unit", &s.unit)?;
+                e.set_item("description", &s.description)?;
+                entries.append(e)?;
+            }
+            d.set_item(key, entries)?;
+        }
+        let parameters = PyList::empty(py);
+        for p in model.parameters() {
+            let e = PyDict::new(py);
+            e.set_item("name", &p.name)?;
+            e.set_item("value", p.value)?;
+            e.set_item("nominal", p.nominal)?;
+            e.set_item("uncertainty", p.uncertainty)?;
+            e.set_item("interval", p.interval.map(|[a, b]| (a, b)))?;
+            e.set_item("unit", &p.unit)?;
+            e.set_item("description", &p.description)?;
+            parameters.append(e)?;
+        }
+        d.set_item("parameters", parameters)?;
+        list.append(d)?;
+    }
+    Ok(list)
+}
+
+/// A vector argument: a 1-D float array (read in place) or any sequence of numbers.
+fn vector(
+    value: &Bound<'_, PyAny>,
+    what: &str,
+    expected: usize,
+    into: &mut Vec<f64>,
+) -> PyResult<()> {
+    into.clear();
+    if let Ok(array) = value.extract::<PyReadonlyArray1<'_, f64>>() {
+        match array.as_slice() {
+            Ok(slice) => into.extend_from_slice(slice),
+            Err(_) => into.extend(array.as_array().iter().copied()),
+        }
+    } else {
+        let list: Vec<f64> = value.extract().map_err(|_| {
+            PyValueError::new_err(format!(
+                "`{what}` must be a 1-D array or a sequence of {expected} numbers; got {}",
+                value
+                    .get_type()
+                    .name()
+                    .map_or_else(|_| "an object".to_string(), |n| n.to_string())
+            ))
+        })?;
+        into.extend(list);
+    }
+    if into.len() != expected {
+        return Err(PyValueError::new_err(format!(
+            "`{what}` has {} values; accepted: {expected} ({})",
+            into.len(),
+            what
+        )));
+    }
+    Ok(())
+}
+
+/// The result of one control step.
+#[pyclass(module = "strata._strata", frozen)]
+struct StepResult {
+    #[pyo3(get)]
+    u: Py<PyAny>,
+    #[pyo3(get)]
+    status: &'static str,
+    #[pyo3(get)]
+    iterations: usize,
+    #[pyo3(get)]
+    diagnostics: Py<PyDict>,
+}
+
+#[pymethods]
+impl StepResult {
+    fn __repr__(&self, py: Python<'_>) -> String {
+        format!(
+            "StepResult(u={}, status='{}', iterations={})",
+            self.u
+                .bind(py)
+                .repr()
+                .map_or_else(|_| "?".into(), |r| r.to_string()),
+            self.status,
+            self.iterations
+        )
+    }
+}
+
+/// A scenario's controller (with its estimator), stepped from Python.
+#[pyclass(module = "strata._strata")]
+struct Controller {
+    text: String,
+    file: String,
+    /// In a mutex because Python objects may be shared between threads (uncontended: a few
+    /// nanoseconds per step).
+    controller: std::sync::Mutex<Box<dyn RustController>>,
+    controller_name: String,
+    output_names: Vec<String>,
+    input_names: Vec<String>,
+    state_dim: usize,
+    outputs_are_states: bool,
+    sample_time: f64,
+    step: usize,
+    previous_input: Vec<f64>,
+    reference: Vec<f64>,
+    measured: Vec<(String, f64)>,
+    outputs: Vec<f64>,
+    state: Vec<f64>,
+    buffer: Vec<f64>,
+    result: ControlOutput,
+}
+
+impl Controller {
+    fn from_built(text: String, file: String, built: BuiltScenario) -> Self {
+        let info = built.simulation.plant().info().clone();
+        let outputs_are_states = built.simulation.plant().outputs_are_states();
+        Self {
+            text,
+            file,
+            controller_name: built.controller.name().to_string(),
+            controller: std::sync::Mutex::new(built.controller),
+            output_names: info.outputs.iter().map(|s| s.name.clone()).collect(),
+            input_names: info.inputs.iter().map(|s| s.name.clone()).collect(),
+            state_dim: info.state_dim(),
+            outputs_are_states,
+            sample_time: built.simulation.plant().sample_time(),
+            step: 0,
+            previous_input: built.simulation.initial_input().to_vec(),
+            reference: built.simulation.initial_reference().to_vec(),
+            measured: Vec::new(),
+            outputs: Vec::with_capacity(info.output_dim()),
+            state: vec![f64::NAN; info.state_dim()],
+            buffer: Vec::new(),
+            result: ControlOutput::default(),
+        }
+    }
+}
+
+#[pymethods]
+impl Controller {
+    /// The controller of a scenario given as TOML text.
+    #[staticmethod]
+    fn from_text(py: Python<'_>, text: String, file: String) -> PyResult<Self> {
+        let built = build(py, &text, &file)?;
+        Ok(Self::from_built(text, file, built))
+    }
+
+    /// Controller name.
+    #[getter]
+    fn name(&self) -> &str {
+        &self.controller_name
+    }
+
+    /// Output names, in the order `step` expects `y`.
+    #[getter]
+    fn outputs(&self) -> Vec<String> {
+        self.output_names.clone()
+    }
+
+    /// Input names, in the order of `u`.
+    #[getter]
+    fn inputs(&self) -> Vec<String> {
+        self.input_names.clone()
+    }
+
+    /// Sample time, seconds.
+    #[getter]
+    fn sample_time(&self) -> f64 {
+        self.sample_time
+    }
+
+    /// Samples stepped since construction or the last reset.
+    #[getter]
+    fn steps(&self) -> usize {
+        self.step
+    }
+
+    /// The current references (NaN where an output has none).
+    #[getter]
+    fn reference<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        self.reference.clone().into_pyarray(py)
+    }
+
+    /// One sample: `y` measured outputs; `reference` new references (kept for later steps;
+    /// a sequence with NaN for none, or a dict by output name); `measured` measured
+    /// disturbances by parameter name (kept); `state` the plant state, read only by a
+    /// state-feedback estimator (default: `y` where the outputs are the states, else NaN).
+    #[pyo3(signature = (y, reference = None, measured = None, state = None))]
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        y: &Bound<'_, PyAny>,
+        reference: Option<&Bound<'_, PyAny>>,
+        measured: Option<BTreeMap<String, f64>>,
+        state: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<StepResult> {
+        let ny = self.output_names.len();
+        let mut outputs = std::mem::take(&mut self.outputs);
+        vector(y, "y", ny, &mut outputs)?;
+        self.outputs = outputs;
+        if let Some(reference) = reference {
+            if let Ok(by_name) = reference.extract::<BTreeMap<String, f64>>() {
+                for (name, value) in by_name {
+                    let Some(i) = self.output_names.iter().position(|n| *n == name) else {
+                        return Err(PyValueError::new_err(format!(
+                            "`reference` names `{name}`; accepted: one of the outputs {}",
+                            self.output_names.join(", ")
+                        )));
+                    };
+                    self.reference[i] = value;
+                }
+            } else {
+                let mut buffer = std::mem::take(&mut self.buffer);
+                vector(reference, "reference", ny, &mut buffer)?;
+                self.reference.copy_from_slice(&buffer);
+                self.buffer = buffer;
+            }
+        }
+        for (name, value) in measured.into_iter().flatten() {
+            match self.measured.iter_mut().find(|(n, _)| *n == name) {
+                Some(entry) => entry.1 = value,
+                None => self.measured.push((name, value)),
+            }
+        }
+        match state {
+            Some(state) => {
+                let mut buffer = std::mem::take(&mut self.state);
+                vector(state, "state", self.state_dim, &mut buffer)?;
+                self.state = buffer;
+            }
+            None if self.outputs_are_states => self.state.copy_from_slice(&self.outputs),
+            None => self.state.fill(f64::NAN),
+        }
+        let observation = Observation {
+            step: self.step,
+            time: self.step as f64 * self.sample_time,
+            outputs: &self.outputs,
+            state: &self.state,
+            previous_input: &self.previous_input,
+            reference: &self.reference,
+            measured_disturbances: &self.measured,
+        };
+        let mut controller = self.controller.lock().map_err(|_| {
+            StrataError::new_err("the controller failed in an earlier step; reset it")
+        })?;
+        controller
+            .compute_into(&observation, &mut self.result)
+            .map_err(|e| PyValueError::new_err(format!("step {}: {e}", self.step)))?;
+        self.step += 1;
+        if self.result.input.len() == self.previous_input.len() {
+            self.previous_input.copy_from_slice(&self.result.input);
+        }
+        let diagnostics = PyDict::new(py);
+        for (name, value) in &self.result.diagnostics {
+            diagnostics.set_item(*name, *value)?;
+        }
+        Ok(StepResult {
+            u: self
+                .result
+                .input
+                .clone()
+                .into_pyarray(py)
+                .into_any()
+                .unbind(),
+            status: self.result.status.as_str(),
+            iterations: self.result.iterations,
+            diagnostics: diagnostics.unbind(),
+        })
+    }
+
+    /// Starts over as at construction: a fresh controller and estimator, the scenario's
+    /// initial input and references; `state` (a dict by state name) replaces
+    /// the scenario's initial state the estimator starts from.
+    #[pyo3(signature = (state = None))]
+    fn reset(&mut self, py: Python<'_>, state: Option<BTreeMap<String, f64>>) -> PyResult<()> {
+        let text = match state {
+            None => self.text.clone(),
+            Some(state) => {
+                let mut table: toml::Table = self
+                    .text
+                    .parse()
+                    .map_err(|e| StrataError::new_err(format!("{}: {e}", self.file)))?;
+                let initial = table
+                    .entry("initial")
+                    .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+                let Some(initial) = initial.as_table_mut() else {
+                    return Err(StrataError::new_err(format!(
+                        "{}: `initial` is not a table",
+                        self.file
+                    )));
+                };
+                let entry = initial
+                    .entry("state")
+                    .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+                let Some(entry) = entry.as_table_mut() else {
+                    return Err(StrataError::new_err(format!(
+                        "{}: `initial.state` is not a table",
+                        self.file
+                    )));
+                };
+                for (name, value) in state {
+                    entry.insert(name, toml::Value::Float(value));
+                }
+                table.to_string()
+            }
+        };
+        let built = build(py, &text, &self.file)?;
+        let file = self.file.clone();
+        let original = std::mem::take(&mut self.text);
+        *self = Self::from_built(original, file, built);
+        Ok(())
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Controller('{}', outputs={:?}, inputs={:?}, steps={})",
+            self.controller_name, self.output_names, self.input_names, self.step
+        )
+    }
+}
+
+/// TOML text from JSON text (a scenario given as a Python dict).
+#[pyfunction]
+fn toml_from_json(json: &str) -> PyResult<String> {
+    let value: serde_json::Value = serde_json::from_str(json)
+        .map_err(|e| PyValueError::new_err(format!("the scenario dict: {e}")))?;
+    toml::to_string(&value).map_err(|e| {
+        PyValueError::new_err(format!(
+            "the scenario dict cannot be written as TOML ({e}); accepted: str keys, numbers, str, bool, lists and dicts (no None)"
+        ))
+    })
+}
+
+#[pymodule]
+fn _strata(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("StrataError", py.get_type::<StrataError>())?;
+    m.add("ScenarioError", py.get_type::<ScenarioError>())?;
+    m.add("SimulationStopped", py.get_type::<SimulationStopped>())?;
+    m.add_class::<RunOutput>()?;
+    m.add_class::<StepResult>()?;
+    m.add_class::<Controller>()?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(reproduce, m)?)?;
+    m.add_function(wrap_pyfunction!(plants, m)?)?;
+    m.add_function(wrap_pyfunction!(toml_from_json, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,200 @@
+"""strata: nonlinear model predictive control with prioritised goals, from Python.
+
+Scenarios are the TOML files of the command line (``strata run``); a scenario may also be
+given as TOML text or as a dict with the same keys. Everything runs in Rust, with the
+interpreter released during long calls.
+
+>>> import strata
+>>> result = strata.run("scenarios/two_tank/lmga_fig06.toml")   # doctest: +SKIP
+>>> result.trajectory["y.y1"][-1]                                 # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any, Callable, Dict, List, Optional, Union
+
+from . import _strata
+from ._strata import ScenarioError, SimulationStopped, StepResult, StrataError
+
+__all__ = [
+    "run",
+    "reproduce",
+    "plants",
+    "Controller",
+    "Result",
+    "StepResult",
+    "StrataError",
+    "ScenarioError",
+    "SimulationStopped",
+]
+
+Source = Union[str, "os.PathLike[str]", Dict[str, Any]]
+
+
+def _scenario_text(source: Source) -> "tuple[str, str]":
+    """(TOML text, file name for messages) of a path, TOML text or dict."""
+    if isinstance(source, dict):
+        return _strata.toml_from_json(json.dumps(source)), "<dict>"
+    if isinstance(source, os.PathLike):
+        path = Path(source)
+        return path.read_text(encoding="utf-8"), str(path)
+    if isinstance(source, str):
+        if "\n" in source or "=" in source:
+            return source, "<text>"
+        path = Path(source)
+        if not path.is_file():
+            raise ScenarioError(
+                f"{source}: no such scenario file; accepted: a path to a .toml file, "
+                "TOML text, or a dict"
+            )
+        return path.read_text(encoding="utf-8"), str(path)
+    raise TypeError(
+        f"a scenario is a path, TOML text or a dict; got {type(source).__name__}"
+    )
+
+
+class Result:
+    """A run of a scenario: what ``strata run`` writes, as Python objects.
+
+    ``trajectory``: the columns of ``trajectory.csv`` by name (NumPy arrays; ``status`` a list
+    of str). ``summary``: the ``summary.json`` document as a dict.
+    """
+
+    def __init__(self, output: "_strata.RunOutput") -> None:
+        self._output = output
+        self.trajectory: Dict[str, Any] = output.columns()
+        self.summary: Dict[str, Any] = json.loads(output.summary_json())
+
+    @property
+    def name(self) -> str:
+        return self._output.name
+
+    @property
+    def controller(self) -> str:
+        return self._output.controller
+
+    @property
+    def error(self) -> Optional[str]:
+        """Why the run stopped early, or None."""
+        return self._output.error
+
+    def csv(self) -> str:
+        """The text of ``trajectory.csv``."""
+        return self._output.csv()
+
+    def figure_svg(self) -> str:
+        """The text of ``plot.svg``."""
+        return self._output.figure_svg()
+
+    def to_pandas(self):
+        """The trajectory as a pandas DataFrame (pandas must be installed)."""
+        try:
+            import pandas
+        except ImportError as e:  # pragma: no cover - depends on the environment
+            raise ImportError("to_pandas() needs pandas: pip install pandas") from e
+        return pandas.DataFrame(self.trajectory)
+
+    def write(self, directory: Union[str, "os.PathLike[str]"]) -> None:
+        """Writes ``trajectory.csv``, ``summary.json`` and ``plot.svg`` into ``directory``."""
+        out = Path(directory)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "trajectory.csv").write_text(self.csv(), encoding="utf-8")
+        (out / "summary.json").write_text(self._output.summary_json(), encoding="utf-8")
+        (out / "plot.svg").write_text(self.figure_svg(), encoding="utf-8")
+
+    def __repr__(self) -> str:
+        return (
+            f"Result({self.name!r}, controller={self.controller!r}, "
+            f"steps={self.summary.get('steps')})"
+        )
+
+
+def run(source: Source, progress: Optional[Callable[[int, int], Any]] = None) -> Result:
+    """Runs a scenario (a path, TOML text or a dict) to its end.
+
+    ``progress(done, total)`` is called every 25 samples. Raises ``ScenarioError`` for a
+    scenario that cannot be built and ``SimulationStopped`` (with ``.result``) for a run that
+    stopped early.
+    """
+    text, file = _scenario_text(source)
+    try:
+        return Result(_strata.run(text, file, progress))
+    except SimulationStopped as e:
+        e.result = Result(e.result)
+        raise
+
+
+def reproduce(
+    only: Optional[str] = None, progress: Optional[Callable[[int, int], Any]] = None
+) -> List[Dict[str, Any]]:
+    """Reruns the published experiments (ids containing ``only``, or all) and returns the
+    checks of ``checks.json`` as dicts."""
+    return _strata.reproduce(only, progress)
+
+
+def plants() -> List[Dict[str, Any]]:
+    """The built-in plants: kind, signals, sample time and parameters."""
+    return _strata.plants()
+
+
+class Controller:
+    """A scenario's controller and estimator, stepped one sample at a time.
+
+    >>> ctrl = strata.Controller.from_scenario("scenarios/cstr/epsac_fig2.toml")  # doctest: +SKIP
+    >>> r = ctrl.step(y)                                                          # doctest: +SKIP
+    >>> r.u, r.status, r.iterations, r.diagnostics                                # doctest: +SKIP
+    """
+
+    def __init__(self, inner: "_strata.Controller") -> None:
+        self._inner = inner
+
+    @classmethod
+    def from_scenario(cls, source: Source) -> "Controller":
+        text, file = _scenario_text(source)
+        return cls(_strata.Controller.from_text(text, file))
+
+    @property
+    def name(self) -> str:
+        return self._inner.name
+
+    @property
+    def outputs(self) -> List[str]:
+        return self._inner.outputs
+
+    @property
+    def inputs(self) -> List[str]:
+        return self._inner.inputs
+
+    @property
+    def sample_time(self) -> float:
+        return self._inner.sample_time
+
+    @property
+    def reference(self):
+        """The current references (NaN where an output has none)."""
+        return self._inner.reference
+
+    @property
+    def steps(self) -> int:
+        """Samples stepped since construction or the last reset."""
+        return self._inner.steps
+
+    def step(self, y, reference=None, measured=None, state=None) -> StepResult:
+        """Computes u(k) from the measured outputs ``y``.
+
+        ``reference``: new references, kept for later steps (a sequence with NaN for none, or a
+        dict by output name). ``measured``: measured disturbances by parameter name (kept).
+        ``state``: the plant state, read only by a state-feedback estimator (default ``y``
+        where the outputs are the states). Numerical trouble is a status, not an exception.
+        """
+        return self._inner.step(y, reference, measured, state)
+
+    def reset(self, state: Optional[Dict[str, float]] = None) -> None:
+        """Starts over as at construction; ``state`` (by name) replaces the initial state."""
+        self._inner.reset(state)
+
+    def __repr__(self) -> str:
+        return repr(self._inner)
