@@ -4,6 +4,8 @@
 
 use std::collections::BTreeMap;
 
+mod plant;
+
 use numpy::{IntoPyArray, PyReadonlyArray1};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyValueError};
@@ -160,11 +162,27 @@ impl Progress {
     }
 }
 
-/// Runs a scenario given as TOML text; `file` names it in messages.
+/// Runs a scenario given as TOML text; `file` names it in messages. `plant(x, u) -> x_next`,
+/// when given, replaces the simulated plant.
 #[pyfunction]
-#[pyo3(signature = (text, file, progress = None))]
-fn run(py: Python<'_>, text: &str, file: &str, progress: Option<Py<PyAny>>) -> PyResult<RunOutput> {
+#[pyo3(signature = (text, file, progress = None, plant = None))]
+fn run(
+    py: Python<'_>,
+    text: &str,
+    file: &str,
+    progress: Option<Py<PyAny>>,
+    plant: Option<Py<PyAny>>,
+) -> PyResult<RunOutput> {
     let mut built = build(py, text, file)?;
+    let failure = plant::Failure::default();
+    if let Some(callable) = plant {
+        let scenario_plant = built.simulation.plant().clone_box();
+        let python = plant::PythonPlant::new(callable, scenario_plant, failure.clone());
+        built.simulation = built
+            .simulation
+            .with_plant(Box::new(python))
+            .map_err(|e| StrataError::new_err(format!("{file}: {e}")))?;
+    }
     let mut progress = Progress {
         callback: progress,
         failed: None,
@@ -203,6 +221,9 @@ fn run(py: Python<'_>, text: &str, file: &str, progress: Option<Py<PyAny>>) -> P
     if let Some(message) = stopped {
         let err = SimulationStopped::new_err(format!("{file}: {message}"));
         err.value(py).setattr("result", Py::new(py, output)?)?;
+        if let Some(cause) = failure.lock().ok().and_then(|mut slot| slot.take()) {
+            err.set_cause(py, Some(cause));
+        }
         return Err(err);
     }
     Ok(output)

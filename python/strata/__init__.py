@@ -112,16 +112,23 @@ class Result:
         )
 
 
-def run(source: Source, progress: Optional[Callable[[int, int], Any]] = None) -> Result:
+def run(
+    source: Source,
+    progress: Optional[Callable[[int, int], Any]] = None,
+    plant: Optional[Callable[[Any, Any], Any]] = None,
+) -> Result:
     """Runs a scenario (a path, TOML text or a dict) to its end.
 
-    ``progress(done, total)`` is called every 25 samples. Raises ``ScenarioError`` for a
-    scenario that cannot be built and ``SimulationStopped`` (with ``.result``) for a run that
-    stopped early.
+    ``progress(done, total)`` is called every 25 samples. ``plant(x, u) -> x_next``, when
+    given, replaces the simulated plant (prototyping; one interpreter call per sample): it
+    gets and returns NumPy arrays over the scenario plant's states, whose names, sample time
+    and outputs it keeps; the controller keeps the scenario's model. Raises ``ScenarioError``
+    for a scenario that cannot be built and ``SimulationStopped`` (with ``.result``, and the
+    plant callable's exception as ``__cause__``) for a run that stopped early.
     """
     text, file = _scenario_text(source)
     try:
-        return Result(_strata.run(text, file, progress))
+        return Result(_strata.run(text, file, progress, plant))
     except SimulationStopped as e:
         e.result = Result(e.result)
         raise

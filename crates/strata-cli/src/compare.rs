@@ -5,32 +5,11 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use serde_json::json;
-use strata::scenario::{BuiltScenario, Scenario};
-use strata::sim::{RunComparison, SimOutcome, comparison_weights};
+use strata::scenario::{Comparison, Scenario};
 
 use crate::error::CliError;
 use crate::output::write_atomic;
 use crate::run::progress_bar;
-
-struct Compared {
-    path: PathBuf,
-    built: BuiltScenario,
-    outcome: SimOutcome,
-    measures: RunComparison,
-}
-
-fn label(c: &Compared) -> String {
-    format!("{} ({})", c.built.name, c.built.controller.name())
-}
-
-fn number(v: f64) -> serde_json::Value {
-    if v.is_finite() {
-        json!(v)
-    } else {
-        serde_json::Value::Null
-    }
-}
 
 /// Runs the scenarios and writes the comparison.
 pub fn compare(paths: &[PathBuf], out: &Path) -> Result<ExitCode, CliError> {
@@ -47,66 +26,36 @@ pub fn compare(paths: &[PathBuf], out: &Path) -> Result<ExitCode, CliError> {
         for warning in &one.warnings {
             crate::console::warn(&format!("warning: {}: {warning}", path.display()));
         }
-        built.push((path.clone(), one));
+        built.push((path.display().to_string(), one));
     }
-    let Some((first_path, first)) = built.first() else {
-        return Err(CliError::Compare {
-            message: "no scenario given; accepted: two or more scenario files of one plant".into(),
-        });
-    };
-    let signals = |b: &BuiltScenario| {
-        let info = b.simulation.plant().info();
-        (
-            info.outputs
-                .iter()
-                .map(|s| s.name.clone())
-                .collect::<Vec<_>>(),
-            info.inputs
-                .iter()
-                .map(|s| s.name.clone())
-                .collect::<Vec<_>>(),
-        )
-    };
-    let reference_signals = signals(first);
-    for (path, b) in &built[1..] {
-        if signals(b) != reference_signals {
-            return Err(CliError::Compare {
-                message: format!(
-                    "`{}` has other outputs or inputs than `{}`; accepted: scenarios of one plant (the same signals)",
-                    path.display(),
-                    first_path.display()
-                ),
-            });
-        }
-    }
-    let (outputs, inputs) = (reference_signals.0.len(), reference_signals.1.len());
-    let (gamma, lambda) = comparison_weights(
-        first.problem.as_ref().map(|p| &p.objective),
-        outputs,
-        inputs,
-    );
-    let bounds = first.bounds.clone();
+    Comparison::check(&built).map_err(|message| CliError::Compare { message })?;
     let _claimed =
         crate::output::OutputDir::claim_for(out, &["compare.md", "compare.json", "compare.svg"])?;
-    let mut runs = Vec::new();
-    for (path, mut b) in built {
-        let bar = progress_bar(b.simulation.steps() as u64, &b.name);
-        let outcome = b.run(&mut |done, _| {
-            if done % 25 == 0 {
-                bar.set_position(done as u64);
+    let mut bar: Option<indicatif::ProgressBar> = None;
+    let mut current = usize::MAX;
+    let names: Vec<String> = built.iter().map(|(_, b)| b.name.clone()).collect();
+    let totals: Vec<usize> = built.iter().map(|(_, b)| b.simulation.steps()).collect();
+    let comparison = Comparison::run(built, &mut |run, done, _| {
+        if run != current {
+            if let Some(previous) = bar.take() {
+                previous.finish_and_clear();
             }
-        });
+            bar = Some(progress_bar(totals[run] as u64, &names[run]));
+            current = run;
+        }
+        if done % 25 == 0
+            && let Some(bar) = &bar
+        {
+            bar.set_position(done as u64);
+        }
+    })
+    .map_err(|message| CliError::Compare { message })?;
+    if let Some(bar) = bar {
         bar.finish_and_clear();
-        let measures = RunComparison::of(&outcome.trajectory, &b.bounds, &gamma, &lambda);
-        runs.push(Compared {
-            path,
-            built: b,
-            outcome,
-            measures,
-        });
     }
-    let base_time = runs[0].measures.step_time_us.0;
-    let output_names = &reference_signals.0;
+    let runs = &comparison.runs;
+    let output_names = comparison.output_names();
+    let (gamma, lambda) = (&comparison.output_weights, &comparison.move_weights);
     // compare.md
     let mut md = String::new();
     md.push_str("# Comparison\n\n");
@@ -114,7 +63,7 @@ pub fn compare(paths: &[PathBuf], out: &Path) -> Result<ExitCode, CliError> {
         "Closed-loop cost `Σ_k Σ_i γ_i (w_i − y_i(k+1))² + Σ_k Σ_i λ_i Δu_i(k)²` with the weights of the first scenario (γ = {gamma:?}, λ = {lambda:?}); IAE `Σ_k |w_i − y_i(k)|·Ts`; step times are the controller's wall clock in this run (not a benchmark).\n\n"
     ));
     md.push_str("| run | file | cost | ");
-    for name in output_names {
+    for name in &output_names {
         md.push_str(&format!("IAE {name} | "));
     }
     md.push_str("violations | statuses | step µs median / p95 / max | time ratio to the first | iterations median / max |\n|");
@@ -122,8 +71,7 @@ pub fn compare(paths: &[PathBuf], out: &Path) -> Result<ExitCode, CliError> {
         md.push_str("---|");
     }
     md.push('\n');
-    let mut rows = Vec::new();
-    for run in &runs {
+    for (i, run) in runs.iter().enumerate() {
         let m = &run.measures;
         let statuses = m
             .statuses
@@ -131,11 +79,11 @@ pub fn compare(paths: &[PathBuf], out: &Path) -> Result<ExitCode, CliError> {
             .map(|(n, c)| format!("{n} {c}"))
             .collect::<Vec<_>>()
             .join(", ");
-        let ratio = m.step_time_us.0 / base_time;
+        let ratio = comparison.time_ratio(i);
         md.push_str(&format!(
             "| {} | `{}` | {:.6e} | ",
-            label(run),
-            run.path.display(),
+            run.label(),
+            run.file,
             m.cost
         ));
         for v in &m.iae {
@@ -155,69 +103,28 @@ pub fn compare(paths: &[PathBuf], out: &Path) -> Result<ExitCode, CliError> {
             m.iterations.1
         ));
         if let Some(e) = &run.outcome.error {
-            md.push_str(&format!(
-                "\n> `{}` stopped early: {e}\n\n",
-                run.path.display()
-            ));
+            md.push_str(&format!("\n> `{}` stopped early: {e}\n\n", run.file));
         }
-        rows.push(json!({
-            "scenario": run.built.name,
-            "file": run.path.display().to_string(),
-            "controller": run.built.controller.name(),
-            "steps": run.outcome.trajectory.len(),
-            "cost": number(m.cost),
-            "iae": output_names.iter().zip(&m.iae).map(|(n, v)| (n.clone(), number(*v))).collect::<serde_json::Map<_, _>>(),
-            "violations": m.violations,
-            "statuses": m.statuses.iter().map(|(n, c)| ((*n).to_string(), json!(c))).collect::<serde_json::Map<_, _>>(),
-            "unsolved_steps": m.unsolved(),
-            "step_time_us": {"median": number(m.step_time_us.0), "p95": number(m.step_time_us.1), "max": number(m.step_time_us.2)},
-            "time_ratio_to_first": number(ratio),
-            "iterations": {"median": m.iterations.0, "max": m.iterations.1},
-            "error": run.outcome.error.as_ref().map(|e| e.to_string()),
-        }));
     }
     md.push_str("\n![the runs overlaid](compare.svg)\n");
-    let document = json!({
-        "output_weights": gamma,
-        "move_weights": lambda,
-        "runs": rows,
-    });
-    let mut events: Vec<f64> = runs
-        .iter()
-        .flat_map(|r| r.built.simulation.events().iter().map(|e| e.time))
-        .collect();
-    events.sort_by(f64::total_cmp);
-    events.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
-    let overlaid: Vec<(String, &strata::sim::Trajectory)> = runs
-        .iter()
-        .map(|r| (label(r), &r.outcome.trajectory))
-        .collect();
-    let title = format!(
-        "{} runs of {}",
-        runs.len(),
-        runs[0].built.simulation.plant().info().name
-    );
     let svg_path = out.join("compare.svg");
-    let svg = strata::io::comparison_svg(&title, &overlaid, &bounds, &events).map_err(|e| {
-        CliError::Plot {
-            path: svg_path.clone(),
-            message: e.to_string(),
-        }
+    let svg = comparison.svg().map_err(|e| CliError::Plot {
+        path: svg_path.clone(),
+        message: e.to_string(),
     })?;
     write_atomic(&svg_path, svg.as_bytes())?;
     write_atomic(&out.join("compare.md"), md.as_bytes())?;
-    let text = serde_json::to_string_pretty(&document).unwrap_or_else(|_| "{}".into());
-    write_atomic(&out.join("compare.json"), text.as_bytes())?;
-    for run in &runs {
+    write_atomic(&out.join("compare.json"), comparison.json().as_bytes())?;
+    for (i, run) in runs.iter().enumerate() {
         let m = &run.measures;
         crate::console::say(&format!(
             "{}: cost {:.6e}, {} violations, {} unsolved steps, median {:.1} µs per step ({:.2}× the first)",
-            label(run),
+            run.label(),
             m.cost,
             m.violations,
             m.unsolved(),
             m.step_time_us.0,
-            m.step_time_us.0 / base_time
+            comparison.time_ratio(i)
         ));
     }
     crate::console::say(&format!(

@@ -176,3 +176,36 @@ fn interval_rejects_nan_and_reversed_ends() {
     let i = Interval::new(-1.0, 1.0).unwrap();
     assert!((i.clamp(3.0) - 1.0).abs() < 1e-15 && i.contains(1.0, 0.0) && !i.contains(1.1, 0.0));
 }
+
+#[test]
+fn another_plant_of_the_same_shape_replaces_the_simulated_one() {
+    let mismatched = PlantSpec::new(PlantKind::TwoTank)
+        .with_parameter("b", 0.3)
+        .build()
+        .unwrap();
+    let mut hold = HoldController::new(vec![20.0]).unwrap();
+    let nominal = two_tank(5).run(&mut hold).trajectory;
+    let other = two_tank(5)
+        .with_plant(mismatched)
+        .unwrap()
+        .run(&mut hold)
+        .trajectory;
+    assert_eq!(nominal.steps[0].state, other.steps[0].state);
+    assert_ne!(nominal.steps[4].state, other.steps[4].state);
+    let robot = PlantSpec::new(PlantKind::Robot).build().unwrap();
+    let error = two_tank(5).with_plant(robot).unwrap_err().to_string();
+    assert!(error.contains("plant states"), "{error}");
+    let cstr = PlantSpec::new(PlantKind::Cstr).build().unwrap();
+    let slower = PlantSpec::new(PlantKind::Cstr)
+        .with_sample_time(40.0)
+        .build()
+        .unwrap();
+    let x0 = strata::catalogue::CSTR_OPERATING_STATE.to_vec();
+    let u0 = strata::catalogue::CSTR_OPERATING_INPUT.to_vec();
+    let error = Simulation::new(cstr, x0, u0, 5)
+        .unwrap()
+        .with_plant(slower)
+        .unwrap_err()
+        .to_string();
+    assert!(error.contains("sample time"), "{error}");
+}

@@ -6,6 +6,7 @@
 
 mod bounds;
 mod build;
+mod comparison;
 mod context;
 pub(crate) mod controllers;
 mod error;
@@ -17,6 +18,7 @@ mod plant;
 mod problem;
 
 pub use build::{BuiltScenario, Scenario};
+pub use comparison::{ComparedRun, Comparison};
 pub use context::{BuildContext, BuiltController};
 pub use error::ScenarioError;
 pub use estimator::ESTIMATOR_KINDS;

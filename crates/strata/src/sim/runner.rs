@@ -178,6 +178,32 @@ impl Simulation {
         &self.initial_reference
     }
 
+    /// The same loop with another simulated plant (a plant–model mismatch study, a plant
+    /// computed elsewhere): it must have the same numbers of states, inputs and outputs and
+    /// the same sample time; the controller keeps its own model.
+    pub fn with_plant(mut self, plant: Box<dyn DiscreteModel>) -> Result<Self, ModelError> {
+        let (old, new) = (self.plant.info(), plant.info());
+        for (what, expected, found) in [
+            ("plant states", old.state_dim(), new.state_dim()),
+            ("plant inputs", old.input_dim(), new.input_dim()),
+            ("plant outputs", old.output_dim(), new.output_dim()),
+        ] {
+            if expected != found {
+                return Err(mismatch(what, expected, found));
+            }
+        }
+        let (ts, new_ts) = (self.plant.sample_time(), plant.sample_time());
+        if (ts - new_ts).abs() > 1e-12 * ts.abs() {
+            return Err(ModelError::InvalidSetting {
+                field: "plant sample time".into(),
+                value: new_ts.to_string(),
+                accepted: format!("the scenario's sample time, {ts} s"),
+            });
+        }
+        self.plant = plant;
+        Ok(self)
+    }
+
     /// The same loop over `steps` samples instead (a shorter look at a long scenario).
     pub fn with_steps(mut self, steps: usize) -> Self {
         self.steps = steps;
