@@ -14,11 +14,13 @@ use pyo3::types::{PyDict, PyList};
 use strata::catalogue::experiments;
 use strata::control::{ControlOutput, Controller as RustController, Observation};
 use strata::io::{
-    Column, RunSummary, figure_svg, summary_json, trajectory_columns, trajectory_csv,
+    Column, RunSummary, figure_svg, summary_json, sweep_csv, sweep_json, sweep_svg,
+    trajectory_columns, trajectory_csv,
 };
 use strata::plants::{PlantKind, PlantSpec};
-use strata::scenario::{BuiltScenario, Scenario, ScenarioError as RustScenarioError};
-use strata::sim::Summary;
+use strata::scenario::{BuiltScenario, Comparison, Scenario, ScenarioError as RustScenarioError};
+use strata::sim::{SimOutcome, Summary};
+use strata::sweep::{Sweep, run_sweep};
 
 create_exception!(
     _strata,
@@ -83,6 +85,32 @@ struct RunOutput {
     summary: String,
     svg: Result<String, String>,
     error: Option<String>,
+}
+
+impl RunOutput {
+    /// The documents of `strata run` for `outcome`, a run of `built`.
+    fn of(built: &BuiltScenario, outcome: &SimOutcome) -> Self {
+        let trajectory = &outcome.trajectory;
+        let summary = Summary::of(trajectory, &built.bounds);
+        let error = outcome.error.as_ref().map(|e| e.to_string());
+        let summary = summary_json(&RunSummary {
+            scenario: &built.name,
+            description: &built.description,
+            controller: built.controller.name(),
+            trajectory,
+            summary: &summary,
+            error: error.as_deref(),
+        });
+        Self {
+            name: built.name.clone(),
+            controller: built.controller.name().to_string(),
+            columns: trajectory_columns(trajectory),
+            csv: trajectory_csv(trajectory),
+            summary,
+            svg: figure_svg(&built.figure("plot", outcome)).map_err(|e| e.to_string()),
+            error,
+        }
+    }
 }
 
 #[pymethods]
@@ -193,26 +221,8 @@ fn run(
                 progress.call(done, total);
             }
         });
-        let trajectory = &outcome.trajectory;
-        let summary = Summary::of(trajectory, &built.bounds);
-        let error = outcome.error.as_ref().map(|e| e.to_string());
-        let summary = summary_json(&RunSummary {
-            scenario: &built.name,
-            description: &built.description,
-            controller: built.controller.name(),
-            trajectory,
-            summary: &summary,
-            error: error.as_deref(),
-        });
-        let output = RunOutput {
-            name: built.name.clone(),
-            controller: built.controller.name().to_string(),
-            columns: trajectory_columns(trajectory),
-            csv: trajectory_csv(trajectory),
-            summary,
-            svg: figure_svg(&built.figure("plot", &outcome)).map_err(|e| e.to_string()),
-            error: error.clone(),
-        };
+        let output = RunOutput::of(&built, &outcome);
+        let error = output.error.clone();
         (output, error)
     });
     if let Some(e) = progress.failed {
@@ -227,6 +237,94 @@ fn run(
         return Err(err);
     }
     Ok(output)
+}
+
+/// An SVG text, or why it could not be drawn.
+type Figure = (Option<String>, Option<String>);
+
+fn figure(svg: Result<String, strata::io::OutputError>) -> Figure {
+    match svg {
+        Ok(svg) => (Some(svg), None),
+        Err(e) => (None, Some(e.to_string())),
+    }
+}
+
+/// Runs scenarios of one plant (`(text, file)` each) and measures them alike: returns the
+/// `compare.json` text, the `compare.svg` text (or why it could not be drawn) and each run.
+#[pyfunction]
+#[pyo3(signature = (scenarios, progress = None))]
+fn compare(
+    py: Python<'_>,
+    scenarios: Vec<(String, String)>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<(String, Figure, Vec<RunOutput>)> {
+    let mut built = Vec::with_capacity(scenarios.len());
+    for (text, file) in &scenarios {
+        built.push((file.clone(), build(py, text, file)?));
+    }
+    Comparison::check(&built).map_err(PyValueError::new_err)?;
+    let mut progress = Progress {
+        callback: progress,
+        failed: None,
+    };
+    let result = py.detach(|| {
+        let comparison = Comparison::run(built, &mut |run, done, total| {
+            if done % PROGRESS_EVERY == 0 || done == total {
+                progress.call(run, done);
+            }
+        })?;
+        let runs = comparison
+            .runs
+            .iter()
+            .map(|r| RunOutput::of(&r.built, &r.outcome))
+            .collect();
+        let svg = figure(comparison.svg());
+        Ok::<_, String>((comparison.json(), svg, runs))
+    });
+    if let Some(e) = progress.failed {
+        return Err(e);
+    }
+    result.map_err(PyValueError::new_err)
+}
+
+/// Runs every variant of a sweep file on `threads` threads (0: one per core); returns the
+/// `sweep.json`, `sweep.csv` and `sweep.svg` texts (the figure, or why it could not be
+/// drawn). The results do not depend on `threads`.
+#[pyfunction]
+#[pyo3(signature = (text, file, threads = 0, progress = None))]
+fn sweep(
+    py: Python<'_>,
+    text: &str,
+    file: &str,
+    threads: usize,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<(String, String, Figure)> {
+    let sweep = Sweep::from_toml_str(text, file).map_err(|e| scenario_error(py, file, &e))?;
+    let indices: Vec<usize> = (0..sweep.len()).collect();
+    let total = indices.len();
+    let finished = std::sync::atomic::AtomicUsize::new(0);
+    let failed = std::sync::Mutex::new(None::<PyErr>);
+    let runs = py.detach(|| {
+        run_sweep(&sweep, &indices, threads, &|_| {
+            let done = finished.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+            if let Some(callback) = &progress
+                && let Err(e) = Python::attach(|py| callback.call1(py, (done, total)).map(|_| ()))
+                && let Ok(mut slot) = failed.lock()
+                && slot.is_none()
+            {
+                *slot = Some(e);
+            }
+        })
+    });
+    if let Some(e) = failed.into_inner().ok().flatten() {
+        return Err(e);
+    }
+    let runs = runs.map_err(|e| scenario_error(py, file, &e))?;
+    Ok((
+        sweep_json(sweep.name(), &runs),
+        sweep_csv(&sweep.labels(), &runs),
+        figure(sweep_svg(sweep.name(), &runs)),
+    ))
 }
 
 /// Reruns the published experiments (ids containing `only`, or all) and returns their checks.
@@ -652,6 +750,8 @@ fn _strata(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<StepResult>()?;
     m.add_class::<Controller>()?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(compare, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(plants, m)?)?;
     m.add_function(wrap_pyfunction!(toml_from_json, m)?)?;

@@ -21,10 +21,14 @@ from ._strata import ScenarioError, SimulationStopped, StepResult, StrataError
 
 __all__ = [
     "run",
+    "compare",
+    "sweep",
     "reproduce",
     "plants",
     "Controller",
     "Result",
+    "Comparison",
+    "SweepResult",
     "StepResult",
     "StrataError",
     "ScenarioError",
@@ -132,6 +136,78 @@ def run(
     except SimulationStopped as e:
         e.result = Result(e.result)
         raise
+
+
+def _figure(svg: Optional[str], why: Optional[str]) -> str:
+    if svg is None:
+        raise StrataError(f"the figure could not be drawn: {why}")
+    return svg
+
+
+class Comparison:
+    """Scenarios of one plant run and measured alike, as ``strata compare`` writes them.
+
+    ``document``: the ``compare.json`` document (weights, a row per run: cost with the first
+    scenario's weights, IAE, violations, statuses, step times and their ratio to the first);
+    ``runs``: the ``Result`` of each scenario.
+    """
+
+    def __init__(self, document: str, figure, runs) -> None:
+        self.document: Dict[str, Any] = json.loads(document)
+        self.runs: List[Result] = [Result(r) for r in runs]
+        self._figure = figure
+
+    @property
+    def rows(self) -> List[Dict[str, Any]]:
+        return self.document["runs"]
+
+    def figure_svg(self) -> str:
+        """``compare.svg``: every run overlaid."""
+        return _figure(*self._figure)
+
+    def __repr__(self) -> str:
+        return f"Comparison({[r['scenario'] for r in self.rows]})"
+
+
+def compare(*sources: Source, progress: Optional[Callable[[int, int], Any]] = None) -> Comparison:
+    """Runs scenarios of one plant (paths, TOML texts or dicts) and measures them alike.
+
+    ``progress(run, done)`` is called every 25 samples of each run. Raises ``ValueError``
+    when the scenarios do not share their outputs and inputs.
+    """
+    texts = [_scenario_text(s) for s in sources]
+    return Comparison(*_strata.compare(texts, progress))
+
+
+class SweepResult:
+    """The variants of a sweep file: ``document`` is ``sweep.json`` (a row per variant with
+    its values, pass, IAE, offsets, statuses and step times), ``csv()`` is ``sweep.csv``."""
+
+    def __init__(self, document: str, csv: str, figure) -> None:
+        self.document: Dict[str, Any] = json.loads(document)
+        self._csv = csv
+        self._figure = figure
+
+    @property
+    def rows(self) -> List[Dict[str, Any]]:
+        return self.document["results"]
+
+    def csv(self) -> str:
+        return self._csv
+
+    def figure_svg(self) -> str:
+        """``sweep.svg``: every variant overlaid."""
+        return _figure(*self._figure)
+
+
+def sweep(
+    source: Source, threads: int = 0, progress: Optional[Callable[[int, int], Any]] = None
+) -> SweepResult:
+    """Runs every variant of a scenario with a ``[sweep]`` section on ``threads`` threads
+    (0: one per core); the results do not depend on ``threads``. ``progress(done, total)`` is
+    called as each variant finishes."""
+    text, file = _scenario_text(source)
+    return SweepResult(*_strata.sweep(text, file, threads, progress))
 
 
 def reproduce(
