@@ -21,6 +21,7 @@ mod parser;
 mod plant;
 mod syntax;
 mod system;
+mod tangents;
 mod tape;
 
 pub use error::{EquationError, Limits};

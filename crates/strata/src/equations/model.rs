@@ -255,6 +255,12 @@ impl EquationModel {
         (self.dynamics.code.len(), self.outputs.code.len())
     }
 
+    /// The dynamics tape.
+    #[cfg(test)]
+    pub(crate) fn dynamics_tape(&self) -> &Tape {
+        &self.dynamics
+    }
+
     /// Writes the right-hand sides (derivatives or next states) at `(x, u)` into `out`.
     #[inline]
     pub fn evaluate<S: Scalar>(&self, x: &[S], u: &[S], out: &mut [S]) {

@@ -262,6 +262,22 @@ impl Tape {
     /// Evaluates every result: `out[i]` = result `i` at states `x`, inputs `u`.
     #[inline]
     pub(crate) fn evaluate<S: Scalar>(&self, x: &[S], u: &[S], out: &mut [S]) {
+        // The model layer's vector dual numbers take a path of their own (`tangents` says
+        // why); the test is on the type, so each instantiation compiles one path.
+        if super::tangents::evaluate::<S, 8>(self, x, u, out)
+            || super::tangents::evaluate::<S, 6>(self, x, u, out)
+            || super::tangents::evaluate::<S, 4>(self, x, u, out)
+            || super::tangents::evaluate::<S, 2>(self, x, u, out)
+            || super::tangents::evaluate::<S, 1>(self, x, u, out)
+        {
+            return;
+        }
+        self.evaluate_generic(x, u, out);
+    }
+
+    /// [`evaluate`](Self::evaluate) through the scalar type's own arithmetic only.
+    #[inline]
+    pub(crate) fn evaluate_generic<S: Scalar>(&self, x: &[S], u: &[S], out: &mut [S]) {
         // Plain f64 runs fastest with the masked indices; for the larger dual numbers the
         // plain loop is faster (measured: the masked loop makes the CSTR's Jacobian 3× slower).
         // The size is a constant of each instantiation, so only one branch is compiled.

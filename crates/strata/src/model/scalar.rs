@@ -26,7 +26,7 @@ use num_dual::DualNum;
 /// assert!(outflow(-1.0f64).abs() < 1e-15);
 /// assert!((shape(0.25f64) - 0.5625).abs() < 1e-15);
 /// ```
-pub trait Scalar: DualNum<Primitive = f64> + Copy {
+pub trait Scalar: DualNum<Primitive = f64> + Copy + 'static {
     /// The real part (the value itself for `f64`).
     fn value(&self) -> f64 {
         self.re()
@@ -51,7 +51,7 @@ fn pick<S: Scalar>(a: S, b: S, smaller: bool) -> S {
     if (x <= y) == smaller { a } else { b }
 }
 
-impl<T: DualNum<Primitive = f64> + Copy> Scalar for T {}
+impl<T: DualNum<Primitive = f64> + Copy + 'static> Scalar for T {}
 
 /// An `f64` constant for the left of an operator in generic model code: `Real(2.0) * x`,
 /// `Real(1.0) - x`, `Real(1.0) / x`, `Real(3.0) + x` for any `x: S` with `S: Scalar`.

@@ -10,7 +10,7 @@ use num_dual::{Derivative, DualSVec64, DualStruct};
 use super::generic::GenericModel;
 
 /// Largest number of directions carried by one dual-number pass.
-pub(crate) const CHUNK: usize = 4;
+pub(crate) const CHUNK: usize = 8;
 
 /// Most states and inputs handled with stack buffers.
 const STACK: usize = 16;
@@ -106,6 +106,8 @@ pub(crate) fn step_tangents<G: GenericModel>(
         match directions - first {
             1 => chunk::<G, 1>(model, seeds, first, x_next, next_tangents),
             2 => chunk::<G, 2>(model, seeds, first, x_next, next_tangents),
+            3 | 4 => chunk::<G, 4>(model, seeds, first, x_next, next_tangents),
+            5 | 6 => chunk::<G, 6>(model, seeds, first, x_next, next_tangents),
             _ => chunk::<G, CHUNK>(model, seeds, first, x_next, next_tangents),
         }
         first += CHUNK.min(directions - first);
