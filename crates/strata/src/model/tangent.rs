@@ -1,6 +1,6 @@
 //! Forward sensitivities of one step along several directions at once, with vector dual numbers
 //! (`num_dual::DualSVec64<K>`): the state and every tangent are propagated through the
-//! integrator in one pass per chunk of up to [`CHUNK`] directions, which is what LTV
+//! integrator in one pass for up to [`SINGLE_PASS`] directions, else in chunks of [`CHUNK`], which is what LTV
 //! linearisation along a trajectory needs (`S_{k+1} = A_k·S_k + B_k·E_k`) without forming
 //! `A_k` and `B_k`.
 
@@ -9,8 +9,11 @@ use num_dual::{Derivative, DualSVec64, DualStruct};
 
 use super::generic::GenericModel;
 
-/// Largest number of directions carried by one dual-number pass.
-pub(crate) const CHUNK: usize = 8;
+/// Directions per dual-number pass when there are more than [`SINGLE_PASS`].
+pub(crate) const CHUNK: usize = 4;
+
+/// Most directions carried by one pass when that covers them all.
+pub(crate) const SINGLE_PASS: usize = 8;
 
 /// Most states and inputs handled with stack buffers.
 const STACK: usize = 16;
@@ -25,13 +28,14 @@ struct Seeds<'a> {
     directions: usize,
 }
 
+/// One pass of `K` directions from `first`; returns `K`.
 fn chunk<G: GenericModel, const K: usize>(
     model: &G,
     seeds: Seeds<'_>,
     first: usize,
     x_next: &mut [f64],
     next_tangents: &mut [f64],
-) {
+) -> usize {
     let Seeds {
         x,
         u,
@@ -75,6 +79,7 @@ fn chunk<G: GenericModel, const K: usize>(
         next_tangents[i * directions + first..i * directions + first + count]
             .copy_from_slice(&eps.as_slice()[..count]);
     }
+    K
 }
 
 /// `x_next = F(x, u)` and `next_tangents = ∂F/∂x·state_tangents + ∂F/∂u·input_tangents`
@@ -103,13 +108,21 @@ pub(crate) fn step_tangents<G: GenericModel>(
     };
     let mut first = 0;
     while first < directions {
-        match directions - first {
+        // Up to `SINGLE_PASS` directions in one pass (a Jacobian of a CSTR or a robot step:
+        // n + m = 6); longer lists in chunks of `CHUNK` (measured: chunks of 8 make the
+        // 40-direction sensitivities of NMPC with Nu = 20 slower than chunks of 4).
+        let width = match directions - first {
             1 => chunk::<G, 1>(model, seeds, first, x_next, next_tangents),
             2 => chunk::<G, 2>(model, seeds, first, x_next, next_tangents),
             3 | 4 => chunk::<G, 4>(model, seeds, first, x_next, next_tangents),
-            5 | 6 => chunk::<G, 6>(model, seeds, first, x_next, next_tangents),
+            5 | 6 if directions <= SINGLE_PASS => {
+                chunk::<G, 6>(model, seeds, first, x_next, next_tangents)
+            }
+            7 | 8 if directions <= SINGLE_PASS => {
+                chunk::<G, 8>(model, seeds, first, x_next, next_tangents)
+            }
             _ => chunk::<G, CHUNK>(model, seeds, first, x_next, next_tangents),
-        }
-        first += CHUNK.min(directions - first);
+        };
+        first += width.min(directions - first);
     }
 }
