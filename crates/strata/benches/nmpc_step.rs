@@ -1,7 +1,8 @@
 //! Standard NMPC against EPSAC, per step over whole closed loops (criterion, release): the
 //! robot (N2 = 10, Nu = 2) with both controllers in one run, the CSTR setpoint change with
 //! N2 = 20, Nu = 20, and the CSTR's per-step time against N2 (Nu = 3) for the adjoint and the
-//! forward gradient. `cargo bench -p strata --bench nmpc_step`; the per-step medians and the
+//! forward gradient, and the CSTR problems solved by the SQP against the PANOC backend.
+//! `cargo bench -p strata --bench nmpc_step`; the per-step medians and the
 //! ratios are printed at the end from criterion's estimates.
 
 use std::hint::black_box;
@@ -88,6 +89,23 @@ fn main() {
         let steps = bench_loop(&mut c, name, text);
         per_step.push((name.to_string(), steps));
     }
+    // The same problems solved by the PANOC backend (same gradient, same tolerance); the
+    // CSTR setpoint problems have input bounds only, which is what PANOC handles.
+    let panoc = |text: &str| {
+        text.replacen(
+            "[controller.nmpc]\n",
+            "[controller.nmpc]\nnlp_solver = \"panoc\"\n",
+            1,
+        )
+    };
+    for (name, text) in [
+        ("nmpc/cstr-n20-nu20-panoc", panoc(CSTR_N20)),
+        ("nmpc/cstr-n200-sqp", scaling_text(200, "adjoint")),
+        ("nmpc/cstr-n200-panoc", panoc(&scaling_text(200, "adjoint"))),
+    ] {
+        let steps = bench_loop(&mut c, name, &text);
+        per_step.push((name.to_string(), steps));
+    }
     for gradient in ["adjoint", "forward"] {
         for n2 in HORIZONS {
             let name = format!("nmpc/cstr-scaling-{gradient}/n2-{n2}");
@@ -112,6 +130,15 @@ fn main() {
         "robot: NMPC / EPSAC per-step ratio {:.2} (the study: 18.7)",
         get("nmpc/robot-nmpc") / get("nmpc/robot-epsac-lti")
     );
+    for (sqp, panoc) in [
+        ("nmpc/cstr-n20-nu20-nmpc", "nmpc/cstr-n20-nu20-panoc"),
+        ("nmpc/cstr-n200-sqp", "nmpc/cstr-n200-panoc"),
+    ] {
+        println!(
+            "{sqp}: PANOC / SQP per-step time {:.1} (above 1: the SQP is faster)",
+            get(panoc) / get(sqp)
+        );
+    }
     for gradient in ["adjoint", "forward"] {
         // Least-squares slope of the per-step time against N2.
         let points: Vec<(f64, f64)> = HORIZONS
