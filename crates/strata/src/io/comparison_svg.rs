@@ -179,7 +179,12 @@ where
             .filter(|(_, y)| y.is_finite())
             .collect();
         chart
-            .draw_series(DashedLineSeries::new(points, 2, 4, BLACK.stroke_width(2)))
+            .draw_series(DashedLineSeries::new(
+                super::decimate::envelope(points),
+                2,
+                4,
+                BLACK.stroke_width(2),
+            ))
             .map_err(err)?;
         entries.push(Entry {
             text: "reference".into(),
@@ -206,7 +211,10 @@ where
                 .collect();
         }
         chart
-            .draw_series(LineSeries::new(points, colour.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                super::decimate::envelope(points),
+                colour.stroke_width(2),
+            ))
             .map_err(err)?;
         entries.push(Entry {
             text: label.clone(),

@@ -4,6 +4,7 @@
 
 mod comparison_svg;
 mod csv;
+mod decimate;
 mod error;
 mod summary;
 mod svg;
@@ -13,6 +14,7 @@ pub use comparison_svg::comparison_svg;
 pub use csv::{
     Column, read_trajectory_csv, trajectory_columns, trajectory_csv, write_trajectory_csv,
 };
+pub use decimate::MAX_POINTS_PER_LINE;
 pub use error::OutputError;
 pub use summary::{RunSummary, summary_json, write_summary_json};
 pub use svg::{figure_svg, write_figure_svg};
@@ -66,6 +68,22 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_figure_of_a_long_run_stays_small() {
+        let plant = PlantSpec::new(PlantKind::TwoTank).build().unwrap();
+        let bounds = Bounds::unbounded(plant.info());
+        let steps = 60_000;
+        let sim = Simulation::new(plant, vec![80.0, 0.0], vec![20.0], steps).unwrap();
+        let mut hold = HoldController::new(vec![20.0]).unwrap();
+        let trajectory = sim.run(&mut hold).trajectory;
+        let svg = figure_svg(&Figure::standard("long", "long", trajectory, &bounds, &[])).unwrap();
+        // Three lines (two levels, the valve drawn as steps: 240 000 points in all, about 2 MB
+        // drawn as they are) of at most 8192 points each, under 20 bytes a point, and the frame.
+        assert_eq!(MAX_POINTS_PER_LINE, 8192);
+        assert!(svg.len() < 700_000, "{} bytes", svg.len());
+        assert!(svg.ends_with("</svg>\n") || svg.ends_with("</svg>"));
     }
 
     #[test]

@@ -348,7 +348,10 @@ where
             .collect();
     }
     chart
-        .draw_series(LineSeries::new(line, BLUE.stroke_width(2)))
+        .draw_series(LineSeries::new(
+            super::decimate::envelope(line),
+            BLUE.stroke_width(2),
+        ))
         .map_err(err)?;
     entries.push(Entry {
         text: name,
@@ -361,7 +364,7 @@ where
         let (colour, dash, gap) = style_of(LineStyle::Dotted);
         chart
             .draw_series(DashedLineSeries::new(
-                points(&r),
+                super::decimate::envelope(points(&r)),
                 dash,
                 gap,
                 colour.stroke_width(2),
