@@ -70,7 +70,7 @@ mod tests {
         assert_eq!(reduced.first(), long.first());
         assert_eq!(reduced.last(), long.last());
         assert!(reduced.windows(2).all(|w| w[0].0 < w[1].0), "time order");
-        assert!(reduced.iter().any(|p| p.1 == long[777_777].1));
-        assert!(reduced.iter().any(|p| p.1 == long[123_456].1));
+        assert!(reduced.contains(&long[777_777]));
+        assert!(reduced.contains(&long[123_456]));
     }
 }
