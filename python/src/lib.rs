@@ -11,15 +11,14 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use strata::catalogue::experiments;
+use strata::catalogue::select_experiments;
 use strata::control::{ControlOutput, Controller as RustController, Observation};
 use strata::io::{
-    Column, RunSummary, figure_svg, summary_json, sweep_csv, sweep_json, sweep_svg,
-    trajectory_columns, trajectory_csv,
+    Column, figure_svg, sweep_csv, sweep_json, sweep_svg, trajectory_columns, trajectory_csv,
 };
 use strata::plants::{PlantKind, PlantSpec};
 use strata::scenario::{BuiltScenario, Comparison, Scenario, ScenarioError as RustScenarioError};
-use strata::sim::{SimOutcome, Summary};
+use strata::sim::SimOutcome;
 use strata::sweep::{Sweep, run_sweep};
 
 create_exception!(
@@ -91,24 +90,14 @@ impl RunOutput {
     /// The documents of `strata run` for `outcome`, a run of `built`.
     fn of(built: &BuiltScenario, outcome: &SimOutcome) -> Self {
         let trajectory = &outcome.trajectory;
-        let summary = Summary::of(trajectory, &built.bounds);
-        let error = outcome.error.as_ref().map(|e| e.to_string());
-        let summary = summary_json(&RunSummary {
-            scenario: &built.name,
-            description: &built.description,
-            controller: built.controller.name(),
-            trajectory,
-            summary: &summary,
-            error: error.as_deref(),
-        });
         Self {
             name: built.name.clone(),
             controller: built.controller.name().to_string(),
             columns: trajectory_columns(trajectory),
             csv: trajectory_csv(trajectory),
-            summary,
+            summary: built.summary_json(outcome),
             svg: figure_svg(&built.figure("plot", outcome)).map_err(|e| e.to_string()),
-            error,
+            error: outcome.error.as_ref().map(|e| e.to_string()),
         }
     }
 }
@@ -335,20 +324,13 @@ fn reproduce<'py>(
     only: Option<&str>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyList>> {
-    let registry = experiments();
-    let list: Vec<_> = registry
-        .iter()
-        .filter(|e| only.is_none_or(|o| e.id.contains(o)))
-        .copied()
-        .collect();
-    if list.is_empty() {
-        let ids: Vec<&str> = registry.iter().map(|e| e.id).collect();
-        return Err(PyValueError::new_err(format!(
+    let list = select_experiments(only).map_err(|ids| {
+        PyValueError::new_err(format!(
             "no experiment id contains `{}`; accepted: a part of one of {}",
             only.unwrap_or(""),
             ids.join(", ")
-        )));
-    }
+        ))
+    })?;
     let mut progress = Progress {
         callback: progress,
         failed: None,
@@ -493,6 +475,21 @@ impl StepResult {
             self.iterations
         )
     }
+}
+
+/// The table `key` of `table` (created when absent); an error naming `path` when `key` holds
+/// something else.
+fn subtable<'a>(
+    table: &'a mut toml::Table,
+    key: &str,
+    path: &str,
+    file: &str,
+) -> PyResult<&'a mut toml::Table> {
+    table
+        .entry(key)
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+        .as_table_mut()
+        .ok_or_else(|| StrataError::new_err(format!("{file}: `{path}` is not a table")))
 }
 
 /// A scenario's controller (with its estimator), stepped from Python.
@@ -689,24 +686,8 @@ impl Controller {
                     .text
                     .parse()
                     .map_err(|e| StrataError::new_err(format!("{}: {e}", self.file)))?;
-                let initial = table
-                    .entry("initial")
-                    .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-                let Some(initial) = initial.as_table_mut() else {
-                    return Err(StrataError::new_err(format!(
-                        "{}: `initial` is not a table",
-                        self.file
-                    )));
-                };
-                let entry = initial
-                    .entry("state")
-                    .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-                let Some(entry) = entry.as_table_mut() else {
-                    return Err(StrataError::new_err(format!(
-                        "{}: `initial.state` is not a table",
-                        self.file
-                    )));
-                };
+                let initial = subtable(&mut table, "initial", "initial", &self.file)?;
+                let entry = subtable(initial, "state", "initial.state", &self.file)?;
                 for (name, value) in state {
                     entry.insert(name, toml::Value::Float(value));
                 }

@@ -6,7 +6,9 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use serde_json::{Value, json};
-use strata::catalogue::{Check, ExperimentResult, SourceKind, experiments, scenario_description};
+use strata::catalogue::{
+    Check, ExperimentResult, SourceKind, scenario_description, select_experiments,
+};
 
 use crate::error::CliError;
 use crate::output::{write_atomic, write_figure};
@@ -41,18 +43,10 @@ struct Section {
 }
 
 pub fn reproduce(out: &Path, only: Option<&str>) -> Result<ExitCode, CliError> {
-    let registry = experiments();
-    let list: Vec<_> = registry
-        .iter()
-        .filter(|e| only.is_none_or(|o| e.id.contains(o)))
-        .copied()
-        .collect();
-    if list.is_empty() {
-        return Err(CliError::UnknownExperiment {
-            only: only.unwrap_or("").to_string(),
-            ids: registry.iter().map(|e| e.id.to_string()).collect(),
-        });
-    }
+    let list = select_experiments(only).map_err(|ids| CliError::UnknownExperiment {
+        only: only.unwrap_or("").to_string(),
+        ids: ids.iter().map(|id| id.to_string()).collect(),
+    })?;
     let _claimed = crate::output::OutputDir::claim_for(out, &["report.md", "checks.json"])?;
     // Figures are drawn into a staging folder and moved beside the report only once
     // everything is written: an interrupted run (Ctrl-C) leaves the previous report and its

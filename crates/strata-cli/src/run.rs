@@ -10,7 +10,6 @@ use strata::sim::Summary;
 
 use crate::error::CliError;
 use crate::output::{write_atomic, write_figure, write_trajectory};
-use strata::io::RunSummary;
 
 /// Samples between progress-bar updates.
 const PROGRESS_EVERY: usize = 25;
@@ -81,16 +80,10 @@ pub fn run(path: &Path, out: &Path, strict: bool) -> Result<ExitCode, CliError> 
     let summary = Summary::of(trajectory, &built.bounds);
     write_trajectory(&out.join("trajectory.csv"), trajectory)?;
     let unsolved = UnsolvedSteps::of(trajectory);
-    let error = outcome.error.as_ref().map(|e| e.to_string());
-    let text = strata::io::summary_json(&RunSummary {
-        scenario: &built.name,
-        description: &built.description,
-        controller: built.controller.name(),
-        trajectory,
-        summary: &summary,
-        error: error.as_deref(),
-    });
-    write_atomic(&out.join("summary.json"), text.as_bytes())?;
+    write_atomic(
+        &out.join("summary.json"),
+        built.summary_json(&outcome).as_bytes(),
+    )?;
     write_figure(&out.join("plot.svg"), &built.figure("plot", &outcome))?;
     if let Some(source) = outcome.error {
         return Err(CliError::Simulation {

@@ -22,6 +22,20 @@ pub use scenarios_solved::{UnsolvedSteps, counts_as_solved, scenario_description
 pub use study_problems::{CSTR_OPERATING_INPUT, CSTR_OPERATING_STATE, cstr_bounds, robot_bounds};
 pub use two_tank_problem::{two_tank_bounds, two_tank_goals, two_tank_order_a, two_tank_order_b};
 
+/// The experiments whose id contains `only` (all without it); every id when none does.
+pub fn select_experiments(only: Option<&str>) -> Result<Vec<Experiment>, Vec<&'static str>> {
+    let registry = experiments();
+    let list: Vec<Experiment> = registry
+        .iter()
+        .filter(|e| only.is_none_or(|o| e.id.contains(o)))
+        .copied()
+        .collect();
+    if list.is_empty() {
+        return Err(registry.iter().map(|e| e.id).collect());
+    }
+    Ok(list)
+}
+
 /// Every registered experiment, in report order.
 pub fn experiments() -> Vec<Experiment> {
     vec![

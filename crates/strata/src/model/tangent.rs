@@ -1,8 +1,8 @@
 //! Forward sensitivities of one step along several directions at once, with vector dual numbers
 //! (`num_dual::DualSVec64<K>`): the state and every tangent are propagated through the
-//! integrator in one pass for up to [`SINGLE_PASS`] directions, else in chunks of [`CHUNK`], which is what LTV
-//! linearisation along a trajectory needs (`S_{k+1} = A_k·S_k + B_k·E_k`) without forming
-//! `A_k` and `B_k`.
+//! integrator in one pass for up to [`SINGLE_PASS`] directions, else in chunks of [`CHUNK`],
+//! which is what LTV linearisation along a trajectory needs (`S_{k+1} = A_k·S_k + B_k·E_k`)
+//! without forming `A_k` and `B_k`.
 
 use nalgebra::SVector;
 use num_dual::{Derivative, DualSVec64, DualStruct};

@@ -50,6 +50,21 @@ impl BuiltScenario {
             .run_with_progress(self.controller.as_mut(), progress)
     }
 
+    /// The `summary.json` text of `outcome`, a run of this scenario (metrics against its
+    /// bounds; `error` when the run stopped early).
+    pub fn summary_json(&self, outcome: &SimOutcome) -> String {
+        let summary = crate::sim::Summary::of(&outcome.trajectory, &self.bounds);
+        let error = outcome.error.as_ref().map(|e| e.to_string());
+        crate::io::summary_json(&crate::io::RunSummary {
+            scenario: &self.name,
+            description: &self.description,
+            controller: self.controller.name(),
+            trajectory: &outcome.trajectory,
+            summary: &summary,
+            error: error.as_deref(),
+        })
+    }
+
     /// The standard figure of a run of this scenario.
     pub fn figure(&self, name: &str, outcome: &SimOutcome) -> Figure {
         let subtitle = if self.description.is_empty() {
