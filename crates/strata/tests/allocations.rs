@@ -1,6 +1,8 @@
 //! No heap allocation inside a control step after the first, for the optimising controllers:
 //! a counting global allocator (`allocation-counter`, counting the calling thread only) counts
-//! the allocations made while `compute_into` runs, over closed loops of the shipped scenarios.
+//! the allocations made while `compute_into` runs, over closed loops of the shipped scenarios:
+//! every controller kind (LMGA, PSMGA, EPSAC, NMPC with each gradient, Hessian and solver) and
+//! the estimators in front of them.
 
 use strata::control::{ControlOutput, Observation};
 use strata::scenario::Scenario;
@@ -44,6 +46,19 @@ fn allocations_per_step(text: &str, steps: usize) -> Vec<usize> {
         u.copy_from_slice(&output.input);
     }
     counts
+}
+
+/// `text` with `setting` (a `key = value` line) added to its `[controller.nmpc]` table.
+fn with_nmpc_setting(text: &str, setting: &str) -> String {
+    assert!(
+        text.contains("[controller.nmpc]\n"),
+        "the scenario has [controller.nmpc]"
+    );
+    text.replacen(
+        "[controller.nmpc]\n",
+        &format!("[controller.nmpc]\n{setting}\n"),
+        1,
+    )
 }
 
 fn assert_none_after_the_first(name: &str, counts: &[usize]) {
@@ -95,10 +110,58 @@ fn optimising_controllers_do_not_allocate_after_the_first_step() {
             include_str!("../../../scenarios/cstr/epsac_fig2.toml"),
             40,
         ),
+        (
+            "nmpc robot (sqp, output bounds)",
+            include_str!("../../../scenarios/robot/nmpc_setpoint.toml"),
+            60,
+        ),
+        (
+            "nmpc cstr fig2",
+            include_str!("../../../scenarios/cstr/nmpc_fig2.toml"),
+            40,
+        ),
+        (
+            "nmpc cstr N2 = 20, Nu = 20",
+            include_str!("../../../scenarios/cstr/nmpc_setpoint_n20.toml"),
+            15,
+        ),
+    ];
+    let n20 = include_str!("../../../scenarios/cstr/nmpc_setpoint_n20.toml");
+    let variants = [
+        (
+            "nmpc cstr N2 = 20, bfgs",
+            with_nmpc_setting(n20, "hessian = \"bfgs\""),
+            15,
+        ),
+        (
+            "nmpc cstr N2 = 20, forward gradient",
+            with_nmpc_setting(n20, "gradient = \"forward\""),
+            15,
+        ),
+        (
+            "epsac cstr N2 = 20, ltv iterated",
+            n20.replacen("kind = \"nmpc\"", "kind = \"epsac\"", 1),
+            15,
+        ),
+        (
+            "nmpc cstr ekf",
+            include_str!("../../../scenarios/cstr/nmpc_ekf_fig2.toml").to_string(),
+            40,
+        ),
+        (
+            "epsac cstr ekf",
+            include_str!("../../../scenarios/cstr/epsac_ekf_fig2.toml").to_string(),
+            40,
+        ),
     ];
     let counted: Vec<(&str, Vec<usize>)> = cases
         .iter()
         .map(|(name, text, steps)| (*name, allocations_per_step(text, *steps)))
+        .chain(
+            variants
+                .iter()
+                .map(|(name, text, steps)| (*name, allocations_per_step(text, *steps))),
+        )
         .collect();
     eprintln!("{}", summary(&counted));
     // The counter does count: the first steps size their buffers.
@@ -110,4 +173,22 @@ fn optimising_controllers_do_not_allocate_after_the_first_step() {
     for (name, counts) in &counted {
         assert_none_after_the_first(name, counts);
     }
+}
+
+/// The PANOC backend allocates exactly once per solve, inside Optimization Engine: its
+/// `PANOCEngine::init` builds a `LipschitzEstimator`, whose constructor allocates a workspace
+/// vector (optimization_engine 0.12, `lipschitz_estimator.rs`); nothing in strata's part of
+/// the step allocates.
+#[test]
+fn the_panoc_backend_allocates_once_per_step_inside_optimization_engine() {
+    let n20 = include_str!("../../../scenarios/cstr/nmpc_setpoint_n20.toml");
+    let counts = allocations_per_step(&with_nmpc_setting(n20, "nlp_solver = \"panoc\""), 8);
+    assert!(
+        counts[0] > 1,
+        "the first step sizes its buffers: {counts:?}"
+    );
+    assert!(
+        counts[1..].iter().all(|c| *c == 1),
+        "allocations per step {counts:?}"
+    );
 }

@@ -104,6 +104,10 @@ pub struct ExtendedKalmanFilter {
     h_t: DMatrix<f64>,
     hp: DMatrix<f64>,
     s: DMatrix<f64>,
+    /// The Cholesky factor of `S` (its buffer, reused every update).
+    s_factor: DMatrix<f64>,
+    /// `S⁻¹ ν` (its buffer).
+    s_solved: DVector<f64>,
     kt: DMatrix<f64>,
     k: DMatrix<f64>,
     kr: DMatrix<f64>,
@@ -318,6 +322,8 @@ impl ExtendedKalmanFilter {
             h_t: DMatrix::zeros(nz, r),
             hp: DMatrix::zeros(r, nz),
             s: DMatrix::zeros(r, r),
+            s_factor: DMatrix::zeros(r, r),
+            s_solved: DVector::zeros(r),
             kt: DMatrix::zeros(r, nz),
             k: DMatrix::zeros(nz, r),
             kr: DMatrix::zeros(nz, r),
@@ -412,8 +418,8 @@ impl ExtendedKalmanFilter {
             }
         }
         self.phi.transpose_to(&mut self.phi_t);
-        self.tmp.gemm(1.0, &self.phi, &self.covariance, 0.0);
-        self.covariance.gemm(1.0, &self.tmp, &self.phi_t, 0.0);
+        product_into(&mut self.tmp, &self.phi, &self.covariance);
+        product_into(&mut self.covariance, &self.tmp, &self.phi_t);
         self.covariance += &self.settings.process_noise;
         self.z.as_mut_slice()[..n].copy_from_slice(&self.x_next);
         self.z.iter().all(|v| v.is_finite()) && self.covariance.iter().all(|v| v.is_finite())
@@ -437,15 +443,23 @@ impl ExtendedKalmanFilter {
         self.hp.gemm(1.0, &self.h, &self.covariance, 0.0);
         self.s.copy_from(&self.settings.measurement_noise);
         self.s.gemm(1.0, &self.hp, &self.h_t, 1.0);
-        let Some(cholesky) = self.s.clone().cholesky() else {
+        // The factorisation consumes its matrix: it is given the reused buffer and hands it
+        // back, so that an update allocates nothing.
+        let r = self.s.nrows();
+        let mut factor = std::mem::take(&mut self.s_factor);
+        factor.copy_from(&self.s);
+        let Some(cholesky) = factor.cholesky() else {
+            self.s_factor = DMatrix::zeros(r, r);
             return false;
         };
         // Kᵀ = S⁻¹ H P (P and S symmetric).
         self.kt.copy_from(&self.hp);
         cholesky.solve_mut(&mut self.kt);
         self.kt.transpose_to(&mut self.k);
-        let solved = cholesky.solve(&self.innovation);
-        self.nis = self.innovation.dot(&solved);
+        self.s_solved.copy_from(&self.innovation);
+        cholesky.solve_mut(&mut self.s_solved);
+        self.s_factor = cholesky.unpack_dirty();
+        self.nis = self.innovation.dot(&self.s_solved);
         self.z.gemv(1.0, &self.k, &self.innovation, 1.0);
         // Joseph form.
         self.ikh.gemm(-1.0, &self.k, &self.h, 0.0);
@@ -453,8 +467,8 @@ impl ExtendedKalmanFilter {
             self.ikh[(i, i)] += 1.0;
         }
         self.ikh.transpose_to(&mut self.ikh_t);
-        self.tmp.gemm(1.0, &self.ikh, &self.covariance, 0.0);
-        self.covariance.gemm(1.0, &self.tmp, &self.ikh_t, 0.0);
+        product_into(&mut self.tmp, &self.ikh, &self.covariance);
+        product_into(&mut self.covariance, &self.tmp, &self.ikh_t);
         self.kr
             .gemm(1.0, &self.k, &self.settings.measurement_noise, 0.0);
         self.covariance.gemm(1.0, &self.kr, &self.kt, 1.0);
@@ -490,6 +504,23 @@ impl ExtendedKalmanFilter {
         for (i, (innovation, variance)) in self.innovation_names.iter().enumerate() {
             self.diagnostics.push((innovation, self.innovation[i]));
             self.diagnostics.push((variance, self.s[(i, i)]));
+        }
+    }
+}
+
+/// `out = a·b` by plain loops. The covariance products are square matrices of the augmented
+/// dimension (a handful of states and parameters); nalgebra's `gemm` hands matrices of that
+/// size to `matrixmultiply`, which allocates a packing buffer on every call, and a step of the
+/// filter must not allocate.
+fn product_into(out: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>) {
+    debug_assert_eq!(a.ncols(), b.nrows());
+    for j in 0..b.ncols() {
+        for i in 0..a.nrows() {
+            let mut v = 0.0;
+            for q in 0..a.ncols() {
+                v += a[(i, q)] * b[(q, j)];
+            }
+            out[(i, j)] = v;
         }
     }
 }
