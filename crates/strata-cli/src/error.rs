@@ -45,6 +45,9 @@ pub enum CliError {
     /// `reproduce --only` matched no registered experiment.
     #[error("no registered experiment id contains `{only}`; the ids are: {}", ids.join(", "))]
     UnknownExperiment { only: String, ids: Vec<String> },
+    /// `bench --only` matched no benchmark case.
+    #[error("no benchmark case id contains `{only}`; the ids are: {}", ids.join(", "))]
+    UnknownBenchCase { only: String, ids: Vec<String> },
 }
 
 /// Where the keys of the section an error is in are listed, when the message does not say it

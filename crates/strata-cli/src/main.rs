@@ -5,6 +5,7 @@
 //! (what was simulated is written); 4 `run --strict` and a step did not end `solved` or `open`
 //! (everything is written).
 
+mod bench;
 mod compare;
 mod console;
 mod error;
@@ -89,6 +90,23 @@ enum Command {
         #[arg(long, conflicts_with = "resume")]
         collect: Option<PathBuf>,
     },
+    /// Measure every controller on the benchmark problems (per-step time median / p95 / max,
+    /// model evaluations per step, the bare cost of that model work) and the per-step time
+    /// against the prediction horizon; print the table and write bench.md, bench.json and
+    /// bench.svg.
+    Bench {
+        /// Output directory (created if missing).
+        #[arg(long, default_value = "bench-results")]
+        out: PathBuf,
+        /// One closed loop per case and a shorter scaling curve, without the slowest case
+        /// (about 20 s instead of about 2 min).
+        #[arg(long)]
+        quick: bool,
+        /// Measure only the cases whose id contains this text (and no scaling curve unless
+        /// it contains `scaling`).
+        #[arg(long)]
+        only: Option<String>,
+    },
     /// List the built-in plants with their signals and parameters, or the plant of a scenario
     /// file (`--file`), built-in or written as equations.
     Plants {
@@ -103,7 +121,7 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
     if args.len() == 3 && args[1] == "help" && (args[2] == "--help" || args[2] == "-h") {
         crate::console::say(
-            "Print the help of strata or of one of its commands.\n\nUsage: strata help [COMMAND]\n\nCommands: run, reproduce, compare, sweep, plants, help",
+            "Print the help of strata or of one of its commands.\n\nUsage: strata help [COMMAND]\n\nCommands: run, reproduce, compare, sweep, bench, plants, help",
         );
         return ExitCode::SUCCESS;
     }
@@ -115,6 +133,7 @@ fn main() -> ExitCode {
             strict,
         } => run::run(&scenario, &out, strict),
         Command::Reproduce { out, only } => reproduce::reproduce(&out, only.as_deref()),
+        Command::Bench { out, quick, only } => bench::bench(&out, quick, only.as_deref()),
         Command::Plants { file } => plants_cmd::plants(file.as_deref()),
         Command::Compare { scenarios, out } => compare::compare(&scenarios, &out),
         Command::Sweep {

@@ -982,3 +982,56 @@ fn an_interrupted_reproduce_leaves_the_previous_report() {
     assert!(!staged(), "no staging folder is left");
     assert!(!out.join(".strata.lock").exists());
 }
+
+#[test]
+fn bench_writes_its_table_and_json_and_refuses_an_unknown_case() {
+    let dir = temp_dir("bench");
+    let out = dir.join("b");
+    let o = strata(&[
+        "bench",
+        "--quick",
+        "--only",
+        "robot/",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("| robot/epsac | epsac_lti |"), "{stdout}");
+    assert!(stdout.contains("| robot/nmpc | nmpc_sqp |"), "{stdout}");
+    assert!(stdout.contains("robot: EPSAC faster than NMPC per step"));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap()).unwrap();
+    assert!(json["machine"]["cores"].as_u64().unwrap() >= 1);
+    let cases = json["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    for case in cases {
+        assert_eq!(case["samples"], 100);
+        assert!(case["step_time_us"]["median"].as_f64().unwrap() > 0.0);
+        assert!(
+            case["evaluations_per_step"]["model_steps"]
+                .as_f64()
+                .unwrap()
+                >= 1.0
+        );
+    }
+    assert!(out.join("bench.md").exists());
+    // No scaling curve was asked for, so no figure.
+    assert!(!out.join("bench.svg").exists());
+
+    let none = dir.join("none");
+    let o = strata(&[
+        "bench",
+        "--only",
+        "no_such_case",
+        "--out",
+        none.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("no_such_case") && stderr.contains("robot/nmpc"),
+        "{stderr}"
+    );
+    assert!(!none.exists());
+}

@@ -38,6 +38,7 @@
 #![deny(missing_docs)]
 
 pub mod analysis;
+pub mod bench;
 pub mod catalogue;
 pub mod control;
 pub mod equations;

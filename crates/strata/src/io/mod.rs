@@ -2,6 +2,7 @@
 //! to any [`std::io::Write`]; where the bytes go (a file written atomically, a buffer, a
 //! socket) is the caller's policy.
 
+mod bench_svg;
 mod comparison_svg;
 mod csv;
 mod decimate;
@@ -10,6 +11,7 @@ mod summary;
 mod svg;
 mod sweep_output;
 
+pub use bench_svg::bench_svg;
 pub use comparison_svg::comparison_svg;
 pub use csv::{
     Column, read_trajectory_csv, trajectory_columns, trajectory_csv, write_trajectory_csv,

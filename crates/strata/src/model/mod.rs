@@ -1,5 +1,6 @@
 //! Model layer: continuous and discrete dynamics, discretisation, Jacobians.
 
+mod counted;
 mod discrete;
 mod discretized;
 mod dynamics;
@@ -11,6 +12,7 @@ mod jacobian;
 mod scalar;
 mod tangent;
 
+pub use counted::{Counted, Evaluations, ModelCounts};
 pub use discrete::DiscreteModel;
 pub use discretized::Discretized;
 pub use dynamics::{ContinuousDynamics, DiscreteDynamics};

@@ -8,6 +8,7 @@ use super::{BuildContext, ScenarioError, controllers, estimator, limits, names, 
 use crate::control::Controller;
 use crate::figure::EventMarker;
 use crate::figure::{Annotation, Figure};
+use crate::model::DiscreteModel;
 use crate::problem::{Bounds, ControlProblem, OutputLimit};
 use crate::sim::{Event, EventAction, MeasurementNoise, SimOutcome, Simulation};
 
@@ -169,12 +170,23 @@ impl Scenario {
 
     /// Validates everything and builds the loop and the controller.
     pub fn build(&self) -> Result<BuiltScenario, ScenarioError> {
+        self.build_with_model(&|model| model)
+    }
+
+    /// [`build`](Self::build), with the controller's prediction model (and the estimator's,
+    /// which is a copy of it) replaced by `wrap(model)`, e.g. a [`Counted`](crate::model::Counted)
+    /// one; the plant is not wrapped.
+    pub fn build_with_model(
+        &self,
+        wrap: &dyn Fn(Box<dyn DiscreteModel>) -> Box<dyn DiscreteModel>,
+    ) -> Result<BuiltScenario, ScenarioError> {
         let raw = &self.raw;
         let PlantModels {
             plant,
             model,
             parameters,
         } = super::plant::build(&raw.plant, raw.model.as_ref(), &self.text)?;
+        let model = wrap(model);
         let info = plant.info().clone();
         let ts = plant.sample_time();
         if !(raw.duration.is_finite() && raw.duration > 0.0) {

@@ -1,0 +1,231 @@
+//! The benchmark problems: the shipped scenarios of the two works, each with the controllers
+//! that solve it.
+
+const FIG06: &str = include_str!("../../../../scenarios/two_tank/fig06.toml");
+const FIG15: &str = include_str!("../../../../scenarios/two_tank/fig15.toml");
+const ROBOT_EPSAC: &str = include_str!("../../../../scenarios/robot/epsac_setpoint.toml");
+const ROBOT_NMPC: &str = include_str!("../../../../scenarios/robot/nmpc_setpoint.toml");
+const CSTR_N20: &str = include_str!("../../../../scenarios/cstr/nmpc_setpoint_n20.toml");
+const CSTR_N200: &str = include_str!("../../../../scenarios/cstr/nmpc_setpoint_n200.toml");
+
+/// One controller on one problem.
+#[derive(Debug, Clone)]
+pub struct BenchCase {
+    /// `problem/controller`, e.g. `robot/nmpc`.
+    pub id: String,
+    /// The problem, e.g. `robot`.
+    pub problem: String,
+    /// What the problem is (horizons, settings).
+    pub description: String,
+    /// Where the scenario comes from, and how it was changed.
+    pub source: String,
+    /// The scenario text.
+    pub text: String,
+}
+
+/// `text` with `[controller] kind = "nmpc"` replaced by `kind`.
+fn with_kind(text: &str, kind: &str) -> String {
+    text.replacen(
+        "[controller]\nkind = \"nmpc\"",
+        &format!("[controller]\nkind = \"{kind}\""),
+        1,
+    )
+}
+
+/// `text` with `setting` (a `key = value` line) added to its `[controller.nmpc]` table.
+fn with_nmpc_setting(text: &str, setting: &str) -> String {
+    text.replacen(
+        "[controller.nmpc]\n",
+        &format!("[controller.nmpc]\n{setting}\n"),
+        1,
+    )
+}
+
+fn case(
+    problem: &str,
+    controller: &str,
+    description: &str,
+    source: &str,
+    text: String,
+) -> BenchCase {
+    BenchCase {
+        id: format!("{problem}/{controller}"),
+        problem: problem.into(),
+        description: description.into(),
+        source: source.into(),
+        text,
+    }
+}
+
+/// The benchmark problems with their controllers: the two-tank plant with LMGA (Fig. 6) and
+/// PSMGA (Fig. 15) at the chapter's settings (M = 10, 20 generations); the robot with EPSAC
+/// and NMPC (N2 = 10, Nu = 2, λ = 0.01); the CSTR setpoint change 1.09 → 0.8 with
+/// (a) N2 = 20, Nu = 20 and (b) N2 = 200, Nu = 3, by EPSAC (LTV, iterated), NMPC (SQP, adjoint
+/// and forward gradients) and NMPC with the PANOC backend. `quick` leaves out the PANOC run of
+/// (b), which takes about a minute.
+pub fn cases(quick: bool) -> Vec<BenchCase> {
+    let cstr = |n2: usize, nu: usize| format!("CSTR c_B 1.09 → 0.8, N2 = {n2}, Nu = {nu}, λ = 0");
+    let n20 = "scenarios/cstr/nmpc_setpoint_n20.toml";
+    let n200 = "scenarios/cstr/nmpc_setpoint_n200.toml";
+    let mut list = vec![
+        case(
+            "two_tank",
+            "lmga",
+            "two-tank Fig. 6, LMGA, M = 10, 20 generations, stair-like",
+            "scenarios/two_tank/fig06.toml",
+            FIG06.into(),
+        ),
+        case(
+            "two_tank",
+            "psmga",
+            "two-tank Fig. 15, PSMGA, M = 10, 20 generations, stair-like",
+            "scenarios/two_tank/fig15.toml",
+            FIG15.into(),
+        ),
+        case(
+            "robot",
+            "epsac",
+            "robot, N2 = 10, Nu = 2, λ = 0.01, 100 samples",
+            "scenarios/robot/epsac_setpoint.toml",
+            ROBOT_EPSAC.into(),
+        ),
+        case(
+            "robot",
+            "nmpc",
+            "robot, N2 = 10, Nu = 2, λ = 0.01, 100 samples",
+            "scenarios/robot/nmpc_setpoint.toml",
+            ROBOT_NMPC.into(),
+        ),
+        case(
+            "cstr_n20",
+            "epsac",
+            &cstr(20, 20),
+            &format!("{n20}, kind = \"epsac\""),
+            with_kind(CSTR_N20, "epsac"),
+        ),
+        case("cstr_n20", "nmpc", &cstr(20, 20), n20, CSTR_N20.into()),
+        case(
+            "cstr_n20",
+            "nmpc_forward",
+            &cstr(20, 20),
+            &format!("{n20}, gradient = \"forward\""),
+            with_nmpc_setting(CSTR_N20, "gradient = \"forward\""),
+        ),
+        case(
+            "cstr_n20",
+            "nmpc_panoc",
+            &cstr(20, 20),
+            &format!("{n20}, nlp_solver = \"panoc\""),
+            with_nmpc_setting(CSTR_N20, "nlp_solver = \"panoc\""),
+        ),
+        case(
+            "cstr_n200",
+            "epsac",
+            &cstr(200, 3),
+            &format!("{n200}, kind = \"epsac\""),
+            with_kind(CSTR_N200, "epsac"),
+        ),
+        case("cstr_n200", "nmpc", &cstr(200, 3), n200, CSTR_N200.into()),
+        case(
+            "cstr_n200",
+            "nmpc_forward",
+            &cstr(200, 3),
+            &format!("{n200}, gradient = \"forward\""),
+            with_nmpc_setting(CSTR_N200, "gradient = \"forward\""),
+        ),
+    ];
+    if !quick {
+        list.push(case(
+            "cstr_n200",
+            "nmpc_panoc",
+            &cstr(200, 3),
+            &format!("{n200}, nlp_solver = \"panoc\""),
+            with_nmpc_setting(CSTR_N200, "nlp_solver = \"panoc\""),
+        ));
+    }
+    list
+}
+
+/// One point of the per-step time against the prediction horizon.
+#[derive(Debug, Clone)]
+pub struct ScalingCase {
+    /// The controller: `nmpc` (adjoint gradient), `nmpc_forward` or `epsac`.
+    pub controller: String,
+    /// Prediction horizon `N2`.
+    pub prediction_horizon: usize,
+    /// The scenario text.
+    pub text: String,
+}
+
+/// Horizons of the scaling curve.
+pub const SCALING_HORIZONS: [usize; 6] = [10, 20, 50, 100, 150, 200];
+
+/// The CSTR setpoint change with Nu = 3 and `N2` from 10 to 200, over its first `samples`
+/// samples (the setpoint change and its settling, where the solvers work), by NMPC with the
+/// adjoint and the forward gradient and by EPSAC.
+pub fn scaling_cases(samples: usize) -> Vec<ScalingCase> {
+    let mut list = Vec::new();
+    for controller in ["nmpc", "nmpc_forward", "epsac"] {
+        for n2 in SCALING_HORIZONS {
+            let text = CSTR_N200
+                .replacen(
+                    "prediction_horizon = 200 ",
+                    &format!("prediction_horizon = {n2} "),
+                    1,
+                )
+                .replacen(
+                    "duration = 600.0 ",
+                    &format!("duration = {}.0 ", 20 * samples),
+                    1,
+                );
+            let text = match controller {
+                "nmpc_forward" => with_nmpc_setting(&text, "gradient = \"forward\""),
+                "epsac" => with_kind(&text, "epsac"),
+                _ => text,
+            };
+            list.push(ScalingCase {
+                controller: controller.into(),
+                prediction_horizon: n2,
+                text,
+            });
+        }
+    }
+    list
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    #[test]
+    fn every_case_builds_with_the_controller_its_id_names() {
+        for c in cases(false).iter() {
+            let built = Scenario::from_toml_str(&c.text, &c.id)
+                .and_then(|s| s.build())
+                .unwrap_or_else(|e| panic!("{}: {e}", c.id));
+            let controller = built.controller.name().to_string();
+            let kind = c.id.split('/').nth(1).unwrap_or_default();
+            let expected = match kind {
+                "nmpc" | "nmpc_forward" => "nmpc_sqp",
+                "nmpc_panoc" => "nmpc_panoc",
+                other => other,
+            };
+            assert!(
+                controller.starts_with(expected),
+                "{}: controller {controller}",
+                c.id
+            );
+        }
+        for s in scaling_cases(3) {
+            let built = Scenario::from_toml_str(&s.text, "scaling")
+                .and_then(|s| s.build())
+                .expect("builds");
+            assert_eq!(built.simulation.steps(), 3);
+            assert_eq!(
+                built.problem.as_ref().map(|p| p.horizon.prediction),
+                Some(s.prediction_horizon)
+            );
+        }
+    }
+}
