@@ -16,9 +16,10 @@ mod study_problems;
 mod two_tank_problem;
 mod unseen_plants;
 
+pub use crate::sim::{UnsolvedSteps, counts_as_solved};
 pub use check::{Check, Source, SourceKind, passes};
 pub use experiment::{Experiment, ExperimentResult};
-pub use scenarios_solved::{UnsolvedSteps, counts_as_solved, scenario_description};
+pub use scenarios_solved::scenario_description;
 pub use study_problems::{CSTR_OPERATING_INPUT, CSTR_OPERATING_STATE, cstr_bounds, robot_bounds};
 pub use two_tank_problem::{two_tank_bounds, two_tank_goals, two_tank_order_a, two_tank_order_b};
 

@@ -9,10 +9,9 @@
 //! a fallback, a last iterate or computed on a degraded estimate.
 
 use super::{Check, Experiment, ExperimentResult};
-use crate::control::ControlStatus;
 use crate::error::StrataError;
 use crate::scenario::Scenario;
-use crate::sim::Trajectory;
+use crate::sim::UnsolvedSteps;
 
 /// The experiment.
 pub(super) const SCENARIOS_SOLVED: Experiment = Experiment {
@@ -225,57 +224,6 @@ pub fn scenario_description(name: &str) -> Option<String> {
             .flatten()
             .map(str::to_string)
     })
-}
-
-/// Whether a step with this status counts as solved: `solved` or `open`.
-pub fn counts_as_solved(status: ControlStatus) -> bool {
-    matches!(status, ControlStatus::Solved | ControlStatus::Open)
-}
-
-/// The steps of a run that did not end solved (see [`counts_as_solved`]).
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct UnsolvedSteps {
-    /// Count per status, in the order the statuses first occur.
-    pub counts: Vec<(ControlStatus, usize)>,
-    /// Index of the first unsolved step.
-    pub first: Option<usize>,
-    /// Status of the first unsolved step.
-    pub first_status: Option<ControlStatus>,
-}
-
-impl UnsolvedSteps {
-    /// Counts the unsolved steps of `trajectory`.
-    pub fn of(trajectory: &Trajectory) -> Self {
-        let mut result = Self::default();
-        for (k, step) in trajectory.steps.iter().enumerate() {
-            if counts_as_solved(step.status) {
-                continue;
-            }
-            if result.first.is_none() {
-                result.first = Some(k);
-                result.first_status = Some(step.status);
-            }
-            match result.counts.iter_mut().find(|(s, _)| *s == step.status) {
-                Some((_, n)) => *n += 1,
-                None => result.counts.push((step.status, 1)),
-            }
-        }
-        result
-    }
-
-    /// Total number of unsolved steps.
-    pub fn total(&self) -> usize {
-        self.counts.iter().map(|(_, n)| n).sum()
-    }
-
-    /// `status = count` pairs, comma-separated (empty when every step is solved).
-    pub fn describe(&self) -> String {
-        self.counts
-            .iter()
-            .map(|(s, n)| format!("{} = {n}", s.as_str()))
-            .collect::<Vec<_>>()
-            .join(", ")
-    }
 }
 
 fn run() -> Result<ExperimentResult, StrataError> {

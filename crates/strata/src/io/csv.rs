@@ -96,47 +96,120 @@ pub fn trajectory_columns(trajectory: &Trajectory) -> Vec<(String, Column)> {
     columns
 }
 
-/// The CSV text of a trajectory.
-pub fn trajectory_csv(trajectory: &Trajectory) -> String {
-    let diag_names = diagnostic_names(trajectory);
+/// The header line (with its newline) for the plant `info` and the diagnostics `names`.
+fn header(info: &ModelInfo, names: &[&'static str]) -> String {
     let mut out = String::from("t");
-    for name in signal_columns(&trajectory.info) {
+    for name in signal_columns(info) {
         let _ = write!(out, ",{name}");
     }
     out.push_str(",status,iterations,compute_us");
-    for name in &diag_names {
+    for name in names {
         let _ = write!(out, ",diag.{name}");
     }
     out.push('\n');
-    for step in &trajectory.steps {
-        let _ = write!(out, "{}", step.time);
-        for v in step
-            .state
+    out
+}
+
+/// Appends the row of `step` (with its newline), with a cell for each of `diag_names`.
+fn row(out: &mut String, step: &StepRecord, diag_names: &[&'static str]) {
+    let _ = write!(out, "{}", step.time);
+    for v in step
+        .state
+        .iter()
+        .chain(&step.outputs)
+        .chain(&step.input)
+        .chain(&step.reference)
+    {
+        cell(out, *v);
+    }
+    let _ = write!(
+        out,
+        ",{},{},{:.3}",
+        step.status.as_str(),
+        step.iterations,
+        step.compute_time_us
+    );
+    for name in diag_names {
+        let v = step
+            .diagnostics
             .iter()
-            .chain(&step.outputs)
-            .chain(&step.input)
-            .chain(&step.reference)
-        {
-            cell(&mut out, *v);
-        }
-        let _ = write!(
-            out,
-            ",{},{},{:.3}",
-            step.status.as_str(),
-            step.iterations,
-            step.compute_time_us
-        );
-        for name in &diag_names {
-            let v = step
-                .diagnostics
-                .iter()
-                .find(|(n, _)| n == name)
-                .map_or(f64::NAN, |(_, v)| *v);
-            cell(&mut out, v);
-        }
-        out.push('\n');
+            .find(|(n, _)| n == name)
+            .map_or(f64::NAN, |(_, v)| *v);
+        cell(out, v);
+    }
+    out.push('\n');
+}
+
+/// The CSV text of a trajectory.
+pub fn trajectory_csv(trajectory: &Trajectory) -> String {
+    let diag_names = diagnostic_names(trajectory);
+    let mut out = header(&trajectory.info, &diag_names);
+    for step in &trajectory.steps {
+        row(&mut out, step, &diag_names);
     }
     out
+}
+
+/// `trajectory.csv` written as the run goes, for runs too long to keep in memory: rows are
+/// appended to a body as the steps come ([`push`](Self::push)), and
+/// [`finish`](Self::finish) writes the header and the body to the destination, giving rows
+/// written before a diagnostic first appeared the empty cells it adds. The result is byte for
+/// byte what [`trajectory_csv`] writes for the same steps.
+#[derive(Debug, Clone)]
+pub struct CsvStream {
+    info: ModelInfo,
+    diag_names: Vec<&'static str>,
+    line: String,
+}
+
+impl CsvStream {
+    /// A stream for the plant `info`.
+    pub fn new(info: &ModelInfo) -> Self {
+        Self {
+            info: info.clone(),
+            diag_names: Vec::new(),
+            line: String::new(),
+        }
+    }
+
+    /// Writes the row of `step` to `body`.
+    pub fn push<W: std::io::Write>(
+        &mut self,
+        body: &mut W,
+        step: &StepRecord,
+    ) -> std::io::Result<()> {
+        for (name, _) in &step.diagnostics {
+            if !self.diag_names.contains(name) {
+                self.diag_names.push(name);
+            }
+        }
+        self.line.clear();
+        row(&mut self.line, step, &self.diag_names);
+        body.write_all(self.line.as_bytes())
+    }
+
+    /// Writes the header, then every line of `body` (what [`push`](Self::push) wrote), each
+    /// completed with the empty cells of the diagnostics that appeared after it, to `out`.
+    pub fn finish<R: std::io::BufRead, W: std::io::Write + ?Sized>(
+        &self,
+        body: R,
+        out: &mut W,
+    ) -> std::io::Result<()> {
+        let header = header(&self.info, &self.diag_names);
+        out.write_all(header.as_bytes())?;
+        let cells = header.matches(',').count();
+        let mut padding = String::new();
+        for line in body.lines() {
+            let line = line?;
+            let missing = cells.saturating_sub(line.matches(',').count());
+            padding.clear();
+            padding.extend(std::iter::repeat_n(',', missing));
+            out.write_all(line.as_bytes())?;
+            out.write_all(padding.as_bytes())?;
+            out.write_all(b"\n")?;
+        }
+        Ok(())
+    }
 }
 
 /// Writes the CSV text of a trajectory to `writer`.

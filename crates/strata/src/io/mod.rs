@@ -14,7 +14,8 @@ mod sweep_output;
 pub use bench_svg::bench_svg;
 pub use comparison_svg::comparison_svg;
 pub use csv::{
-    Column, read_trajectory_csv, trajectory_columns, trajectory_csv, write_trajectory_csv,
+    Column, CsvStream, read_trajectory_csv, trajectory_columns, trajectory_csv,
+    write_trajectory_csv,
 };
 pub use decimate::MAX_POINTS_PER_LINE;
 pub use error::OutputError;
@@ -70,6 +71,24 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_streamed_csv_is_byte_for_byte_the_recorded_one_even_when_diagnostics_appear_late() {
+        let (mut trajectory, _) = run();
+        // Diagnostics that appear at the second and the third step, in another order there.
+        trajectory.steps[1].diagnostics = vec![("a", 1.0)];
+        trajectory.steps[2].diagnostics = vec![("b", 2.5), ("a", f64::NAN)];
+        let mut stream = CsvStream::new(&trajectory.info);
+        let mut body = Vec::new();
+        for step in &trajectory.steps {
+            stream.push(&mut body, step).unwrap();
+        }
+        let mut streamed = Vec::new();
+        stream.finish(body.as_slice(), &mut streamed).unwrap();
+        let recorded = trajectory_csv(&trajectory);
+        assert!(recorded.lines().next().unwrap().ends_with(",diag.a,diag.b"));
+        assert_eq!(String::from_utf8(streamed).unwrap(), recorded);
     }
 
     #[test]

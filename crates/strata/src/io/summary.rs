@@ -4,8 +4,7 @@ use std::collections::BTreeMap;
 
 use serde_json::{Value, json};
 
-use crate::catalogue::UnsolvedSteps;
-use crate::sim::{Summary, TimingStats, Trajectory};
+use crate::sim::{Summary, Trajectory};
 
 /// What the summary of a run is made of.
 #[derive(Debug, Clone, Copy)]
@@ -40,14 +39,7 @@ fn document(run: &RunSummary<'_>) -> Value {
     let named = |pairs: &[(String, f64)]| -> BTreeMap<String, Value> {
         pairs.iter().map(|(n, v)| (n.clone(), finite(*v))).collect()
     };
-    let mut statuses: BTreeMap<&str, usize> = BTreeMap::new();
-    let mut iterations: Vec<f64> = Vec::new();
-    for s in &trajectory.steps {
-        *statuses.entry(s.status.as_str()).or_default() += 1;
-        iterations.push(s.iterations as f64);
-    }
-    let iter_stats = TimingStats::of(&iterations);
-    let unsolved = UnsolvedSteps::of(trajectory);
+    let (iter_stats, unsolved) = (&summary.iterations, &summary.unsolved);
     json!({
         "scenario": scenario,
         "description": description,
@@ -70,7 +62,7 @@ fn document(run: &RunSummary<'_>) -> Value {
         },
         "violations": summary.violations.iter().map(|v| (v.bound.clone(), v.count)).collect::<BTreeMap<_, _>>(),
         "total_violations": summary.total_violations(),
-        "status_counts": statuses,
+        "status_counts": summary.status_counts,
         "unsolved_steps": unsolved.total(),
         "first_unsolved_step": unsolved.first,
     })

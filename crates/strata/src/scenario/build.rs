@@ -55,13 +55,20 @@ impl BuiltScenario {
     /// bounds; `error` when the run stopped early).
     pub fn summary_json(&self, outcome: &SimOutcome) -> String {
         let summary = crate::sim::Summary::of(&outcome.trajectory, &self.bounds);
+        self.summary_json_of(&summary, outcome)
+    }
+
+    /// The `summary.json` text of a run summarised by `summary` (built as the run streamed,
+    /// [`SummaryBuilder`](crate::sim::SummaryBuilder)); `outcome` gives the plant and the
+    /// error (its trajectory may be a reduced one).
+    pub fn summary_json_of(&self, summary: &crate::sim::Summary, outcome: &SimOutcome) -> String {
         let error = outcome.error.as_ref().map(|e| e.to_string());
         crate::io::summary_json(&crate::io::RunSummary {
             scenario: &self.name,
             description: &self.description,
             controller: self.controller.name(),
             trajectory: &outcome.trajectory,
-            summary: &summary,
+            summary,
             error: error.as_deref(),
         })
     }

@@ -1,6 +1,9 @@
 //! Summary numbers of a trajectory: final values, controller timing, bound violations.
 
-use super::Trajectory;
+use std::collections::BTreeMap;
+
+use super::{StepRecord, Trajectory, UnsolvedSteps};
+use crate::model::ModelInfo;
 use crate::problem::{Bounds, Interval};
 
 /// Relative slack when counting bound violations (rounding of a solver that lands exactly on a
@@ -40,6 +43,12 @@ pub struct Summary {
     pub compute_time_us: TimingStats,
     /// Violation counts for every finite bound (zero counts included).
     pub violations: Vec<Violation>,
+    /// Steps per status (`solved`, `max_iterations`, …), by name.
+    pub status_counts: BTreeMap<&'static str, usize>,
+    /// Controller iterations per step (median, p95, max).
+    pub iterations: TimingStats,
+    /// The steps that did not end `solved` or `open`.
+    pub unsolved: UnsolvedSteps,
 }
 
 fn percentile(sorted: &[f64], q: f64) -> f64 {
@@ -51,82 +60,204 @@ fn percentile(sorted: &[f64], q: f64) -> f64 {
 }
 
 impl TimingStats {
+    /// Statistics of whole numbers given as `value → how many times`, the same as
+    /// [`of`](Self::of) on the sample written out.
+    pub fn of_counts(counts: &BTreeMap<usize, usize>) -> Self {
+        let n: usize = counts.values().sum();
+        let at_rank = |q: f64| {
+            if n == 0 {
+                return f64::NAN;
+            }
+            let rank = ((q * n as f64).ceil() as usize).clamp(1, n);
+            let mut seen = 0;
+            for (value, count) in counts {
+                seen += count;
+                if seen >= rank {
+                    return *value as f64;
+                }
+            }
+            f64::NAN
+        };
+        Self {
+            median: at_rank(0.5),
+            p95: at_rank(0.95),
+            max: counts.keys().next_back().map_or(f64::NAN, |v| *v as f64),
+        }
+    }
+
     /// Statistics of a sample of times.
     pub fn of(values: &[f64]) -> Self {
         let mut sorted = values.to_vec();
         sorted.sort_by(f64::total_cmp);
+        Self::of_sorted(&sorted)
+    }
+
+    /// Statistics of a sample of times sorted by `f64::total_cmp`.
+    pub fn of_sorted(sorted: &[f64]) -> Self {
         Self {
-            median: percentile(&sorted, 0.5),
-            p95: percentile(&sorted, 0.95),
+            median: percentile(sorted, 0.5),
+            p95: percentile(sorted, 0.95),
             max: sorted.last().copied().unwrap_or(f64::NAN),
         }
     }
 }
 
-fn count(
-    out: &mut Vec<Violation>,
-    prefix: &str,
-    name: &str,
-    interval: &Interval,
-    values: impl Iterator<Item = f64> + Clone,
-) {
-    let slack = |b: f64| VIOLATION_SLACK * b.abs().max(1.0);
-    if interval.low.is_finite() {
-        out.push(Violation {
-            bound: format!("{prefix}.{name}.low"),
-            count: values
-                .clone()
-                .filter(|&v| v < interval.low - slack(interval.low))
-                .count(),
-        });
+/// Which value of a step a violation counter looks at.
+#[derive(Debug, Clone, Copy)]
+enum Watched {
+    Input(usize),
+    Rate(usize),
+    Output(usize),
+}
+
+/// One finite bound and its count so far.
+#[derive(Debug, Clone)]
+struct Counter {
+    bound: String,
+    watched: Watched,
+    /// The bound, and whether it is a lower one.
+    limit: f64,
+    low: bool,
+    count: usize,
+}
+
+/// A [`Summary`] built one step at a time, as a run streams its steps (the memory it keeps is
+/// the step times: 8 bytes per step). [`Summary::of`] feeds it a recorded trajectory.
+#[derive(Debug, Clone)]
+pub struct SummaryBuilder {
+    outputs: Vec<String>,
+    inputs: Vec<String>,
+    counters: Vec<Counter>,
+    previous_input: Vec<f64>,
+    last_outputs: Option<Vec<f64>>,
+    last_inputs: Option<Vec<f64>>,
+    times: Vec<f64>,
+    iterations: BTreeMap<usize, usize>,
+    status_counts: BTreeMap<&'static str, usize>,
+    unsolved: UnsolvedSteps,
+    steps: usize,
+}
+
+impl SummaryBuilder {
+    /// A summary of no steps yet, for a run of the model `info` against `bounds` starting from
+    /// `initial_input`; `capacity` steps are expected.
+    pub fn new(info: &ModelInfo, bounds: &Bounds, initial_input: &[f64], capacity: usize) -> Self {
+        let mut counters = Vec::new();
+        let mut add = |prefix: &str, name: &str, interval: &Interval, watched: Watched| {
+            for (low, limit) in [(true, interval.low), (false, interval.high)] {
+                if limit.is_finite() {
+                    counters.push(Counter {
+                        bound: format!("{prefix}.{name}.{}", if low { "low" } else { "high" }),
+                        watched,
+                        limit,
+                        low,
+                        count: 0,
+                    });
+                }
+            }
+        };
+        for (i, s) in info.inputs.iter().enumerate() {
+            add("u", &s.name, &bounds.input[i], Watched::Input(i));
+        }
+        for (i, s) in info.inputs.iter().enumerate() {
+            add("du", &s.name, &bounds.input_rate[i], Watched::Rate(i));
+        }
+        for (i, s) in info.outputs.iter().enumerate() {
+            add("y", &s.name, &bounds.output[i], Watched::Output(i));
+        }
+        Self {
+            outputs: info.outputs.iter().map(|s| s.name.clone()).collect(),
+            inputs: info.inputs.iter().map(|s| s.name.clone()).collect(),
+            counters,
+            previous_input: initial_input.to_vec(),
+            last_outputs: None,
+            last_inputs: None,
+            times: Vec::with_capacity(capacity),
+            iterations: BTreeMap::new(),
+            status_counts: BTreeMap::new(),
+            unsolved: UnsolvedSteps::default(),
+            steps: 0,
+        }
     }
-    if interval.high.is_finite() {
-        out.push(Violation {
-            bound: format!("{prefix}.{name}.high"),
-            count: values
-                .filter(|&v| v > interval.high + slack(interval.high))
-                .count(),
-        });
+
+    /// Adds the next step of the run.
+    pub fn push(&mut self, step: &StepRecord) {
+        for c in &mut self.counters {
+            let v = match c.watched {
+                Watched::Input(i) => step.input[i],
+                Watched::Rate(i) => step.input[i] - self.previous_input[i],
+                Watched::Output(i) => step.outputs[i],
+            };
+            let slack = VIOLATION_SLACK * c.limit.abs().max(1.0);
+            let violated = if c.low {
+                v < c.limit - slack
+            } else {
+                v > c.limit + slack
+            };
+            c.count += usize::from(violated);
+        }
+        self.previous_input.copy_from_slice(&step.input);
+        match &mut self.last_outputs {
+            Some(y) => y.copy_from_slice(&step.outputs),
+            None => self.last_outputs = Some(step.outputs.clone()),
+        }
+        match &mut self.last_inputs {
+            Some(u) => u.copy_from_slice(&step.input),
+            None => self.last_inputs = Some(step.input.clone()),
+        }
+        self.times.push(step.compute_time_us);
+        *self.iterations.entry(step.iterations).or_default() += 1;
+        *self.status_counts.entry(step.status.as_str()).or_default() += 1;
+        self.unsolved.push(self.steps, step.status);
+        self.steps += 1;
+    }
+
+    /// The summary of the steps pushed (the step times are sorted in place: no copy of
+    /// them is made).
+    pub fn finish(mut self) -> Summary {
+        let named = |names: &[String], values: Option<&Vec<f64>>| {
+            names
+                .iter()
+                .enumerate()
+                .map(|(i, n)| (n.clone(), values.map_or(f64::NAN, |v| v[i])))
+                .collect()
+        };
+        Summary {
+            steps: self.steps,
+            final_outputs: named(&self.outputs, self.last_outputs.as_ref()),
+            final_inputs: named(&self.inputs, self.last_inputs.as_ref()),
+            compute_time_us: TimingStats::of_sorted({
+                self.times.sort_by(f64::total_cmp);
+                &self.times
+            }),
+            violations: self
+                .counters
+                .iter()
+                .map(|c| Violation {
+                    bound: c.bound.clone(),
+                    count: c.count,
+                })
+                .collect(),
+            iterations: TimingStats::of_counts(&self.iterations),
+            status_counts: self.status_counts,
+            unsolved: self.unsolved,
+        }
     }
 }
 
 impl Summary {
     /// Summarises `trajectory` against `bounds`.
     pub fn of(trajectory: &Trajectory, bounds: &Bounds) -> Self {
-        let info = &trajectory.info;
-        let last = trajectory.steps.last();
-        let named = |signals: &[crate::model::Signal], values: Option<&Vec<f64>>| {
-            signals
-                .iter()
-                .enumerate()
-                .map(|(i, s)| (s.name.clone(), values.map_or(f64::NAN, |v| v[i])))
-                .collect()
-        };
-        let mut violations = Vec::new();
-        for (i, s) in info.inputs.iter().enumerate() {
-            let u = trajectory.steps.iter().map(move |r| r.input[i]);
-            count(&mut violations, "u", &s.name, &bounds.input[i], u);
+        let mut builder = SummaryBuilder::new(
+            &trajectory.info,
+            bounds,
+            &trajectory.initial_input,
+            trajectory.len(),
+        );
+        for step in &trajectory.steps {
+            builder.push(step);
         }
-        for (i, s) in info.inputs.iter().enumerate() {
-            let previous = std::iter::once(trajectory.initial_input[i])
-                .chain(trajectory.steps.iter().map(move |r| r.input[i]));
-            let du = previous
-                .zip(trajectory.steps.iter().map(move |r| r.input[i]))
-                .map(|(a, b)| b - a);
-            count(&mut violations, "du", &s.name, &bounds.input_rate[i], du);
-        }
-        for (i, s) in info.outputs.iter().enumerate() {
-            let y = trajectory.steps.iter().map(move |r| r.outputs[i]);
-            count(&mut violations, "y", &s.name, &bounds.output[i], y);
-        }
-        let times: Vec<f64> = trajectory.steps.iter().map(|s| s.compute_time_us).collect();
-        Self {
-            steps: trajectory.len(),
-            final_outputs: named(&info.outputs, last.map(|s| &s.outputs)),
-            final_inputs: named(&info.inputs, last.map(|s| &s.input)),
-            compute_time_us: TimingStats::of(&times),
-            violations,
-        }
+        builder.finish()
     }
 
     /// Total number of violations over all bounds.

@@ -1,5 +1,6 @@
 //! The closed-loop runner.
 
+use std::ops::ControlFlow;
 use std::time::Instant;
 
 use super::noise::NoiseSource;
@@ -28,6 +29,35 @@ pub struct Simulation {
     steps: usize,
     events: Vec<Event>,
     noise: Option<MeasurementNoise>,
+}
+
+/// Receives every step of a run as it is simulated ([`Simulation::run_streaming`]): a writer
+/// that streams the trajectory to disk, a summary built as the run goes, a reduced copy for a
+/// figure. A sink that cannot take more (a full disk) breaks the run off.
+pub trait StepSink {
+    /// The record of the next step; `ControlFlow::Break` stops the run after it.
+    fn record(&mut self, step: &StepRecord) -> ControlFlow<()>;
+}
+
+/// The recorded trajectory is the sink that keeps every step.
+impl StepSink for Vec<StepRecord> {
+    fn record(&mut self, step: &StepRecord) -> ControlFlow<()> {
+        self.push(step.clone());
+        ControlFlow::Continue(())
+    }
+}
+
+/// How a streamed run ended.
+#[derive(Debug, Clone)]
+pub struct StreamedRun {
+    /// Samples simulated and given to the sink.
+    pub steps: usize,
+    /// State after the last of them, `x(N)`.
+    pub final_state: Vec<f64>,
+    /// Why the run stopped early, if it did (the sink's break is not an error of the run).
+    pub error: Option<SimError>,
+    /// Whether the sink broke the run off.
+    pub stopped_by_sink: bool,
 }
 
 /// What a run produced: the trajectory until the end or until the error.
@@ -231,6 +261,29 @@ impl Simulation {
         controller: &mut dyn Controller,
         progress: &mut dyn FnMut(usize, usize),
     ) -> SimOutcome {
+        let mut steps = Vec::with_capacity(self.steps);
+        let run = self.run_streaming(controller, progress, &mut steps);
+        SimOutcome {
+            trajectory: Trajectory {
+                info: self.plant.info().clone(),
+                sample_time: self.plant.sample_time(),
+                initial_input: self.initial_input.clone(),
+                steps,
+                final_state: run.final_state,
+            },
+            error: run.error,
+        }
+    }
+
+    /// Runs the loop with `controller`, giving every step to `sink` as it is simulated instead
+    /// of keeping it (bounded memory for long runs); `progress(done, total)` after every
+    /// sample.
+    pub fn run_streaming(
+        &self,
+        controller: &mut dyn Controller,
+        progress: &mut dyn FnMut(usize, usize),
+        sink: &mut dyn StepSink,
+    ) -> StreamedRun {
         let mut plant = self.plant.clone();
         let info = plant.info().clone();
         let ts = plant.sample_time();
@@ -245,16 +298,26 @@ impl Simulation {
         let mut reference = self.initial_reference.clone();
         let mut measured: Vec<(String, f64)> = Vec::new();
         let mut output = ControlOutput::default();
-        let mut trajectory = Trajectory {
-            info: info.clone(),
-            sample_time: ts,
-            initial_input: self.initial_input.clone(),
-            steps: Vec::with_capacity(self.steps),
-            final_state: x.clone(),
+        let mut record = StepRecord {
+            time: 0.0,
+            state: x.clone(),
+            outputs: y.clone(),
+            input: u_prev.clone(),
+            reference: reference.clone(),
+            status: crate::control::ControlStatus::Open,
+            iterations: 0,
+            compute_time_us: 0.0,
+            diagnostics: Vec::new(),
         };
-        let fail = |trajectory: Trajectory, error: SimError| SimOutcome {
-            trajectory,
-            error: Some(error),
+        let mut run = StreamedRun {
+            steps: 0,
+            final_state: x.clone(),
+            error: None,
+            stopped_by_sink: false,
+        };
+        let fail = |mut run: StreamedRun, error: SimError| {
+            run.error = Some(error);
+            run
         };
         for k in 0..self.steps {
             let t = k as f64 * ts;
@@ -274,7 +337,7 @@ impl Simulation {
                     } => {
                         if let Err(source) = plant.set_parameter(name, *value) {
                             return fail(
-                                trajectory,
+                                run,
                                 SimError::Event {
                                     time: event.time,
                                     source,
@@ -307,11 +370,11 @@ impl Simulation {
             let result = controller.compute_into(&observation, &mut output);
             let elapsed_us = started.elapsed().as_secs_f64() * 1e6;
             if let Err(source) = result {
-                return fail(trajectory, SimError::Controller { step: k, source });
+                return fail(run, SimError::Controller { step: k, source });
             }
             if output.input.len() != info.input_dim() {
                 return fail(
-                    trajectory,
+                    run,
                     SimError::Controller {
                         step: k,
                         source: crate::error::ControlError::DimensionMismatch {
@@ -329,7 +392,7 @@ impl Simulation {
                 .find(|(_, v)| !v.is_finite())
             {
                 return fail(
-                    trajectory,
+                    run,
                     SimError::NonFiniteInput {
                         step: k,
                         time: t,
@@ -339,20 +402,20 @@ impl Simulation {
                 );
             }
             plant.step(&x, &output.input, &mut x_next);
-            trajectory.steps.push(StepRecord {
-                time: t,
-                state: x.clone(),
-                outputs: y.clone(),
-                input: output.input.clone(),
-                reference: reference.clone(),
-                status: output.status,
-                iterations: output.iterations,
-                compute_time_us: elapsed_us,
-                diagnostics: output.diagnostics.clone(),
-            });
+            record.time = t;
+            record.state.copy_from_slice(&x);
+            record.outputs.copy_from_slice(&y);
+            record.input.clone_from(&output.input);
+            record.reference.copy_from_slice(&reference);
+            record.status = output.status;
+            record.iterations = output.iterations;
+            record.compute_time_us = elapsed_us;
+            record.diagnostics.clone_from(&output.diagnostics);
+            let flow = sink.record(&record);
+            run.steps = k + 1;
             if let Some((i, v)) = x_next.iter().enumerate().find(|(_, v)| !v.is_finite()) {
                 return fail(
-                    trajectory,
+                    run,
                     SimError::NonFiniteState {
                         step: k,
                         time: t,
@@ -362,13 +425,14 @@ impl Simulation {
                 );
             }
             std::mem::swap(&mut x, &mut x_next);
-            trajectory.final_state.copy_from_slice(&x);
+            run.final_state.copy_from_slice(&x);
             u_prev.copy_from_slice(&output.input);
             progress(k + 1, self.steps);
+            if flow.is_break() {
+                run.stopped_by_sink = true;
+                return run;
+            }
         }
-        SimOutcome {
-            trajectory,
-            error: None,
-        }
+        run
     }
 }
