@@ -1,15 +1,20 @@
 //! `strata run SCENARIO --out DIR`.
 
-use std::path::Path;
+use std::fs::File;
+use std::io::{BufReader, BufWriter, Write as _};
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use strata::catalogue::UnsolvedSteps;
-use strata::scenario::Scenario;
-use strata::sim::Summary;
+use strata::io::CsvStream;
+use strata::scenario::{BuiltScenario, Scenario};
+use strata::sim::{
+    ReducedTrajectory, SimOutcome, StepRecord, StepSink, Summary, SummaryBuilder, Trajectory,
+};
 
 use crate::error::CliError;
-use crate::output::{write_atomic, write_figure, write_trajectory};
+use crate::output::{write_atomic, write_atomic_with, write_figure};
 
 /// Samples between progress-bar updates.
 const PROGRESS_EVERY: usize = 25;
@@ -70,26 +75,25 @@ pub fn run(path: &Path, out: &Path, strict: bool) -> Result<ExitCode, CliError> 
         crate::output::OutputDir::claim_for(out, &["trajectory.csv", "summary.json", "plot.svg"])?;
     let steps = built.simulation.steps();
     let bar = progress_bar(steps as u64, &built.name);
-    let outcome = built.run(&mut |done, _| {
+    let streamed = stream(&mut built, out, &mut |done| {
         if done % PROGRESS_EVERY == 0 {
             bar.set_position(done as u64);
         }
     });
     bar.finish_and_clear();
+    let (outcome, summary) = streamed?;
     let trajectory = &outcome.trajectory;
-    let summary = Summary::of(trajectory, &built.bounds);
-    write_trajectory(&out.join("trajectory.csv"), trajectory)?;
-    let unsolved = UnsolvedSteps::of(trajectory);
+    let unsolved = &summary.unsolved;
     write_atomic(
         &out.join("summary.json"),
-        built.summary_json(&outcome).as_bytes(),
+        built.summary_json_of(&summary, &outcome).as_bytes(),
     )?;
     write_figure(&out.join("plot.svg"), &built.figure("plot", &outcome))?;
     if let Some(source) = outcome.error {
         return Err(CliError::Simulation {
             scenario: path.to_path_buf(),
             out: out.to_path_buf(),
-            steps: trajectory.len(),
+            steps: summary.steps,
             source: Box::new(source),
         });
     }
@@ -114,12 +118,12 @@ pub fn run(path: &Path, out: &Path, strict: bool) -> Result<ExitCode, CliError> 
         out.display()
     ));
     if let (Some(first), Some(status)) = (unsolved.first, unsolved.first_status) {
-        let time = trajectory.steps.get(first).map_or(f64::NAN, |s| s.time);
+        let time = first as f64 * trajectory.sample_time;
         crate::console::warn(&format!(
             "warning: {}: {} of {} steps did not end solved ({}); the first is step {first} (t = {time} s, {}); see the `status` column of {}/trajectory.csv",
             built.name,
             unsolved.total(),
-            trajectory.len(),
+            summary.steps,
             unsolved.describe(),
             status.as_str(),
             out.display()
@@ -129,4 +133,91 @@ pub fn run(path: &Path, out: &Path, strict: bool) -> Result<ExitCode, CliError> 
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Where a streamed run's steps go: the CSV body on disk, the summary, the figure's reduced
+/// trajectory. The first write error stops the run and is kept.
+struct RunSinks {
+    body: BufWriter<File>,
+    csv: CsvStream,
+    summary: SummaryBuilder,
+    reduced: ReducedTrajectory,
+    failed: Option<std::io::Error>,
+}
+
+impl StepSink for RunSinks {
+    fn record(&mut self, step: &StepRecord) -> ControlFlow<()> {
+        if let Err(e) = self.csv.push(&mut self.body, step) {
+            self.failed = Some(e);
+            return ControlFlow::Break(());
+        }
+        self.summary.push(step);
+        self.reduced.record(step)
+    }
+}
+
+/// Removes the CSV body however [`stream`] ends.
+struct Body(PathBuf);
+
+impl Drop for Body {
+    fn drop(&mut self) {
+        let _removed_if_present = std::fs::remove_file(&self.0);
+    }
+}
+
+/// Runs `built`, streaming its rows to a body file in `out` and writing `trajectory.csv` from
+/// it at the end (byte for byte the CSV of the recorded run), so that memory stays bounded
+/// however long the run: the summary is built as the steps come and the figure gets a
+/// reduced trajectory ([`ReducedTrajectory`]). Returns the outcome with that reduced
+/// trajectory, and the summary.
+fn stream(
+    built: &mut BuiltScenario,
+    out: &Path,
+    progress: &mut dyn FnMut(usize),
+) -> Result<(SimOutcome, Summary), CliError> {
+    let sim = &built.simulation;
+    let info = sim.plant().info().clone();
+    let csv_path = out.join("trajectory.csv");
+    let body_path = out.join(format!(".trajectory.csv.body-{}", std::process::id()));
+    let body = Body(body_path.clone());
+    let write_error = |source| CliError::Write {
+        path: csv_path.clone(),
+        source,
+    };
+    let file = File::create(&body.0).map_err(write_error)?;
+    let description = Trajectory {
+        info: info.clone(),
+        sample_time: sim.plant().sample_time(),
+        initial_input: sim.initial_input().to_vec(),
+        steps: Vec::new(),
+        final_state: sim.initial_state().to_vec(),
+    };
+    let mut sinks = RunSinks {
+        body: BufWriter::new(file),
+        csv: CsvStream::new(&info),
+        summary: SummaryBuilder::new(&info, &built.bounds, sim.initial_input(), sim.steps()),
+        reduced: ReducedTrajectory::new(description, sim.steps()),
+        failed: None,
+    };
+    let run = sim.run_streaming(
+        built.controller.as_mut(),
+        &mut |done, _| progress(done),
+        &mut sinks,
+    );
+    if let Some(source) = sinks.failed.take() {
+        return Err(write_error(source));
+    }
+    sinks.body.flush().map_err(write_error)?;
+    drop(sinks.body);
+    let mut reader = Some(BufReader::new(File::open(&body.0).map_err(write_error)?));
+    write_atomic_with(&csv_path, &mut |w| match reader.take() {
+        Some(r) => sinks.csv.finish(r, w),
+        None => Ok(()),
+    })?;
+    drop(body);
+    let outcome = SimOutcome {
+        trajectory: sinks.reduced.finish(&run.final_state),
+        error: run.error,
+    };
+    Ok((outcome, sinks.summary.finish()))
 }

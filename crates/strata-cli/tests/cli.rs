@@ -1035,3 +1035,78 @@ fn bench_writes_its_table_and_json_and_refuses_an_unknown_case() {
     );
     assert!(!none.exists());
 }
+
+/// The CSV without its `compute_us` column (wall-clock times differ between two runs).
+fn without_times(csv: &str) -> Vec<String> {
+    let column = csv
+        .lines()
+        .next()
+        .and_then(|h| h.split(',').position(|c| c == "compute_us"))
+        .expect("a compute_us column");
+    csv.lines()
+        .map(|line| {
+            line.split(',')
+                .enumerate()
+                .filter(|(i, _)| *i != column)
+                .map(|(_, c)| c)
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect()
+}
+
+#[test]
+fn run_streams_the_same_outputs_as_the_recorded_run_and_leaves_no_temporary_file() {
+    let path = repo_file("scenarios/robot/epsac_setpoint.toml");
+    let dir = temp_dir("streamed");
+    let out = dir.join("out");
+    let o = strata(&["run", &path, "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut built = strata::scenario::Scenario::from_toml_str(&text, &path)
+        .and_then(|s| s.build())
+        .unwrap();
+    let outcome = built.run(&mut |_, _| {});
+    let recorded = strata::io::trajectory_csv(&outcome.trajectory);
+    let streamed = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    assert_eq!(without_times(&streamed), without_times(&recorded));
+    let json = |s: &str| {
+        let mut v: serde_json::Value = serde_json::from_str(s).unwrap();
+        v.as_object_mut().unwrap().remove("compute_time_us");
+        v
+    };
+    assert_eq!(
+        json(&std::fs::read_to_string(out.join("summary.json")).unwrap()),
+        json(&built.summary_json(&outcome))
+    );
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["plot.svg", "summary.json", "trajectory.csv"]);
+}
+
+#[test]
+fn a_long_run_is_streamed_with_every_row_and_a_small_figure() {
+    let text = VALID.replace("duration = 20.0", "duration = 200000.0");
+    let dir = temp_dir("long");
+    let file = dir.join("long.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join("out");
+    let o = strata(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 200_001);
+    assert!(csv.lines().last().unwrap().starts_with("199999,"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["steps"], 200_000);
+    let svg = std::fs::metadata(out.join("plot.svg")).unwrap().len();
+    assert!(svg < 1_000_000, "plot.svg of {svg} bytes");
+}

@@ -8,8 +8,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use strata::figure::Figure;
-use strata::io::{figure_svg, trajectory_csv};
-use strata::sim::Trajectory;
+use strata::io::figure_svg;
 
 use crate::error::CliError;
 
@@ -80,6 +79,16 @@ impl Drop for OutputDir {
 /// Writes `contents` to `path` through a temporary file in the same directory, named uniquely
 /// for this process and write.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), CliError> {
+    write_atomic_with(path, &mut |w| w.write_all(contents))
+}
+
+/// Writes what `write` writes to `path` through a temporary file in the same directory (named
+/// uniquely for this process and write), renamed into place when it is complete; on an error
+/// the temporary file is removed and `path` is left as it was.
+pub fn write_atomic_with(
+    path: &Path,
+    write: &mut dyn FnMut(&mut dyn std::io::Write) -> std::io::Result<()>,
+) -> Result<(), CliError> {
     static WRITES: AtomicU64 = AtomicU64::new(0);
     let name = path
         .file_name()
@@ -93,7 +102,12 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), CliError> {
         path: path.to_path_buf(),
         source,
     };
-    if let Err(source) = std::fs::write(&tmp, contents) {
+    let written = std::fs::File::create(&tmp).and_then(|file| {
+        let mut w = std::io::BufWriter::new(file);
+        write(&mut w)?;
+        std::io::Write::flush(&mut w)
+    });
+    if let Err(source) = written {
         let _ = std::fs::remove_file(&tmp);
         return Err(wrap(source));
     }
@@ -101,11 +115,6 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), CliError> {
         let _ = std::fs::remove_file(&tmp);
         wrap(source)
     })
-}
-
-/// Writes `trajectory.csv`-style output to `path`.
-pub fn write_trajectory(path: &Path, trajectory: &Trajectory) -> Result<(), CliError> {
-    write_atomic(path, trajectory_csv(trajectory).as_bytes())
 }
 
 /// Renders a figure to `path`.
