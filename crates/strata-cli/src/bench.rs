@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use strata::bench::{BenchReport, Machine, cases, measure_case, measure_scaling, scaling_cases};
 
 use crate::error::CliError;
-use crate::output::write_atomic;
+use crate::output::{Staging, write_atomic};
 use crate::run::progress_bar;
 
 /// Seconds of timed stepping per case (1 to 5 closed loops), by mode.
@@ -83,16 +83,19 @@ pub fn bench(out: &Path, quick: bool, only: Option<&str>) -> Result<ExitCode, Cl
     bar.finish_and_clear();
     let markdown = report.markdown();
     crate::console::say(&markdown);
-    write_atomic(&out.join("bench.md"), markdown.as_bytes())?;
-    write_atomic(&out.join("bench.json"), report.json().as_bytes())?;
+    // The files appear together or not at all, and a figure of an earlier run does not stay
+    // beside a report without one.
+    let staging = Staging::create(out)?;
+    write_atomic(&staging.path("bench.md"), markdown.as_bytes())?;
+    write_atomic(&staging.path("bench.json"), report.json().as_bytes())?;
     if !report.scaling.is_empty() {
-        let path = out.join("bench.svg");
         let svg = strata::io::bench_svg(&report).map_err(|e| CliError::Plot {
-            path: path.clone(),
+            path: out.join("bench.svg"),
             message: e.to_string(),
         })?;
-        write_atomic(&path, svg.as_bytes())?;
+        write_atomic(&staging.path("bench.svg"), svg.as_bytes())?;
     }
+    staging.publish(&|path| path.file_name().is_some_and(|n| n == "bench.svg"))?;
     let mut written = vec!["bench.md", "bench.json"];
     if !report.scaling.is_empty() {
         written.push("bench.svg");

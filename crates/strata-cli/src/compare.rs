@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use strata::scenario::{Comparison, Scenario};
 
 use crate::error::CliError;
-use crate::output::write_atomic;
+use crate::output::{Staging, write_atomic};
 use crate::run::progress_bar;
 
 /// Runs the scenarios and writes the comparison.
@@ -107,14 +107,16 @@ pub fn compare(paths: &[PathBuf], out: &Path) -> Result<ExitCode, CliError> {
         }
     }
     md.push_str("\n![the runs overlaid](compare.svg)\n");
-    let svg_path = out.join("compare.svg");
     let svg = comparison.svg().map_err(|e| CliError::Plot {
-        path: svg_path.clone(),
+        path: out.join("compare.svg"),
         message: e.to_string(),
     })?;
-    write_atomic(&svg_path, svg.as_bytes())?;
-    write_atomic(&out.join("compare.md"), md.as_bytes())?;
-    write_atomic(&out.join("compare.json"), comparison.json().as_bytes())?;
+    // The three files appear together or not at all.
+    let staging = Staging::create(out)?;
+    write_atomic(&staging.path("compare.svg"), svg.as_bytes())?;
+    write_atomic(&staging.path("compare.md"), md.as_bytes())?;
+    write_atomic(&staging.path("compare.json"), comparison.json().as_bytes())?;
+    staging.publish(&|_| false)?;
     for (i, run) in runs.iter().enumerate() {
         let m = &run.measures;
         crate::console::say(&format!(
@@ -131,7 +133,7 @@ pub fn compare(paths: &[PathBuf], out: &Path) -> Result<ExitCode, CliError> {
         "wrote {}, {} and {}",
         out.join("compare.md").display(),
         out.join("compare.json").display(),
-        svg_path.display()
+        out.join("compare.svg").display()
     ));
     let stopped = runs.iter().any(|r| r.outcome.error.is_some());
     Ok(if stopped {

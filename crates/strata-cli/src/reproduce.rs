@@ -11,7 +11,7 @@ use strata::catalogue::{
 };
 
 use crate::error::CliError;
-use crate::output::{write_atomic, write_figure};
+use crate::output::{Staging, write_atomic, write_figure};
 use crate::report_intro::{INTRODUCTION, guide};
 use crate::run::progress_bar;
 
@@ -51,25 +51,11 @@ pub fn reproduce(out: &Path, only: Option<&str>) -> Result<ExitCode, CliError> {
     // Figures are drawn into a staging folder and moved beside the report only once
     // everything is written: an interrupted run (Ctrl-C) leaves the previous report and its
     // figures as they were, and removes the staging folder.
-    let staging = out.join(format!(".staging-{}", std::process::id()));
-    std::fs::create_dir_all(&staging).map_err(|source| CliError::Write {
-        path: staging.clone(),
-        source,
-    })?;
-    {
-        let staging = staging.clone();
-        let out = out.to_path_buf();
-        // Without a handler (another one is installed) Ctrl-C ends the process as usual.
-        let _ = ctrlc::set_handler(move || {
-            let _ = std::fs::remove_dir_all(&staging);
-            let _ = std::fs::remove_file(out.join(".strata.lock"));
-            crate::console::warn(&format!(
-                "interrupted: nothing written; `{}` holds the previous report, if any",
-                out.display()
-            ));
-            std::process::exit(130);
-        });
-    }
+    let staging = Staging::create(out)?;
+    staging.remove_on_interrupt(format!(
+        "interrupted: nothing written; `{}` holds the previous report, if any",
+        out.display()
+    ));
     let bar = progress_bar(list.len() as u64, "reproducing");
     let mut sections = Vec::new();
     for experiment in &list {
@@ -90,7 +76,7 @@ pub fn reproduce(out: &Path, only: Option<&str>) -> Result<ExitCode, CliError> {
         let mut figure_files = Vec::new();
         for figure in &result.figures {
             let file = format!("{}.svg", figure.name);
-            match write_figure(&staging.join(&file), figure) {
+            match write_figure(&staging.path(&file), figure) {
                 Ok(()) => figure_files.push((figure_title(&figure.title), file)),
                 Err(error) => result.notes.push(format!("Figure not drawn: {error}")),
             }
@@ -132,12 +118,18 @@ pub fn reproduce(out: &Path, only: Option<&str>) -> Result<ExitCode, CliError> {
         .filter(|c| !c.pass)
         .collect();
     let text = serde_json::to_string_pretty(&Value::Array(checks)).unwrap_or_else(|_| "[]".into());
-    write_atomic(&staging.join("checks.json"), text.as_bytes())?;
+    write_atomic(&staging.path("checks.json"), text.as_bytes())?;
     write_atomic(
-        &staging.join("report.md"),
+        &staging.path("report.md"),
         report(&sections, total, failed.len()).as_bytes(),
     )?;
-    publish(&staging, out)?;
+    // The previous report: its `report.md`, `checks.json` and figures.
+    staging.publish(&|path| {
+        path.extension().is_some_and(|e| e == "svg")
+            || path
+                .file_name()
+                .is_some_and(|n| n == "report.md" || n == "checks.json")
+    })?;
     crate::console::say(&format!(
         "{total} checks, {} failed; wrote {1}/report.md and {1}/checks.json",
         failed.len(),
@@ -266,33 +258,4 @@ fn report(sections: &[Section], total: usize, failed: usize) -> String {
         }
     }
     md
-}
-
-/// Replaces the previous report in `out` (its `report.md`, `checks.json` and figures) by the
-/// files in `staging`, then removes `staging`.
-fn publish(staging: &Path, out: &Path) -> Result<(), CliError> {
-    let error = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| CliError::Write { path, source }
-    };
-    if let Ok(entries) = std::fs::read_dir(out) {
-        for entry in entries.flatten() {
-            let path = entry.path();
-            let stale = path.extension().is_some_and(|e| e == "svg")
-                || path
-                    .file_name()
-                    .is_some_and(|n| n == "report.md" || n == "checks.json");
-            if stale && path.is_file() {
-                std::fs::remove_file(&path).map_err(error(&path))?;
-            }
-        }
-    }
-    for entry in std::fs::read_dir(staging)
-        .map_err(error(staging))?
-        .flatten()
-    {
-        let to = out.join(entry.file_name());
-        std::fs::rename(entry.path(), &to).map_err(error(&to))?;
-    }
-    std::fs::remove_dir(staging).map_err(error(staging))
 }

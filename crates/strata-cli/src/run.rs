@@ -14,7 +14,7 @@ use strata::sim::{
 };
 
 use crate::error::CliError;
-use crate::output::{write_atomic, write_atomic_with, write_figure};
+use crate::output::{Staging, write_atomic, write_atomic_with, write_figure};
 
 /// Samples between progress-bar updates.
 const PROGRESS_EVERY: usize = 25;
@@ -73,9 +73,16 @@ pub fn run(path: &Path, out: &Path, strict: bool) -> Result<ExitCode, CliError> 
     }
     let _claimed =
         crate::output::OutputDir::claim_for(out, &["trajectory.csv", "summary.json", "plot.svg"])?;
+    // Everything is written into a staging folder and moved into `out` at the end: a run
+    // that fails to write leaves `out` as it was.
+    let staging = Staging::create(out)?;
+    staging.remove_on_interrupt(format!(
+        "interrupted: nothing written; `{}` holds the previous outputs, if any",
+        out.display()
+    ));
     let steps = built.simulation.steps();
     let bar = progress_bar(steps as u64, &built.name);
-    let streamed = stream(&mut built, out, &mut |done| {
+    let streamed = stream(&mut built, &staging, &mut |done| {
         if done % PROGRESS_EVERY == 0 {
             bar.set_position(done as u64);
         }
@@ -85,10 +92,11 @@ pub fn run(path: &Path, out: &Path, strict: bool) -> Result<ExitCode, CliError> 
     let trajectory = &outcome.trajectory;
     let unsolved = &summary.unsolved;
     write_atomic(
-        &out.join("summary.json"),
+        &staging.path("summary.json"),
         built.summary_json_of(&summary, &outcome).as_bytes(),
     )?;
-    write_figure(&out.join("plot.svg"), &built.figure("plot", &outcome))?;
+    write_figure(&staging.path("plot.svg"), &built.figure("plot", &outcome))?;
+    staging.publish(&|_| false)?;
     if let Some(source) = outcome.error {
         return Err(CliError::Simulation {
             scenario: path.to_path_buf(),
@@ -165,21 +173,20 @@ impl Drop for Body {
     }
 }
 
-/// Runs `built`, streaming its rows to a body file in `out` and writing `trajectory.csv` from
+/// Runs `built`, streaming its rows to a body file in `staging` and writing `trajectory.csv` from
 /// it at the end (byte for byte the CSV of the recorded run), so that memory stays bounded
 /// however long the run: the summary is built as the steps come and the figure gets a
 /// reduced trajectory ([`ReducedTrajectory`]). Returns the outcome with that reduced
 /// trajectory, and the summary.
 fn stream(
     built: &mut BuiltScenario,
-    out: &Path,
+    staging: &Staging,
     progress: &mut dyn FnMut(usize),
 ) -> Result<(SimOutcome, Summary), CliError> {
     let sim = &built.simulation;
     let info = sim.plant().info().clone();
-    let csv_path = out.join("trajectory.csv");
-    let body_path = out.join(format!(".trajectory.csv.body-{}", std::process::id()));
-    let body = Body(body_path.clone());
+    let csv_path = staging.path("trajectory.csv");
+    let body = Body(staging.path(".trajectory.csv.body"));
     let write_error = |source| CliError::Write {
         path: csv_path.clone(),
         source,

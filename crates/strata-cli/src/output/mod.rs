@@ -76,6 +76,85 @@ impl Drop for OutputDir {
     }
 }
 
+/// A folder inside an output folder (`DIR/.staging-PID`) where a command writes all its files
+/// before any of them is moved into `DIR` ([`publish`](Self::publish)): a command that fails
+/// (exit 2) or is interrupted leaves `DIR` as it was. Dropped unpublished, it is removed with
+/// what it holds.
+#[derive(Debug)]
+pub struct Staging {
+    dir: PathBuf,
+    out: PathBuf,
+    published: bool,
+}
+
+impl Staging {
+    /// Creates the staging folder of `out` (claimed by this process).
+    pub fn create(out: &Path) -> Result<Self, CliError> {
+        let dir = out.join(format!(".staging-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).map_err(|source| CliError::Write {
+            path: dir.clone(),
+            source,
+        })?;
+        Ok(Self {
+            dir,
+            out: out.to_path_buf(),
+            published: false,
+        })
+    }
+
+    /// Where the output `name` is written until it is published.
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.dir.join(name)
+    }
+
+    /// On Ctrl-C: remove the staging folder and the lock, say `message` and exit with status
+    /// 130. (Without a handler — one is installed already — Ctrl-C ends the process as
+    /// usual, and the next command in the folder removes nothing of the previous output.)
+    pub fn remove_on_interrupt(&self, message: String) {
+        let (dir, out) = (self.dir.clone(), self.out.clone());
+        let _ = ctrlc::set_handler(move || {
+            let _ = std::fs::remove_dir_all(&dir);
+            let _ = std::fs::remove_file(out.join(LOCK));
+            crate::console::warn(&message);
+            std::process::exit(130);
+        });
+    }
+
+    /// Removes the files of `DIR` that `stale` says belong to the previous output, moves every
+    /// staged file into `DIR` and removes the staging folder.
+    pub fn publish(mut self, stale: &dyn Fn(&Path) -> bool) -> Result<(), CliError> {
+        let error = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| CliError::Write { path, source }
+        };
+        if let Ok(entries) = std::fs::read_dir(&self.out) {
+            for entry in entries.flatten() {
+                let path = entry.path();
+                if path.is_file() && stale(&path) {
+                    std::fs::remove_file(&path).map_err(error(&path))?;
+                }
+            }
+        }
+        for entry in std::fs::read_dir(&self.dir)
+            .map_err(error(&self.dir))?
+            .flatten()
+        {
+            let to = self.out.join(entry.file_name());
+            std::fs::rename(entry.path(), &to).map_err(error(&to))?;
+        }
+        self.published = true;
+        std::fs::remove_dir(&self.dir).map_err(error(&self.dir))
+    }
+}
+
+impl Drop for Staging {
+    fn drop(&mut self) {
+        if !self.published {
+            let _removed_if_possible = std::fs::remove_dir_all(&self.dir);
+        }
+    }
+}
+
 /// Writes `contents` to `path` through a temporary file in the same directory, named uniquely
 /// for this process and write.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), CliError> {
