@@ -99,7 +99,7 @@ enum Command {
         #[arg(long, default_value = "bench-results")]
         out: PathBuf,
         /// One closed loop per case and a shorter scaling curve, without the slowest case
-        /// (about 20 s instead of about 2 min).
+        /// (a few seconds instead of about a minute).
         #[arg(long)]
         quick: bool,
         /// Measure only the cases whose id contains this text (and no scaling curve unless

@@ -62,7 +62,7 @@ fn case(
 /// and NMPC (N2 = 10, Nu = 2, λ = 0.01); the CSTR setpoint change 1.09 → 0.8 with
 /// (a) N2 = 20, Nu = 20 and (b) N2 = 200, Nu = 3, by EPSAC (LTV, iterated), NMPC (SQP, adjoint
 /// and forward gradients) and NMPC with the PANOC backend. `quick` leaves out the PANOC run of
-/// (b), which takes about a minute.
+/// (b), the slowest case (about 8 s a closed loop).
 pub fn cases(quick: bool) -> Vec<BenchCase> {
     let cstr = |n2: usize, nu: usize| format!("CSTR c_B 1.09 → 0.8, N2 = {n2}, Nu = {nu}, λ = 0");
     let n20 = "scenarios/cstr/nmpc_setpoint_n20.toml";

@@ -89,7 +89,7 @@ impl BenchReport {
             if let Some(c) = self.case(id) {
                 let r = c.step_time_us.median / c.bare_cost_us();
                 list.push(Target {
-                    name: format!("{id}: step within 1.5× of its model evaluations"),
+                    name: format!("{id}: step within 1.5× of its bare cost"),
                     required: format!(
                         "step / ({:.0} rollouts back to back) ≤ 1.5",
                         c.rollouts_per_step()

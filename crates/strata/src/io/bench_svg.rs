@@ -56,7 +56,8 @@ fn render(report: &BenchReport) -> Result<String, String> {
         chart
             .configure_mesh()
             .x_desc("prediction horizon N2 [samples]")
-            .y_desc("controller time per step [ms]")
+            .y_desc("controller time per step [ms] (thick: median, thin: p95)")
+            .x_label_formatter(&|v| format!("{v:.0}"))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(err)?;
