@@ -1110,3 +1110,19 @@ fn a_long_run_is_streamed_with_every_row_and_a_small_figure() {
     let svg = std::fs::metadata(out.join("plot.svg")).unwrap().len();
     assert!(svg < 1_000_000, "plot.svg of {svg} bytes");
 }
+
+#[test]
+fn an_interval_of_three_numbers_is_refused_not_shortened() {
+    let text = VALID.replace("u = [20.0, 80.0]", "u = [20.0, 50.0, 80.0]");
+    assert_ne!(text, VALID);
+    assert_bad_input(
+        "three-element-interval",
+        &text,
+        &["line", "u = [20.0, 50.0, 80.0]", "exactly two numbers"],
+    );
+    let rate = VALID.replace(
+        "[controller]",
+        "[bounds.input_rate]\nu = [-5.0]\n[controller]",
+    );
+    assert_bad_input("one-element-rate", &rate, &["exactly two numbers"]);
+}

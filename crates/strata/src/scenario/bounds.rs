@@ -9,6 +9,7 @@
 
 use std::collections::BTreeMap;
 
+use super::pair::Pair;
 use super::{ScenarioError, names};
 use crate::model::Signal;
 use crate::problem::{DEFAULT_SOFT_LINEAR, DEFAULT_SOFT_QUADRATIC, Interval, OutputLimit};
@@ -19,11 +20,11 @@ const ACCEPTED_OUTPUT: &str = "[low, high], or { range = [low, high], soft = tru
 /// One interval per signal from `{ NAME = [low, high] }`.
 pub(crate) fn intervals(
     signals: &[Signal],
-    table: &BTreeMap<String, [f64; 2]>,
+    table: &BTreeMap<String, Pair>,
     field: &str,
 ) -> Result<Vec<Interval>, ScenarioError> {
     let mut out = vec![Interval::UNBOUNDED; signals.len()];
-    for (name, [low, high]) in table {
+    for (name, Pair([low, high])) in table {
         let i = names::index(signals, name, field)?;
         out[i] = interval(*low, *high, &format!("{field}.{name}"))?;
     }

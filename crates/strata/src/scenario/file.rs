@@ -5,6 +5,8 @@ use std::collections::BTreeMap;
 use serde::Deserialize;
 use toml::Spanned;
 
+use super::pair::Pair;
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct ScenarioFile {
@@ -70,7 +72,7 @@ pub(crate) struct SignalSection {
 #[serde(untagged)]
 pub(crate) enum UncertaintyValue {
     HalfWidth(f64),
-    Interval([f64; 2]),
+    Interval(Pair),
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -104,9 +106,9 @@ pub(crate) struct InitialSection {
 #[serde(deny_unknown_fields)]
 pub(crate) struct BoundsSection {
     #[serde(default)]
-    pub input: BTreeMap<String, [f64; 2]>,
+    pub input: BTreeMap<String, Pair>,
     #[serde(default)]
-    pub input_rate: BTreeMap<String, [f64; 2]>,
+    pub input_rate: BTreeMap<String, Pair>,
     /// `[low, high]` or `{ range = [low, high], soft = …, weight = … }`.
     #[serde(default)]
     pub output: BTreeMap<String, toml::Value>,

@@ -14,6 +14,7 @@ mod estimator;
 mod file;
 pub mod limits;
 mod names;
+mod pair;
 mod plant;
 mod problem;
 

@@ -8,6 +8,7 @@ use std::collections::BTreeMap;
 use toml::Spanned;
 
 use super::file::{ModelSection, ParameterValue, PlantSection, SignalSection, UncertaintyValue};
+use super::pair::Pair;
 use super::{Scenario, ScenarioError};
 use crate::equations::{
     ContinuousEquations, DifferenceEquations, EquationError, EquationForm, EquationModel,
@@ -375,7 +376,7 @@ fn compile(
         };
         let uncertainty = uncertainty.get(name).map(|u| match u {
             UncertaintyValue::HalfWidth(d) => Uncertainty::HalfWidth(*d),
-            UncertaintyValue::Interval([low, high]) => Uncertainty::Interval(*low, *high),
+            UncertaintyValue::Interval(Pair([low, high])) => Uncertainty::Interval(*low, *high),
         });
         parameters.push((
             spanned.span().start,

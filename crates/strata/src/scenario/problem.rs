@@ -22,6 +22,7 @@ use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
+use super::pair::Pair;
 use super::{ScenarioError, limits, names};
 use crate::figure::{Annotation, AnnotationKind, LineStyle};
 use crate::model::{ModelInfo, Signal};
@@ -55,7 +56,7 @@ struct GoalSection {
     name: Option<String>,
     output: Option<String>,
     input: Option<String>,
-    range: Option<[f64; 2]>,
+    range: Option<Pair>,
     setpoint: Option<SetpointValue>,
     smoothing: Option<f64>,
     tolerance: Option<f64>,
@@ -432,7 +433,7 @@ fn goal(section: &GoalSection, field: &str, info: &ModelInfo) -> Result<Goal, Sc
             "threshold together with extremum",
         ));
     }
-    let kind = if let Some([low, high]) = section.range {
+    let kind = if let Some(Pair([low, high])) = section.range {
         GoalKind::Range(Interval { low, high })
     } else if let Some(value) = &section.setpoint {
         let setpoint = match value {
