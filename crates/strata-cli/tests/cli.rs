@@ -1126,3 +1126,27 @@ fn an_interval_of_three_numbers_is_refused_not_shortened() {
     );
     assert_bad_input("one-element-rate", &rate, &["exactly two numbers"]);
 }
+
+#[test]
+fn an_interval_holding_no_finite_value_is_refused_and_an_initial_input_outside_warns() {
+    let empty = VALID.replace("u = [20.0, 80.0]", "u = [inf, inf]");
+    assert_bad_input(
+        "empty-interval",
+        &empty,
+        &["bounds.input.u", "holds no finite value"],
+    );
+    let below = VALID.replace(
+        "[controller]",
+        "[bounds.output]\ny1 = [-inf, -inf]\n[controller]",
+    );
+    assert_bad_input("empty-output-interval", &below, &["bounds.output.y1"]);
+    // A plant held outside the bounds before t = 0 (do-mpc's default u(−1) = 0) is a valid run.
+    let outside = VALID.replace("input = { u = 20.0 }", "input = { u = 0.0 }");
+    assert_ne!(outside, VALID);
+    let (code, stderr, _) = run_text("initial-input-outside", &outside);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        stderr.contains("warning") && stderr.contains("initial.input.u = 0 is outside"),
+        "{stderr}"
+    );
+}

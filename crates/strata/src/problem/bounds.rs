@@ -32,6 +32,11 @@ impl Interval {
                 "lower bound {low} is above upper bound {high}; accepted: low ≤ high"
             ));
         }
+        if low == f64::INFINITY || high == f64::NEG_INFINITY {
+            return Err(format!(
+                "[{low}, {high}] holds no finite value; accepted: low < inf and high > -inf"
+            ));
+        }
         Ok(Self { low, high })
     }
 

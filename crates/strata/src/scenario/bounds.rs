@@ -32,11 +32,16 @@ pub(crate) fn intervals(
 }
 
 fn interval(low: f64, high: f64, field: &str) -> Result<Interval, ScenarioError> {
-    Interval::new(low, high).map_err(|problem| {
+    Interval::new(low, high).map_err(|message| {
+        // The interval's own "problem; accepted: …" without its accepted part, which the
+        // message below states for every case.
+        let problem = message
+            .split_once("; accepted: ")
+            .map_or(message.as_str(), |(p, _)| p);
         ScenarioError::invalid(
             field,
             problem,
-            "[low, high] with low ≤ high (inf and -inf allowed)",
+            "[low, high] with low ≤ high, low < inf and high > -inf (otherwise ±inf allowed)",
         )
     })
 }

@@ -233,6 +233,19 @@ impl Scenario {
             } => ScenarioError::invalid(field, format!("{value} is not accepted"), accepted),
             other => ScenarioError::invalid("bounds", other.to_string(), "one interval per signal"),
         })?;
+        // u(−1), the input the plant held before the run, outside its bounds: legitimate (a
+        // plant switched off before the controller starts; do-mpc's default u(−1) = 0), but
+        // worth saying, since the first move is measured from it.
+        let mut warnings = Vec::new();
+        for (i, (u, b)) in initial_input.iter().zip(&bounds.input).enumerate() {
+            if !b.contains(*u, 0.0) {
+                let name = &info.inputs[i].name;
+                warnings.push(format!(
+                    "initial.input.{name} = {u} is outside bounds.input.{name} = [{}, {}]: the plant held it before t = 0; the first move is measured from it",
+                    b.low, b.high
+                ));
+            }
+        }
         let noise = match &raw.noise {
             None => None,
             Some(section) => {
@@ -259,7 +272,6 @@ impl Scenario {
         let mut scratch = plant.clone();
         let mut order: Vec<usize> = (0..raw.events.len()).collect();
         order.sort_by(|&a, &b| raw.events[a].t.total_cmp(&raw.events[b].t));
-        let mut warnings = Vec::new();
         let end = steps * ts;
         // What each event changes, to refuse two events changing one thing at one time.
         let mut changed: Vec<(f64, String, usize)> = Vec::new();
