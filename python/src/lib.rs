@@ -54,10 +54,15 @@ fn line_of(message: &str) -> Option<usize> {
 }
 
 fn scenario_error(py: Python<'_>, file: &str, error: &RustScenarioError) -> PyErr {
-    let message = format!("{file}: {error}");
+    let at = error
+        .location()
+        .map_or_else(String::new, |(line, column)| format!(":{line}:{column}"));
+    let message = format!("{file}{at}: {error}");
     let (field, line) = match error {
         RustScenarioError::Parse { message } => (None, line_of(message)),
-        RustScenarioError::Invalid { field, .. } => (Some(field.clone()), None),
+        RustScenarioError::Invalid { field, .. } => {
+            (Some(field.clone()), error.location().map(|(line, _)| line))
+        }
     };
     let err = ScenarioError::new_err(message);
     let value = err.value(py);

@@ -93,6 +93,10 @@ def test_scenario_errors_name_the_file_the_field_and_the_line(tmp_path):
         strata.Controller.from_scenario(text.replace('kind = "two_tank"', 'kind = "my_plant"'))
     assert invalid.value.field == "plant.kind" and "two_tank" in str(invalid.value)
     assert invalid.value.file == "<text>"
+    line = next(
+        i for i, l in enumerate(text.splitlines(), 1) if l.startswith('kind = "two_tank"')
+    )
+    assert invalid.value.line == line and f"<text>:{line}:" in str(invalid.value)
     with pytest.raises(strata.ScenarioError, match="no such scenario file"):
         strata.run("missing.toml")
     with pytest.raises(TypeError):

@@ -14,7 +14,7 @@ pub enum CliError {
         source: std::io::Error,
     },
     /// The scenario file is malformed or inconsistent.
-    #[error("{}: {source}{}", path.display(), keys_hint(source))]
+    #[error("{}{}: {source}{}", path.display(), at(source), keys_hint(source))]
     Scenario {
         path: PathBuf,
         source: strata::scenario::ScenarioError,
@@ -53,6 +53,13 @@ pub enum CliError {
 /// Where the keys of the section an error is in are listed, when the message does not say it
 /// already: `[problem]` in docs/problem.md, the GA's `[controller]` keys in
 /// docs/goals-and-priorities.md, EPSAC's in docs/epsac.md.
+/// `:line:column` of the offending value, when the error knows it (`file:line:column: …`).
+fn at(error: &strata::scenario::ScenarioError) -> String {
+    error
+        .location()
+        .map_or_else(String::new, |(line, column)| format!(":{line}:{column}"))
+}
+
 fn keys_hint(error: &strata::scenario::ScenarioError) -> String {
     let text = error.to_string();
     if text.contains("docs/") {

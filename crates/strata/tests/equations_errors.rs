@@ -51,6 +51,7 @@ fn error(plant: &str, tables: &str) -> (String, String, String) {
             field,
             problem,
             accepted,
+            ..
         }) => (field, problem, accepted),
         Err(other) => panic!("expected Invalid, got {other}"),
         Ok(_) => panic!("expected an error for:\n{text}"),

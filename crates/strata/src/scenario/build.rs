@@ -187,6 +187,14 @@ impl Scenario {
         &self,
         wrap: &dyn Fn(Box<dyn DiscreteModel>) -> Box<dyn DiscreteModel>,
     ) -> Result<BuiltScenario, ScenarioError> {
+        self.build_unlocated(wrap)
+            .map_err(|e| e.located_in(&self.text))
+    }
+
+    fn build_unlocated(
+        &self,
+        wrap: &dyn Fn(Box<dyn DiscreteModel>) -> Box<dyn DiscreteModel>,
+    ) -> Result<BuiltScenario, ScenarioError> {
         let raw = &self.raw;
         let PlantModels {
             plant,

@@ -21,6 +21,9 @@ pub enum ScenarioError {
         problem: String,
         /// What would be accepted.
         accepted: String,
+        /// Line and column (1-based) of the field's value in the file, where the file writes
+        /// it (or the deepest part of its path); set by [`Scenario::build`](super::Scenario::build).
+        location: Option<(usize, usize)>,
     },
 }
 
@@ -44,6 +47,36 @@ impl ScenarioError {
             field: cap(field.into()),
             problem: cap(problem.into()),
             accepted: cap(accepted.into()),
+            location: None,
+        }
+    }
+
+    /// Line and column of the offending value in the file, when known.
+    pub fn location(&self) -> Option<(usize, usize)> {
+        match self {
+            Self::Invalid { location, .. } => *location,
+            Self::Parse { .. } => None,
+        }
+    }
+
+    /// The error with the location of its field in `text` (the scenario file's text).
+    pub(crate) fn located_in(self, text: &str) -> Self {
+        match self {
+            Self::Invalid {
+                field,
+                problem,
+                accepted,
+                location: None,
+            } => {
+                let location = super::locate::locate(text, &field);
+                Self::Invalid {
+                    field,
+                    problem,
+                    accepted,
+                    location,
+                }
+            }
+            other => other,
         }
     }
 }

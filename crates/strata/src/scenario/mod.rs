@@ -13,6 +13,7 @@ mod error;
 mod estimator;
 mod file;
 pub mod limits;
+mod locate;
 mod names;
 mod pair;
 mod plant;
