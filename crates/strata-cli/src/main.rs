@@ -43,6 +43,10 @@ enum Command {
         /// written all the same).
         #[arg(long)]
         strict: bool,
+        /// Accept a run whose estimated work is above the limit of 10^10 model steps (the
+        /// size limits stay; memory stays bounded: the run is streamed).
+        #[arg(long)]
+        allow_large: bool,
     },
     /// Rerun every published experiment, compare with the papers, write report.md and
     /// checks.json; exit status 1 if any check fails, 2 if `--only` matches no experiment id.
@@ -131,7 +135,8 @@ fn main() -> ExitCode {
             scenario,
             out,
             strict,
-        } => run::run(&scenario, &out, strict),
+            allow_large,
+        } => run::run(&scenario, &out, strict, allow_large),
         Command::Reproduce { out, only } => reproduce::reproduce(&out, only.as_deref()),
         Command::Bench { out, quick, only } => bench::bench(&out, quick, only.as_deref()),
         Command::Plants { file } => plants_cmd::plants(file.as_deref()),

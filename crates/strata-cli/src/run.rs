@@ -59,14 +59,15 @@ pub const UNSOLVED_EXIT: u8 = 4;
 
 /// Runs `path`, writes the outputs to `out`; with `strict`, a run with a step that did not end
 /// `solved` or `open` exits with [`UNSOLVED_EXIT`].
-pub fn run(path: &Path, out: &Path, strict: bool) -> Result<ExitCode, CliError> {
+pub fn run(path: &Path, out: &Path, strict: bool, allow_large: bool) -> Result<ExitCode, CliError> {
     let text = read_scenario(path)?;
     let scenario_error = |source| CliError::Scenario {
         path: path.to_path_buf(),
         source,
     };
-    let scenario =
-        Scenario::from_toml_str(&text, &path.display().to_string()).map_err(scenario_error)?;
+    let scenario = Scenario::from_toml_str(&text, &path.display().to_string())
+        .map_err(scenario_error)?
+        .allow_large(allow_large);
     let mut built = scenario.build().map_err(scenario_error)?;
     for warning in &built.warnings {
         crate::console::warn(&format!("warning: {}: {warning}", path.display()));

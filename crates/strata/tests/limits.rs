@@ -225,9 +225,19 @@ fn the_work_of_a_run_is_bounded_and_the_message_says_what_to_reduce() {
             let message = e.to_string();
             assert!(message.contains("model steps"), "{message}");
             assert!(message.contains("reduce duration"), "{message}");
+            assert!(message.contains("--allow-large"), "{message}");
         }
         other => panic!("{other:?}"),
     }
+    // Asked for on purpose, the same run builds (each size within its own limit)...
+    let text = toml::to_string(&table).expect("serialises");
+    let large = Scenario::from_toml_str(&text, "large.toml").expect("parses");
+    assert!(large.clone().allow_large(true).build().is_ok());
+    // ... but a size over its own limit is still refused.
+    set(&mut table, "controller.population", int(MAX_POPULATION + 1));
+    let text = toml::to_string(&table).expect("serialises");
+    let over = Scenario::from_toml_str(&text, "over.toml").expect("parses");
+    assert!(over.allow_large(true).build().is_err());
     // The same file with the shipped sizes builds.
     build(&shipped("two_tank/fig05.toml")).expect("shipped sizes build");
     // EPSAC at the horizon limits is refused by the work estimate, not allocated.

@@ -18,6 +18,7 @@ pub struct Scenario {
     file: String,
     text: String,
     raw: ScenarioFile,
+    allow_large: bool,
 }
 
 /// A validated scenario: the loop to simulate and its controller.
@@ -159,6 +160,7 @@ impl Scenario {
             file: file.to_string(),
             text: text.to_string(),
             raw,
+            allow_large: false,
         })
     }
 
@@ -173,6 +175,15 @@ impl Scenario {
     /// Scenario name.
     pub fn name(&self) -> &str {
         &self.raw.name
+    }
+
+    /// Lifts the limit on the estimated work of a run
+    /// ([`MAX_WORK`](super::limits::MAX_WORK) model steps; the CLI's `--allow-large`), for a
+    /// long run asked for on purpose: memory stays bounded (a run can stream its steps), the
+    /// size limits stay, only the time is the user's.
+    pub fn allow_large(mut self, allow: bool) -> Self {
+        self.allow_large = allow;
+        self
     }
 
     /// Validates everything and builds the loop and the controller.
@@ -392,7 +403,9 @@ impl Scenario {
                 )
             }
         };
-        if let Some(evaluations) = limits::evaluations_per_step(&raw.controller, decisions) {
+        if let Some(evaluations) = limits::evaluations_per_step(&raw.controller, decisions)
+            && !self.allow_large
+        {
             limits::check_work(steps as usize, horizon, evaluations)?;
         }
         let control_problem = match &spec {

@@ -114,7 +114,7 @@ pub(crate) fn check_work(
                 )
             ),
             format!(
-                "at most {:.0e} model steps (see Limits in docs/problem.md): reduce duration, prediction_horizon, population × generations, grid_points or max_iterations",
+                "at most {:.0e} model steps (see Limits in docs/problem.md): reduce duration, prediction_horizon, population × generations, grid_points or max_iterations, or lift this limit for a long run on purpose (strata run --allow-large)",
                 MAX_WORK as f64
             ),
         )),
