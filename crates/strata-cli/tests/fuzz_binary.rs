@@ -1,7 +1,7 @@
 //! The scenario fuzzer, run through the binary: mutants of the shipped scenarios (the
 //! mutations of `crates/strata/tests/fuzz_support/mutate.rs`), each shortened to three samples
-//! of its plant, are given to `strata run` under a memory guard (`ulimit -v`, 4 GiB of address
-//! space) and a time guard. Every mutant must end with exit status 0, 2, 3 or 4 (the README's
+//! of its plant (a mutation that lengthens the run is undone), are given to `strata run` under a
+//! memory guard (`ulimit -v`, 4 GiB of address space) and a time guard. Every mutant must end with exit status 0, 2, 3 or 4 (the README's
 //! contract), never a panic, an abort or a signal; a refused mutant (exit 2) must say why and
 //! write nothing.
 
@@ -101,6 +101,19 @@ fn fuzz_binary(mutants: usize, seed: u64) {
         let mut value = toml::Value::Table(table.clone());
         for _ in 0..1 + rng.random_range(0..3) {
             mutate(&mut value, &mut rng);
+        }
+        // A longer duration stays at three samples: a valid long run takes the time its work
+        // asks for (up to the work limit), which is not what the guard is for; a duration
+        // that is invalid (NaN, negative, a string, missing) is kept, to be refused.
+        if let (toml::Value::Table(t), Some(base)) = (&mut value, table.get("duration")) {
+            let longer = match (t.get("duration"), base.as_float()) {
+                (Some(toml::Value::Float(d)), Some(b)) => *d > b,
+                (Some(toml::Value::Integer(d)), Some(b)) => (*d as f64) > b,
+                _ => false,
+            };
+            if longer {
+                t.insert("duration".into(), base.clone());
+            }
         }
         let Ok(text) = toml::to_string(&value) else {
             continue;
