@@ -1150,3 +1150,33 @@ fn an_interval_holding_no_finite_value_is_refused_and_an_initial_input_outside_w
         "{stderr}"
     );
 }
+
+#[test]
+fn messages_speak_of_the_file_not_of_rust_types() {
+    let parameter = VALID.replace("[initial]", "[plant.parameters]\na = [1, 2]\n[initial]");
+    assert_bad_input(
+        "parameter-array",
+        &parameter,
+        &["expected a number, or \"+\", \"-\" or \"nominal\""],
+    );
+    let lmga = std::fs::read_to_string(repo_file("scenarios/two_tank/fig06.toml")).unwrap();
+    let float = lmga.replacen("population = 10 ", "population = 1e3 ", 1);
+    assert_ne!(float, lmga);
+    assert_bad_input(
+        "float-population",
+        &float,
+        &["field `controller.population`", "expected an integer"],
+    );
+    let huge = lmga.replacen("population = 10 ", "population = 99999999999999999999 ", 1);
+    assert_bad_input(
+        "huge-population",
+        &huge,
+        &["outside the range of a 64-bit integer"],
+    );
+    for text in [&parameter, &float, &huge] {
+        let (_, stderr, _) = run_text("internals", text);
+        for internal in ["untagged", "enum", "i128", "i64", "u64", "usize", "f64"] {
+            assert!(!stderr.contains(internal), "`{internal}` in: {stderr}");
+        }
+    }
+}

@@ -73,7 +73,7 @@ pub fn quote_around(text: &str, column: usize) -> String {
 /// source line and its caret line around `column` (0-based, in characters), other lines from
 /// their start. The line and column part stays whole.
 pub(crate) fn parse_message(message: &str, column: usize) -> String {
-    message
+    plain(message)
         .lines()
         .map(|line| {
             if line.chars().count() <= MAX_QUOTED_CHARS {
@@ -89,6 +89,45 @@ pub(crate) fn parse_message(message: &str, column: usize) -> String {
         })
         .collect::<Vec<_>>()
         .join("\n")
+}
+
+/// Words of serde and of the TOML parser that name this program's internals, and what they
+/// mean in the scenario file.
+const PLAIN: [(&str, &str); 10] = [
+    (
+        "data did not match any variant of untagged enum ParameterValue",
+        "expected a number, or \"+\", \"-\" or \"nominal\" for a parameter with a published uncertainty",
+    ),
+    (
+        "data did not match any variant of untagged enum UncertaintyValue",
+        "expected a half-width d (a number) or an interval [low, high]",
+    ),
+    (
+        "data did not match any variant of untagged enum PerInput",
+        "expected a number, or one number per input by name: { NAME = value }",
+    ),
+    (
+        "data did not match any variant of untagged enum SetpointValue",
+        "expected a number or \"reference\"",
+    ),
+    (
+        " as i128, expected any valid TOML value",
+        " is outside the range of a 64-bit integer (-9223372036854775808 to 9223372036854775807)",
+    ),
+    ("expected i64", "expected an integer"),
+    ("expected u64", "expected an integer ≥ 0"),
+    ("expected usize", "expected an integer ≥ 0"),
+    ("expected f64", "expected a number"),
+    ("expected a boolean", "expected true or false"),
+];
+
+/// `message` with serde's and the parser's internal names said in the file's terms.
+pub(crate) fn plain(message: &str) -> String {
+    let mut text = message.to_string();
+    for (internal, meaning) in PLAIN {
+        text = text.replace(internal, meaning);
+    }
+    text
 }
 
 /// Checks the estimated work of a run, `samples × horizon × evaluations` model steps, against

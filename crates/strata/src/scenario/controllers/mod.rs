@@ -167,7 +167,16 @@ pub(crate) fn parse_table<T: serde::de::DeserializeOwned>(
     accepted: &str,
 ) -> Result<T, ScenarioError> {
     table.clone().try_into().map_err(|e: toml::de::Error| {
-        ScenarioError::invalid(field, format!("{e}").trim_end().to_string(), accepted)
+        // serde's "problem\nin `key`": the key belongs in the field.
+        let message = super::limits::plain(e.to_string().trim_end());
+        match message.rsplit_once("\nin `") {
+            Some((problem, key)) if key.ends_with('`') => ScenarioError::invalid(
+                format!("{field}.{}", key.trim_end_matches('`')),
+                problem,
+                accepted,
+            ),
+            _ => ScenarioError::invalid(field, message, accepted),
+        }
     })
 }
 
