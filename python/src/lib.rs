@@ -43,23 +43,13 @@ create_exception!(
 /// Samples between two calls of a progress callback.
 const PROGRESS_EVERY: usize = 25;
 
-/// The line number in a parser message ("… at line 3, column 7"), if any.
-fn line_of(message: &str) -> Option<usize> {
-    let at = message.find("line ")?;
-    let digits: String = message[at + 5..]
-        .chars()
-        .take_while(char::is_ascii_digit)
-        .collect();
-    digits.parse().ok()
-}
-
 fn scenario_error(py: Python<'_>, file: &str, error: &RustScenarioError) -> PyErr {
     let at = error
         .location()
         .map_or_else(String::new, |(line, column)| format!(":{line}:{column}"));
     let message = format!("{file}{at}: {error}");
     let (field, line) = match error {
-        RustScenarioError::Parse { message } => (None, line_of(message)),
+        RustScenarioError::Parse { .. } => (None, error.location().map(|(line, _)| line)),
         RustScenarioError::Invalid { field, .. } => {
             (Some(field.clone()), error.location().map(|(line, _)| line))
         }

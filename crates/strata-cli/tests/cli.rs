@@ -162,7 +162,7 @@ fn unknown_field_names_the_line() {
     assert_bad_input(
         "unknown-field",
         &VALID.replace("duration = 20.0", "duration = 20.0\nspeed = 3"),
-        &["speed", "line 4"],
+        &["scenario.toml:4:1: unknown field `speed`", "4 | speed = 3"],
     );
 }
 
@@ -171,7 +171,10 @@ fn wrong_dimension_of_a_bound() {
     assert_bad_input(
         "wrong-dimension",
         &VALID.replace("u = [20.0, 80.0]", "u = [20.0]"),
-        &["line"],
+        &[&format!(
+            "scenario.toml:{}:5: invalid length 1",
+            VALID.lines().position(|l| l == "u = [20.0, 80.0]").unwrap() + 1
+        )],
     );
 }
 
@@ -1118,7 +1121,17 @@ fn an_interval_of_three_numbers_is_refused_not_shortened() {
     assert_bad_input(
         "three-element-interval",
         &text,
-        &["line", "u = [20.0, 50.0, 80.0]", "exactly two numbers"],
+        &[
+            &format!(
+                "scenario.toml:{}:5: invalid length 3",
+                text.lines()
+                    .position(|l| l == "u = [20.0, 50.0, 80.0]")
+                    .unwrap()
+                    + 1
+            ),
+            "u = [20.0, 50.0, 80.0]",
+            "exactly two numbers",
+        ],
     );
     let rate = VALID.replace(
         "[controller]",

@@ -266,12 +266,12 @@ fn the_work_of_a_run_is_bounded_and_the_message_says_what_to_reduce() {
 fn parse_errors_and_quoted_values_are_cut() {
     let long = "x".repeat(1_000_000);
     let text = format!("name = \"{long}");
-    let message = match Scenario::from_toml_str(&text, "long.toml") {
-        Err(e) => e.to_string(),
+    let (message, location) = match Scenario::from_toml_str(&text, "long.toml") {
+        Err(e) => (e.to_string(), e.location()),
         Ok(_) => panic!("an unterminated string parses"),
     };
     assert!(message.len() < 2_000, "{} bytes", message.len());
-    assert!(message.contains("line 1"), "{message}");
+    assert_eq!(location.map(|(line, _)| line), Some(1), "{message}");
     assert!(message.contains('…'), "{message}");
     // An unknown state name of a megabyte, quoted in the problem.
     let mut table = shipped("two_tank/open_loop.toml");

@@ -138,17 +138,7 @@ impl BuiltScenario {
 impl Scenario {
     /// Parses TOML text; `file` names the source in messages.
     pub fn from_toml_str(text: &str, file: &str) -> Result<Self, ScenarioError> {
-        let raw: ScenarioFile = toml::from_str(text).map_err(|e| {
-            // The column of the error in characters, to keep the quoted line around it.
-            let column = e.span().map_or(0, |span| {
-                let start = span.start.min(text.len());
-                let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
-                text.get(line_start..start).map_or(0, |s| s.chars().count())
-            });
-            ScenarioError::Parse {
-                message: limits::parse_message(e.to_string().trim_end(), column),
-            }
-        })?;
+        let raw: ScenarioFile = toml::from_str(text).map_err(|e| ScenarioError::parse(text, &e))?;
         if raw.sweep.is_some() {
             return Err(ScenarioError::invalid(
                 "sweep",

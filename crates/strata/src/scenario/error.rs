@@ -5,12 +5,13 @@ use thiserror::Error;
 /// A scenario that cannot be parsed or built.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ScenarioError {
-    /// The TOML could not be parsed (syntax, unknown field, wrong type); the message carries the
-    /// line and column.
+    /// The TOML could not be parsed (syntax, unknown field, wrong type).
     #[error("{message}")]
     Parse {
-        /// The parser's message, with line and column.
+        /// The parser's message: what is wrong, under the quoted line with a caret.
         message: String,
+        /// Line and column (1-based) where the parser stopped.
+        location: Option<(usize, usize)>,
     },
     /// A field has a value that is not accepted.
     #[error("field `{field}`: {problem}; accepted: {accepted}")]
@@ -54,8 +55,40 @@ impl ScenarioError {
     /// Line and column of the offending value in the file, when known.
     pub fn location(&self) -> Option<(usize, usize)> {
         match self {
-            Self::Invalid { location, .. } => *location,
-            Self::Parse { .. } => None,
+            Self::Invalid { location, .. } | Self::Parse { location, .. } => *location,
+        }
+    }
+
+    /// The parser's error `error` on `text`: its message (every line cut to
+    /// [`MAX_QUOTED_CHARS`](super::limits::MAX_QUOTED_CHARS) around the column, internal names
+    /// said in the file's terms) without the parser's "at line L, column C" heading, which
+    /// [`location`](Self::location) carries.
+    pub(crate) fn parse(text: &str, error: &toml::de::Error) -> Self {
+        let start = error.span().map(|span| span.start.min(text.len()));
+        let location = start.map(|offset| super::locate::line_column(text, offset));
+        let column = location.map_or(0, |(_, column)| column - 1);
+        let raw = error.to_string();
+        let raw = raw.trim_end();
+        let body = match raw.split_once('\n') {
+            Some((heading, rest)) if heading.starts_with("TOML parse error at line") => rest,
+            _ => raw,
+        };
+        // What is wrong first (after `file:line:column:`), then the quoted line and its caret.
+        let is_quote = |line: &str| {
+            let t = line.trim_start();
+            t.starts_with('|')
+                || t.split_once(" |")
+                    .is_some_and(|(n, _)| !n.is_empty() && n.chars().all(|c| c.is_ascii_digit()))
+        };
+        let (quote, problem): (Vec<&str>, Vec<&str>) = body.lines().partition(|l| is_quote(l));
+        let ordered = problem
+            .into_iter()
+            .chain(quote)
+            .collect::<Vec<_>>()
+            .join("\n");
+        Self::Parse {
+            message: super::limits::parse_message(&ordered, column),
+            location,
         }
     }
 

@@ -86,9 +86,8 @@ impl Sweep {
     /// Parses a scenario file with a `[sweep]` section; every variant is built once, so that a
     /// bad value is refused before anything runs.
     pub fn from_toml_str(text: &str, file: &str) -> Result<Self, ScenarioError> {
-        let mut base: toml::Table = toml::from_str(text).map_err(|e| ScenarioError::Parse {
-            message: e.to_string().trim_end().to_string(),
-        })?;
+        let mut base: toml::Table =
+            toml::from_str(text).map_err(|e| ScenarioError::parse(text, &e))?;
         let Some(section) = base.remove("sweep") else {
             return Err(invalid(
                 "sweep",
