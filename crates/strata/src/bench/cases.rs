@@ -41,6 +41,23 @@ fn with_nmpc_setting(text: &str, setting: &str) -> String {
     )
 }
 
+/// The CSTR scenario `text` for `controller` (`epsac`, `nmpc`, `nmpc_forward`, `nmpc_panoc`),
+/// and the change made to the file, as `, key = value` (empty for `nmpc`, the file's own).
+fn cstr_variant(text: &str, controller: &str) -> (String, &'static str) {
+    match controller {
+        "epsac" => (with_kind(text, "epsac"), ", kind = \"epsac\""),
+        "nmpc_forward" => (
+            with_nmpc_setting(text, "gradient = \"forward\""),
+            ", gradient = \"forward\"",
+        ),
+        "nmpc_panoc" => (
+            with_nmpc_setting(text, "nlp_solver = \"panoc\""),
+            ", nlp_solver = \"panoc\"",
+        ),
+        _ => (text.to_string(), ""),
+    }
+}
+
 fn case(
     problem: &str,
     controller: &str,
@@ -64,9 +81,6 @@ fn case(
 /// and forward gradients) and NMPC with the PANOC backend. `quick` leaves out the PANOC run of
 /// (b), the slowest case (about 8 s a closed loop).
 pub fn cases(quick: bool) -> Vec<BenchCase> {
-    let cstr = |n2: usize, nu: usize| format!("CSTR c_B 1.09 → 0.8, N2 = {n2}, Nu = {nu}, λ = 0");
-    let n20 = "scenarios/cstr/nmpc_setpoint_n20.toml";
-    let n200 = "scenarios/cstr/nmpc_setpoint_n200.toml";
     let mut list = vec![
         case(
             "two_tank",
@@ -96,52 +110,28 @@ pub fn cases(quick: bool) -> Vec<BenchCase> {
             "scenarios/robot/nmpc_setpoint.toml",
             ROBOT_NMPC.into(),
         ),
-        case(
-            "cstr_n20",
-            "epsac",
-            &cstr(20, 20),
-            &format!("{n20}, kind = \"epsac\""),
-            with_kind(CSTR_N20, "epsac"),
-        ),
-        case("cstr_n20", "nmpc", &cstr(20, 20), n20, CSTR_N20.into()),
-        case(
-            "cstr_n20",
-            "nmpc_forward",
-            &cstr(20, 20),
-            &format!("{n20}, gradient = \"forward\""),
-            with_nmpc_setting(CSTR_N20, "gradient = \"forward\""),
-        ),
-        case(
-            "cstr_n20",
-            "nmpc_panoc",
-            &cstr(20, 20),
-            &format!("{n20}, nlp_solver = \"panoc\""),
-            with_nmpc_setting(CSTR_N20, "nlp_solver = \"panoc\""),
-        ),
-        case(
-            "cstr_n200",
-            "epsac",
-            &cstr(200, 3),
-            &format!("{n200}, kind = \"epsac\""),
-            with_kind(CSTR_N200, "epsac"),
-        ),
-        case("cstr_n200", "nmpc", &cstr(200, 3), n200, CSTR_N200.into()),
-        case(
-            "cstr_n200",
-            "nmpc_forward",
-            &cstr(200, 3),
-            &format!("{n200}, gradient = \"forward\""),
-            with_nmpc_setting(CSTR_N200, "gradient = \"forward\""),
-        ),
     ];
-    if !quick {
-        list.push(case(
-            "cstr_n200",
-            "nmpc_panoc",
-            &cstr(200, 3),
-            &format!("{n200}, nlp_solver = \"panoc\""),
-            with_nmpc_setting(CSTR_N200, "nlp_solver = \"panoc\""),
-        ));
+    let n20 = "scenarios/cstr/nmpc_setpoint_n20.toml";
+    let n200 = "scenarios/cstr/nmpc_setpoint_n200.toml";
+    let problems = [
+        ("cstr_n20", n20, CSTR_N20, (20, 20), true),
+        ("cstr_n200", n200, CSTR_N200, (200, 3), !quick),
+    ];
+    for (problem, source, text, (n2, nu), with_panoc) in problems {
+        let description = format!("CSTR c_B 1.09 → 0.8, N2 = {n2}, Nu = {nu}, λ = 0");
+        for controller in ["epsac", "nmpc", "nmpc_forward", "nmpc_panoc"] {
+            if controller == "nmpc_panoc" && !with_panoc {
+                continue;
+            }
+            let (variant, change) = cstr_variant(text, controller);
+            list.push(case(
+                problem,
+                controller,
+                &description,
+                &format!("{source}{change}"),
+                variant,
+            ));
+        }
     }
     list
 }
@@ -178,15 +168,10 @@ pub fn scaling_cases(samples: usize) -> Vec<ScalingCase> {
                     &format!("duration = {}.0 ", 20 * samples),
                     1,
                 );
-            let text = match controller {
-                "nmpc_forward" => with_nmpc_setting(&text, "gradient = \"forward\""),
-                "epsac" => with_kind(&text, "epsac"),
-                _ => text,
-            };
             list.push(ScalingCase {
                 controller: controller.into(),
                 prediction_horizon: n2,
-                text,
+                text: cstr_variant(&text, controller).0,
             });
         }
     }
