@@ -51,12 +51,16 @@ pub struct Summary {
     pub unsolved: UnsolvedSteps,
 }
 
+/// The nearest rank (1-based) of quantile `q` in a sample of `n ≥ 1` values.
+fn nearest_rank(q: f64, n: usize) -> usize {
+    ((q * n as f64).ceil() as usize).clamp(1, n)
+}
+
 fn percentile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
     }
-    let rank = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
-    sorted[rank - 1]
+    sorted[nearest_rank(q, sorted.len()) - 1]
 }
 
 impl TimingStats {
@@ -68,7 +72,7 @@ impl TimingStats {
             if n == 0 {
                 return f64::NAN;
             }
-            let rank = ((q * n as f64).ceil() as usize).clamp(1, n);
+            let rank = nearest_rank(q, n);
             let mut seen = 0;
             for (value, count) in counts {
                 seen += count;
