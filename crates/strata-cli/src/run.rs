@@ -217,11 +217,8 @@ fn stream(
     }
     sinks.body.flush().map_err(write_error)?;
     drop(sinks.body);
-    let mut reader = Some(BufReader::new(File::open(&body.0).map_err(write_error)?));
-    write_atomic_with(&csv_path, &mut |w| match reader.take() {
-        Some(r) => sinks.csv.finish(r, w),
-        None => Ok(()),
-    })?;
+    let reader = BufReader::new(File::open(&body.0).map_err(write_error)?);
+    write_atomic_with(&csv_path, |w| sinks.csv.finish(reader, w))?;
     drop(body);
     let outcome = SimOutcome {
         trajectory: sinks.reduced.finish(&run.final_state),

@@ -158,7 +158,7 @@ impl Drop for Staging {
 /// Writes `contents` to `path` through a temporary file in the same directory, named uniquely
 /// for this process and write.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), CliError> {
-    write_atomic_with(path, &mut |w| w.write_all(contents))
+    write_atomic_with(path, |w| w.write_all(contents))
 }
 
 /// Writes what `write` writes to `path` through a temporary file in the same directory (named
@@ -166,7 +166,7 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), CliError> {
 /// the temporary file is removed and `path` is left as it was.
 pub fn write_atomic_with(
     path: &Path,
-    write: &mut dyn FnMut(&mut dyn std::io::Write) -> std::io::Result<()>,
+    write: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
 ) -> Result<(), CliError> {
     static WRITES: AtomicU64 = AtomicU64::new(0);
     let name = path
