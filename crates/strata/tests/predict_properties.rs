@@ -1,7 +1,8 @@
 //! The shared prediction layer: exact output sensitivities, and the adjoint and forward
 //! gradients of the tracking objective, against central finite differences of the rollout
-//! (relative 1e-6) for all three plants and every parametrisation; the projection onto the
-//! bounds always feasible and idempotent.
+//! (relative 1e-6) for all three plants and every parametrisation; the two exact forms of `G`
+//! (tangents through the integrator, products of the step Jacobians) against each other; the
+//! projection onto the bounds always feasible and idempotent.
 
 use proptest::prelude::*;
 use strata::model::DiscreteModel;
@@ -9,8 +10,9 @@ use strata::parametrize::{ControlHorizon, Parametrization};
 use strata::plants::{PlantKind, PlantSpec};
 use strata::predict::{
     GradientBuffers, GradientMethod, MovePlan, PredictionDims, SensitivityBuffers,
-    SensitivityMethod, TrackingTerms, output_sensitivities, rollout, tracking_gradient,
-    tracking_gradient_from_sensitivities,
+    SensitivityMethod, StepJacobians, TrackingTerms, output_sensitivities,
+    output_sensitivities_from_jacobians, rollout, tracking_gradient,
+    tracking_gradient_from_jacobians, tracking_gradient_from_sensitivities,
 };
 use strata::problem::{Bounds, Horizon, Interval, Tracking};
 
@@ -43,7 +45,37 @@ fn plans(inputs: usize) -> Vec<(&'static str, MovePlan)> {
         "stair-like β = 1.2",
         MovePlan::new(&Parametrization::stair_like(1.2), &horizon, inputs),
     ));
+    // As many moves as samples: more decisions than the n + m directions of [A | B], so the
+    // exact LTV `G` is formed from the step Jacobians instead of tangents of every decision.
+    out.push((
+        "control horizon Nu = N2",
+        MovePlan::new(&Parametrization::default(), &Horizon::new(6, 6), inputs),
+    ));
     out
+}
+
+/// `G` from step Jacobians taken explicitly.
+fn from_jacobians(
+    model: &dyn DiscreteModel,
+    plan: &MovePlan,
+    x0: &[f64],
+    base: &[f64],
+) -> Vec<f64> {
+    let d = PredictionDims::new(model, plan);
+    let mut states = vec![0.0; (d.n2 + 1) * d.n];
+    let mut outputs = vec![0.0; d.n2 * d.p];
+    assert!(rollout(model, x0, base, &mut states, &mut outputs));
+    let mut jacobians = StepJacobians::new(d);
+    assert!(jacobians.compute(model, &states, base));
+    let mut buffers = SensitivityBuffers::new(d);
+    let mut g = vec![0.0; d.rows() * d.cols()];
+    assert!(output_sensitivities_from_jacobians(
+        plan,
+        &jacobians,
+        &mut buffers,
+        &mut g
+    ));
+    g
 }
 
 /// Central differences of the rollout's outputs along each decision of the level form.
@@ -161,6 +193,22 @@ fn check(
             r < RELATIVE,
             "{kind:?}, {name}: exact LTV vs differences {r:e}"
         );
+        // The products of the step Jacobians: what the LTV method itself does (bit for bit)
+        // when the decisions outnumber the n + m directions, else the same G to rounding.
+        let products = from_jacobians(model.as_ref(), &plan, x0, &base);
+        let d = PredictionDims::new(model.as_ref(), &plan);
+        if cols >= d.n + d.m {
+            prop_assert!(
+                products
+                    .iter()
+                    .zip(&ltv)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "{kind:?}, {name}: the LTV G is not the product of the step Jacobians"
+            );
+        } else {
+            let r = worst_relative(&products, &ltv, cols);
+            prop_assert!(r < 1e-12, "{kind:?}, {name}: tangents vs products {r:e}");
+        }
         // The forward-difference methods agree to their own step's accuracy.
         for method in [
             SensitivityMethod::LtvDirectional,
@@ -284,6 +332,31 @@ fn check_gradient(
             &mut buffers,
             &mut from_g
         ));
+        // From the step Jacobians of that G (what the SQP does with the adjoint): the adjoint
+        // gradient bit for bit.
+        let mut jacobians = StepJacobians::new(d);
+        prop_assert!(jacobians.compute(model.as_ref(), &states, &base));
+        let mut from_jacobians = vec![0.0; d.cols()];
+        prop_assert!(tracking_gradient_from_jacobians(
+            &plan,
+            &terms,
+            &base,
+            &outputs,
+            &jacobians,
+            &mut buffers,
+            &mut from_jacobians
+        ));
+        for (a, b) in from_jacobians.iter().zip(&adjoint) {
+            prop_assert_eq!(
+                a.to_bits(),
+                b.to_bits(),
+                "{:?}, {}: {} vs {}",
+                kind,
+                name,
+                a,
+                b
+            );
+        }
         for (a, b) in from_g.iter().zip(&forward) {
             prop_assert_eq!(
                 a.to_bits(),

@@ -10,10 +10,9 @@
 // Dense linear algebra with index arithmetic across several arrays reads clearer as loops.
 #![allow(clippy::needless_range_loop)]
 
-use nalgebra::DMatrix;
-
 use super::{
-    MovePlan, PredictionDims, SensitivityBuffers, SensitivityMethod, output_sensitivities,
+    MovePlan, PredictionDims, SensitivityBuffers, SensitivityMethod, StepJacobians,
+    output_sensitivities,
 };
 use crate::model::DiscreteModel;
 use crate::problem::Tracking;
@@ -62,19 +61,13 @@ pub struct TrackingTerms<'a> {
 /// Buffers of the gradient, allocated once per problem size.
 #[derive(Debug, Clone)]
 pub struct GradientBuffers {
-    a: DMatrix<f64>,
-    b: DMatrix<f64>,
-    c: DMatrix<f64>,
     /// `∂J/∂y(k)`, `k = 1..N2`.
     dy: Vec<f64>,
     /// `∂J/∂u(k)`, `k = 0..N2−1`.
     du: Vec<f64>,
     lambda: Vec<f64>,
     lambda_next: Vec<f64>,
-    state_seeds: Vec<f64>,
-    input_seeds: Vec<f64>,
-    tangents: Vec<f64>,
-    x_next: Vec<f64>,
+    jacobians: StepJacobians,
     g: Vec<f64>,
     sensitivities: SensitivityBuffers,
 }
@@ -82,26 +75,12 @@ pub struct GradientBuffers {
 impl GradientBuffers {
     /// Buffers for these dimensions.
     pub fn new(d: PredictionDims) -> Self {
-        let directions = d.n + d.m;
-        let seeds = |rows: usize, offset: usize| {
-            let mut s = vec![0.0; rows * directions];
-            for i in 0..rows {
-                s[i * directions + offset + i] = 1.0;
-            }
-            s
-        };
         Self {
-            a: DMatrix::zeros(d.n, d.n),
-            b: DMatrix::zeros(d.n, d.m),
-            c: DMatrix::zeros(d.p, d.n),
             dy: vec![0.0; d.n2 * d.p],
             du: vec![0.0; d.n2 * d.m],
             lambda: vec![0.0; d.n],
             lambda_next: vec![0.0; d.n],
-            state_seeds: seeds(d.n, 0),
-            input_seeds: seeds(d.m, d.n),
-            tangents: vec![0.0; d.n * directions],
-            x_next: vec![0.0; d.n],
+            jacobians: StepJacobians::new(d),
             g: vec![0.0; d.rows() * d.cols()],
             sensitivities: SensitivityBuffers::new(d),
         }
@@ -174,84 +153,26 @@ pub fn tracking_gradient<M: DiscreteModel + ?Sized>(
     gradient: &mut [f64],
 ) -> bool {
     let d = PredictionDims::new(model, plan);
-    let (n, m, p) = (d.n, d.m, d.p);
     let GradientBuffers {
-        a,
-        b,
-        c,
         dy,
         du,
         lambda,
         lambda_next,
-        state_seeds,
-        input_seeds,
-        tangents,
-        x_next,
+        jacobians,
         g,
         sensitivities,
     } = buffers;
     direct_terms(d, terms, base, outputs, dy, du);
-    let identity = p == n && model.outputs_are_states();
     match method {
         GradientMethod::Adjoint => {
-            let directions = n + m;
-            lambda.fill(0.0);
-            for k in (0..d.n2).rev() {
-                // λ_{k+1} += C_{k+1}ᵀ·e_{k+1}.
-                let sample = k + 1;
-                if sample >= d.n1 {
-                    let e = &dy[(sample - 1) * p..sample * p];
-                    if identity {
-                        for i in 0..n {
-                            lambda[i] += e[i];
-                        }
-                    } else {
-                        model.output_jacobian(&states[sample * n..(sample + 1) * n], c);
-                        for q in 0..n {
-                            let mut v = 0.0;
-                            for i in 0..p {
-                                v += c[(i, q)] * e[i];
-                            }
-                            lambda[q] += v;
-                        }
-                    }
-                }
-                model.step_tangents(
-                    &states[k * n..(k + 1) * n],
-                    &base[k * m..(k + 1) * m],
-                    state_seeds,
-                    input_seeds,
-                    directions,
-                    x_next,
-                    tangents,
-                );
-                for i in 0..n {
-                    for j in 0..n {
-                        a[(i, j)] = tangents[i * directions + j];
-                    }
-                    for l in 0..m {
-                        b[(i, l)] = tangents[i * directions + n + l];
-                    }
-                }
-                for l in 0..m {
-                    let mut v = 0.0;
-                    for i in 0..n {
-                        v += b[(i, l)] * lambda[i];
-                    }
-                    du[k * m + l] += v;
-                }
-                for j in 0..n {
-                    let mut v = 0.0;
-                    for i in 0..n {
-                        v += a[(i, j)] * lambda[i];
-                    }
-                    lambda_next[j] = v;
-                }
-                std::mem::swap(lambda, lambda_next);
+            if !jacobians.compute(model, states, base) {
+                return false;
             }
+            adjoint_sweep(d, jacobians, dy, du, lambda, lambda_next);
+            assemble(d, plan, dy, du, None, gradient)
         }
         GradientMethod::Forward => {
-            if !output_sensitivities(
+            output_sensitivities(
                 model,
                 plan,
                 SensitivityMethod::Ltv,
@@ -261,19 +182,88 @@ pub fn tracking_gradient<M: DiscreteModel + ?Sized>(
                 &[],
                 sensitivities,
                 g,
-            ) {
-                return false;
-            }
+            ) && assemble(d, plan, dy, du, Some(&g[..]), gradient)
         }
     }
-    assemble(
-        d,
-        plan,
+}
+
+/// The adjoint gradient from step Jacobians already taken along this base trajectory (by
+/// [`StepJacobians::compute`]; an SQP has them for its `G`): the same value as
+/// [`tracking_gradient`] with [`GradientMethod::Adjoint`], bit for bit, with no model
+/// evaluation. Returns whether it is finite.
+pub fn tracking_gradient_from_jacobians(
+    plan: &MovePlan,
+    terms: &TrackingTerms<'_>,
+    base: &[f64],
+    outputs: &[f64],
+    jacobians: &StepJacobians,
+    buffers: &mut GradientBuffers,
+    gradient: &mut [f64],
+) -> bool {
+    let d = jacobians.dims();
+    let GradientBuffers {
         dy,
         du,
-        (method == GradientMethod::Forward).then_some(&g[..]),
-        gradient,
-    )
+        lambda,
+        lambda_next,
+        ..
+    } = buffers;
+    direct_terms(d, terms, base, outputs, dy, du);
+    adjoint_sweep(d, jacobians, dy, du, lambda, lambda_next);
+    assemble(d, plan, dy, du, None, gradient)
+}
+
+/// The backward sweep `λ_k = A_kᵀ·λ_{k+1} + C_kᵀ·e_k`, adding `B_kᵀ·λ_{k+1}` to `∂J/∂u(k)`.
+fn adjoint_sweep(
+    d: PredictionDims,
+    jacobians: &StepJacobians,
+    dy: &[f64],
+    du: &mut [f64],
+    lambda: &mut Vec<f64>,
+    lambda_next: &mut Vec<f64>,
+) {
+    let (n, m, p) = (d.n, d.m, d.p);
+    let width = n + m;
+    lambda.fill(0.0);
+    for k in (0..d.n2).rev() {
+        // λ_{k+1} += C_{k+1}ᵀ·e_{k+1}.
+        let sample = k + 1;
+        if sample >= d.n1 {
+            let e = &dy[(sample - 1) * p..sample * p];
+            match jacobians.output(sample) {
+                None => {
+                    for i in 0..n {
+                        lambda[i] += e[i];
+                    }
+                }
+                Some(c) => {
+                    for q in 0..n {
+                        let mut v = 0.0;
+                        for i in 0..p {
+                            v += c[q * p + i] * e[i];
+                        }
+                        lambda[q] += v;
+                    }
+                }
+            }
+        }
+        let ab = jacobians.state_and_input(k);
+        for l in 0..m {
+            let mut v = 0.0;
+            for i in 0..n {
+                v += ab[i * width + n + l] * lambda[i];
+            }
+            du[k * m + l] += v;
+        }
+        for j in 0..n {
+            let mut v = 0.0;
+            for i in 0..n {
+                v += ab[i * width + j] * lambda[i];
+            }
+            lambda_next[j] = v;
+        }
+        std::mem::swap(lambda, lambda_next);
+    }
 }
 
 /// The gradient `∂J/∂δ` from sensitivities `g` of the outputs to the decisions that are

@@ -8,15 +8,17 @@ mod move_plan;
 mod receding;
 mod rollout;
 mod sensitivity;
+mod step_jacobians;
 
 pub use gradient::{
     GradientBuffers, GradientMethod, TrackingTerms, tracking_gradient,
-    tracking_gradient_from_sensitivities,
+    tracking_gradient_from_jacobians, tracking_gradient_from_sensitivities,
 };
 pub use move_plan::MovePlan;
 pub use receding::RecedingPlan;
 pub use rollout::{rollout, rollout_lockstep};
 pub use sensitivity::{
     PredictionDims, SensitivityBuffers, SensitivityMethod, output_sensitivities,
-    perturbation_steps, prediction_matrix,
+    output_sensitivities_from_jacobians, perturbation_steps, prediction_matrix,
 };
+pub use step_jacobians::StepJacobians;

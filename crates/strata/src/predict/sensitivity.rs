@@ -12,7 +12,7 @@
 
 use nalgebra::DMatrix;
 
-use super::{MovePlan, rollout};
+use super::{MovePlan, StepJacobians, rollout};
 use crate::error::ControlError;
 use crate::model::DiscreteModel;
 use crate::parametrize::Parametrization;
@@ -27,7 +27,9 @@ pub enum SensitivityMethod {
     /// Linearise along the base trajectory, one model per future instant (LTV): the exact
     /// sensitivity of the base response, as in the study's CSTR experiment. The products
     /// `A_k·S_k + B_k·E_k` are propagated through the integrator with vector dual numbers
-    /// ([`DiscreteModel::step_tangents`]), all columns at once, without forming `A_k`, `B_k`.
+    /// ([`DiscreteModel::step_tangents`]), all columns at once, without forming `A_k`, `B_k`;
+    /// when there are at least as many columns as the `n + m` directions of `[A_k | B_k]`, the
+    /// Jacobians are formed instead ([`StepJacobians`], the cheaper pass) and multiplied.
     #[default]
     Ltv,
     /// LTV with the products `A_k·S_k + B_k·E_k` taken by forward differences of the model
@@ -138,6 +140,8 @@ pub struct SensitivityBuffers {
     state_seeds: Vec<f64>,
     input_seeds: Vec<f64>,
     tangents: Vec<f64>,
+    /// The step Jacobians of the LTV method when it forms them.
+    jacobians: StepJacobians,
 }
 
 impl SensitivityBuffers {
@@ -158,6 +162,7 @@ impl SensitivityBuffers {
             state_seeds: unit_seeds(d.n, d.n + d.m, 0),
             input_seeds: unit_seeds(d.m, d.n + d.m, d.n),
             tangents: vec![0.0; d.n * (d.n + d.m)],
+            jacobians: StepJacobians::new(d),
         }
     }
 }
@@ -199,27 +204,20 @@ pub fn output_sensitivities<M: DiscreteModel + ?Sized>(
     }
 }
 
-/// Rows of `G` for sample `t + sample`: `C·S` (C is p×n, S is n×cols row-major); `S` itself
-/// when the outputs are the states (`identity`, C = I is not formed).
-fn output_rows(
-    d: PredictionDims,
-    sample: usize,
-    identity: bool,
-    c: &DMatrix<f64>,
-    s: &[f64],
-    g: &mut [f64],
-) {
+/// Rows of `G` for sample `t + sample`: `C·S` (C is p×n column-major, S is n×cols row-major);
+/// `S` itself when the outputs are the states (`c` is `None`, C = I is not formed).
+fn output_rows(d: PredictionDims, sample: usize, c: Option<&[f64]>, s: &[f64], g: &mut [f64]) {
     let (n, p, cols) = (d.n, d.p, d.cols());
     let row0 = (sample - d.n1) * p;
-    if identity {
+    let Some(c) = c else {
         g[row0 * cols..(row0 + p) * cols].copy_from_slice(&s[..p * cols]);
         return;
-    }
+    };
     for i in 0..p {
         for col in 0..cols {
             let mut v = 0.0;
             for q in 0..n {
-                v += c[(i, q)] * s[q * cols + col];
+                v += c[q * p + i] * s[q * cols + col];
             }
             g[(row0 + i) * cols + col] = v;
         }
@@ -258,8 +256,13 @@ fn linearised<M: DiscreteModel + ?Sized>(
         state_seeds,
         input_seeds,
         tangents,
+        jacobians,
         ..
     } = buffers;
+    if varying && cols >= n + m {
+        return jacobians.compute(model, states, base)
+            && propagate(plan, d, jacobians, s, s_next, g);
+    }
     s.iter_mut().for_each(|v| *v = 0.0);
     let identity = outputs_are_states(model, d);
     if !varying {
@@ -330,7 +333,65 @@ fn linearised<M: DiscreteModel + ?Sized>(
             if varying && !identity {
                 model.output_jacobian(&states[sample * n..(sample + 1) * n], c);
             }
-            output_rows(d, sample, identity, c, s, g);
+            output_rows(d, sample, (!identity).then_some(c.as_slice()), s, g);
+        }
+    }
+    g.iter().all(|v| v.is_finite())
+}
+
+/// `G` from step Jacobians already taken along the base trajectory (by
+/// [`StepJacobians::compute`]): `S_{k+1} = A_k·S_k + B_k·E_k`, rows `C_{k+1}·S_{k+1}`, with no
+/// model evaluation. Returns whether `G` is finite. The buffers must be for `jacobians`'s
+/// dimensions.
+pub fn output_sensitivities_from_jacobians(
+    plan: &MovePlan,
+    jacobians: &StepJacobians,
+    buffers: &mut SensitivityBuffers,
+    g: &mut [f64],
+) -> bool {
+    let d = jacobians.dims();
+    let SensitivityBuffers { s, s_next, .. } = buffers;
+    propagate(plan, d, jacobians, s, s_next, g)
+}
+
+/// The recursion of [`output_sensitivities_from_jacobians`] on explicit buffers.
+fn propagate(
+    plan: &MovePlan,
+    d: PredictionDims,
+    jacobians: &StepJacobians,
+    s: &mut Vec<f64>,
+    s_next: &mut Vec<f64>,
+    g: &mut [f64],
+) -> bool {
+    let (n, m) = (d.n, d.m);
+    let cols = d.cols();
+    let width = n + m;
+    s.iter_mut().for_each(|v| *v = 0.0);
+    for k in 0..d.n2 {
+        let ab = jacobians.state_and_input(k);
+        for i in 0..n {
+            let row = &ab[i * width..(i + 1) * width];
+            let out = &mut s_next[i * cols..(i + 1) * cols];
+            for col in 0..cols {
+                let mut v = 0.0;
+                for q in 0..n {
+                    v += row[q] * s[q * cols + col];
+                }
+                out[col] = v;
+            }
+            for q in 0..d.moves {
+                for l in 0..m {
+                    let w = plan.level_weight(l, k, q);
+                    if w != 0.0 {
+                        out[q * m + l] += row[n + l] * w;
+                    }
+                }
+            }
+        }
+        std::mem::swap(s, s_next);
+        let sample = k + 1;
+        if sample >= d.n1 {
+            output_rows(d, sample, jacobians.output(sample), s, g);
         }
     }
     g.iter().all(|v| v.is_finite())
@@ -388,7 +449,7 @@ fn directional<M: DiscreteModel + ?Sized>(
             if !identity {
                 model.output_jacobian(x_base_next, c);
             }
-            output_rows(d, sample, identity, c, s, g);
+            output_rows(d, sample, (!identity).then_some(c.as_slice()), s, g);
         }
     }
     g.iter().all(|v| v.is_finite())

@@ -1,0 +1,114 @@
+//! The exact step Jacobians of the discretised model along a base trajectory (SPEC B.2, B.3):
+//! `A_k = ∂F/∂x` and `B_k = ∂F/∂u` at `(x(t+k|t), u_base(t+k|t))`, `k = 0..N2−1`, and
+//! `C_k = ∂g/∂x` at `x(t+k|t)`, `k = N1..N2`, taken once per iterate and shared by the two
+//! consumers that need them: the forward sensitivities `S_{k+1} = A_k·S_k + B_k·E_k` (when the
+//! decisions outnumber the `n + m` directions of `[A_k | B_k]`, forming the Jacobians is the
+//! cheaper pass) and the discrete adjoint `λ_k = A_kᵀ·λ_{k+1} + C_kᵀ·e_k` of the gradient. An
+//! SQP iterate that needs both `G` and the gradient thus pays one pass of `n + m` directions
+//! through the integrator, not two.
+
+// Dense linear algebra with index arithmetic across several arrays reads clearer as loops.
+#![allow(clippy::needless_range_loop)]
+
+use nalgebra::DMatrix;
+
+use super::PredictionDims;
+use crate::model::DiscreteModel;
+
+/// `[A_k | B_k]` and `C_k` along one base trajectory, in buffers allocated once.
+#[derive(Debug, Clone)]
+pub struct StepJacobians {
+    dims: PredictionDims,
+    /// `[A_k | B_k]`, `n × (n + m)` row-major per sample `k = 0..N2−1`.
+    ab: Vec<f64>,
+    /// `C_k`, `p × n` column-major per sample `k = 1..N2` (filled from `N1` on; empty when the
+    /// outputs are the states).
+    c: Vec<f64>,
+    identity: bool,
+    state_seeds: Vec<f64>,
+    input_seeds: Vec<f64>,
+    x_next: Vec<f64>,
+    output_jacobian: DMatrix<f64>,
+}
+
+impl StepJacobians {
+    /// Buffers for these dimensions.
+    pub fn new(d: PredictionDims) -> Self {
+        let directions = d.n + d.m;
+        let seeds = |rows: usize, offset: usize| {
+            let mut s = vec![0.0; rows * directions];
+            for i in 0..rows {
+                s[i * directions + offset + i] = 1.0;
+            }
+            s
+        };
+        Self {
+            dims: d,
+            ab: vec![0.0; d.n2 * d.n * directions],
+            c: vec![0.0; d.n2 * d.p * d.n],
+            identity: false,
+            state_seeds: seeds(d.n, 0),
+            input_seeds: seeds(d.m, d.n),
+            x_next: vec![0.0; d.n],
+            output_jacobian: DMatrix::zeros(d.p, d.n),
+        }
+    }
+
+    /// Takes the Jacobians along the base states `states` (`x(t+k|t)`, `k = 0..N2`, from
+    /// [`rollout`](super::rollout)) and the base plan `base`; returns whether they are finite.
+    pub fn compute<M: DiscreteModel + ?Sized>(
+        &mut self,
+        model: &M,
+        states: &[f64],
+        base: &[f64],
+    ) -> bool {
+        let d = self.dims;
+        let (n, m, p) = (d.n, d.m, d.p);
+        let directions = n + m;
+        let block = n * directions;
+        self.identity = p == n && model.outputs_are_states();
+        for k in 0..d.n2 {
+            model.step_tangents(
+                &states[k * n..(k + 1) * n],
+                &base[k * m..(k + 1) * m],
+                &self.state_seeds,
+                &self.input_seeds,
+                directions,
+                &mut self.x_next,
+                &mut self.ab[k * block..(k + 1) * block],
+            );
+        }
+        if !self.identity {
+            for sample in d.n1.max(1)..=d.n2 {
+                model.output_jacobian(
+                    &states[sample * n..(sample + 1) * n],
+                    &mut self.output_jacobian,
+                );
+                self.c[(sample - 1) * p * n..sample * p * n]
+                    .copy_from_slice(self.output_jacobian.as_slice());
+            }
+        }
+        self.ab.iter().all(|v| v.is_finite()) && self.c.iter().all(|v| v.is_finite())
+    }
+
+    /// The dimensions.
+    pub fn dims(&self) -> PredictionDims {
+        self.dims
+    }
+
+    /// `[A_k | B_k]` of sample `k`: row `i` holds `∂F_i/∂x` then `∂F_i/∂u`.
+    pub fn state_and_input(&self, k: usize) -> &[f64] {
+        let block = self.dims.n * (self.dims.n + self.dims.m);
+        &self.ab[k * block..(k + 1) * block]
+    }
+
+    /// `C_k` of sample `k ≥ N1` (`p × n`, column-major), or `None` when the outputs are the
+    /// states (`C = I`).
+    pub fn output(&self, sample: usize) -> Option<&[f64]> {
+        if self.identity {
+            return None;
+        }
+        let size = self.dims.p * self.dims.n;
+        Some(&self.c[(sample - 1) * size..sample * size])
+    }
+}
