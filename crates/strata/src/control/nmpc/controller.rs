@@ -15,7 +15,8 @@ use crate::error::ControlError;
 use crate::estimate::{EstimateStatus, Estimator, MeasuredDisturbances};
 use crate::predict::{
     GradientBuffers, GradientMethod, MovePlan, PredictionDims, RecedingPlan, SensitivityBuffers,
-    SensitivityMethod, TrackingTerms, output_sensitivities, rollout, tracking_gradient,
+    SensitivityMethod, StepJacobians, TrackingTerms, output_sensitivities,
+    output_sensitivities_from_jacobians, rollout, tracking_gradient_from_jacobians,
     tracking_gradient_from_sensitivities,
 };
 use crate::problem::{ControlProblem, OutputLimit, Tracking};
@@ -27,7 +28,8 @@ use crate::solve::{QpInputs, TrackingQp};
 /// simulation of the model, so the model equations hold throughout:
 /// 1. the rollout of the plan from the estimator's state, and the output sensitivities `G`
 ///    (exact, through the integrator);
-/// 2. the exact gradient by a discrete adjoint (or forward sensitivities);
+/// 2. the exact gradient by a discrete adjoint (or forward sensitivities), from the same step
+///    Jacobians as `G` (one pass through the integrator per iterate);
 /// 3. the QP of the tracking objective with a Gauss–Newton or damped BFGS Hessian and the
 ///    `u`, `Δu` and linearised `y` bounds (hard rows or softened by slacks);
 /// 4. an Armijo backtracking line search on the merit function (objective + soft-bound cost
@@ -36,8 +38,8 @@ use crate::solve::{QpInputs, TrackingQp};
 /// until the largest scaled step is below the tolerance, the iteration cap or the time budget.
 ///
 /// Statuses: `solved`, `max_iterations` / `out_of_time` (the best iterate so far is
-/// applied), `not_converged` (the line search could not decrease the merit function: the
-/// current iterate is applied), `infeasible` / `numerical_failure` (the QP failed or the model
+/// applied), `not_converged` (the line search could not decrease the merit function although
+/// the QP predicts a decrease above `tol²·(1 + |merit|)`: the current iterate is applied), `infeasible` / `numerical_failure` (the QP failed or the model
 /// gave non-finite values at the start: the shifted previous plan projected onto the bounds).
 #[derive(Debug, Clone)]
 pub struct NmpcController {
@@ -56,6 +58,7 @@ pub struct NmpcController {
     shifted: Vec<f64>,
     g: Vec<f64>,
     sensitivities: SensitivityBuffers,
+    jacobians: StepJacobians,
     gradient_buffers: GradientBuffers,
     gradient: Vec<f64>,
     previous_gradient: Vec<f64>,
@@ -161,6 +164,7 @@ impl NmpcController {
             shifted: vec![0.0; d.n2 * d.p],
             g: vec![0.0; d.rows() * cols],
             sensitivities: SensitivityBuffers::new(d),
+            jacobians: StepJacobians::new(d),
             gradient_buffers: GradientBuffers::new(d),
             gradient: vec![0.0; cols],
             previous_gradient: vec![0.0; cols],
@@ -311,40 +315,55 @@ impl NmpcController {
             }
             result.iterations = iteration;
             let plan = &self.receding.plan;
-            let sensitivities_ok = output_sensitivities(
-                model,
-                &self.move_plan,
-                SensitivityMethod::Ltv,
-                &self.states,
-                plan,
-                &self.outputs,
-                &[],
-                &mut self.sensitivities,
-                &mut self.g,
-            );
-            // Forward sensitivities are the G just computed for the QP: no second pass.
-            let gradient_ok = match self.settings.gradient {
-                GradientMethod::Forward => tracking_gradient_from_sensitivities(
-                    model,
-                    &self.move_plan,
-                    &gradient_terms,
-                    plan,
-                    &self.outputs,
-                    &self.g,
-                    &mut self.gradient_buffers,
-                    &mut self.gradient,
-                ),
-                method => tracking_gradient(
-                    model,
-                    &self.move_plan,
-                    method,
-                    &gradient_terms,
-                    &self.states,
-                    plan,
-                    &self.outputs,
-                    &mut self.gradient_buffers,
-                    &mut self.gradient,
-                ),
+            // One pass through the integrator per iterate gives both G and the gradient: the
+            // forward gradient is Gᵀ·∂J/∂Y of the G just computed; the adjoint sweep reuses the
+            // step Jacobians G was formed from.
+            let (sensitivities_ok, gradient_ok) = match self.settings.gradient {
+                GradientMethod::Forward => {
+                    let ok = output_sensitivities(
+                        model,
+                        &self.move_plan,
+                        SensitivityMethod::Ltv,
+                        &self.states,
+                        plan,
+                        &self.outputs,
+                        &[],
+                        &mut self.sensitivities,
+                        &mut self.g,
+                    );
+                    let gradient_ok = ok
+                        && tracking_gradient_from_sensitivities(
+                            model,
+                            &self.move_plan,
+                            &gradient_terms,
+                            plan,
+                            &self.outputs,
+                            &self.g,
+                            &mut self.gradient_buffers,
+                            &mut self.gradient,
+                        );
+                    (ok, gradient_ok)
+                }
+                GradientMethod::Adjoint => {
+                    let ok = self.jacobians.compute(model, &self.states, plan)
+                        && output_sensitivities_from_jacobians(
+                            &self.move_plan,
+                            &self.jacobians,
+                            &mut self.sensitivities,
+                            &mut self.g,
+                        );
+                    let gradient_ok = ok
+                        && tracking_gradient_from_jacobians(
+                            &self.move_plan,
+                            &gradient_terms,
+                            plan,
+                            &self.outputs,
+                            &self.jacobians,
+                            &mut self.gradient_buffers,
+                            &mut self.gradient,
+                        );
+                    (ok, gradient_ok)
+                }
             };
             if !(sensitivities_ok && gradient_ok) {
                 result.status = ControlStatus::NumericalFailure;
@@ -471,7 +490,12 @@ impl NmpcController {
                 alpha *= 0.5;
             }
             if !accepted {
-                result.status = if step_norm < self.settings.tolerance {
+                // Stationary if the step vanishes, or if the QP itself predicts no decrease
+                // beyond the flatness scale below (a step along a manifold of optima, which
+                // rounding alone keeps the merit from accepting).
+                let tol = self.settings.tolerance;
+                let stationary = step_norm < tol || -predicted <= tol * tol * (1.0 + current.abs());
+                result.status = if stationary {
                     ControlStatus::Solved
                 } else {
                     ControlStatus::NotConverged
