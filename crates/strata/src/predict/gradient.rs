@@ -213,6 +213,30 @@ pub fn tracking_gradient_from_jacobians(
     assemble(d, plan, dy, du, None, gradient)
 }
 
+/// `Σ_k e_kᵀ·∂y(k)/∂δ` (layout `q·m + l`, input units) for the cotangents `e` of the
+/// predicted outputs (`∂/∂y(k)` of any function of them, in the layout of the rollout's
+/// outputs; samples before `N1` are not read), from step Jacobians along the base trajectory:
+/// the vector–Jacobian product of the prediction, one backward sweep. Returns whether it is
+/// finite.
+pub fn output_gradient_from_jacobians(
+    plan: &MovePlan,
+    jacobians: &StepJacobians,
+    e: &[f64],
+    buffers: &mut GradientBuffers,
+    gradient: &mut [f64],
+) -> bool {
+    let d = jacobians.dims();
+    let GradientBuffers {
+        du,
+        lambda,
+        lambda_next,
+        ..
+    } = buffers;
+    du.fill(0.0);
+    adjoint_sweep(d, jacobians, e, du, lambda, lambda_next);
+    assemble(d, plan, e, du, None, gradient)
+}
+
 /// The backward sweep `λ_k = A_kᵀ·λ_{k+1} + C_kᵀ·e_k`, adding `B_kᵀ·λ_{k+1}` to `∂J/∂u(k)`.
 fn adjoint_sweep(
     d: PredictionDims,

@@ -11,8 +11,8 @@ mod sensitivity;
 mod step_jacobians;
 
 pub use gradient::{
-    GradientBuffers, GradientMethod, TrackingTerms, tracking_gradient,
-    tracking_gradient_from_jacobians, tracking_gradient_from_sensitivities,
+    GradientBuffers, GradientMethod, TrackingTerms, output_gradient_from_jacobians,
+    tracking_gradient, tracking_gradient_from_jacobians, tracking_gradient_from_sensitivities,
 };
 pub use move_plan::MovePlan;
 pub use receding::RecedingPlan;
