@@ -90,7 +90,8 @@ fn main() {
         per_step.push((name.to_string(), steps));
     }
     // The same problems solved by the PANOC backend (same gradient, same tolerance); the
-    // CSTR setpoint problems have input bounds only, which is what PANOC handles.
+    // CSTR setpoint problems have input bounds only, so PANOC runs without its augmented
+    // Lagrangian.
     let panoc = |text: &str| {
         text.replacen(
             "[controller.nmpc]\n",

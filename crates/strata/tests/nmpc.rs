@@ -1,5 +1,6 @@
 //! Standard NMPC: settings errors name the field; the Hessian and gradient choices solve the
-//! same problem; time budgets and bad measurements end a step with a status and a safe input.
+//! same problem; PANOC's augmented Lagrangian keeps a hard output bound and reaches the SQP's
+//! cost; time budgets and bad measurements end a step with a status and a safe input.
 
 use strata::control::{ControlStatus, Observation};
 use strata::scenario::{Scenario, ScenarioError};
@@ -52,6 +53,14 @@ fn bad_settings_name_the_field() {
         ("armijo = 0.7", "controller.armijo"),
         ("max_iterations = 0", "controller.max_iterations"),
         ("max_duration = -1.0", "controller.max_duration"),
+        (
+            "nlp_solver = \"panoc\"\npanoc_constraint_tolerance = 0.0",
+            "controller.panoc_constraint_tolerance",
+        ),
+        (
+            "nlp_solver = \"panoc\"\npanoc_max_outer_iterations = 0",
+            "controller.panoc_max_outer_iterations",
+        ),
     ] {
         assert_eq!(field(&with_keys(keys)), expected, "{keys}");
     }
@@ -95,6 +104,46 @@ fn hessians_and_gradients_solve_the_same_problem() {
         .flat_map(|(a, b)| a.input.iter().zip(&b.input).map(|(x, y)| (x - y).abs()))
         .fold(0.0f64, f64::max);
     assert!(largest < 1e-6, "inputs differ by {largest}");
+}
+
+#[test]
+fn panoc_keeps_a_hard_output_bound_and_reaches_the_sqp_cost() {
+    // r ≤ 0.75 (hard) below the reference 0.8: the bound binds in closed loop.
+    let hard = replaced(
+        &replaced(ROBOT, "duration = 10.0", "duration = 3.0"),
+        "r = [0.27, 1.0] ",
+        "r = { range = [0.27, 0.75], soft = false } ",
+    );
+    let sqp = run(&hard);
+    let panoc = run(&replaced(
+        &hard,
+        "[controller.epsac]",
+        "nlp_solver = \"panoc\"\ntolerance = 1e-9\n[controller.epsac]",
+    ));
+    let highest = |t: &Trajectory| t.steps.iter().map(|s| s.outputs[1]).fold(0.0f64, f64::max);
+    assert!(
+        highest(&sqp) > 0.749,
+        "the bound does not bind: r ≤ {}",
+        highest(&sqp)
+    );
+    assert!(
+        highest(&panoc) <= 0.75 + 1e-6,
+        "PANOC leaves the bound: r = {}",
+        highest(&panoc)
+    );
+    // Every step ends with an iterate: solved, or at PANOC's iteration cap.
+    assert!(
+        panoc.steps.iter().all(|s| matches!(
+            s.status,
+            ControlStatus::Solved | ControlStatus::MaxIterations
+        )),
+        "a PANOC step failed"
+    );
+    let (cs, cp) = (cost(&sqp), cost(&panoc));
+    assert!(
+        (cp - cs).abs() < 1e-3 * cs,
+        "PANOC {cp} against the SQP {cs}"
+    );
 }
 
 #[test]

@@ -126,22 +126,26 @@ fn with_kind(text: &str, kind: &str) -> Result<String, StrataError> {
 
 /// Torque ranges of the robot, N m (SPEC B.5).
 const TORQUE_RANGES: [f64; 2] = [40.0, 20.0];
+/// Move bounds of the robot's rate-bounded variant, N m per sample (a choice: they bind in the
+/// first samples of both setpoint changes).
+const ROBOT_RATE_BOUNDS: [f64; 2] = [4.0, 2.0];
+/// PANOC's tolerance in the cross-checks (on γ·‖fixed-point residual‖).
+const PANOC_TOLERANCE: f64 = 1e-9;
 
-/// A scenario text without its `[bounds.output]` table.
-fn remove_output_bounds(text: &str) -> String {
-    let mut out = String::new();
-    let mut skipping = false;
-    for line in text.lines() {
-        let trimmed = line.trim_start();
-        if trimmed.starts_with('[') {
-            skipping = trimmed.starts_with("[bounds.output]");
-        }
-        if !skipping {
-            out.push_str(line);
-            out.push('\n');
-        }
-    }
-    out
+/// The largest first-move difference relative to the torque ranges over the samples where
+/// both runs converged, and their count.
+fn first_move_distance(a: &Trajectory, b: &Trajectory) -> (f64, usize) {
+    let both: Vec<_> = a
+        .steps
+        .iter()
+        .zip(&b.steps)
+        .filter(|(x, y)| x.status == ControlStatus::Solved && y.status == ControlStatus::Solved)
+        .collect();
+    let largest = both
+        .iter()
+        .flat_map(|(x, y)| (0..2).map(move |l| (x.input[l] - y.input[l]).abs() / TORQUE_RANGES[l]))
+        .fold(0.0f64, |m, v| if v.is_nan() { f64::NAN } else { m.max(v) });
+    (largest, both.len())
 }
 
 fn run_robot() -> Result<ExperimentResult, StrataError> {
@@ -206,46 +210,70 @@ fn run_robot() -> Result<ExperimentResult, StrataError> {
                 .with_detail("largest |u_NMPC − u_EPSAC| over all samples, relative to the torque ranges (40 and 20 N m); EPSAC with exact LTV G iterated to convergence")
                 .derived("SPEC B.3: a converged fixed point of EPSAC with the exact sensitivity is a stationary point of the NMPC problem"),
         );
-        // PANOC handles input bounds only: the robot without its (inactive) output bounds.
-        let free = remove_output_bounds(&with_kind(text, "nmpc")?);
-        let sqp_free = run(&free, file)?;
-        let panoc_free = run(
-            &variant(
-                &free,
+        // PANOC (Optimization Engine) on the shipped problem: its ALM takes the soft output
+        // bounds as constraint rows. PANOC stops on γ·‖fixed-point residual‖, so it is given
+        // a tighter tolerance than the SQP's step tolerance for the same accuracy.
+        let panoc_of = |text: &str| {
+            variant(
+                &with_kind(text, "nmpc")?,
                 "[controller.epsac]",
-                "nlp_solver = \"panoc\"\n[controller.epsac]",
-            )?,
-            file,
-        )?;
-        let (ts, tp) = (&sqp_free.outcome.trajectory, &panoc_free.outcome.trajectory);
-        let converged = |a: &crate::sim::StepRecord, b: &crate::sim::StepRecord| {
-            a.status == ControlStatus::Solved && b.status == ControlStatus::Solved
+                &format!(
+                    "nlp_solver = \"panoc\"\n[controller.nmpc]\ntolerance = {PANOC_TOLERANCE:e}\n[controller.epsac]"
+                ),
+            )
         };
-        let panoc_moves = ts
-            .steps
-            .iter()
-            .zip(&tp.steps)
-            .filter(|(a, b)| converged(a, b))
-            .flat_map(|(a, b)| {
-                (0..2).map(move |l| (a.input[l] - b.input[l]).abs() / TORQUE_RANGES[l])
-            })
-            .fold(0.0f64, |m, v| if v.is_nan() { f64::NAN } else { m.max(v) });
-        let both = ts
-            .steps
-            .iter()
-            .zip(&tp.steps)
-            .filter(|(a, b)| converged(a, b))
-            .count();
+        let panoc = run(&panoc_of(text)?, file)?;
+        let tp = &panoc.outcome.trajectory;
+        let (panoc_moves, both) = first_move_distance(tn, tp);
         result.checks.push(
             Check::at_most(&format!("{name}/first-move-sqp-vs-panoc"), FIRST_MOVE_TOLERANCE, panoc_moves)
                 .with_detail(format!(
-                    "largest |u_SQP − u_PANOC| relative to the torque ranges over the samples where both converged ({both} of {}), the robot without its output bounds (PANOC handles input bounds only; the SQP's outputs with the soft output bounds differ from this run by at most {:.1e}); PANOC median step {:.0} µs against the SQP's {:.0} µs",
-                    ts.len(),
-                    distance(ts, tn),
+                    "largest |u_SQP − u_PANOC| relative to the torque ranges over the samples where both converged ({both} of {}), with the soft output bounds (PANOC inside Optimization Engine's augmented Lagrangian, tolerance {PANOC_TOLERANCE:e}); PANOC median step {:.0} µs against the SQP's {:.0} µs",
+                    tn.len(),
                     median_time(tp),
-                    median_time(ts)
+                    median_time(tn)
                 ))
                 .chosen("two NLP solvers of one problem reach the same first move where both converge (1e-4 of the range)"),
+        );
+        // The same with move bounds, active in the first samples: the ALM's rate rows.
+        let rated = variant(
+            text,
+            "[bounds.output]",
+            &format!(
+                "[bounds.input_rate]\nT1 = [{a}, {b}]\nT2 = [{c}, {d}]\n[bounds.output]",
+                a = -ROBOT_RATE_BOUNDS[0],
+                b = ROBOT_RATE_BOUNDS[0],
+                c = -ROBOT_RATE_BOUNDS[1],
+                d = ROBOT_RATE_BOUNDS[1]
+            ),
+        )?;
+        let sqp_rated = run(&with_kind(&rated, "nmpc")?, file)?;
+        let panoc_rated = run(&panoc_of(&rated)?, file)?;
+        let (ts, tr) = (
+            &sqp_rated.outcome.trajectory,
+            &panoc_rated.outcome.trajectory,
+        );
+        let (rated_moves, both) = first_move_distance(ts, tr);
+        let largest_move = ts
+            .steps
+            .iter()
+            .scan(ts.initial_input.clone(), |previous, s| {
+                let moved = (s.input[0] - previous[0]).abs() / ROBOT_RATE_BOUNDS[0];
+                previous.clone_from(&s.input);
+                Some(moved)
+            })
+            .fold(0.0f64, f64::max);
+        result.checks.push(
+            Check::at_most(&format!("{name}/first-move-sqp-vs-panoc-rate-bounds"), FIRST_MOVE_TOLERANCE, rated_moves)
+                .with_detail(format!(
+                    "as first-move-sqp-vs-panoc with |ΔT1| ≤ {} and |ΔT2| ≤ {} N m per sample ({both} of {} samples both converged; the SQP's largest |ΔT1| is {largest_move:.3} of its bound); PANOC median step {:.0} µs against the SQP's {:.0} µs",
+                    ROBOT_RATE_BOUNDS[0],
+                    ROBOT_RATE_BOUNDS[1],
+                    ts.len(),
+                    median_time(tr),
+                    median_time(ts)
+                ))
+                .chosen("two NLP solvers of one problem reach the same first move where both converge (1e-4 of the range); the move bounds are a choice that binds in the first samples"),
         );
         result.checks.push(
             Check::at_most(

@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use super::bfgs::Bfgs;
 use super::merit::{MeritTerms, merit};
-use super::panoc::PanocWorkspace;
+use super::panoc::{PanocLimits, PanocSettings, PanocWorkspace};
 use super::settings::{HessianApproximation, NlpSolver, NmpcSettings};
 use crate::control::controller::check_observation;
 use crate::control::tracking_setup::{
@@ -91,14 +91,6 @@ struct SqpResult {
     usable: bool,
 }
 
-fn invalid(field: &str, value: impl ToString, accepted: &str) -> ControlError {
-    ControlError::InvalidSetting {
-        field: field.into(),
-        value: value.to_string(),
-        accepted: accepted.into(),
-    }
-}
-
 impl NmpcController {
     /// An NMPC controller for `problem` (a tracking objective, a control-horizon plan with or
     /// without move blocking); the model in parallel of the default estimator
@@ -122,28 +114,17 @@ impl NmpcController {
         let cols = d.cols();
         let panoc = match settings.nlp_solver {
             NlpSolver::Sqp => None,
-            NlpSolver::Panoc => {
-                let bounded = |b: &crate::problem::Interval| !b.is_unbounded();
-                if problem.bounds.input_rate.iter().any(bounded)
-                    || problem.bounds.output.iter().any(bounded)
-                {
-                    return Err(invalid(
-                        "nlp_solver",
-                        "panoc",
-                        "sqp for problems with move (Δu) or output bounds: the PANOC backend \
-                         handles input bounds only",
-                    ));
-                }
-                let scales = tracking_qp.scales();
-                let mut low = vec![0.0; cols];
-                let mut high = vec![0.0; cols];
-                for c in 0..cols {
-                    let (l, s) = (c % d.m, scales[c % d.m]);
-                    low[c] = problem.bounds.input[l].low / s;
-                    high[c] = problem.bounds.input[l].high / s;
-                }
-                Some(PanocWorkspace::new(d, settings.tolerance, low, high))
-            }
+            NlpSolver::Panoc => Some(PanocWorkspace::new(
+                d,
+                PanocSettings {
+                    tolerance: settings.tolerance,
+                    constraint_tolerance: settings.panoc_constraint_tolerance,
+                    max_outer_iterations: settings.panoc_max_outer_iterations,
+                },
+                &problem.bounds,
+                &limits,
+                tracking_qp.scales(),
+            )),
         };
         let name = match (settings.nlp_solver, settings.hessian) {
             (NlpSolver::Panoc, _) => "nmpc_panoc".to_string(),
@@ -235,8 +216,10 @@ impl NmpcController {
             self.estimator.state(),
             self.tracking_qp.scales(),
             &mut self.receding.plan,
-            self.settings.panoc_max_iterations,
-            deadline,
+            PanocLimits {
+                max_iterations: self.settings.panoc_max_iterations,
+                deadline,
+            },
         );
         SqpResult {
             usable: r.status != ControlStatus::NumericalFailure

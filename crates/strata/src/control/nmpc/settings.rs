@@ -43,8 +43,8 @@ pub enum NlpSolver {
     /// The project's SQP (Gauss–Newton or BFGS QPs, merit line search).
     #[default]
     Sqp,
-    /// PANOC of Optimization Engine on the same cost and exact gradient (input bounds only),
-    /// for cross-checks.
+    /// PANOC of Optimization Engine on the same cost and exact gradient, inside its augmented
+    /// Lagrangian when there are rate or output bounds, for cross-checks.
     Panoc,
 }
 
@@ -96,8 +96,15 @@ pub struct NmpcSettings {
     pub max_duration: Option<Duration>,
     /// The NLP solver (default the SQP).
     pub nlp_solver: NlpSolver,
-    /// Iteration cap of PANOC per sample (its iterations are much cheaper than SQP's).
+    /// Iteration cap of PANOC per sample (its iterations are much cheaper than SQP's; with
+    /// rate or output bounds, the cap on the inner iterations of all ALM rounds together).
     pub panoc_max_iterations: usize,
+    /// With rate or output bounds: the ALM stops when the constraint rows (each scaled by its
+    /// input's or output's scale) are met to this (Optimization Engine's δ).
+    pub panoc_constraint_tolerance: f64,
+    /// With rate or output bounds: cap on the ALM's outer iterations (penalty and multiplier
+    /// updates) per sample.
+    pub panoc_max_outer_iterations: usize,
 }
 
 impl Default for NmpcSettings {
@@ -116,6 +123,8 @@ impl Default for NmpcSettings {
             max_duration: None,
             nlp_solver: NlpSolver::Sqp,
             panoc_max_iterations: 2000,
+            panoc_constraint_tolerance: 1e-6,
+            panoc_max_outer_iterations: 20,
         }
     }
 }
@@ -138,9 +147,27 @@ impl NmpcSettings {
                 "an integer ≥ 1",
             ));
         }
-        for (field, v) in [("tolerance", self.tolerance), ("min_step", self.min_step)] {
+        for (field, v) in [
+            ("tolerance", self.tolerance),
+            ("min_step", self.min_step),
+            (
+                "panoc_constraint_tolerance",
+                self.panoc_constraint_tolerance,
+            ),
+        ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(invalid(field, v, "a finite number > 0"));
+            }
+        }
+        for (field, v) in [
+            ("panoc_max_iterations", self.panoc_max_iterations),
+            (
+                "panoc_max_outer_iterations",
+                self.panoc_max_outer_iterations,
+            ),
+        ] {
+            if v < 1 {
+                return Err(invalid(field, v, "an integer ≥ 1"));
             }
         }
         if !(self.armijo.is_finite() && self.armijo > 0.0 && self.armijo < 0.5) {

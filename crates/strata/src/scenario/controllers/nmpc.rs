@@ -13,8 +13,10 @@
 //! hessian_regularisation = 1e-9    # relative diagonal shift of the move block of H
 //! input_scaling = { T1 = 40.0 }    # s per input (default: width of the input bounds, else 1)
 //! qp_backend = "automatic"         # automatic | active_set | clarabel
-//! nlp_solver = "sqp"               # sqp | panoc (Optimization Engine; input bounds only)
-//! panoc_max_iterations = 2000      # PANOC's iteration cap per sample
+//! nlp_solver = "sqp"               # sqp | panoc (Optimization Engine; ALM with rate/output bounds)
+//! panoc_max_iterations = 2000      # PANOC's iteration cap per sample (all ALM rounds together)
+//! panoc_constraint_tolerance = 1e-6  # ALM: scaled rate and output rows met to this
+//! panoc_max_outer_iterations = 20  # ALM: penalty and multiplier updates per sample
 //! # max_duration = 0.01            # time budget per step, seconds (default: none)
 //! ```
 
@@ -45,6 +47,8 @@ struct NmpcSection {
     max_duration: Option<f64>,
     nlp_solver: Option<String>,
     panoc_max_iterations: Option<usize>,
+    panoc_constraint_tolerance: Option<f64>,
+    panoc_max_outer_iterations: Option<usize>,
 }
 
 fn choice<T>(
@@ -123,6 +127,16 @@ pub(super) fn build(
                 .unwrap_or(defaults.panoc_max_iterations),
             limits::MAX_PANOC_ITERATIONS,
             "controller.panoc_max_iterations",
+        )?,
+        panoc_constraint_tolerance: section
+            .panoc_constraint_tolerance
+            .unwrap_or(defaults.panoc_constraint_tolerance),
+        panoc_max_outer_iterations: limits::at_most(
+            section
+                .panoc_max_outer_iterations
+                .unwrap_or(defaults.panoc_max_outer_iterations),
+            limits::MAX_ITERATIONS,
+            "controller.panoc_max_outer_iterations",
         )?,
     };
     let mut controller =
