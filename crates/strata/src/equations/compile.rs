@@ -34,6 +34,8 @@ const MAX_INTEGER_EXPONENT: f64 = 1024.0;
 pub(crate) struct TapeBuilder {
     ops: Vec<Op>,
     shared: HashMap<(u8, u64, u64, u64), Reg>,
+    /// Leave every instruction as it is (to compare fused tapes with unfused ones).
+    unfused: bool,
 }
 
 fn key(op: &Op) -> (u8, u64, u64, u64) {
@@ -62,10 +64,62 @@ fn key(op: &Op) -> (u8, u64, u64, u64) {
         Op::Recip(a) => key(&Op::Unary(Unary::Recip, a)),
         Op::Sqrt(a) => key(&Op::Unary(Unary::Sqrt, a)),
         Op::Exp(a) => key(&Op::Unary(Unary::Exp, a)),
+        // Fused forms, built only by `finish` after every value is shared: never looked up.
+        Op::RecipAddConstant(..)
+        | Op::ExpScale(..)
+        | Op::ScaledExpScale(..)
+        | Op::MultiplyAdd(..)
+        | Op::MultiplySubtract(..)
+        | Op::SubtractMultiply(..)
+        | Op::MultiplyMultiply(..)
+        | Op::ScaleAdd(..)
+        | Op::SubtractScale(..)
+        | Op::MultiplyConstantMinus(..)
+        | Op::NegateMultiply(..)
+        | Op::AddAdd(..)
+        | Op::AddSubtract(..)
+        | Op::SubtractAdd(..)
+        | Op::SubtractSubtract(..) => (u8::MAX, 0, 0, 0),
     }
 }
 
+/// The fused instruction computing `op` with the operand `t` replaced by the instruction
+/// `inner` that defines it, if there is one (see the fused forms of [`Op`]). Addition is
+/// commuted (it is commutative bit for bit in every scalar type: componentwise sums), a
+/// product of two registers never.
+fn fused(op: Op, t: Reg, inner: Op) -> Option<Op> {
+    use Op::*;
+    Some(match (op, inner) {
+        (Recip(_), AddConstant(a, c)) => RecipAddConstant(a, c),
+        (Exp(_), MultiplyConstant(a, c)) => ExpScale(a, c),
+        (MultiplyConstant(_, k), ExpScale(a, c)) => ScaledExpScale(a, c, k),
+        (Add(x, y), Multiply(a, b)) if x != y => MultiplyAdd(a, b, if x == t { y } else { x }),
+        (Add(x, y), MultiplyConstant(a, c)) if x != y => ScaleAdd(a, c, if x == t { y } else { x }),
+        (Add(x, y), Add(a, b)) if x != y => AddAdd(a, b, if x == t { y } else { x }),
+        (Add(x, y), Subtract(a, b)) if x != y => SubtractAdd(a, b, if x == t { y } else { x }),
+        (Subtract(x, y), Multiply(a, b)) if x == t && y != t => MultiplySubtract(a, b, y),
+        (Subtract(x, y), Multiply(a, b)) if y == t && x != t => SubtractMultiply(x, a, b),
+        (Subtract(x, y), Add(a, b)) if x == t && y != t => AddSubtract(a, b, y),
+        (Subtract(x, y), Subtract(a, b)) if x == t && y != t => SubtractSubtract(a, b, y),
+        (Multiply(x, y), Multiply(a, b)) if x == t && y != t => MultiplyMultiply(a, b, y),
+        (Multiply(x, y), ConstantSubtract(c, b)) if y == t && x != t => {
+            MultiplyConstantMinus(x, c, b)
+        }
+        (Multiply(x, y), Negate(a)) if x == t && y != t => NegateMultiply(a, y),
+        (MultiplyConstant(_, c), Subtract(a, b)) => SubtractScale(a, b, c),
+        _ => return None,
+    })
+}
+
 impl TapeBuilder {
+    /// An empty tape; `unfused`: [`finish`](Self::finish) fuses no instructions.
+    pub(crate) fn new(unfused: bool) -> Self {
+        Self {
+            unfused,
+            ..Self::default()
+        }
+    }
+
     fn push(&mut self, op: Op) -> Result<Value, EquationError> {
         let k = key(&op);
         if let Some(&existing) = self.shared.get(&k) {
@@ -246,6 +300,40 @@ impl TapeBuilder {
         }
     }
 
+    /// Replaces each instruction reading a value that nothing else reads (and that is no
+    /// result) by the fused instruction computing both, where there is one; in execution
+    /// order, so that a fused value can be fused again.
+    fn fuse(&mut self, live: &mut [bool], results: &[Reg]) {
+        let count = self.ops.len();
+        let mut uses = vec![0usize; count];
+        for id in 0..count {
+            if live[id] {
+                self.ops[id] = self.ops[id].flat();
+                for a in self.ops[id].operands().into_iter().flatten() {
+                    uses[a as usize] += 1;
+                }
+            }
+        }
+        for &id in results {
+            uses[id as usize] += 1;
+        }
+        for id in 0..count {
+            if !live[id] {
+                continue;
+            }
+            for t in self.ops[id].operands().into_iter().flatten() {
+                if uses[t as usize] != 1 {
+                    continue;
+                }
+                if let Some(op) = fused(self.ops[id], t, self.ops[t as usize]) {
+                    self.ops[id] = op;
+                    live[t as usize] = false;
+                    break;
+                }
+            }
+        }
+    }
+
     /// The tape computing `results` in order: unused instructions dropped, registers reused.
     /// Registers `0..states` hold the states and `states..states + inputs` the inputs (copied
     /// in before the instructions run), so loads cost no instruction.
@@ -270,6 +358,9 @@ impl TapeBuilder {
                     live[a as usize] = true;
                 }
             }
+        }
+        if !self.unfused {
+            self.fuse(&mut live, &result_ids);
         }
         // Last instruction reading each value; results are read after the last instruction.
         let mut last_use = vec![0usize; count];

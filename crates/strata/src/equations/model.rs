@@ -131,13 +131,15 @@ fn lower_lets(
     Ok(lets)
 }
 
+/// The dynamics and output tapes; `unfused`: without fused instructions.
 fn build_tapes(
     system: &EquationSystem,
     validated: &Validated,
     values: &[f64],
+    unfused: bool,
 ) -> Result<(Tape, Tape), EquationError> {
     let table = system.form.table();
-    let mut builder = TapeBuilder::default();
+    let mut builder = TapeBuilder::new(unfused);
     let lets = lower_lets(&mut builder, system, validated, values, false)?;
     let scope = Scope {
         shared_validated: validated,
@@ -163,7 +165,7 @@ fn build_tapes(
         field: table.into(),
         ..e
     })?;
-    let mut builder = TapeBuilder::default();
+    let mut builder = TapeBuilder::new(unfused);
     let lets = lower_lets(&mut builder, system, validated, values, true)?;
     let scope = Scope {
         shared_validated: validated,
@@ -201,7 +203,7 @@ impl EquationSystem {
     pub fn compile(&self) -> Result<EquationModel, EquationError> {
         let validated = self.validate()?;
         let values: Vec<f64> = self.parameters.iter().map(|p| p.value).collect();
-        let (dynamics, outputs) = build_tapes(self, &validated, &values)?;
+        let (dynamics, outputs) = build_tapes(self, &validated, &values, false)?;
         let outputs_are_states = validated.outputs.len() == self.states.len()
             && validated
                 .outputs
@@ -259,6 +261,23 @@ impl EquationModel {
     #[cfg(test)]
     pub(crate) fn dynamics_tape(&self) -> &Tape {
         &self.dynamics
+    }
+
+    /// The same model compiled without fused instructions.
+    #[cfg(test)]
+    pub(crate) fn unfused(&self) -> EquationModel {
+        let (dynamics, outputs) = build_tapes(
+            &self.shared.system,
+            &self.shared.validated,
+            &self.values,
+            true,
+        )
+        .expect("the model compiled once");
+        EquationModel {
+            dynamics,
+            outputs,
+            ..self.clone()
+        }
     }
 
     /// Writes the right-hand sides (derivatives or next states) at `(x, u)` into `out`.
@@ -326,12 +345,14 @@ impl EquationModel {
         }
         let mut values = self.values.clone();
         values[index] = value;
-        let (dynamics, outputs) = build_tapes(&self.shared.system, &self.shared.validated, &values)
-            .map_err(|e| ModelError::InvalidParameter {
-                name: name.to_string(),
-                value,
-                accepted: e.to_string(),
-            })?;
+        let (dynamics, outputs) =
+            build_tapes(&self.shared.system, &self.shared.validated, &values, false).map_err(
+                |e| ModelError::InvalidParameter {
+                    name: name.to_string(),
+                    value,
+                    accepted: e.to_string(),
+                },
+            )?;
         self.values = values;
         self.dynamics = dynamics;
         self.outputs = outputs;

@@ -135,6 +135,24 @@ impl<const K: usize> Tangent<K> {
         }
     }
 
+    /// `a + c` for a constant `c`.
+    #[inline(always)]
+    fn add_constant(self, c: f64) -> Self {
+        Self {
+            re: self.re + c,
+            eps: self.eps,
+        }
+    }
+
+    /// `a · c` for a constant `c`.
+    #[inline(always)]
+    fn scale(self, c: f64) -> Self {
+        Self {
+            re: self.re * c,
+            eps: self.eps.map(|e| e * c),
+        }
+    }
+
     /// `c − a` as num-dual computes it (the constant carries no derivative).
     #[inline(always)]
     fn constant_subtract(c: f64, a: Self) -> Self {
@@ -221,13 +239,7 @@ fn run<const K: usize, const R: usize>(tape: &Tape, r: &mut [Tangent<K>; R]) {
             Op::Recip(a) => get(a).recip(),
             Op::Sqrt(a) => get(a).sqrt(),
             Op::Exp(a) => get(a).exp(),
-            Op::AddConstant(a, c) => {
-                let a = get(a);
-                Tangent {
-                    re: a.re + c,
-                    eps: a.eps,
-                }
-            }
+            Op::AddConstant(a, c) => get(a).add_constant(c),
             Op::SubtractConstant(a, c) => {
                 let a = get(a);
                 Tangent {
@@ -236,13 +248,7 @@ fn run<const K: usize, const R: usize>(tape: &Tape, r: &mut [Tangent<K>; R]) {
                 }
             }
             Op::ConstantSubtract(c, a) => Tangent::constant_subtract(c, get(a)),
-            Op::MultiplyConstant(a, c) => {
-                let a = get(a);
-                Tangent {
-                    re: a.re * c,
-                    eps: a.eps.map(|e| e * c),
-                }
-            }
+            Op::MultiplyConstant(a, c) => get(a).scale(c),
             Op::DivideConstant(a, c) => {
                 let a = get(a);
                 Tangent {
@@ -267,6 +273,23 @@ fn run<const K: usize, const R: usize>(tape: &Tape, r: &mut [Tangent<K>; R]) {
                     get(a)
                 }
             }
+            Op::RecipAddConstant(a, c) => get(a).add_constant(c).recip(),
+            Op::ExpScale(a, c) => get(a).scale(c).exp(),
+            Op::ScaledExpScale(a, c, k) => get(a).scale(c).exp().scale(k),
+            Op::MultiplyAdd(a, b, c) => get(a).multiply(get(b)).add(get(c)),
+            Op::MultiplySubtract(a, b, c) => get(a).multiply(get(b)).subtract(get(c)),
+            Op::SubtractMultiply(a, b, c) => get(a).subtract(get(b).multiply(get(c))),
+            Op::MultiplyMultiply(a, b, c) => get(a).multiply(get(b)).multiply(get(c)),
+            Op::ScaleAdd(a, c, b) => get(a).scale(c).add(get(b)),
+            Op::SubtractScale(a, b, c) => get(a).subtract(get(b)).scale(c),
+            Op::MultiplyConstantMinus(a, c, b) => {
+                get(a).multiply(Tangent::constant_subtract(c, get(b)))
+            }
+            Op::NegateMultiply(a, b) => get(a).negate().multiply(get(b)),
+            Op::AddAdd(a, b, c) => get(a).add(get(b)).add(get(c)),
+            Op::AddSubtract(a, b, c) => get(a).add(get(b)).subtract(get(c)),
+            Op::SubtractAdd(a, b, c) => get(a).subtract(get(b)).add(get(c)),
+            Op::SubtractSubtract(a, b, c) => get(a).subtract(get(b)).subtract(get(c)),
         };
         r[dst as usize & mask] = value;
     }
@@ -279,6 +302,7 @@ mod tests {
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
+    use crate::equations::tape::{Op, Tape};
     use crate::equations::{EquationForm, EquationSystem, ParameterDefinition};
     use crate::model::Signal;
 
@@ -361,6 +385,123 @@ mod tests {
                     assert!(same(*a, *b), "{a} against {b}");
                 }
             }
+        }
+    }
+
+    /// Right-hand sides, four at a time, together compiling to every fused instruction (no
+    /// value shared within a group, so that each inner value has one use).
+    const FUSED: [[&str; 4]; 5] = [
+        ["1/(a + 2)", "exp(0.3*b)", "2*exp(-0.1*c)", "a*b + c"],
+        ["c + d*b", "a*b - c", "c - a*d", "b*c*d"],
+        ["3*a + b", "c + d*3", "(a - b)*2.5", "u*(4 - c)"],
+        ["-u*d", "a + b + c", "d + (a + c)", "a + d - b"],
+        [
+            "a - b + c",
+            "b - c - d",
+            "d*u + a*c",
+            "b*d*0.5 - 2*b + (a - d)*0.7",
+        ],
+    ];
+
+    /// Every fused instruction.
+    const FUSED_OPS: [&str; 15] = [
+        "RecipAddConstant",
+        "ExpScale",
+        "ScaledExpScale",
+        "MultiplyAdd",
+        "MultiplySubtract",
+        "SubtractMultiply",
+        "MultiplyMultiply",
+        "ScaleAdd",
+        "SubtractScale",
+        "MultiplyConstantMinus",
+        "NegateMultiply",
+        "AddAdd",
+        "AddSubtract",
+        "SubtractAdd",
+        "SubtractSubtract",
+    ];
+
+    fn group(equations: &[&str; 4]) -> EquationSystem {
+        EquationSystem {
+            name: "fused".into(),
+            equations: ["a", "b", "c", "d"]
+                .iter()
+                .zip(equations)
+                .map(|(s, e)| ((*s).to_string(), (*e).to_string()))
+                .collect(),
+            ..system()
+        }
+    }
+
+    /// The name of an instruction (its variant).
+    fn name(op: &Op) -> String {
+        let text = format!("{op:?}");
+        text.split('(').next().unwrap_or_default().to_string()
+    }
+
+    fn bits<const K: usize>(d: &DualSVec64<K>) -> Vec<u64> {
+        let eps = d.eps.0.unwrap_or_else(SVector::zeros);
+        std::iter::once(d.re)
+            .chain(eps.iter().copied())
+            .map(f64::to_bits)
+            .collect()
+    }
+
+    fn compare_duals<const K: usize>(fused: &Tape, unfused: &Tape, rng: &mut ChaCha8Rng) {
+        let dual = |rng: &mut ChaCha8Rng, low: f64, high: f64| {
+            let eps: [f64; K] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+            DualSVec64::<K>::new(
+                rng.random_range(low..high),
+                Derivative::some(SVector::from(eps)),
+            )
+        };
+        for _ in 0..50 {
+            let x: Vec<DualSVec64<K>> = (0..4).map(|_| dual(rng, 0.5, 3.0)).collect();
+            let u = [dual(rng, -1.0, 1.0)];
+            let zero = DualSVec64::<K>::from(0.0);
+            let mut outs = vec![vec![zero; 4]; 4];
+            fused.evaluate(&x, &u, &mut outs[0]);
+            unfused.evaluate(&x, &u, &mut outs[1]);
+            fused.evaluate_generic(&x, &u, &mut outs[2]);
+            unfused.evaluate_generic(&x, &u, &mut outs[3]);
+            for i in 0..4 {
+                assert_eq!(bits(&outs[0][i]), bits(&outs[1][i]), "tangent path, {K}");
+                assert_eq!(bits(&outs[2][i]), bits(&outs[3][i]), "num-dual path, {K}");
+            }
+        }
+    }
+
+    #[test]
+    fn fused_instructions_give_the_bits_of_the_instructions_they_replace() {
+        let mut rng = ChaCha8Rng::seed_from_u64(12);
+        let mut seen = std::collections::BTreeSet::new();
+        for equations in &FUSED {
+            let model = group(equations).compile().expect("the group compiles");
+            let unfused_model = model.unfused();
+            let (fused, unfused) = (model.dynamics_tape(), unfused_model.dynamics_tape());
+            assert!(fused.code.len() < unfused.code.len(), "{equations:?} fuses");
+            for (_, op) in &unfused.code {
+                assert!(!FUSED_OPS.contains(&name(op).as_str()), "{op:?} unfused");
+            }
+            seen.extend(fused.code.iter().map(|(_, op)| name(op)));
+            for _ in 0..200 {
+                let x: Vec<f64> = (0..4).map(|_| rng.random_range(0.5..3.0)).collect();
+                let u = [rng.random_range(-1.0..1.0)];
+                let (mut a, mut b) = (vec![0.0; 4], vec![0.0; 4]);
+                fused.evaluate(&x, &u, &mut a);
+                unfused.evaluate(&x, &u, &mut b);
+                let bits = |v: &[f64]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&a), bits(&b), "{equations:?} at {x:?}, {u:?}");
+            }
+            compare_duals::<1>(fused, unfused, &mut rng);
+            compare_duals::<2>(fused, unfused, &mut rng);
+            compare_duals::<4>(fused, unfused, &mut rng);
+            compare_duals::<6>(fused, unfused, &mut rng);
+            compare_duals::<8>(fused, unfused, &mut rng);
+        }
+        for op in FUSED_OPS {
+            assert!(seen.contains(op), "no group compiles to {op}: {seen:?}");
         }
     }
 

@@ -99,6 +99,41 @@ pub(crate) enum Op {
     Sqrt(Reg),
     /// `exp(a)`
     Exp(Reg),
+    // Fused pairs (and one triple) in a finished tape, chosen by the compiler where the inner
+    // value has no other use: one dispatch and no register round trip for the inner value.
+    // Each computes its operations one after the other, in the order written and rounding in
+    // between (no hardware fused multiply-add), so results are bit-identical to the unfused
+    // instructions in every scalar type.
+    /// `1 / (a + c)`
+    RecipAddConstant(Reg, f64),
+    /// `exp(a · c)`
+    ExpScale(Reg, f64),
+    /// `exp(a · c) · k`
+    ScaledExpScale(Reg, f64, f64),
+    /// `a · b + c`
+    MultiplyAdd(Reg, Reg, Reg),
+    /// `a · b − c`
+    MultiplySubtract(Reg, Reg, Reg),
+    /// `a − b · c`
+    SubtractMultiply(Reg, Reg, Reg),
+    /// `(a · b) · c`
+    MultiplyMultiply(Reg, Reg, Reg),
+    /// `a · c + b`
+    ScaleAdd(Reg, f64, Reg),
+    /// `(a − b) · c`
+    SubtractScale(Reg, Reg, f64),
+    /// `a · (c − b)`
+    MultiplyConstantMinus(Reg, f64, Reg),
+    /// `(−a) · b`
+    NegateMultiply(Reg, Reg),
+    /// `(a + b) + c`
+    AddAdd(Reg, Reg, Reg),
+    /// `(a + b) − c`
+    AddSubtract(Reg, Reg, Reg),
+    /// `(a − b) + c`
+    SubtractAdd(Reg, Reg, Reg),
+    /// `(a − b) − c`
+    SubtractSubtract(Reg, Reg, Reg),
 }
 
 impl Op {
@@ -121,7 +156,22 @@ impl Op {
             | Op::Multiply(a, b)
             | Op::Divide(a, b) => [Some(a), Some(b), None],
             Op::Negate(a) | Op::Recip(a) | Op::Sqrt(a) | Op::Exp(a) => [Some(a), None, None],
-            Op::Select(c, a, b) => [Some(c), Some(a), Some(b)],
+            Op::RecipAddConstant(a, _) | Op::ExpScale(a, _) | Op::ScaledExpScale(a, _, _) => {
+                [Some(a), None, None]
+            }
+            Op::ScaleAdd(a, _, b)
+            | Op::SubtractScale(a, b, _)
+            | Op::MultiplyConstantMinus(a, _, b)
+            | Op::NegateMultiply(a, b) => [Some(a), Some(b), None],
+            Op::Select(c, a, b)
+            | Op::MultiplyAdd(c, a, b)
+            | Op::MultiplySubtract(c, a, b)
+            | Op::SubtractMultiply(c, a, b)
+            | Op::MultiplyMultiply(c, a, b)
+            | Op::AddAdd(c, a, b)
+            | Op::AddSubtract(c, a, b)
+            | Op::SubtractAdd(c, a, b)
+            | Op::SubtractSubtract(c, a, b) => [Some(c), Some(a), Some(b)],
         }
     }
 
@@ -163,6 +213,21 @@ impl Op {
             Op::Recip(a) => Op::Recip(f(a)),
             Op::Sqrt(a) => Op::Sqrt(f(a)),
             Op::Exp(a) => Op::Exp(f(a)),
+            Op::RecipAddConstant(a, c) => Op::RecipAddConstant(f(a), c),
+            Op::ExpScale(a, c) => Op::ExpScale(f(a), c),
+            Op::ScaledExpScale(a, c, k) => Op::ScaledExpScale(f(a), c, k),
+            Op::MultiplyAdd(a, b, c) => Op::MultiplyAdd(f(a), f(b), f(c)),
+            Op::MultiplySubtract(a, b, c) => Op::MultiplySubtract(f(a), f(b), f(c)),
+            Op::SubtractMultiply(a, b, c) => Op::SubtractMultiply(f(a), f(b), f(c)),
+            Op::MultiplyMultiply(a, b, c) => Op::MultiplyMultiply(f(a), f(b), f(c)),
+            Op::ScaleAdd(a, c, b) => Op::ScaleAdd(f(a), c, f(b)),
+            Op::SubtractScale(a, b, c) => Op::SubtractScale(f(a), f(b), c),
+            Op::MultiplyConstantMinus(a, c, b) => Op::MultiplyConstantMinus(f(a), c, f(b)),
+            Op::NegateMultiply(a, b) => Op::NegateMultiply(f(a), f(b)),
+            Op::AddAdd(a, b, c) => Op::AddAdd(f(a), f(b), f(c)),
+            Op::AddSubtract(a, b, c) => Op::AddSubtract(f(a), f(b), f(c)),
+            Op::SubtractAdd(a, b, c) => Op::SubtractAdd(f(a), f(b), f(c)),
+            Op::SubtractSubtract(a, b, c) => Op::SubtractSubtract(f(a), f(b), f(c)),
         }
     }
 }
@@ -302,93 +367,75 @@ impl Tape {
     /// nothing (every register is below `SMALL`) but lets the compiler drop the bounds checks.
     #[inline]
     fn run_small<S: Scalar>(&self, x: &[S], u: &[S], out: &mut [S]) {
-        const M: usize = SMALL - 1;
         let r = &mut [S::from(0.0); SMALL];
-        r[..self.states].copy_from_slice(&x[..self.states]);
-        r[self.states..self.states + self.inputs].copy_from_slice(&u[..self.inputs]);
-        for &(dst, op) in &self.code {
-            let d = dst as usize & M;
-            match op {
-                Op::State(i) => r[d] = x[i as usize],
-                Op::Input(i) => r[d] = u[i as usize],
-                Op::Constant(c) => r[d] = S::from(c),
-                Op::Add(a, b) => r[d] = r[a as usize & M] + r[b as usize & M],
-                Op::Subtract(a, b) => r[d] = r[a as usize & M] - r[b as usize & M],
-                Op::Multiply(a, b) => r[d] = r[a as usize & M] * r[b as usize & M],
-                Op::Divide(a, b) => r[d] = r[a as usize & M] / r[b as usize & M],
-                Op::Negate(a) => r[d] = -r[a as usize & M],
-                Op::Recip(a) => r[d] = r[a as usize & M].recip(),
-                Op::Sqrt(a) => r[d] = r[a as usize & M].sqrt(),
-                Op::Exp(a) => r[d] = r[a as usize & M].exp(),
-                Op::Unary(f, a) => r[d] = unary(f, r[a as usize & M]),
-                Op::Binary(f, a, b) => r[d] = binary(f, r[a as usize & M], r[b as usize & M]),
-                Op::AddConstant(a, c) => r[d] = r[a as usize & M] + c,
-                Op::SubtractConstant(a, c) => r[d] = r[a as usize & M] - c,
-                Op::ConstantSubtract(c, a) => r[d] = S::from(c) - r[a as usize & M],
-                Op::MultiplyConstant(a, c) => r[d] = r[a as usize & M] * c,
-                Op::DivideConstant(a, c) => r[d] = r[a as usize & M] / c,
-                Op::ConstantDivide(c, a) => r[d] = S::from(c) / r[a as usize & M],
-                Op::PowerInteger(a, n) => r[d] = r[a as usize & M].powi(n),
-                Op::PowerConstant(a, c) => r[d] = r[a as usize & M].powf(c),
-                Op::Select(c, a, b) => {
-                    let condition = r[c as usize & M];
-                    r[d] = if condition.value().is_nan() {
-                        condition
-                    } else if condition.value() == 0.0 {
-                        r[b as usize & M]
-                    } else {
-                        r[a as usize & M]
-                    };
-                }
-            }
-        }
-        for (o, &reg) in out.iter_mut().zip(&self.results) {
-            *o = r[reg as usize & M];
-        }
+        self.execute::<S, { SMALL - 1 }>(r, x, u, out);
     }
 
     #[inline]
     fn run<S: Scalar>(&self, r: &mut [S], x: &[S], u: &[S], out: &mut [S]) {
+        self.execute::<S, { usize::MAX }>(r, x, u, out);
+    }
+
+    /// Runs the instructions on the registers `r`, every register index masked with `MASK`
+    /// (`usize::MAX` to leave indices as they are).
+    #[inline(always)]
+    fn execute<S: Scalar, const MASK: usize>(&self, r: &mut [S], x: &[S], u: &[S], out: &mut [S]) {
         r[..self.states].copy_from_slice(&x[..self.states]);
         r[self.states..self.states + self.inputs].copy_from_slice(&u[..self.inputs]);
         for &(dst, op) in &self.code {
-            let d = dst as usize;
-            match op {
-                Op::State(i) => r[d] = x[i as usize],
-                Op::Input(i) => r[d] = u[i as usize],
-                Op::Constant(c) => r[d] = S::from(c),
-                Op::Add(a, b) => r[d] = r[a as usize] + r[b as usize],
-                Op::Subtract(a, b) => r[d] = r[a as usize] - r[b as usize],
-                Op::Multiply(a, b) => r[d] = r[a as usize] * r[b as usize],
-                Op::Divide(a, b) => r[d] = r[a as usize] / r[b as usize],
-                Op::Negate(a) => r[d] = -r[a as usize],
-                Op::Recip(a) => r[d] = r[a as usize].recip(),
-                Op::Sqrt(a) => r[d] = r[a as usize].sqrt(),
-                Op::Exp(a) => r[d] = r[a as usize].exp(),
-                Op::Unary(f, a) => r[d] = unary(f, r[a as usize]),
-                Op::Binary(f, a, b) => r[d] = binary(f, r[a as usize], r[b as usize]),
-                Op::AddConstant(a, c) => r[d] = r[a as usize] + c,
-                Op::SubtractConstant(a, c) => r[d] = r[a as usize] - c,
-                Op::ConstantSubtract(c, a) => r[d] = S::from(c) - r[a as usize],
-                Op::MultiplyConstant(a, c) => r[d] = r[a as usize] * c,
-                Op::DivideConstant(a, c) => r[d] = r[a as usize] / c,
-                Op::ConstantDivide(c, a) => r[d] = S::from(c) / r[a as usize],
-                Op::PowerInteger(a, n) => r[d] = r[a as usize].powi(n),
-                Op::PowerConstant(a, c) => r[d] = r[a as usize].powf(c),
+            let g = |a: Reg| r[a as usize & MASK];
+            let value = match op {
+                Op::State(i) => x[i as usize],
+                Op::Input(i) => u[i as usize],
+                Op::Constant(c) => S::from(c),
+                Op::Add(a, b) => g(a) + g(b),
+                Op::Subtract(a, b) => g(a) - g(b),
+                Op::Multiply(a, b) => g(a) * g(b),
+                Op::Divide(a, b) => g(a) / g(b),
+                Op::Negate(a) => -g(a),
+                Op::Recip(a) => g(a).recip(),
+                Op::Sqrt(a) => g(a).sqrt(),
+                Op::Exp(a) => g(a).exp(),
+                Op::Unary(f, a) => unary(f, g(a)),
+                Op::Binary(f, a, b) => binary(f, g(a), g(b)),
+                Op::AddConstant(a, c) => g(a) + c,
+                Op::SubtractConstant(a, c) => g(a) - c,
+                Op::ConstantSubtract(c, a) => S::from(c) - g(a),
+                Op::MultiplyConstant(a, c) => g(a) * c,
+                Op::DivideConstant(a, c) => g(a) / c,
+                Op::ConstantDivide(c, a) => S::from(c) / g(a),
+                Op::PowerInteger(a, n) => g(a).powi(n),
+                Op::PowerConstant(a, c) => g(a).powf(c),
                 Op::Select(c, a, b) => {
-                    let condition = r[c as usize];
-                    r[d] = if condition.value().is_nan() {
+                    let condition = g(c);
+                    if condition.value().is_nan() {
                         condition
                     } else if condition.value() == 0.0 {
-                        r[b as usize]
+                        g(b)
                     } else {
-                        r[a as usize]
-                    };
+                        g(a)
+                    }
                 }
-            }
+                Op::RecipAddConstant(a, c) => (g(a) + c).recip(),
+                Op::ExpScale(a, c) => (g(a) * c).exp(),
+                Op::ScaledExpScale(a, c, k) => (g(a) * c).exp() * k,
+                Op::MultiplyAdd(a, b, c) => g(a) * g(b) + g(c),
+                Op::MultiplySubtract(a, b, c) => g(a) * g(b) - g(c),
+                Op::SubtractMultiply(a, b, c) => g(a) - g(b) * g(c),
+                Op::MultiplyMultiply(a, b, c) => g(a) * g(b) * g(c),
+                Op::ScaleAdd(a, c, b) => g(a) * c + g(b),
+                Op::SubtractScale(a, b, c) => (g(a) - g(b)) * c,
+                Op::MultiplyConstantMinus(a, c, b) => g(a) * (S::from(c) - g(b)),
+                Op::NegateMultiply(a, b) => -g(a) * g(b),
+                Op::AddAdd(a, b, c) => g(a) + g(b) + g(c),
+                Op::AddSubtract(a, b, c) => g(a) + g(b) - g(c),
+                Op::SubtractAdd(a, b, c) => g(a) - g(b) + g(c),
+                Op::SubtractSubtract(a, b, c) => g(a) - g(b) - g(c),
+            };
+            r[dst as usize & MASK] = value;
         }
         for (o, &reg) in out.iter_mut().zip(&self.results) {
-            *o = r[reg as usize];
+            *o = r[reg as usize & MASK];
         }
     }
 }
