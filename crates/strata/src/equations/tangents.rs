@@ -185,17 +185,17 @@ pub(super) fn evaluate<S: Scalar, const K: usize>(
     if std::any::TypeId::of::<S>() != std::any::TypeId::of::<DualSVec64<K>>() {
         return false;
     }
-    let load = |s: &S| {
-        (s as &dyn Any)
-            .downcast_ref::<DualSVec64<K>>()
-            .map_or(Tangent::ZERO, Tangent::from_dual)
-    };
+    // Written field by field into the zeroed registers (an absent derivative stays zero):
+    // building a whole register first and copying it was measured slower.
     let fill = |r: &mut [Tangent<K>]| {
-        for (i, s) in x[..tape.states].iter().enumerate() {
-            r[i] = load(s);
-        }
-        for (l, s) in u[..tape.inputs].iter().enumerate() {
-            r[tape.states + l] = load(s);
+        let arguments = x[..tape.states].iter().chain(&u[..tape.inputs]);
+        for (register, s) in r.iter_mut().zip(arguments) {
+            if let Some(d) = (s as &dyn Any).downcast_ref::<DualSVec64<K>>() {
+                register.re = d.re;
+                if let Some(eps) = &d.eps.0 {
+                    register.eps.copy_from_slice(eps.as_slice());
+                }
+            }
         }
     };
     let store = |r: &[Tangent<K>], out: &mut [S]| {
