@@ -380,8 +380,12 @@ impl Tape {
     /// (`usize::MAX` to leave indices as they are).
     #[inline(always)]
     fn execute<S: Scalar, const MASK: usize>(&self, r: &mut [S], x: &[S], u: &[S], out: &mut [S]) {
-        r[..self.states].copy_from_slice(&x[..self.states]);
-        r[self.states..self.states + self.inputs].copy_from_slice(&u[..self.inputs]);
+        // Element by element: a slice copy of this runtime length is a call to `memmove`
+        // (measured: 5 % of a CSTR step).
+        let arguments = x[..self.states].iter().chain(&u[..self.inputs]);
+        for (i, &value) in arguments.enumerate() {
+            r[i & MASK] = value;
+        }
         for &(dst, op) in &self.code {
             let g = |a: Reg| r[a as usize & MASK];
             let value = match op {
