@@ -304,12 +304,11 @@ impl TapeBuilder {
     /// result) by the fused instruction computing both, where there is one; in execution
     /// order, so that a fused value can be fused again.
     fn fuse(&mut self, live: &mut [bool], results: &[Reg]) {
-        let count = self.ops.len();
-        let mut uses = vec![0usize; count];
-        for id in 0..count {
-            if live[id] {
-                self.ops[id] = self.ops[id].flat();
-                for a in self.ops[id].operands().into_iter().flatten() {
+        let mut uses = vec![0usize; self.ops.len()];
+        for (op, &live) in self.ops.iter_mut().zip(live.iter()) {
+            if live {
+                *op = op.flat();
+                for a in op.operands().into_iter().flatten() {
                     uses[a as usize] += 1;
                 }
             }
@@ -317,7 +316,7 @@ impl TapeBuilder {
         for &id in results {
             uses[id as usize] += 1;
         }
-        for id in 0..count {
+        for id in 0..self.ops.len() {
             if !live[id] {
                 continue;
             }

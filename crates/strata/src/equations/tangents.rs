@@ -465,10 +465,9 @@ mod tests {
             unfused.evaluate(&x, &u, &mut outs[1]);
             fused.evaluate_generic(&x, &u, &mut outs[2]);
             unfused.evaluate_generic(&x, &u, &mut outs[3]);
-            for i in 0..4 {
-                assert_eq!(bits(&outs[0][i]), bits(&outs[1][i]), "tangent path, {K}");
-                assert_eq!(bits(&outs[2][i]), bits(&outs[3][i]), "num-dual path, {K}");
-            }
+            let all = |o: &[DualSVec64<K>]| o.iter().flat_map(bits).collect::<Vec<_>>();
+            assert_eq!(all(&outs[0]), all(&outs[1]), "tangent path, {K}");
+            assert_eq!(all(&outs[2]), all(&outs[3]), "num-dual path, {K}");
         }
     }
 
