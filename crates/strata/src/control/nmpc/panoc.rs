@@ -18,10 +18,12 @@
 //! are projected: the L-BFGS step is not), where a model driven by inputs far beyond their
 //! bounds may leave the finite range; there the cost is [`OUTSIDE`] with a zero gradient, so
 //! that the line search backs off towards the projected step (Optimization Engine would
-//! otherwise abandon the solve). Inside the box, and at every solution, the cost is the model's. `JF1ᵀ·d` of the output rows is one adjoint sweep over the step Jacobians
+//! otherwise abandon the solve). Inside the box, and so at every solution, the cost is the
+//! model's. `JF1ᵀ·d` of the output rows is one adjoint sweep over the step Jacobians
 //! ([`output_gradient_from_jacobians`]); a rollout and the Jacobians are kept for the last
 //! point, since Optimization Engine asks for the cost, the gradient, `F1` and `JF1ᵀ·d` at the
-//! same point in turn.
+//! same point in turn. Every solve starts from zero multipliers (a row's multiplier of the
+//! previous sample belongs to another instant).
 
 use std::cell::RefCell;
 use std::time::Instant;
