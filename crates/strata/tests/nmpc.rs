@@ -106,14 +106,41 @@ fn hessians_and_gradients_solve_the_same_problem() {
     assert!(largest < 1e-6, "inputs differ by {largest}");
 }
 
-#[test]
-fn panoc_keeps_a_hard_output_bound_and_reaches_the_sqp_cost() {
-    // r ≤ 0.75 (hard) below the reference 0.8: the bound binds in closed loop.
-    let hard = replaced(
-        &replaced(ROBOT, "duration = 10.0", "duration = 3.0"),
+/// The robot with a hard bound r ≤ 0.75 below the reference 0.8, which binds in closed loop.
+fn with_hard_bound(text: &str) -> String {
+    replaced(
+        text,
         "r = [0.27, 1.0] ",
         "r = { range = [0.27, 0.75], soft = false } ",
+    )
+}
+
+#[test]
+fn the_sqp_solves_every_step_on_an_active_hard_output_bound() {
+    // At the bound the QP leaves its linearised row within its feasibility tolerance; the
+    // merit does not count that, so the line search accepts the QP's steps there.
+    let sqp = run(&with_hard_bound(ROBOT));
+    let unsolved: Vec<f64> = sqp
+        .steps
+        .iter()
+        .filter(|s| s.status != ControlStatus::Solved)
+        .map(|s| s.time)
+        .collect();
+    assert!(unsolved.is_empty(), "unsolved at t = {unsolved:?}");
+    let highest = sqp
+        .steps
+        .iter()
+        .map(|s| s.outputs[1])
+        .fold(0.0f64, f64::max);
+    assert!(
+        highest > 0.749 && highest <= 0.75 + 1e-8,
+        "r up to {highest}"
     );
+}
+
+#[test]
+fn panoc_keeps_a_hard_output_bound_and_reaches_the_sqp_cost() {
+    let hard = with_hard_bound(&replaced(ROBOT, "duration = 10.0", "duration = 3.0"));
     let sqp = run(&hard);
     let panoc = run(&replaced(
         &hard,

@@ -33,7 +33,7 @@ use crate::solve::{QpInputs, TrackingQp};
 /// 3. the QP of the tracking objective with a Gauss–Newton or damped BFGS Hessian and the
 ///    `u`, `Δu` and linearised `y` bounds (hard rows or softened by slacks);
 /// 4. an Armijo backtracking line search on the merit function (objective + soft-bound cost
-///    + ℓ1 penalty on hard bounds);
+///    + ℓ1 penalty on hard-bound violations beyond the QP's feasibility tolerance);
 ///
 /// until the largest scaled step is below the tolerance, the iteration cap or the time budget.
 ///
@@ -264,6 +264,7 @@ impl NmpcController {
             reference: obs.reference,
             offset,
             previous: obs.previous_input,
+            hard_tolerance: self.settings.qp.feasibility_tolerance,
         };
         let gradient_terms = TrackingTerms {
             tracking: &self.tracking,

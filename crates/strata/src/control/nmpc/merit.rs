@@ -12,12 +12,16 @@ pub(crate) struct MeritTerms<'a> {
     pub reference: &'a [f64],
     pub offset: &'a [f64],
     pub previous: &'a [f64],
+    /// A hard bound's violation counts beyond this (output units): the QP's feasibility
+    /// tolerance. The QP treats a linearised row within it as met; counting what it leaves
+    /// would make the merit rise along the QP's own step near an active bound.
+    pub hard_tolerance: f64,
 }
 
 /// `(objective J, merit φ)` of a predicted horizon; `outputs` are the model's (the offset is
 /// added here), `shifted` a scratch buffer of the same length. `penalty` is the ℓ1 weight μ of
-/// the hard bounds; a soft bound costs `ρ·s² + ρ₁·s` with `s` its largest violation over the
-/// horizon (the QP's one slack per output).
+/// the hard bounds (on violations beyond `hard_tolerance`); a soft bound costs `ρ·s² + ρ₁·s`
+/// with `s` its largest violation over the horizon (the QP's one slack per output).
 pub(crate) fn merit(
     terms: &MeritTerms<'_>,
     outputs: &[f64],
@@ -50,7 +54,7 @@ pub(crate) fn merit(
             let y = shifted[(k - 1) * p + i];
             let violation = (b.low - y).max(y - b.high).max(0.0);
             largest = largest.max(violation);
-            total += violation;
+            total += (violation - terms.hard_tolerance).max(0.0);
         }
         phi += match terms.limits.get(i).copied().unwrap_or_default() {
             OutputLimit::Hard => penalty * total,
