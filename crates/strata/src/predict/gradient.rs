@@ -165,11 +165,8 @@ pub fn tracking_gradient<M: DiscreteModel + ?Sized>(
     direct_terms(d, terms, base, outputs, dy, du);
     match method {
         GradientMethod::Adjoint => {
-            if !jacobians.compute(model, states, base) {
-                return false;
-            }
-            adjoint_sweep(d, jacobians, dy, du, lambda, lambda_next);
-            assemble(d, plan, dy, du, None, gradient)
+            jacobians.compute(model, states, base)
+                && adjoint_gradient(d, plan, jacobians, dy, du, lambda, lambda_next, gradient)
         }
         GradientMethod::Forward => {
             output_sensitivities(
@@ -209,8 +206,7 @@ pub fn tracking_gradient_from_jacobians(
         ..
     } = buffers;
     direct_terms(d, terms, base, outputs, dy, du);
-    adjoint_sweep(d, jacobians, dy, du, lambda, lambda_next);
-    assemble(d, plan, dy, du, None, gradient)
+    adjoint_gradient(d, plan, jacobians, dy, du, lambda, lambda_next, gradient)
 }
 
 /// `Σ_k e_kᵀ·∂y(k)/∂δ` (layout `q·m + l`, input units) for the cotangents `e` of the
@@ -233,6 +229,22 @@ pub fn output_gradient_from_jacobians(
         ..
     } = buffers;
     du.fill(0.0);
+    adjoint_gradient(d, plan, jacobians, e, du, lambda, lambda_next, gradient)
+}
+
+/// The backward sweep with the output cotangents `e` and the direct input terms `du`, then
+/// `∂/∂δ = Σ_k w(k)·∂/∂u(k)`; whether it is finite.
+#[allow(clippy::too_many_arguments)]
+fn adjoint_gradient(
+    d: PredictionDims,
+    plan: &MovePlan,
+    jacobians: &StepJacobians,
+    e: &[f64],
+    du: &mut [f64],
+    lambda: &mut Vec<f64>,
+    lambda_next: &mut Vec<f64>,
+    gradient: &mut [f64],
+) -> bool {
     adjoint_sweep(d, jacobians, e, du, lambda, lambda_next);
     assemble(d, plan, e, du, None, gradient)
 }

@@ -168,7 +168,7 @@ impl SensitivityBuffers {
 }
 
 /// `rows × directions` seeds, row `i` the unit direction `offset + i`.
-fn unit_seeds(rows: usize, directions: usize, offset: usize) -> Vec<f64> {
+pub(super) fn unit_seeds(rows: usize, directions: usize, offset: usize) -> Vec<f64> {
     let mut seeds = vec![0.0; rows * directions];
     for i in 0..rows {
         seeds[i * directions + offset + i] = 1.0;

@@ -13,6 +13,7 @@
 use nalgebra::DMatrix;
 
 use super::PredictionDims;
+use super::sensitivity::unit_seeds;
 use crate::model::DiscreteModel;
 
 /// `[A_k | B_k]` and `C_k` along one base trajectory, in buffers allocated once.
@@ -35,20 +36,13 @@ impl StepJacobians {
     /// Buffers for these dimensions.
     pub fn new(d: PredictionDims) -> Self {
         let directions = d.n + d.m;
-        let seeds = |rows: usize, offset: usize| {
-            let mut s = vec![0.0; rows * directions];
-            for i in 0..rows {
-                s[i * directions + offset + i] = 1.0;
-            }
-            s
-        };
         Self {
             dims: d,
             ab: vec![0.0; d.n2 * d.n * directions],
             c: vec![0.0; d.n2 * d.p * d.n],
             identity: false,
-            state_seeds: seeds(d.n, 0),
-            input_seeds: seeds(d.m, d.n),
+            state_seeds: unit_seeds(d.n, directions, 0),
+            input_seeds: unit_seeds(d.m, directions, d.n),
             x_next: vec![0.0; d.n],
             output_jacobian: DMatrix::zeros(d.p, d.n),
         }
