@@ -164,12 +164,29 @@ impl Rows {
     }
 }
 
+/// PANOC's cache, or the ALM's (which holds one) when there are rate or output bounds.
+#[derive(Debug)]
+enum Cache {
+    Plain(PANOCCache),
+    Alm(AlmCache),
+}
+
+impl Cache {
+    /// For `n` decisions and `n1` constraint rows.
+    fn new(n: usize, tolerance: f64, n1: usize) -> Self {
+        let panoc = PANOCCache::new(n.max(1), tolerance, LBFGS_MEMORY);
+        if n1 > 0 {
+            Self::Alm(AlmCache::new(panoc, n1, 0))
+        } else {
+            Self::Plain(panoc)
+        }
+    }
+}
+
 /// Buffers of the PANOC solve, allocated once.
 #[derive(Debug)]
 pub(super) struct PanocWorkspace {
-    cache: PANOCCache,
-    /// The ALM's cache when there are rate or output bounds.
-    alm: Option<AlmCache>,
+    cache: Cache,
     tolerance: f64,
     constraint_tolerance: f64,
     max_outer_iterations: usize,
@@ -186,14 +203,7 @@ impl Clone for PanocWorkspace {
         let n = self.z.len();
         let n1 = self.rows.rows.len();
         Self {
-            cache: PANOCCache::new(n.max(1), self.tolerance, LBFGS_MEMORY),
-            alm: (n1 > 0).then(|| {
-                AlmCache::new(
-                    PANOCCache::new(n.max(1), self.tolerance, LBFGS_MEMORY),
-                    n1,
-                    0,
-                )
-            }),
+            cache: Cache::new(n, self.tolerance, n1),
             tolerance: self.tolerance,
             constraint_tolerance: self.constraint_tolerance,
             max_outer_iterations: self.max_outer_iterations,
@@ -265,14 +275,7 @@ impl PanocWorkspace {
         }
         let n1 = rows.rows.len();
         Self {
-            cache: PANOCCache::new(n.max(1), settings.tolerance, LBFGS_MEMORY),
-            alm: (n1 > 0).then(|| {
-                AlmCache::new(
-                    PANOCCache::new(n.max(1), settings.tolerance, LBFGS_MEMORY),
-                    n1,
-                    0,
-                )
-            }),
+            cache: Cache::new(n, settings.tolerance, n1),
             tolerance: settings.tolerance,
             constraint_tolerance: settings.constraint_tolerance,
             max_outer_iterations: settings.max_outer_iterations,
@@ -436,28 +439,31 @@ impl PanocWorkspace {
         }
         // A solution is inside the box; its prediction must be finite too.
         let finite_at = |z: &[f64]| roll(&mut scratch.borrow_mut(), z);
-        let Some(alm) = self.alm.as_mut() else {
-            let bounds = Rectangle::new(Some(&self.low), Some(&self.high));
-            let problem = Problem::new(&bounds, gradient, cost);
-            let mut optimizer =
-                PANOCOptimizer::new(problem, &mut self.cache).with_max_iter(limits.max_iterations);
-            if let Some(left) = time_left(limits.deadline) {
-                optimizer = optimizer.with_max_duration(left);
-            } else if limits.deadline.is_some() {
-                return PanocResult::failed(ControlStatus::OutOfTime);
-            }
-            return match optimizer.solve(&mut self.z) {
-                Ok(status) if finite_at(&self.z) => {
-                    write_plan(&self.z, plan);
-                    PanocResult {
-                        status: control_status(status.exit_status()),
-                        iterations: status.iterations(),
-                        objective: status.cost_value(),
-                        residual: status.norm_fpr(),
-                    }
+        let alm = match &mut self.cache {
+            Cache::Alm(alm) => alm,
+            Cache::Plain(cache) => {
+                let bounds = Rectangle::new(Some(&self.low), Some(&self.high));
+                let problem = Problem::new(&bounds, gradient, cost);
+                let mut optimizer =
+                    PANOCOptimizer::new(problem, cache).with_max_iter(limits.max_iterations);
+                if let Some(left) = time_left(limits.deadline) {
+                    optimizer = optimizer.with_max_duration(left);
+                } else if limits.deadline.is_some() {
+                    return PanocResult::failed(ControlStatus::OutOfTime);
                 }
-                _ => PanocResult::failed(ControlStatus::NumericalFailure),
-            };
+                return match optimizer.solve(&mut self.z) {
+                    Ok(status) if finite_at(&self.z) => {
+                        write_plan(&self.z, plan);
+                        PanocResult {
+                            status: control_status(status.exit_status()),
+                            iterations: status.iterations(),
+                            objective: status.cost_value(),
+                            residual: status.norm_fpr(),
+                        }
+                    }
+                    _ => PanocResult::failed(ControlStatus::NumericalFailure),
+                };
+            }
         };
         let f1 = |z: &[f64], out: &mut [f64]| -> Result<(), SolverError> {
             let mut s = scratch.borrow_mut();
