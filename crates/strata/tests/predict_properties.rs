@@ -54,6 +54,20 @@ fn plans(inputs: usize) -> Vec<(&'static str, MovePlan)> {
     out
 }
 
+/// The dimensions, states and outputs of the rollout of `u` from `x0`.
+fn base_rollout(
+    model: &dyn DiscreteModel,
+    plan: &MovePlan,
+    x0: &[f64],
+    u: &[f64],
+) -> (PredictionDims, Vec<f64>, Vec<f64>) {
+    let d = PredictionDims::new(model, plan);
+    let mut states = vec![0.0; (d.n2 + 1) * d.n];
+    let mut outputs = vec![0.0; d.n2 * d.p];
+    assert!(rollout(model, x0, u, &mut states, &mut outputs));
+    (d, states, outputs)
+}
+
 /// `G` from step Jacobians taken explicitly.
 fn from_jacobians(
     model: &dyn DiscreteModel,
@@ -61,10 +75,7 @@ fn from_jacobians(
     x0: &[f64],
     base: &[f64],
 ) -> Vec<f64> {
-    let d = PredictionDims::new(model, plan);
-    let mut states = vec![0.0; (d.n2 + 1) * d.n];
-    let mut outputs = vec![0.0; d.n2 * d.p];
-    assert!(rollout(model, x0, base, &mut states, &mut outputs));
+    let (d, states, _) = base_rollout(model, plan, x0, base);
     let mut jacobians = StepJacobians::new(d);
     assert!(jacobians.compute(model, &states, base));
     let mut buffers = SensitivityBuffers::new(d);
@@ -123,10 +134,7 @@ fn exact(
     base: &[f64],
     scales: &[f64],
 ) -> Vec<f64> {
-    let d = PredictionDims::new(model, plan);
-    let mut states = vec![0.0; (d.n2 + 1) * d.n];
-    let mut outputs = vec![0.0; d.n2 * d.p];
-    assert!(rollout(model, x0, base, &mut states, &mut outputs));
+    let (d, states, outputs) = base_rollout(model, plan, x0, base);
     let mut buffers = SensitivityBuffers::new(d);
     let mut g = vec![0.0; d.rows() * d.cols()];
     let steps: Vec<f64> = scales.iter().map(|s| 1e-7 * s).collect();
@@ -230,10 +238,7 @@ fn objective(
     x0: &[f64],
     u: &[f64],
 ) -> f64 {
-    let d = PredictionDims::new(model, plan);
-    let mut states = vec![0.0; (d.n2 + 1) * d.n];
-    let mut outputs = vec![0.0; d.n2 * d.p];
-    assert!(rollout(model, x0, u, &mut states, &mut outputs));
+    let (d, _, mut outputs) = base_rollout(model, plan, x0, u);
     for y in outputs.chunks_exact_mut(d.p) {
         for (v, o) in y.iter_mut().zip(terms.offset) {
             *v += o;
@@ -279,15 +284,7 @@ fn check_gradient(
         let base: Vec<f64> = (0..d.n2)
             .flat_map(|k| (0..m).map(move |l| base_input[l] + ramp[l] * k as f64))
             .collect();
-        let mut states = vec![0.0; (d.n2 + 1) * d.n];
-        let mut outputs = vec![0.0; d.n2 * d.p];
-        assert!(rollout(
-            model.as_ref(),
-            x0,
-            &base,
-            &mut states,
-            &mut outputs
-        ));
+        let (_, states, outputs) = base_rollout(model.as_ref(), &plan, x0, &base);
         let mut buffers = GradientBuffers::new(d);
         let mut adjoint = vec![0.0; d.cols()];
         let mut forward = vec![0.0; d.cols()];

@@ -132,20 +132,29 @@ const ROBOT_RATE_BOUNDS: [f64; 2] = [4.0, 2.0];
 /// PANOC's tolerance in the cross-checks (on γ·‖fixed-point residual‖).
 const PANOC_TOLERANCE: f64 = 1e-9;
 
-/// The largest first-move difference relative to the torque ranges over the samples where
-/// both runs converged, and their count.
-fn first_move_distance(a: &Trajectory, b: &Trajectory) -> (f64, usize) {
-    let both: Vec<_> = a
+/// The largest first-move difference relative to the torque ranges over the sample pairs
+/// `both` keeps (NaN if any is), and the number of pairs kept.
+fn first_move_distance(
+    a: &Trajectory,
+    b: &Trajectory,
+    both: impl Fn(&crate::sim::StepRecord, &crate::sim::StepRecord) -> bool,
+) -> (f64, usize) {
+    let kept: Vec<_> = a
         .steps
         .iter()
         .zip(&b.steps)
-        .filter(|(x, y)| x.status == ControlStatus::Solved && y.status == ControlStatus::Solved)
+        .filter(|(x, y)| both(x, y))
         .collect();
-    let largest = both
+    let largest = kept
         .iter()
         .flat_map(|(x, y)| (0..2).map(move |l| (x.input[l] - y.input[l]).abs() / TORQUE_RANGES[l]))
         .fold(0.0f64, |m, v| if v.is_nan() { f64::NAN } else { m.max(v) });
-    (largest, both.len())
+    (largest, kept.len())
+}
+
+/// Both steps ended `solved`.
+fn both_solved(a: &crate::sim::StepRecord, b: &crate::sim::StepRecord) -> bool {
+    a.status == ControlStatus::Solved && b.status == ControlStatus::Solved
 }
 
 fn run_robot() -> Result<ExperimentResult, StrataError> {
@@ -197,14 +206,7 @@ fn run_robot() -> Result<ExperimentResult, StrataError> {
             ))
             .chosen("\"almost identical\" (SPEC B.5) read as 1e-2 rad / m at every sample"),
         );
-        let first_moves = tn
-            .steps
-            .iter()
-            .zip(&tx.steps)
-            .flat_map(|(a, b)| {
-                (0..2).map(move |l| (a.input[l] - b.input[l]).abs() / TORQUE_RANGES[l])
-            })
-            .fold(0.0f64, |m, v| if v.is_nan() { f64::NAN } else { m.max(v) });
+        let (first_moves, _) = first_move_distance(tn, tx, |_, _| true);
         result.checks.push(
             Check::at_most(&format!("{name}/first-move-nmpc-vs-exact-epsac"), FIRST_MOVE_TOLERANCE, first_moves)
                 .with_detail("largest |u_NMPC − u_EPSAC| over all samples, relative to the torque ranges (40 and 20 N m); EPSAC with exact LTV G iterated to convergence")
@@ -224,7 +226,7 @@ fn run_robot() -> Result<ExperimentResult, StrataError> {
         };
         let panoc = run(&panoc_of(text)?, file)?;
         let tp = &panoc.outcome.trajectory;
-        let (panoc_moves, both) = first_move_distance(tn, tp);
+        let (panoc_moves, both) = first_move_distance(tn, tp, both_solved);
         result.checks.push(
             Check::at_most(&format!("{name}/first-move-sqp-vs-panoc"), FIRST_MOVE_TOLERANCE, panoc_moves)
                 .with_detail(format!(
@@ -253,7 +255,7 @@ fn run_robot() -> Result<ExperimentResult, StrataError> {
             &sqp_rated.outcome.trajectory,
             &panoc_rated.outcome.trajectory,
         );
-        let (rated_moves, both) = first_move_distance(ts, tr);
+        let (rated_moves, both) = first_move_distance(ts, tr, both_solved);
         let largest_move = ts
             .steps
             .iter()
