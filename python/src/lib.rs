@@ -636,7 +636,7 @@ impl Controller {
             step: self.step,
             time: self.step as f64 * self.sample_time,
             outputs: &self.outputs,
-            state: &self.state,
+            plant_state: strata::observation::PlantState::new(&self.state),
             previous_input: &self.previous_input,
             reference: &self.reference,
             measured_disturbances: &self.measured,

@@ -47,7 +47,7 @@ fn bench(c: &mut Criterion) {
         step: 1,
         time: 20.0,
         outputs: &y,
-        state: &x,
+        plant_state: strata::observation::PlantState::new(&x),
         previous_input: &u,
         reference: &[],
         measured_disturbances: &[],

@@ -64,7 +64,7 @@ fn observation<'a>(x: &'a [f64; 2], u: &'a [f64; 1]) -> Observation<'a> {
         step: 1,
         time: 1.0,
         outputs: x,
-        state: x,
+        plant_state: strata::observation::PlantState::new(x),
         previous_input: u,
         reference: &[f64::NAN, f64::NAN],
         measured_disturbances: &[],

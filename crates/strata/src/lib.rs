@@ -48,6 +48,7 @@ pub mod figure;
 pub mod ga;
 pub mod io;
 pub mod model;
+pub mod observation;
 pub mod parametrize;
 pub mod plants;
 pub mod predict;

@@ -81,7 +81,7 @@ fn observation<'a>(y: &'a [f64], u: &'a [f64]) -> Observation<'a> {
         step: 0,
         time: 0.0,
         outputs: y,
-        state: &[],
+        plant_state: strata::observation::PlantState::new(&[]),
         previous_input: u,
         reference: &[],
         measured_disturbances: &[],

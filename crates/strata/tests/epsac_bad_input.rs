@@ -250,7 +250,7 @@ fn observe<'a>(
         step,
         time: step as f64,
         outputs: y,
-        state: x,
+        plant_state: strata::observation::PlantState::new(x),
         previous_input: u,
         reference: w,
         measured_disturbances: &[],

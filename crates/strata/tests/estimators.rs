@@ -18,7 +18,7 @@ fn observation<'a>(
         step: 0,
         time: 0.0,
         outputs: y,
-        state: x,
+        plant_state: strata::observation::PlantState::new(x),
         previous_input: u,
         reference: &[],
         measured_disturbances: measured,

@@ -106,7 +106,7 @@ fn allocations_per_step(text: &str, steps: usize) -> Vec<usize> {
             step: k,
             time: k as f64 * plant.sample_time(),
             outputs: &y,
-            state: &x,
+            plant_state: strata::observation::PlantState::new(&x),
             previous_input: &u,
             reference: &reference,
             measured_disturbances: &[],

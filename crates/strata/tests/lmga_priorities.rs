@@ -46,7 +46,7 @@ fn grid_reference_is_never_beaten_by_much() {
         step: 0,
         time: 0.0,
         outputs: &[80.0, 0.0],
-        state: &[80.0, 0.0],
+        plant_state: strata::observation::PlantState::new(&[80.0, 0.0]),
         previous_input: &[20.0],
         reference: &[f64::NAN; 2],
         measured_disturbances: &[],

@@ -18,7 +18,7 @@ fn first_step(text: &str) -> strata::control::ControlOutput {
         step: 0,
         time: 0.0,
         outputs: &x,
-        state: &x,
+        plant_state: strata::observation::PlantState::new(&x),
         previous_input: &u,
         reference: &[f64::NAN; 4],
         measured_disturbances: &[],

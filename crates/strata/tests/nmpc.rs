@@ -196,7 +196,7 @@ fn a_non_finite_measurement_holds_the_input() {
         step: 0,
         time: 0.0,
         outputs: &[0.0, 0.5],
-        state: &x,
+        plant_state: strata::observation::PlantState::new(&x),
         previous_input: &[0.0, 0.0],
         reference: &w,
         measured_disturbances: &[],

@@ -1,27 +1,7 @@
 //! The interface between the closed-loop simulator and every controller.
 
 use crate::error::ControlError;
-
-/// What the controller sees at sample `k`.
-#[derive(Debug, Clone, Copy)]
-pub struct Observation<'a> {
-    /// Sample index `k`.
-    pub step: usize,
-    /// Time `t = k·Ts` in seconds.
-    pub time: f64,
-    /// Measured outputs `y(k)` (with measurement noise, if any).
-    pub outputs: &'a [f64],
-    /// The plant's true state `x(k)`. Only the [`StateFeedback`](crate::estimate::StateFeedback)
-    /// estimator reads it; controllers predict from their estimator's estimate.
-    pub state: &'a [f64],
-    /// The input applied at the previous sample, `u(k−1)`.
-    pub previous_input: &'a [f64],
-    /// Current output references `w(k)` (NaN where an output has none).
-    pub reference: &'a [f64],
-    /// Current values of measured disturbances named in the scenario (for example `theta0`),
-    /// as `(parameter name, value)`.
-    pub measured_disturbances: &'a [(String, f64)],
-}
+pub use crate::observation::Observation;
 
 /// Outcome of a control step that produced an input. Anything but
 /// [`ControlStatus::Solved`] still comes with a safe input.

@@ -26,9 +26,9 @@ use nalgebra::{DMatrix, DVector};
 
 use super::estimator::{check_len, check_observation};
 use super::{EstimateStatus, Estimator, MeasuredDisturbances};
-use crate::control::Observation;
 use crate::error::ControlError;
 use crate::model::DiscreteModel;
+use crate::observation::Observation;
 
 /// Relative step of the central difference in an augmented parameter.
 const PARAMETER_STEP: f64 = 1e-6;

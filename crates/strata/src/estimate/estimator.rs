@@ -1,7 +1,7 @@
 //! The interface of every estimator.
 
-use crate::control::Observation;
 use crate::error::ControlError;
+use crate::observation::Observation;
 
 /// How an estimate was obtained at one sample.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

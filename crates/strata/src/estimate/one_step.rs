@@ -2,9 +2,9 @@
 
 use super::estimator::check_len;
 use super::{EstimateStatus, Estimator, MeasuredDisturbances, OutputsAsStates, StateFeedback};
-use crate::control::Observation;
 use crate::error::ControlError;
 use crate::model::DiscreteModel;
+use crate::observation::Observation;
 
 /// Where the state estimate of [`OneStepCompensation`] comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

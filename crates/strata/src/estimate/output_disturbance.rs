@@ -4,9 +4,9 @@ use super::estimator::{check_len, check_observation};
 use super::{
     DisturbanceFilter, EstimateStatus, Estimator, MeasuredDisturbances, ParallelModelDisturbance,
 };
-use crate::control::Observation;
 use crate::error::ControlError;
 use crate::model::DiscreteModel;
+use crate::observation::Observation;
 
 /// `x̂(k)`: the model run in parallel with the plant, from a known initial state and driven
 /// by the applied inputs only; output offset `n(t+k|t)` of the disturbance `n = y − g(x̂)`,

@@ -2,9 +2,9 @@
 
 use super::estimator::check_len;
 use super::{EstimateStatus, Estimator};
-use crate::control::Observation;
 use crate::error::ControlError;
 use crate::model::ModelInfo;
+use crate::observation::Observation;
 
 /// A state copied from the observation, and a zero output offset.
 #[derive(Debug, Clone, PartialEq)]
@@ -48,7 +48,8 @@ impl Estimator for StateFeedback {
         "state_feedback"
     }
     fn estimate(&mut self, obs: &Observation<'_>) -> Result<EstimateStatus, ControlError> {
-        self.0.take("observation.state", obs.state)
+        self.0
+            .take("observation.plant_state", obs.plant_state.read())
     }
     fn state(&self) -> &[f64] {
         &self.0.state

@@ -361,7 +361,7 @@ impl Simulation {
                 step: k,
                 time: t,
                 outputs: &y,
-                state: &x,
+                plant_state: crate::observation::PlantState::new(&x),
                 previous_input: &u_prev,
                 reference: &reference,
                 measured_disturbances: &measured,
