@@ -7,12 +7,16 @@ pub mod epsac;
 mod hold;
 pub mod lmga;
 pub mod nmpc;
+mod predictive;
 mod schedule;
+pub mod step_solver;
 mod tracking_setup;
 
 pub use controller::{ControlOutput, ControlStatus, Controller, Observation};
-pub use epsac::{EpsacController, EpsacSettings, SensitivityMethod};
+pub use epsac::{EpsacController, EpsacInfo, EpsacSettings, EpsacSolver, SensitivityMethod};
 pub use hold::HoldController;
+pub use predictive::PredictiveController;
+pub use step_solver::{Fallback, StepContext, StepOutcome, StepSolver};
 pub use lmga::{LmgaController, LmgaSettings};
 pub use nmpc::{HessianApproximation, NmpcController, NmpcSettings};
 pub use schedule::ScheduleController;

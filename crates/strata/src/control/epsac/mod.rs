@@ -3,10 +3,14 @@
 //! prediction layer ([`crate::predict`]).
 
 mod controller;
+mod info;
 mod settings;
+mod solver;
 mod workspace;
 
 pub use crate::predict::prediction_matrix;
 pub use controller::EpsacController;
+pub use info::EpsacInfo;
+pub use solver::EpsacSolver;
 pub use settings::{EpsacSettings, SensitivityMethod};
 pub use workspace::EpsacWorkspace;

@@ -1,16 +1,14 @@
-//! Buffers of the EPSAC controller, allocated once per problem size: the base plan and
-//! response, `G`, and the shared Gauss–Newton QP ([`TrackingQp`]).
+//! Buffers of the EPSAC solver, allocated once per problem size: the base response, `G`,
+//! and the shared Gauss–Newton QP ([`TrackingQp`]).
 
-use crate::predict::{MovePlan, PredictionDims, RecedingPlan, SensitivityBuffers};
+use crate::predict::{MovePlan, PredictionDims, SensitivityBuffers};
 use crate::problem::Bounds;
 use crate::solve::TrackingQp;
 
-/// Reusable buffers of one EPSAC controller: the base plan and response, `G`, the QP.
+/// Reusable buffers of one EPSAC solver: the base response, `G`, the QP.
 #[derive(Debug, Clone)]
 pub struct EpsacWorkspace {
     pub(crate) dims: PredictionDims,
-    /// Base plan `u_base(t+k|t)`, `k = 0..N2−1`, its fallback and the applied input.
-    pub(crate) receding: RecedingPlan,
     /// Base states `x(t+k|t)`, `k = 0..N2`.
     pub(crate) states: Vec<f64>,
     /// Base outputs `y_base(t+k|t)`, `k = 1..N2` (without the disturbance).
@@ -33,7 +31,6 @@ impl EpsacWorkspace {
     ) -> Self {
         Self {
             dims,
-            receding: RecedingPlan::new(dims.n2, dims.m),
             states: vec![0.0; (dims.n2 + 1) * dims.n],
             outputs: vec![0.0; dims.n2 * dims.p],
             g: vec![0.0; dims.rows() * dims.cols()],
@@ -43,8 +40,8 @@ impl EpsacWorkspace {
         }
     }
 
-    /// The current base plan (`m` values per sample, `N2` samples).
-    pub fn plan(&self) -> &[f64] {
-        &self.receding.plan
+    /// `G` of the last iteration (row-major, input units).
+    pub fn g(&self) -> &[f64] {
+        &self.g
     }
 }

@@ -1,20 +1,21 @@
-//! The LMGA / PSMGA controller.
+//! The LMGA / PSMGA controller: the predictive-controller shell around the GA of the
+//! lexicographic chapter (SPEC A.4-A.6).
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::evaluator::{CompiledPriorities, Scoring, StageProblem, Workspace, write_references};
 use super::{InputPriority, LmgaSettings, Optimiser};
-use crate::control::{ControlOutput, ControlStatus, Controller, Observation};
+use crate::control::step_solver::{Fallback, StepContext, StepOutcome, StepSolver};
+use crate::control::{ControlStatus, PredictiveController};
 use crate::error::ControlError;
-use crate::estimate::{
-    EstimateStatus, Estimator, MeasuredDisturbances, OneStepCompensation, StateSource,
-};
+use crate::estimate::{Estimator, OneStepCompensation, StateSource};
 use crate::ga::{GaProblem, GeneticOptimiser};
 use crate::model::DiscreteModel;
-use crate::predict::MovePlan;
+use crate::observation::Observation;
+use crate::predict::{MovePlan, RecedingPlan};
 use crate::problem::{ControlProblem, Interval, Objective};
 
 /// Points of each refinement grid of [`Optimiser::Grid`].
@@ -24,32 +25,61 @@ const REFINEMENT_POINTS: usize = 101;
 /// PSMGA when levels hold weighted goals (the same code; SPEC A.6). It also minimises a
 /// tracking objective (fitness `1/(1 + J)`), so that one problem runs with the GA or EPSAC.
 ///
-/// The prediction starts from the [`Estimator`]'s state estimate and adds its output offset
-/// (default: the chapter's one-step compensation on the measured outputs,
-/// [`OneStepCompensation`]). Hard output bounds are a lethal penalty on the predictions; soft
-/// ones are not looked at (state them as range goals).
+/// The [`PredictiveController`] shell around [`GaSolver`]. The prediction starts from the
+/// [`Estimator`]'s state estimate and adds its output offset (default: the chapter's one-step
+/// compensation on the measured outputs, [`OneStepCompensation`]). Hard output bounds are a
+/// lethal penalty on the predictions; soft ones are not looked at (state them as range goals).
 ///
 /// Generic over the prediction model so that a concrete model is called without dynamic
 /// dispatch in the inner loop; `LmgaController` (= `LmgaController<dyn DiscreteModel>`) takes
 /// any boxed model.
-pub struct LmgaController<M: DiscreteModel + ?Sized = dyn DiscreteModel> {
+pub type LmgaController<M = dyn DiscreteModel> = PredictiveController<GaSolver<M>, M>;
+
+/// The GA of one sample: per stage of inputs (all at once, or one after the other by
+/// priority), the elitist GA over the decision vector of the problem's parametrisation, each
+/// individual's fitness the combined fitness of the goals over the compensated prediction.
+pub struct GaSolver<M: DiscreteModel + ?Sized = dyn DiscreteModel> {
     name: String,
-    problem: ControlProblem<M>,
     plan: MovePlan,
     scoring: Scoring,
     hard_outputs: Vec<(usize, Interval)>,
     settings: LmgaSettings,
-    estimator: Box<dyn Estimator>,
-    measured: MeasuredDisturbances,
     ga: GeneticOptimiser,
     rng: ChaCha8Rng,
     ws: Workspace,
     best: Vec<f64>,
     first_input: Vec<f64>,
-    estimate_status: EstimateStatus,
     /// The warm start: the last applied step's decision vector, its first two planned inputs
     /// (`u(k)`, `u(k+1)`), whether they are valid, and the seed individuals of a stage.
     carry: Carry,
+    info: GaInfo,
+    _model: std::marker::PhantomData<fn(&M)>,
+}
+
+/// The info of one GA sample, written as the `diag.NAME` columns named below.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GaInfo {
+    /// The best combined fitness (`fitness`; `−∞` when no candidate was feasible, NaN when
+    /// not solved).
+    pub fitness: f64,
+    /// Priority levels completely met by the best candidate, `⌊F⌋` (`levels_met`; NaN for a
+    /// tracking objective or no feasible candidate).
+    pub levels_met: f64,
+    /// Fitness evaluations (`evaluations`).
+    pub evaluations: usize,
+    /// The best fitness on the comparison grid, when one is set (`grid_fitness`).
+    pub grid_fitness: Option<f64>,
+}
+
+impl GaInfo {
+    fn not_solved() -> Self {
+        Self {
+            fitness: f64::NAN,
+            levels_met: f64::NAN,
+            evaluations: 0,
+            grid_fitness: None,
+        }
+    }
 }
 
 /// What a warm-started GA carries from one step to the next (buffers sized once).
@@ -61,9 +91,9 @@ struct Carry {
     seeds: Vec<f64>,
 }
 
-impl<M: DiscreteModel + ?Sized> std::fmt::Debug for LmgaController<M> {
+impl<M: DiscreteModel + ?Sized> std::fmt::Debug for GaSolver<M> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("LmgaController")
+        f.debug_struct("GaSolver")
             .field("name", &self.name)
             .field("settings", &self.settings)
             .finish_non_exhaustive()
@@ -91,7 +121,7 @@ struct StepSolution {
     out_of_time: bool,
 }
 
-impl<M: DiscreteModel + ?Sized> LmgaController<M> {
+impl<M: DiscreteModel + ?Sized> PredictiveController<GaSolver<M>, M> {
     /// Builds the controller for `problem`; checks the problem and the settings (errors name
     /// the field). The problem's objective is prioritised goals or tracking; its first sample
     /// must be 1 for goals (they are summed over the whole horizon).
@@ -166,121 +196,95 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
                     StateSource::PlantState,
                 )?),
             };
-        Ok(Self {
+        let solver = GaSolver {
             name: name.to_string(),
             ga: GeneticOptimiser::new(settings.ga.clone()),
             rng: ChaCha8Rng::seed_from_u64(settings.ga.seed),
             plan,
             scoring,
             hard_outputs,
-            estimator,
-            measured: MeasuredDisturbances::default(),
             ws,
             best: vec![0.0; decision_dim],
             first_input: vec![0.0; info.input_dim()],
-            estimate_status: EstimateStatus::Updated,
             carry: Carry {
                 decision: vec![0.0; decision_dim],
                 planned: vec![0.0; 2 * info.input_dim()],
                 valid: false,
                 seeds: Vec::with_capacity(2 * decision_dim),
             },
-            problem,
+            info: GaInfo::not_solved(),
+            _model: std::marker::PhantomData,
             settings,
-        })
+        };
+        Ok(Self::from_parts(problem, solver, estimator))
     }
 
-    /// Replaces the estimator (default: [`OneStepCompensation`] on the measured outputs when
-    /// the model's outputs are its states, else on the plant state).
-    pub fn with_estimator(mut self, estimator: Box<dyn Estimator>) -> Self {
-        self.estimator = estimator;
-        self
-    }
 
     /// Overrides the report name (for example `psmga`).
     pub fn with_name(mut self, name: &str) -> Self {
-        self.name = name.to_string();
+        self.solver_mut().name = name.to_string();
         self
     }
 
     /// The settings.
     pub fn settings(&self) -> &LmgaSettings {
-        &self.settings
-    }
-
-    /// The problem.
-    pub fn problem(&self) -> &ControlProblem<M> {
-        &self.problem
+        &self.solver().settings
     }
 
     /// The output offset (the feedback compensation `e(k)` by default) used at the last step.
     pub fn compensation(&self) -> &[f64] {
-        &self.ws.compensation
+        &self.solver().ws.compensation
     }
 
     /// The exact reference: the best combined fitness over a grid of `points` values of each
     /// stage's single decision (plus two refinements), on the problem the next
-    /// [`compute`](Controller::compute) with the same observation would solve. Changes no
-    /// state of the controller (its estimator included).
+    /// [`compute`](crate::control::Controller::compute) with the same observation would
+    /// solve. Changes no state of the controller (its estimator included).
     pub fn grid_optimum(
         &mut self,
         observation: &Observation<'_>,
         points: usize,
     ) -> Result<GridOptimum, ControlError> {
-        let mut settings = self.settings.clone();
+        let mut settings = self.solver().settings.clone();
         settings.optimiser = Optimiser::Grid { points };
-        settings.validate(self.problem.model.info(), self.plan.moves_per_input())?;
-        let saved = self.estimator.clone_box();
-        let result = self.prepare(observation);
-        self.estimator = saved;
+        settings.validate(self.problem().model.info(), self.solver().plan.moves_per_input())?;
+        let saved = self.estimator().clone_box();
+        let result = self.observe(observation);
+        let estimator = std::mem::replace(self.estimator_mut(), saved);
         result?;
-        let solution = self.solve(Optimiser::Grid { points }, None);
+        let (problem, solver) = self.problem_and_solver_mut();
+        let context = Self::context(problem, estimator.as_ref(), observation, None);
+        solver.prepare(&context);
+        let solution = solver.run_stages(problem, Optimiser::Grid { points }, None);
+        if !solution.feasible {
+            solver.write_safe_input(problem);
+        }
         Ok(GridOptimum {
-            input: self.first_input.clone(),
+            input: solver.first_input.clone(),
             fitness: solution.fitness,
             feasible: solution.feasible,
         })
     }
+}
 
-    fn check_dimensions(&self, observation: &Observation<'_>) -> Result<(), ControlError> {
-        let info = self.problem.model.info();
-        let checks = [
-            (
-                "observation.outputs",
-                observation.outputs.len(),
-                info.output_dim(),
-            ),
-            (
-                "observation.previous_input",
-                observation.previous_input.len(),
-                info.input_dim(),
-            ),
-        ];
-        for (what, found, expected) in checks {
-            if found != expected {
-                return Err(ControlError::DimensionMismatch {
-                    what: what.into(),
-                    expected,
-                    found,
-                });
-            }
-        }
-        Ok(())
+impl<M: DiscreteModel + ?Sized> GaSolver<M> {
+    /// The settings.
+    pub fn settings(&self) -> &LmgaSettings {
+        &self.settings
     }
 
-    /// Estimate, `u(k−1)`, output offset and reference trajectories for this sample.
-    fn prepare(&mut self, observation: &Observation<'_>) -> Result<(), ControlError> {
-        self.check_dimensions(observation)?;
-        self.estimate_status = self.estimator.estimate(observation)?;
-        self.measured.apply_with_estimate(
-            &mut *self.problem.model,
-            observation.measured_disturbances,
-            self.estimator.as_ref(),
-        );
+    /// The info of the last sample.
+    pub fn info(&self) -> &GaInfo {
+        &self.info
+    }
+
+    /// `x̂(k)`, the output offset, `u(k−1)` and the reference trajectories of this sample
+    /// into the workspace.
+    fn prepare(&mut self, context: &StepContext<'_, M>) {
+        let observation = context.observation;
         let ws = &mut self.ws;
-        ws.initial_state.copy_from_slice(self.estimator.state());
-        ws.compensation
-            .copy_from_slice(self.estimator.output_offset());
+        ws.initial_state.copy_from_slice(context.state);
+        ws.compensation.copy_from_slice(context.offset);
         ws.previous_input
             .copy_from_slice(observation.previous_input);
         for (i, r) in ws.tracking_reference.iter_mut().enumerate() {
@@ -294,12 +298,11 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
             ws.horizon,
             &mut ws.references,
         );
-        Ok(())
     }
 
     /// Writes the safe input (`u(k−1)` projected onto the `u` and `Δu` bounds).
-    fn write_safe_input(&mut self) {
-        self.problem.bounds.project(
+    fn write_safe_input(&mut self, problem: &ControlProblem<M>) {
+        problem.bounds.project(
             &self.ws.previous_input,
             &self.ws.previous_input,
             &mut self.first_input,
@@ -308,7 +311,12 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
 
     /// Runs the stages with `optimiser` on the prepared workspace; the input goes to
     /// `first_input`.
-    fn solve(&mut self, optimiser: Optimiser, deadline: Option<Instant>) -> StepSolution {
+    fn run_stages(
+        &mut self,
+        problem: &ControlProblem<M>,
+        optimiser: Optimiser,
+        deadline: Option<Instant>,
+    ) -> StepSolution {
         let nu = self.ws.input_dim;
         let moves = self.plan.moves_per_input();
         self.ws.decision.fill(0.0);
@@ -337,7 +345,7 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
                 for j in 0..moves {
                     ws.gene_position.push(i * moves + j);
                     ws.gene_input.push((i, j));
-                    let b = self.problem.bounds.input[i];
+                    let b = problem.bounds.input[i];
                     ws.std_dev.push(
                         self.settings
                             .ga
@@ -351,9 +359,9 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
                 self.carry.seed_stage(&ws.gene_input, moves, nu);
             }
             let std_dev = std::mem::take(&mut ws.std_dev);
-            let mut problem = StageProblem {
-                model: &*self.problem.model,
-                bounds: &self.problem.bounds,
+            let mut stage_problem = StageProblem {
+                model: &*problem.model,
+                bounds: &problem.bounds,
                 plan: &self.plan,
                 scoring: &self.scoring,
                 hard_outputs: &self.hard_outputs,
@@ -362,7 +370,7 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
             let (best_fitness, feasible, used) = match optimiser {
                 Optimiser::Genetic => {
                     let outcome = self.ga.run_seeded_until(
-                        &mut problem,
+                        &mut stage_problem,
                         dim,
                         &std_dev,
                         &mut self.rng,
@@ -375,19 +383,18 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
                     (outcome.fitness, outcome.feasible, outcome.evaluations)
                 }
                 Optimiser::Grid { points } => {
-                    grid_stage(&mut problem, points, &mut self.best[..dim])
+                    grid_stage(&mut stage_problem, points, &mut self.best[..dim])
                 }
             };
-            problem.ws.std_dev = std_dev;
+            stage_problem.ws.std_dev = std_dev;
             solution.evaluations += used;
             if !feasible {
                 solution.fitness = f64::NEG_INFINITY;
                 solution.feasible = false;
                 self.carry.valid = false;
-                self.write_safe_input();
                 return solution;
             }
-            problem.set_genes(&self.best[..dim]);
+            stage_problem.set_genes(&self.best[..dim]);
             solution.fitness = best_fitness;
         }
         solution.feasible = true;
@@ -395,7 +402,7 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
         self.plan.plan(
             &ws.decision,
             &ws.previous_input,
-            &self.problem.bounds,
+            &problem.bounds,
             1,
             &mut self.first_input,
         );
@@ -404,7 +411,7 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
             self.plan.plan(
                 &ws.decision,
                 &ws.previous_input,
-                &self.problem.bounds,
+                &problem.bounds,
                 2.min(ws.horizon),
                 &mut self.carry.planned,
             );
@@ -496,48 +503,47 @@ fn grid_stage<M: DiscreteModel + ?Sized>(
     (best_fitness, best_fitness > f64::NEG_INFINITY, evaluations)
 }
 
-impl<M: DiscreteModel + ?Sized> Controller for LmgaController<M> {
+
+impl<M: DiscreteModel + ?Sized> StepSolver<M> for GaSolver<M> {
     fn name(&self) -> &str {
         &self.name
     }
 
-    fn compute_into(
-        &mut self,
-        observation: &Observation<'_>,
-        output: &mut ControlOutput,
-    ) -> Result<(), ControlError> {
-        let started = Instant::now();
-        self.prepare(observation)?;
-        if !self.estimate_status.is_usable() {
-            self.write_safe_input();
-            output.set(
-                &self.first_input,
-                ControlStatus::NumericalFailure,
-                0,
-                &[
-                    ("fitness", f64::NAN),
-                    ("levels_met", f64::NAN),
-                    ("evaluations", 0.0),
-                    ("estimate_status", self.estimate_status.code()),
-                ],
-            );
-            output
-                .diagnostics
-                .extend_from_slice(self.estimator.diagnostics());
-            return Ok(());
+    fn time_budget(&self) -> Option<Duration> {
+        self.settings.max_duration
+    }
+
+    fn fallback(&self) -> Fallback {
+        Fallback::Hold
+    }
+
+    fn skip(&mut self) {
+        self.info = GaInfo::not_solved();
+    }
+
+    fn write_info(&self, diagnostics: &mut Vec<(&'static str, f64)>) {
+        diagnostics.extend_from_slice(&[
+            ("fitness", self.info.fitness),
+            ("levels_met", self.info.levels_met),
+            ("evaluations", self.info.evaluations as f64),
+        ]);
+        if let Some(f) = self.info.grid_fitness {
+            diagnostics.push(("grid_fitness", f));
         }
-        let deadline = self.settings.max_duration.map(|d| started + d);
+    }
+
+    fn solve(&mut self, context: &StepContext<'_, M>, receding: &mut RecedingPlan) -> StepOutcome {
+        let problem = context.problem;
+        self.prepare(context);
         let grid_fitness = self
             .settings
             .grid_comparison
-            .map(|points| self.solve(Optimiser::Grid { points }, None).fitness);
-        let solution = self.solve(self.settings.optimiser, deadline);
+            .map(|points| self.run_stages(problem, Optimiser::Grid { points }, None).fitness);
+        let solution = self.run_stages(problem, self.settings.optimiser, context.deadline);
         let status = if !solution.feasible {
             ControlStatus::NoFeasibleCandidate
         } else if solution.out_of_time {
             ControlStatus::OutOfTime
-        } else if self.estimate_status.is_degraded() {
-            ControlStatus::DegradedEstimate
         } else {
             ControlStatus::Solved
         };
@@ -545,23 +551,20 @@ impl<M: DiscreteModel + ?Sized> Controller for LmgaController<M> {
             (Scoring::Prioritised(_), true) => solution.fitness.floor(),
             _ => f64::NAN,
         };
-        output.set(
-            &self.first_input,
-            status,
-            solution.generations,
-            &[
-                ("fitness", solution.fitness),
-                ("levels_met", levels_met),
-                ("evaluations", solution.evaluations as f64),
-                ("estimate_status", self.estimate_status.code()),
-            ],
-        );
-        if let Some(f) = grid_fitness {
-            output.diagnostics.push(("grid_fitness", f));
+        self.info = GaInfo {
+            fitness: solution.fitness,
+            levels_met,
+            evaluations: solution.evaluations,
+            grid_fitness,
+        };
+        let m = self.first_input.len();
+        if solution.feasible {
+            receding.plan[..m].copy_from_slice(&self.first_input);
         }
-        output
-            .diagnostics
-            .extend_from_slice(self.estimator.diagnostics());
-        Ok(())
+        StepOutcome {
+            status,
+            iterations: solution.generations,
+            usable: solution.feasible,
+        }
     }
 }

@@ -13,5 +13,5 @@ mod controller;
 mod evaluator;
 mod settings;
 
-pub use controller::{GridOptimum, LmgaController};
+pub use controller::{GaInfo, GaSolver, GridOptimum, LmgaController};
 pub use settings::{InputPriority, LmgaSettings, Optimiser};

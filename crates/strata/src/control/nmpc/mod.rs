@@ -5,9 +5,15 @@
 
 mod bfgs;
 mod controller;
+mod info;
 mod merit;
 mod panoc;
+mod panoc_solver;
 mod settings;
+mod sqp;
 
-pub use controller::NmpcController;
+pub use controller::{NmpcController, NmpcSolver};
+pub use info::NmpcInfo;
+pub use panoc_solver::PanocSolver;
+pub use sqp::SqpSolver;
 pub use settings::{HessianApproximation, NlpSolver, NmpcSettings};

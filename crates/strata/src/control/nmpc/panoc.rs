@@ -26,7 +26,7 @@
 //! previous sample belongs to another instant).
 
 use std::cell::RefCell;
-use std::time::Instant;
+use crate::solve::Termination;
 
 use optimization_engine::alm::{AlmCache, AlmFactory, AlmProblem, NO_JACOBIAN_MAPPING, NO_MAPPING};
 use optimization_engine::constraints::{NoConstraints, Rectangle};
@@ -241,12 +241,6 @@ pub(super) struct PanocResult {
     pub residual: f64,
 }
 
-/// What the solve settles besides the workspace.
-pub(super) struct PanocLimits {
-    pub max_iterations: usize,
-    pub deadline: Option<Instant>,
-}
-
 /// The settings of the workspace.
 pub(super) struct PanocSettings {
     pub tolerance: f64,
@@ -311,7 +305,7 @@ impl PanocWorkspace {
         x0: &[f64],
         scales: &[f64],
         plan: &mut [f64],
-        limits: PanocLimits,
+        termination: &Termination,
     ) -> PanocResult {
         let m = scales.len();
         let samples = plan.len() / m;
@@ -444,12 +438,12 @@ impl PanocWorkspace {
             Cache::Plain(cache) => {
                 let bounds = Rectangle::new(Some(&self.low), Some(&self.high));
                 let problem = Problem::new(&bounds, gradient, cost);
-                let mut optimizer =
-                    PANOCOptimizer::new(problem, cache).with_max_iter(limits.max_iterations);
-                if let Some(left) = time_left(limits.deadline) {
-                    optimizer = optimizer.with_max_duration(left);
-                } else if limits.deadline.is_some() {
-                    return PanocResult::failed(ControlStatus::OutOfTime);
+                let mut optimizer = PANOCOptimizer::new(problem, cache)
+                    .with_max_iter(termination.max_iterations);
+                match termination.time_left() {
+                    Some(left) if !left.is_zero() => optimizer = optimizer.with_max_duration(left),
+                    Some(_) => return PanocResult::failed(ControlStatus::OutOfTime),
+                    None => {}
                 }
                 return match optimizer.solve(&mut self.z) {
                     Ok(status) if finite_at(&self.z) => {
@@ -566,15 +560,15 @@ impl PanocWorkspace {
         );
         let mut optimizer = optimization_engine::alm::AlmOptimizer::new(alm, problem)
             .with_max_outer_iterations(self.max_outer_iterations)
-            .with_max_inner_iterations(limits.max_iterations)
+            .with_max_inner_iterations(termination.max_iterations)
             .with_epsilon_tolerance(self.tolerance)
             .with_delta_tolerance(self.constraint_tolerance)
             .with_initial_penalty(INITIAL_PENALTY)
             .with_initial_lagrange_multipliers(&rows.zeros);
-        if let Some(left) = time_left(limits.deadline) {
-            optimizer = optimizer.with_max_duration(left);
-        } else if limits.deadline.is_some() {
-            return PanocResult::failed(ControlStatus::OutOfTime);
+        match termination.time_left() {
+            Some(left) if !left.is_zero() => optimizer = optimizer.with_max_duration(left),
+            Some(_) => return PanocResult::failed(ControlStatus::OutOfTime),
+            None => {}
         }
         match optimizer.solve(&mut self.z) {
             Ok(status) if finite_at(&self.z) => {
@@ -600,12 +594,6 @@ impl PanocResult {
             residual: f64::NAN,
         }
     }
-}
-
-/// The time left before `deadline` (`None` without a deadline or when none is left).
-fn time_left(deadline: Option<Instant>) -> Option<std::time::Duration> {
-    let left = deadline?.saturating_duration_since(Instant::now());
-    (!left.is_zero()).then_some(left)
 }
 
 fn control_status(status: ExitStatus) -> ControlStatus {

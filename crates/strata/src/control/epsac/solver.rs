@@ -1,0 +1,204 @@
+//! One sample of nonlinear EPSAC (De Keyser 1998; SPEC B.3): the iterated on-line
+//! linearisation with a QP, as a [`StepSolver`].
+
+// Dense linear algebra with index arithmetic across several arrays reads clearer as loops.
+#![allow(clippy::needless_range_loop)]
+
+use std::time::Duration;
+
+use super::info::EpsacInfo;
+use super::settings::EpsacSettings;
+use super::workspace::EpsacWorkspace;
+use crate::control::ControlStatus;
+use crate::control::step_solver::{StepContext, StepOutcome, StepSolver};
+use crate::predict::{
+    MovePlan, RecedingPlan, SensitivityMethod, output_sensitivities, perturbation_steps, rollout,
+};
+use crate::problem::{OutputLimit, Tracking};
+use crate::solve::QpInputs;
+use crate::solve::qp::{QpRescue, QpSolver, QpStatus};
+
+/// Nonlinear EPSAC's algorithm: per sample, from the plan the shell shifted, repeat
+/// 1. the base response `y_base` of the nonlinear model driven by `u_base` from the
+///    estimate, plus the estimator's output offset;
+/// 2. `G` of `Y = Ȳ + G·U` (LTI, LTV or by perturbation, [`SensitivityMethod`]);
+/// 3. the QP in `U = [δu(t|t) … δu(t+Nu−1|t)]` of the tracking objective with the `u`, `Δu`
+///    and `y` bounds (hard rows, or softened by slacks), with the QP rescue;
+///    `u_base ← u_base + δu*`;
+///
+/// until `Σ(δu/s)² < ε`, the iteration cap or the time budget.
+#[derive(Debug, Clone)]
+pub struct EpsacSolver {
+    pub(crate) tracking: Tracking,
+    pub(crate) limits: Vec<OutputLimit>,
+    pub(crate) move_plan: MovePlan,
+    pub(crate) settings: EpsacSettings,
+    pub(crate) workspace: EpsacWorkspace,
+    pub(crate) qp: QpSolver,
+    pub(crate) name: String,
+    pub(crate) info: EpsacInfo,
+}
+
+impl EpsacSolver {
+    /// The settings.
+    pub fn settings(&self) -> &EpsacSettings {
+        &self.settings
+    }
+
+    /// The workspace.
+    pub fn workspace(&self) -> &EpsacWorkspace {
+        &self.workspace
+    }
+
+    /// The info of the last sample.
+    pub fn info(&self) -> &EpsacInfo {
+        &self.info
+    }
+}
+
+impl StepSolver for EpsacSolver {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn time_budget(&self) -> Option<Duration> {
+        self.settings.max_duration
+    }
+
+    fn skip(&mut self) {
+        self.info = EpsacInfo::not_solved();
+    }
+
+    fn reset(&mut self) {
+        self.qp.reset();
+    }
+
+    fn write_info(&self, diagnostics: &mut Vec<(&'static str, f64)>) {
+        self.info.write(diagnostics);
+    }
+
+    fn solve(&mut self, context: &StepContext<'_>, receding: &mut RecedingPlan) -> StepOutcome {
+        let d = self.workspace.dims;
+        let cols = d.cols();
+        self.info = EpsacInfo::not_solved();
+        let problem = context.problem;
+        let obs = context.observation;
+        let model = problem.model.as_ref();
+        let x0 = context.state;
+        let termination =
+            context.termination(self.settings.tolerance, self.settings.max_iterations);
+        let mut status = ControlStatus::MaxIterations;
+        for iteration in termination.iterations() {
+            if termination.out_of_time(iteration) {
+                status = ControlStatus::OutOfTime;
+                break;
+            }
+            self.info.iterations = iteration;
+            let ws = &mut self.workspace;
+            if !rollout(model, x0, &receding.plan, &mut ws.states, &mut ws.outputs) {
+                status = ControlStatus::NumericalFailure;
+                break;
+            }
+            // LTI: linearised once per sample, at the first iteration.
+            let relinearise =
+                !(self.settings.sensitivity == SensitivityMethod::Lti && iteration > 1);
+            if relinearise {
+                if self.settings.sensitivity.uses_differences() {
+                    perturbation_steps(
+                        self.settings.perturbation_step,
+                        &ws.tracking.scales,
+                        &receding.plan[..d.m],
+                        &mut ws.steps,
+                    );
+                }
+                let ok = output_sensitivities(
+                    model,
+                    &self.move_plan,
+                    self.settings.sensitivity,
+                    &ws.states,
+                    &receding.plan,
+                    &ws.outputs,
+                    &ws.steps,
+                    &mut ws.buffers,
+                    &mut ws.g,
+                );
+                if !ok {
+                    status = ControlStatus::NumericalFailure;
+                    break;
+                }
+            }
+            ws.tracking.assemble(&QpInputs {
+                tracking: &self.tracking,
+                bounds: &problem.bounds,
+                limits: &self.limits,
+                reference: obs.reference,
+                disturbance: context.offset,
+                previous_input: obs.previous_input,
+                regularisation: self.settings.hessian_regularisation,
+                plan: &receding.plan,
+                outputs: &ws.outputs,
+                g: &ws.g,
+            });
+            let (solution, rescue) = match self.qp.solve_with_rescue(&ws.tracking.qp, context.deadline)
+            {
+                Ok(solved) => solved,
+                Err(_) => {
+                    status = ControlStatus::NumericalFailure;
+                    break;
+                }
+            };
+            self.info.qp_rescue = self.info.qp_rescue.max(rescue.code());
+            if rescue == QpRescue::Failed {
+                self.info.qp_status = solution.status.code();
+                status = ControlStatus::NumericalFailure;
+                break;
+            }
+            self.info.qp_iterations += solution.iterations;
+            self.info.qp_status = solution.status.code();
+            match solution.status {
+                QpStatus::Solved => {}
+                QpStatus::Infeasible => {
+                    status = ControlStatus::Infeasible;
+                    break;
+                }
+                QpStatus::MaxTime => {
+                    status = ControlStatus::OutOfTime;
+                    break;
+                }
+                _ => {
+                    status = ControlStatus::NumericalFailure;
+                    break;
+                }
+            }
+            let scaled = &solution.point[..cols];
+            self.info.output_slack = solution.point[cols..].iter().copied().fold(0.0, f64::max);
+            let du2: f64 = scaled.iter().map(|v| v * v).sum();
+            receding.step(
+                &self.move_plan,
+                &problem.bounds,
+                obs.previous_input,
+                scaled,
+                &ws.tracking.scales,
+                1.0,
+            );
+            self.info.final_du2 = du2;
+            if termination.converged(du2) {
+                self.info.converged = true;
+                status = ControlStatus::Solved;
+                break;
+            }
+        }
+        // The last iterate is applied when the iteration ended normally, at the cap or out of
+        // time, after at least one finite step.
+        let usable = matches!(
+            status,
+            ControlStatus::Solved | ControlStatus::MaxIterations | ControlStatus::OutOfTime
+        ) && self.info.iterations > 0
+            && self.info.final_du2.is_finite();
+        StepOutcome {
+            status,
+            iterations: self.info.iterations,
+            usable,
+        }
+    }
+}

@@ -1,0 +1,428 @@
+//! One sample of standard NMPC (SPEC B.2): sequential quadratic programming on the
+//! single-shooting problem, as a [`StepSolver`].
+
+use std::time::Duration;
+
+use super::bfgs::Bfgs;
+use super::info::NmpcInfo;
+use super::merit::{MeritTerms, merit};
+use super::settings::{HessianApproximation, NmpcSettings};
+use crate::control::ControlStatus;
+use crate::control::step_solver::{StepContext, StepOutcome, StepSolver};
+use crate::predict::{
+    GradientBuffers, GradientMethod, MovePlan, PredictionDims, RecedingPlan, SensitivityBuffers,
+    SensitivityMethod, StepJacobians, TrackingTerms, output_sensitivities,
+    output_sensitivities_from_jacobians, rollout, tracking_gradient_from_jacobians,
+    tracking_gradient_from_sensitivities,
+};
+use crate::problem::{OutputLimit, Tracking};
+use crate::solve::qp::{QpRescue, QpSolver, QpStatus};
+use crate::solve::{QpInputs, TrackingQp};
+
+/// The SQP of standard NMPC: per sample, from the plan the shell shifted — every iterate a
+/// simulation of the model, so the model equations hold throughout:
+/// 1. the rollout of the plan from the estimate, and the output sensitivities `G` (exact,
+///    through the integrator);
+/// 2. the exact gradient by a discrete adjoint (or forward sensitivities), from the same step
+///    Jacobians as `G` (one pass through the integrator per iterate);
+/// 3. the QP of the tracking objective with a Gauss–Newton or damped BFGS Hessian and the
+///    `u`, `Δu` and linearised `y` bounds (hard rows or softened by slacks), with the QP
+///    rescue (more regularisation, then the interior-point backend) when the dense solve
+///    breaks down;
+/// 4. an Armijo backtracking line search on the merit function (objective + soft-bound cost
+///    + ℓ1 penalty on hard-bound violations beyond the QP's feasibility tolerance);
+///
+/// until the largest scaled step is below the tolerance, the iteration cap or the time budget.
+#[derive(Debug, Clone)]
+pub struct SqpSolver {
+    tracking: Tracking,
+    limits: Vec<OutputLimit>,
+    move_plan: MovePlan,
+    settings: NmpcSettings,
+    dims: PredictionDims,
+    trial: Vec<f64>,
+    states: Vec<f64>,
+    outputs: Vec<f64>,
+    trial_states: Vec<f64>,
+    trial_outputs: Vec<f64>,
+    shifted: Vec<f64>,
+    g: Vec<f64>,
+    sensitivities: SensitivityBuffers,
+    jacobians: StepJacobians,
+    gradient_buffers: GradientBuffers,
+    gradient: Vec<f64>,
+    previous_gradient: Vec<f64>,
+    step: Vec<f64>,
+    gradient_change: Vec<f64>,
+    bfgs: Bfgs,
+    tracking_qp: TrackingQp,
+    qp: QpSolver,
+    /// The ℓ1 penalty `μ` of the merit function, raised to 1.5·max|multiplier| + 1 and kept.
+    penalty: f64,
+    info: NmpcInfo,
+    name: String,
+}
+
+impl SqpSolver {
+    /// The SQP's buffers for a problem of these parts, sized once.
+    pub(crate) fn new(
+        tracking: Tracking,
+        limits: Vec<OutputLimit>,
+        move_plan: MovePlan,
+        settings: NmpcSettings,
+        dims: PredictionDims,
+        tracking_qp: TrackingQp,
+        qp: QpSolver,
+    ) -> Self {
+        let d = dims;
+        let cols = d.cols();
+        let name = match settings.hessian {
+            HessianApproximation::GaussNewton => "nmpc_sqp",
+            HessianApproximation::Bfgs => "nmpc_sqp_bfgs",
+        }
+        .to_string();
+        Self {
+            tracking,
+            limits,
+            move_plan,
+            settings,
+            dims,
+            trial: vec![0.0; d.n2 * d.m],
+            states: vec![0.0; (d.n2 + 1) * d.n],
+            outputs: vec![0.0; d.n2 * d.p],
+            trial_states: vec![0.0; (d.n2 + 1) * d.n],
+            trial_outputs: vec![0.0; d.n2 * d.p],
+            shifted: vec![0.0; d.n2 * d.p],
+            g: vec![0.0; d.rows() * cols],
+            sensitivities: SensitivityBuffers::new(d),
+            jacobians: StepJacobians::new(d),
+            gradient_buffers: GradientBuffers::new(d),
+            gradient: vec![0.0; cols],
+            previous_gradient: vec![0.0; cols],
+            step: vec![0.0; cols],
+            gradient_change: vec![0.0; cols],
+            bfgs: Bfgs::new(cols),
+            tracking_qp,
+            qp,
+            penalty: 1.0,
+            info: NmpcInfo::not_solved(),
+            name,
+        }
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &NmpcSettings {
+        &self.settings
+    }
+
+    /// The info of the last sample.
+    pub fn info(&self) -> &NmpcInfo {
+        &self.info
+    }
+
+    /// A failure at `iteration`: the plan holds an accepted iterate from the second on.
+    fn failed(status: ControlStatus, iteration: usize) -> StepOutcome {
+        StepOutcome {
+            status,
+            iterations: iteration,
+            usable: iteration > 1,
+        }
+    }
+}
+
+impl StepSolver for SqpSolver {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn time_budget(&self) -> Option<Duration> {
+        self.settings.max_duration
+    }
+
+    fn skip(&mut self) {
+        self.info = NmpcInfo::not_solved();
+    }
+
+    fn reset(&mut self) {
+        self.qp.reset();
+    }
+
+    fn write_info(&self, diagnostics: &mut Vec<(&'static str, f64)>) {
+        self.info.write(diagnostics);
+    }
+
+    fn solve(&mut self, context: &StepContext<'_>, receding: &mut RecedingPlan) -> StepOutcome {
+        let d = self.dims;
+        let cols = d.cols();
+        self.info = NmpcInfo::started();
+        let problem = context.problem;
+        let obs = context.observation;
+        let model = problem.model.as_ref();
+        let x0 = context.state;
+        let offset = context.offset;
+        let termination =
+            context.termination(self.settings.tolerance, self.settings.max_iterations);
+        let terms = MeritTerms {
+            tracking: &self.tracking,
+            horizon: &problem.horizon,
+            bounds: &problem.bounds,
+            limits: &self.limits,
+            reference: obs.reference,
+            offset,
+            previous: obs.previous_input,
+            hard_tolerance: self.settings.qp.feasibility_tolerance,
+        };
+        let gradient_terms = TrackingTerms {
+            tracking: &self.tracking,
+            reference: obs.reference,
+            offset,
+            previous: obs.previous_input,
+        };
+        if !rollout(
+            model,
+            x0,
+            &receding.plan,
+            &mut self.states,
+            &mut self.outputs,
+        ) {
+            return StepOutcome::failed(ControlStatus::NumericalFailure, 0);
+        }
+        let mut objective = merit(
+            &terms,
+            &self.outputs,
+            &receding.plan,
+            &mut self.shifted,
+            self.penalty,
+        )
+        .0;
+        let mut current;
+        let mut iterations = 0;
+        for iteration in termination.iterations() {
+            if termination.out_of_time(iteration) {
+                return StepOutcome {
+                    status: ControlStatus::OutOfTime,
+                    iterations,
+                    usable: true,
+                };
+            }
+            iterations = iteration;
+            let plan = &receding.plan;
+            // One pass through the integrator per iterate gives both G and the gradient: the
+            // forward gradient is Gᵀ·∂J/∂Y of the G just computed; the adjoint sweep reuses the
+            // step Jacobians G was formed from.
+            let (sensitivities_ok, gradient_ok) = match self.settings.gradient {
+                GradientMethod::Forward => {
+                    let ok = output_sensitivities(
+                        model,
+                        &self.move_plan,
+                        SensitivityMethod::Ltv,
+                        &self.states,
+                        plan,
+                        &self.outputs,
+                        &[],
+                        &mut self.sensitivities,
+                        &mut self.g,
+                    );
+                    let gradient_ok = ok
+                        && tracking_gradient_from_sensitivities(
+                            model,
+                            &self.move_plan,
+                            &gradient_terms,
+                            plan,
+                            &self.outputs,
+                            &self.g,
+                            &mut self.gradient_buffers,
+                            &mut self.gradient,
+                        );
+                    (ok, gradient_ok)
+                }
+                GradientMethod::Adjoint => {
+                    let ok = self.jacobians.compute(model, &self.states, plan)
+                        && output_sensitivities_from_jacobians(
+                            &self.move_plan,
+                            &self.jacobians,
+                            &mut self.sensitivities,
+                            &mut self.g,
+                        );
+                    let gradient_ok = ok
+                        && tracking_gradient_from_jacobians(
+                            &self.move_plan,
+                            &gradient_terms,
+                            plan,
+                            &self.outputs,
+                            &self.jacobians,
+                            &mut self.gradient_buffers,
+                            &mut self.gradient,
+                        );
+                    (ok, gradient_ok)
+                }
+            };
+            if !(sensitivities_ok && gradient_ok) {
+                return Self::failed(ControlStatus::NumericalFailure, iteration);
+            }
+            self.tracking_qp.assemble(&QpInputs {
+                tracking: &self.tracking,
+                bounds: &problem.bounds,
+                limits: &self.limits,
+                reference: obs.reference,
+                disturbance: offset,
+                previous_input: obs.previous_input,
+                regularisation: self.settings.hessian_regularisation,
+                plan,
+                outputs: &self.outputs,
+                g: &self.g,
+            });
+            // The exact gradient in the scaled moves, ∂J/∂Ũ = s·∂J/∂δ.
+            let scales = self.tracking_qp.scales();
+            for c in 0..cols {
+                self.gradient[c] *= scales[c % d.m];
+            }
+            let qp = &mut self.tracking_qp.qp;
+            qp.linear[..cols].copy_from_slice(&self.gradient);
+            let nv = qp.variables;
+            if self.settings.hessian == HessianApproximation::Bfgs {
+                if iteration == 1 {
+                    self.bfgs.start(&qp.hessian, nv);
+                } else {
+                    for c in 0..cols {
+                        self.gradient_change[c] = self.gradient[c] - self.previous_gradient[c];
+                    }
+                    self.bfgs.update(&self.step, &self.gradient_change);
+                }
+                for a in 0..cols {
+                    qp.hessian[a * nv..a * nv + cols]
+                        .copy_from_slice(&self.bfgs.matrix[a * cols..(a + 1) * cols]);
+                }
+                self.previous_gradient.copy_from_slice(&self.gradient);
+            }
+            let (solution, rescue) = match self.qp.solve_with_rescue(qp, context.deadline) {
+                Ok(solved) => solved,
+                Err(_) => return Self::failed(ControlStatus::NumericalFailure, iteration),
+            };
+            self.info.qp_rescue = self.info.qp_rescue.max(rescue.code() as f64);
+            self.info.qp_iterations += solution.iterations as f64;
+            self.info.qp_status = solution.status.code();
+            if rescue == QpRescue::Failed {
+                return Self::failed(ControlStatus::NumericalFailure, iteration);
+            }
+            match solution.status {
+                QpStatus::Solved => {}
+                QpStatus::Infeasible => {
+                    return Self::failed(ControlStatus::Infeasible, iteration);
+                }
+                QpStatus::MaxTime => {
+                    return StepOutcome {
+                        status: ControlStatus::OutOfTime,
+                        iterations: iteration,
+                        usable: true,
+                    };
+                }
+                _ => return Self::failed(ControlStatus::NumericalFailure, iteration),
+            }
+            let largest_multiplier = solution
+                .multipliers
+                .iter()
+                .fold(0.0f64, |a, v| a.max(v.abs()));
+            self.penalty = self.penalty.max(1.5 * largest_multiplier + 1.0);
+            self.info.active_constraints =
+                solution.multipliers.iter().filter(|v| **v != 0.0).count() as f64;
+            let scaled = &solution.point[..cols];
+            let predicted = solution.objective.min(0.0);
+            self.info.predicted_decrease = -predicted;
+            let step_norm = scaled.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            self.info.largest_scaled_step = step_norm;
+            // The merit at the current iterate with the (possibly raised) penalty.
+            current = merit(
+                &terms,
+                &self.outputs,
+                &receding.plan,
+                &mut self.shifted,
+                self.penalty,
+            )
+            .1;
+            let mut alpha = 1.0;
+            let mut accepted = false;
+            while alpha >= self.settings.min_step {
+                self.trial.copy_from_slice(&receding.plan);
+                RecedingPlan::step_plan(
+                    &mut self.trial,
+                    &self.move_plan,
+                    &problem.bounds,
+                    obs.previous_input,
+                    scaled,
+                    self.tracking_qp.scales(),
+                    alpha,
+                );
+                let finite = rollout(
+                    model,
+                    x0,
+                    &self.trial,
+                    &mut self.trial_states,
+                    &mut self.trial_outputs,
+                );
+                if finite {
+                    let (j, phi) = merit(
+                        &terms,
+                        &self.trial_outputs,
+                        &self.trial,
+                        &mut self.shifted,
+                        self.penalty,
+                    );
+                    if phi <= current + self.settings.armijo * alpha * predicted {
+                        objective = j;
+                        current = phi;
+                        accepted = true;
+                        break;
+                    }
+                }
+                alpha *= 0.5;
+            }
+            if !accepted {
+                // Stationary if the step vanishes, or if the QP itself predicts no decrease
+                // beyond the flatness scale below (a step along a manifold of optima, which
+                // rounding alone keeps the merit from accepting).
+                let tol = termination.tolerance;
+                let stationary = termination.converged(step_norm)
+                    || -predicted <= tol * tol * (1.0 + current.abs());
+                self.info.objective = objective;
+                self.info.merit = current;
+                return StepOutcome {
+                    status: if stationary {
+                        ControlStatus::Solved
+                    } else {
+                        ControlStatus::NotConverged
+                    },
+                    iterations: iteration,
+                    usable: true,
+                };
+            }
+            for (s, v) in self.step.iter_mut().zip(scaled) {
+                *s = alpha * v;
+            }
+            std::mem::swap(&mut receding.plan, &mut self.trial);
+            std::mem::swap(&mut self.states, &mut self.trial_states);
+            std::mem::swap(&mut self.outputs, &mut self.trial_outputs);
+            self.info.step_length = alpha;
+            let change = (self.info.objective - objective).abs();
+            self.info.objective = objective;
+            self.info.merit = current;
+            // Converged: the step vanishes, or a full step no longer changes the objective (the
+            // optima form a manifold when λ = 0 leaves more inputs than tracked outputs, and
+            // the Gauss-Newton step need not vanish along it).
+            let tol = termination.tolerance;
+            let flat = alpha >= 1.0 && change <= tol * tol * (1.0 + objective.abs());
+            if termination.converged(alpha * step_norm) || flat {
+                return StepOutcome {
+                    status: ControlStatus::Solved,
+                    iterations: iteration,
+                    usable: true,
+                };
+            }
+        }
+        StepOutcome {
+            status: ControlStatus::MaxIterations,
+            iterations,
+            usable: true,
+        }
+    }
+}
