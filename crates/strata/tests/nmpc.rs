@@ -215,3 +215,44 @@ fn a_non_finite_measurement_holds_the_input() {
     assert_eq!(out.status, ControlStatus::NumericalFailure);
     assert_eq!(out.input, vec![3.0, -2.0]);
 }
+
+/// do-mpc's CSTR example with no move weights (λ = 0) and no Hessian regularisation: 40 free
+/// moves for one tracked output make the Gauss–Newton Hessian `GᵀG` singular, and the dense
+/// QP stops with `not_convex` (without the rescue every step failed, c_B stuck at 0.31). The
+/// QP rescue (more regularisation, then the interior-point backend) must carry every step.
+#[test]
+fn nmpc_solves_every_step_of_the_rank_deficient_do_mpc_example_through_the_qp_rescue() {
+    let text = include_str!("../../../bench/peers/dompc_cstr.toml")
+        .replace("move_weights = { dilution = 1e-5, Q_K = 2.5e-10 }", "")
+        .replace(
+            "[controller.nmpc]\ntolerance = 1e-8",
+            "[controller.nmpc]\ntolerance = 1e-8\nhessian_regularisation = 0.0",
+        );
+    assert!(!text.contains("move_weights") && text.contains("hessian_regularisation = 0.0"));
+    let trajectory = run(&text);
+    assert_eq!(trajectory.len(), 50);
+    let not_numerical: Vec<_> = trajectory
+        .steps
+        .iter()
+        .filter(|s| {
+            !matches!(
+                s.status,
+                ControlStatus::Solved | ControlStatus::MaxIterations | ControlStatus::NotConverged
+            )
+        })
+        .map(|s| (s.time, s.status))
+        .collect();
+    assert!(not_numerical.is_empty(), "failed steps: {not_numerical:?}");
+    let rescued = trajectory
+        .steps
+        .iter()
+        .filter(|s| {
+            s.diagnostics
+                .iter()
+                .any(|(name, v)| *name == "qp_rescue" && *v > 0.0)
+        })
+        .count();
+    assert!(rescued > 0, "no step needed the rescue: the case is not rank deficient");
+    let final_c_b = trajectory.steps.last().map(|s| s.outputs[1]).unwrap_or(f64::NAN);
+    assert!((final_c_b - 0.6).abs() < 1e-3, "c_B ends at {final_c_b}");
+}
