@@ -252,7 +252,14 @@ fn nmpc_solves_every_step_of_the_rank_deficient_do_mpc_example_through_the_qp_re
                 .any(|(name, v)| *name == "qp_rescue" && *v > 0.0)
         })
         .count();
-    assert!(rescued > 0, "no step needed the rescue: the case is not rank deficient");
-    let final_c_b = trajectory.steps.last().map(|s| s.outputs[1]).unwrap_or(f64::NAN);
+    assert!(
+        rescued > 0,
+        "no step needed the rescue: the case is not rank deficient"
+    );
+    let final_c_b = trajectory
+        .steps
+        .last()
+        .map(|s| s.outputs[1])
+        .unwrap_or(f64::NAN);
     assert!((final_c_b - 0.6).abs() < 1e-3, "c_B ends at {final_c_b}");
 }

@@ -75,10 +75,8 @@ impl<S: StepSolver<M>, M: DiscreteModel + ?Sized> PredictiveController<S, M> {
             &problem.horizon,
             problem.model.info().input_dim(),
         );
-        let receding = RecedingPlan::new(
-            problem.horizon.prediction,
-            problem.model.info().input_dim(),
-        );
+        let receding =
+            RecedingPlan::new(problem.horizon.prediction, problem.model.info().input_dim());
         Self {
             problem,
             move_plan,
@@ -181,8 +179,12 @@ impl<S: StepSolver<M>, M: DiscreteModel + ?Sized> PredictiveController<S, M> {
             StepOutcome::failed(ControlStatus::NumericalFailure, 0)
         } else {
             let deadline = self.solver.time_budget().map(|d| started + d);
-            let context =
-                Self::context(&self.problem, self.estimator.as_ref(), observation, deadline);
+            let context = Self::context(
+                &self.problem,
+                self.estimator.as_ref(),
+                observation,
+                deadline,
+            );
             self.solver.solve(&context, &mut self.receding)
         };
         if outcome.usable {

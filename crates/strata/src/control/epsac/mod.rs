@@ -11,6 +11,6 @@ mod workspace;
 pub use crate::predict::prediction_matrix;
 pub use controller::EpsacController;
 pub use info::EpsacInfo;
-pub use solver::EpsacSolver;
 pub use settings::{EpsacSettings, SensitivityMethod};
+pub use solver::EpsacSolver;
 pub use workspace::EpsacWorkspace;

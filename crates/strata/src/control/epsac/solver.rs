@@ -139,14 +139,14 @@ impl StepSolver for EpsacSolver {
                 outputs: &ws.outputs,
                 g: &ws.g,
             });
-            let (solution, rescue) = match self.qp.solve_with_rescue(&ws.tracking.qp, context.deadline)
-            {
-                Ok(solved) => solved,
-                Err(_) => {
-                    status = ControlStatus::NumericalFailure;
-                    break;
-                }
-            };
+            let (solution, rescue) =
+                match self.qp.solve_with_rescue(&ws.tracking.qp, context.deadline) {
+                    Ok(solved) => solved,
+                    Err(_) => {
+                        status = ControlStatus::NumericalFailure;
+                        break;
+                    }
+                };
             self.info.qp_rescue = self.info.qp_rescue.max(rescue.code());
             if rescue == QpRescue::Failed {
                 self.info.qp_status = solution.status.code();

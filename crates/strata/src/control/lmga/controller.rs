@@ -219,7 +219,6 @@ impl<M: DiscreteModel + ?Sized> PredictiveController<GaSolver<M>, M> {
         Ok(Self::from_parts(problem, solver, estimator))
     }
 
-
     /// Overrides the report name (for example `psmga`).
     pub fn with_name(mut self, name: &str) -> Self {
         self.solver_mut().name = name.to_string();
@@ -247,7 +246,10 @@ impl<M: DiscreteModel + ?Sized> PredictiveController<GaSolver<M>, M> {
     ) -> Result<GridOptimum, ControlError> {
         let mut settings = self.solver().settings.clone();
         settings.optimiser = Optimiser::Grid { points };
-        settings.validate(self.problem().model.info(), self.solver().plan.moves_per_input())?;
+        settings.validate(
+            self.problem().model.info(),
+            self.solver().plan.moves_per_input(),
+        )?;
         let saved = self.estimator().clone_box();
         let result = self.observe(observation);
         let estimator = std::mem::replace(self.estimator_mut(), saved);
@@ -503,7 +505,6 @@ fn grid_stage<M: DiscreteModel + ?Sized>(
     (best_fitness, best_fitness > f64::NEG_INFINITY, evaluations)
 }
 
-
 impl<M: DiscreteModel + ?Sized> StepSolver<M> for GaSolver<M> {
     fn name(&self) -> &str {
         &self.name
@@ -535,10 +536,10 @@ impl<M: DiscreteModel + ?Sized> StepSolver<M> for GaSolver<M> {
     fn solve(&mut self, context: &StepContext<'_, M>, receding: &mut RecedingPlan) -> StepOutcome {
         let problem = context.problem;
         self.prepare(context);
-        let grid_fitness = self
-            .settings
-            .grid_comparison
-            .map(|points| self.run_stages(problem, Optimiser::Grid { points }, None).fitness);
+        let grid_fitness = self.settings.grid_comparison.map(|points| {
+            self.run_stages(problem, Optimiser::Grid { points }, None)
+                .fitness
+        });
         let solution = self.run_stages(problem, self.settings.optimiser, context.deadline);
         let status = if !solution.feasible {
             ControlStatus::NoFeasibleCandidate

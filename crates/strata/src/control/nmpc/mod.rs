@@ -15,5 +15,5 @@ mod sqp;
 pub use controller::{NmpcController, NmpcSolver};
 pub use info::NmpcInfo;
 pub use panoc_solver::PanocSolver;
-pub use sqp::SqpSolver;
 pub use settings::{HessianApproximation, NlpSolver, NmpcSettings};
+pub use sqp::SqpSolver;

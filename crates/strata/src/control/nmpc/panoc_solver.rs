@@ -91,10 +91,8 @@ impl StepSolver for PanocSolver {
             offset: context.offset,
             previous: obs.previous_input,
         };
-        let termination = context.termination(
-            self.settings.tolerance,
-            self.settings.panoc_max_iterations,
-        );
+        let termination =
+            context.termination(self.settings.tolerance, self.settings.panoc_max_iterations);
         let r = self.workspace.solve(
             context.problem.model.as_ref(),
             &self.move_plan,
