@@ -11,10 +11,11 @@ SCENARIOS = ROOT / "scenarios"
 
 @pytest.fixture(scope="session")
 def cli() -> Path:
-    """The release `strata` binary of this checkout (built if it is not there yet)."""
+    """The release `strata` binary of this checkout, built from the sources as they are (cargo
+    rebuilds it when a source changed and does nothing otherwise), so that the comparisons
+    never run against a stale binary."""
     binary = ROOT / "target" / "release" / "strata"
-    if not binary.exists():
-        subprocess.run(
-            ["cargo", "build", "--release", "-p", "strata-cli"], cwd=ROOT, check=True
-        )
+    subprocess.run(
+        ["cargo", "build", "--release", "--quiet", "-p", "strata-cli"], cwd=ROOT, check=True
+    )
     return binary

@@ -1,8 +1,11 @@
 //! No heap allocation inside a control step after the first, for the optimising controllers:
 //! a counting global allocator (`allocation-counter`, counting the calling thread only) counts
 //! the allocations made while `compute_into` runs, over closed loops of the shipped scenarios:
-//! every controller kind (LMGA, PSMGA, EPSAC, NMPC with each gradient, Hessian and solver) and
-//! the estimators in front of them.
+//! every controller kind (LMGA, PSMGA, EPSAC, NMPC with each gradient and Hessian) and the
+//! estimators in front of them. PANOC, the cross-check backend, is covered on its plain path
+//! (no rate or output bounds), which allocates exactly once per step inside Optimization
+//! Engine; its augmented-Lagrangian path (rate or output bounds) allocates inside Optimization
+//! Engine at every cost evaluation (`AlmFactory::psi`) and is not held to this rule.
 
 use strata::control::{ControlOutput, Observation};
 use strata::scenario::Scenario;
