@@ -1,5 +1,7 @@
-//! Error types. A numerical failure inside a controller is a *status* (see
+//! Error types of the ground floor: every layer may use them, and they use no other module.
+//! A numerical failure inside a controller is a *status* (see
 //! [`ControlStatus`](crate::control::ControlStatus)); these are failures of input or setup.
+//! The umbrella [`StrataError`](crate::StrataError) sits at the top, in `strata_error`.
 
 use thiserror::Error;
 
@@ -121,21 +123,4 @@ pub enum SimError {
         /// The model's error.
         source: ModelError,
     },
-}
-
-/// The library's top-level error.
-#[derive(Debug, Error)]
-pub enum StrataError {
-    /// Model layer.
-    #[error(transparent)]
-    Model(#[from] ModelError),
-    /// Controller.
-    #[error(transparent)]
-    Control(#[from] ControlError),
-    /// Simulation.
-    #[error(transparent)]
-    Sim(#[from] SimError),
-    /// Scenario description.
-    #[error(transparent)]
-    Scenario(#[from] crate::scenario::ScenarioError),
 }

@@ -58,9 +58,12 @@ pub mod sim;
 pub mod solve;
 pub mod sweep;
 
+mod strata_error;
+
 /// The README's code blocks, compiled and run as documentation tests.
 #[cfg(doctest)]
 #[doc = include_str!("../../../README.md")]
 mod readme {}
 
-pub use error::{ControlError, ModelError, SimError, StrataError};
+pub use error::{ControlError, ModelError, SimError};
+pub use strata_error::StrataError;

@@ -11,7 +11,7 @@ use super::{Check, Experiment, ExperimentResult};
 use crate::analysis::reduce::{max_abs, max_of};
 use crate::control::SensitivityMethod;
 use crate::control::epsac::prediction_matrix;
-use crate::error::StrataError;
+use crate::strata_error::StrataError;
 use crate::plants::{PlantKind, PlantSpec};
 use crate::problem::Horizon;
 

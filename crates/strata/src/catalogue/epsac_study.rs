@@ -5,7 +5,7 @@ use std::f64::consts::FRAC_PI_2;
 
 use super::{Check, Experiment, ExperimentResult};
 use crate::control::ControlStatus;
-use crate::error::StrataError;
+use crate::strata_error::StrataError;
 use crate::scenario::Scenario;
 use crate::sim::{EventAction, SimOutcome, Summary};
 

@@ -1,7 +1,7 @@
 //! A registered experiment and what it produces.
 
 use super::Check;
-use crate::error::StrataError;
+use crate::strata_error::StrataError;
 use crate::figure::Figure;
 
 /// What one experiment produced.

@@ -6,7 +6,7 @@ use super::{Check, Experiment, ExperimentResult};
 use crate::analysis::reduce::max_abs;
 use crate::analysis::{NewtonSettings, discrete_step_response, steady_state, zoh_step_response};
 use crate::control::HoldController;
-use crate::error::StrataError;
+use crate::strata_error::StrataError;
 use crate::figure::Figure;
 use crate::model::{ContinuousDynamics, continuous_jacobians};
 use crate::plants::{Cstr, PlantKind, PlantSpec, TwoTank};

@@ -5,7 +5,8 @@
 use super::epsac_study::segment_checks;
 use super::{Check, Experiment, ExperimentResult};
 use crate::control::ControlStatus;
-use crate::error::{SimError, StrataError};
+use crate::error::SimError;
+use crate::strata_error::StrataError;
 use crate::scenario::{BuiltScenario, Scenario};
 use crate::sim::{SimOutcome, Summary, Trajectory};
 

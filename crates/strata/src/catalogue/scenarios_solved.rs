@@ -9,7 +9,7 @@
 //! a fallback, a last iterate or computed on a degraded estimate.
 
 use super::{Check, Experiment, ExperimentResult};
-use crate::error::StrataError;
+use crate::strata_error::StrataError;
 use crate::scenario::Scenario;
 use crate::sim::UnsolvedSteps;
 

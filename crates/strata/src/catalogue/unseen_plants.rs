@@ -6,7 +6,7 @@
 //! every step solved.
 
 use super::{Check, Experiment, ExperimentResult, UnsolvedSteps};
-use crate::error::StrataError;
+use crate::strata_error::StrataError;
 use crate::scenario::Scenario;
 use crate::sim::{Summary, Trajectory};
 

@@ -1,6 +1,7 @@
 //! Shared helpers: run an embedded scenario file, steady-state means, goal checks.
 
-use crate::error::{SimError, StrataError};
+use crate::error::SimError;
+use crate::strata_error::StrataError;
 use crate::figure::Figure;
 use crate::scenario::Scenario;
 use crate::sim::Trajectory;

@@ -6,7 +6,7 @@
 use super::common::{diagnostic, f3, run_scenario, with_controller_line};
 use crate::analysis::reduce::max_of;
 use crate::catalogue::{Check, ExperimentResult};
-use crate::error::StrataError;
+use crate::strata_error::StrataError;
 
 const FIG06: &str = include_str!("../../../../../scenarios/two_tank/fig06.toml");
 const FIG08: &str = include_str!("../../../../../scenarios/two_tank/fig08.toml");

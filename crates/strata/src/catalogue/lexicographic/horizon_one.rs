@@ -4,7 +4,7 @@
 use super::common::{WINDOW, f3, mean, run_scenario};
 use super::orders::{full_rate_check, lower_limit_check, steady_checks};
 use crate::catalogue::{Check, ExperimentResult};
-use crate::error::StrataError;
+use crate::strata_error::StrataError;
 use crate::model::DiscreteDynamics;
 use crate::plants::TwoTank;
 

@@ -5,7 +5,7 @@
 
 use super::common::{LATE_WINDOW, STEADY_TOLERANCE, f3, mean, run_scenario};
 use crate::catalogue::{Check, ExperimentResult};
-use crate::error::StrataError;
+use crate::strata_error::StrataError;
 
 const FIG13: &str = include_str!("../../../../../scenarios/two_tank/fig13.toml");
 const FIG14: &str = include_str!("../../../../../scenarios/two_tank/fig14.toml");

@@ -3,7 +3,7 @@
 
 use super::common::{always_inside, f3, mean, run_scenario};
 use crate::catalogue::{Check, ExperimentResult};
-use crate::error::StrataError;
+use crate::strata_error::StrataError;
 
 const EQUAL: &str = include_str!("../../../../../scenarios/cstr/lmga_two_inputs.toml");
 const ORDERED: &str =

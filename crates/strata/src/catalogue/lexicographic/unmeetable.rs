@@ -2,7 +2,7 @@
 
 use super::common::{STEADY_TOLERANCE, WINDOW, always_inside, f3, mean, run_scenario};
 use crate::catalogue::{Check, ExperimentResult};
-use crate::error::StrataError;
+use crate::strata_error::StrataError;
 
 const FIG09: &str = include_str!("../../../../../scenarios/two_tank/fig09.toml");
 const FIG10: &str = include_str!("../../../../../scenarios/two_tank/fig10.toml");
