@@ -1,7 +1,8 @@
 //! The input plan of a problem: its parametrisation together with its horizons.
 
 use crate::parametrize::{Parametrization, StairLike};
-use crate::problem::{Bounds, Horizon, Interval};
+use crate::model::DiscreteModel;
+use crate::problem::{Bounds, ControlProblem, Horizon, Interval};
 
 /// How the decision vector of a control step becomes the planned inputs
 /// `u(k), …, u(k+N2−1)`, for a [`Parametrization`] and a [`Horizon`].
@@ -68,6 +69,16 @@ impl MovePlan {
             stair_sums,
             level_weights,
         }
+    }
+
+    /// The input plan of `problem`: its parametrisation over its horizons for its model's
+    /// inputs (validate the problem first).
+    pub fn for_problem<M: DiscreteModel + ?Sized>(problem: &ControlProblem<M>) -> Self {
+        Self::new(
+            &problem.parametrization,
+            &problem.horizon,
+            problem.model.info().input_dim(),
+        )
     }
 
     /// The parametrisation.

@@ -6,7 +6,6 @@ use super::{Bounds, Horizon, Objective, OutputLimit};
 use crate::error::ControlError;
 use crate::model::DiscreteModel;
 use crate::parametrize::Parametrization;
-use crate::predict::MovePlan;
 
 /// A predictive-control problem: minimise the [`Objective`] over the planned inputs of the
 /// [`Parametrization`] on the prediction `model`, subject to the bounds on `u`, `Δu` and `y`
@@ -71,15 +70,6 @@ impl<M: DiscreteModel + ?Sized> ControlProblem<M> {
             .iter()
             .enumerate()
             .any(|(i, b)| !b.is_unbounded() && self.output_limit(i).is_hard())
-    }
-
-    /// The input plan of the problem.
-    pub fn move_plan(&self) -> MovePlan {
-        MovePlan::new(
-            &self.parametrization,
-            &self.horizon,
-            self.model.info().input_dim(),
-        )
     }
 
     /// Checks every part against the model, once; errors name the field.

@@ -98,7 +98,7 @@ impl<M: DiscreteModel + ?Sized> LmgaController<M> {
     pub fn new(problem: ControlProblem<M>, settings: LmgaSettings) -> Result<Self, ControlError> {
         problem.validate()?;
         let info = problem.model.info().clone();
-        let plan = problem.move_plan();
+        let plan = MovePlan::for_problem(&problem);
         settings.validate(&info, plan.moves_per_input())?;
         if settings.ga.mutation_scale.is_some() {
             for (i, b) in problem.bounds.input.iter().enumerate() {
