@@ -13,13 +13,11 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use strata::catalogue::select_experiments;
 use strata::control::{ControlOutput, Controller as RustController, Observation};
-use strata::io::{
-    Column, figure_svg, sweep_csv, sweep_json, sweep_svg, trajectory_columns, trajectory_csv,
-};
+use strata::io::{Column, figure_svg, trajectory_columns, trajectory_csv};
 use strata::plants::{PlantKind, PlantSpec};
 use strata::scenario::{BuiltScenario, Comparison, Scenario, ScenarioError as RustScenarioError};
 use strata::sim::SimOutcome;
-use strata::sweep::{Sweep, run_sweep};
+use strata::sweep::{Sweep, run_sweep, sweep_csv, sweep_json, sweep_svg};
 
 create_exception!(
     _strata,

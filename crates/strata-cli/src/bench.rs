@@ -89,7 +89,7 @@ pub fn bench(out: &Path, quick: bool, only: Option<&str>) -> Result<ExitCode, Cl
     write_atomic(&staging.path("bench.md"), markdown.as_bytes())?;
     write_atomic(&staging.path("bench.json"), report.json().as_bytes())?;
     if !report.scaling.is_empty() {
-        let svg = strata::io::bench_svg(&report).map_err(|e| CliError::Plot {
+        let svg = strata::bench::bench_svg(&report).map_err(|e| CliError::Plot {
             path: out.join("bench.svg"),
             message: e.to_string(),
         })?;

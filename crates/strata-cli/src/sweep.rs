@@ -118,10 +118,10 @@ pub fn sweep(path: &Path, out: &Path, mode: &Mode<'_>) -> Result<ExitCode, CliEr
         let (file, has_header, failure) = &mut *guard;
         let mut line = String::new();
         if !*has_header {
-            line.push_str(&strata::io::sweep_csv_header(&labels, run));
+            line.push_str(&strata::sweep::sweep_csv_header(&labels, run));
             *has_header = true;
         }
-        line.push_str(&strata::io::sweep_csv_row(run));
+        line.push_str(&strata::sweep::sweep_csv_row(run));
         if let Err(e) = file.write_all(line.as_bytes()).and_then(|()| file.flush()) {
             failure.get_or_insert(e);
         }
@@ -152,11 +152,11 @@ pub fn sweep(path: &Path, out: &Path, mode: &Mode<'_>) -> Result<ExitCode, CliEr
     }
     // The final file: every row in variant order.
     let mut rows: Vec<(usize, String)> = done;
-    rows.extend(runs.iter().map(|r| (r.index, strata::io::sweep_csv_row(r))));
+    rows.extend(runs.iter().map(|r| (r.index, strata::sweep::sweep_csv_row(r))));
     rows.sort_by_key(|(i, _)| *i);
     let header = header.or_else(|| {
         runs.first()
-            .map(|r| strata::io::sweep_csv_header(&labels, r))
+            .map(|r| strata::sweep::sweep_csv_header(&labels, r))
     });
     let mut csv = header.unwrap_or_default();
     for (_, line) in &rows {
@@ -229,11 +229,11 @@ fn emit_variants(sweep: &Sweep, dir: &Path) -> Result<(), CliError> {
 fn write_json_and_svg(name: &str, runs: &[SweepRun], out: &Path) -> Result<(), CliError> {
     write_atomic(
         &out.join("sweep.json"),
-        strata::io::sweep_json(name, runs).as_bytes(),
+        strata::sweep::sweep_json(name, runs).as_bytes(),
     )?;
     if !runs.is_empty() {
         let svg_path = out.join("sweep.svg");
-        let svg = strata::io::sweep_svg(name, runs).map_err(|e| CliError::Plot {
+        let svg = strata::sweep::sweep_svg(name, runs).map_err(|e| CliError::Plot {
             path: svg_path.clone(),
             message: e.to_string(),
         })?;
@@ -279,7 +279,7 @@ fn collect(sweep: &Sweep, dir: &Path, out: &Path) -> Result<(), CliError> {
         crate::output::OutputDir::claim_for(out, &["sweep.csv", "sweep.json", "sweep.svg"])?;
     let labels = sweep.labels();
     let csv_path = out.join("sweep.csv");
-    write_atomic(&csv_path, strata::io::sweep_csv(&labels, &runs).as_bytes())?;
+    write_atomic(&csv_path, strata::sweep::sweep_csv(&labels, &runs).as_bytes())?;
     write_json_and_svg(sweep.name(), &runs, out)?;
     let passed = runs.iter().filter(|r| r.passed).count();
     crate::console::say(&format!(

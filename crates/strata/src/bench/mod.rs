@@ -10,8 +10,10 @@ mod cases;
 mod machine;
 mod measure;
 mod report;
+mod svg;
 
 pub use cases::{BenchCase, ScalingCase, cases, scaling_cases};
 pub use machine::Machine;
 pub use measure::{CaseResult, PrimitiveTimes, ScalingPoint, measure_case, measure_scaling};
 pub use report::{BenchReport, Target};
+pub use svg::bench_svg;

@@ -1,17 +1,15 @@
 //! Output writers: a trajectory as CSV, a run's summary as JSON, a figure as SVG. Each writes
 //! to any [`std::io::Write`]; where the bytes go (a file written atomically, a buffer, a
-//! socket) is the caller's policy.
+//! socket) is the caller's policy. A campaign's and a benchmark's writers live beside their
+//! types (`sweep`, `bench`), which sit above this module and share its SVG helpers.
 
-mod bench_svg;
 mod comparison_svg;
 mod csv;
 mod decimate;
 mod error;
 mod summary;
 mod svg;
-mod sweep_output;
 
-pub use bench_svg::bench_svg;
 pub use comparison_svg::comparison_svg;
 pub use csv::{
     Column, CsvStream, read_trajectory_csv, trajectory_columns, trajectory_csv,
@@ -21,7 +19,7 @@ pub use decimate::MAX_POINTS_PER_LINE;
 pub use error::OutputError;
 pub use summary::{RunSummary, summary_json, write_summary_json};
 pub use svg::{figure_svg, write_figure_svg};
-pub use sweep_output::{sweep_csv, sweep_csv_header, sweep_csv_row, sweep_json, sweep_svg};
+pub(crate) use svg::{Entry, LEGEND_WIDTH, draw_legend, panel_chart, plot_range, unplottable};
 
 #[cfg(test)]
 mod tests {

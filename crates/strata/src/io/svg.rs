@@ -51,7 +51,7 @@ fn style_of(style: LineStyle) -> (RGBColor, u32, u32) {
 }
 
 /// Width of the legend column right of each panel, px.
-pub(super) const LEGEND_WIDTH: u32 = 190;
+pub(crate) const LEGEND_WIDTH: u32 = 190;
 /// Characters per legend line (longer texts wrap, at most two lines).
 const LEGEND_CHARS: usize = 26;
 
@@ -80,7 +80,7 @@ const PLOT_LIMIT: f64 = 1e300;
 
 /// The axis range for values in `[lo, hi]`, padded by 6 % (a constant signal by ±5 % of its
 /// value, a zero or subnormal one by ±1); `None` when a value is beyond [`PLOT_LIMIT`].
-pub(super) fn plot_range(lo: f64, hi: f64) -> Option<(f64, f64)> {
+pub(crate) fn plot_range(lo: f64, hi: f64) -> Option<(f64, f64)> {
     let (lo, hi) = if lo.is_finite() && hi.is_finite() && lo <= hi {
         (lo, hi)
     } else {
@@ -100,7 +100,7 @@ pub(super) fn plot_range(lo: f64, hi: f64) -> Option<(f64, f64)> {
 }
 
 /// A panel whose values cannot be drawn: the reason, in place of the chart.
-pub(super) fn unplottable<DB: DrawingBackend>(
+pub(crate) fn unplottable<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     signal: &str,
 ) -> Result<(), String>
@@ -117,7 +117,7 @@ where
 
 /// The chart of one panel over `[0, t_end] × [lo, hi]`: the margins, tick labels and mesh every
 /// figure of the project shares.
-pub(super) fn panel_chart<'a, DB: DrawingBackend>(
+pub(crate) fn panel_chart<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, plotters::coord::Shift>,
     t_end: f64,
     (lo, hi): (f64, f64),
@@ -159,7 +159,7 @@ where
 }
 
 /// One legend entry: a sample of the line as drawn, and its text.
-pub(super) struct Entry {
+pub(crate) struct Entry {
     /// The text.
     pub text: String,
     /// Line colour.
@@ -202,7 +202,7 @@ fn wrap(text: &str) -> Vec<String> {
     ]
 }
 
-pub(super) fn draw_legend<DB: DrawingBackend>(
+pub(crate) fn draw_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     entries: &[Entry],
 ) -> Result<(), String>

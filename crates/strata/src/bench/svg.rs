@@ -3,8 +3,8 @@
 
 use plotters::prelude::*;
 
-use super::OutputError;
-use crate::bench::BenchReport;
+use super::BenchReport;
+use crate::io::OutputError;
 
 const COLOURS: [RGBColor; 4] = [
     RGBColor(31, 119, 180),

@@ -4,9 +4,9 @@
 use plotters::prelude::*;
 use serde_json::{Value, json};
 
-use super::OutputError;
-use super::svg::{Entry, LEGEND_WIDTH, draw_legend, panel_chart, plot_range, unplottable};
-use crate::sweep::SweepRun;
+use super::SweepRun;
+use crate::io::OutputError;
+use crate::io::{Entry, LEGEND_WIDTH, draw_legend, panel_chart, plot_range, unplottable};
 
 fn finite(v: f64) -> Value {
     if v.is_finite() { json!(v) } else { Value::Null }
