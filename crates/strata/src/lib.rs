@@ -39,6 +39,7 @@
 
 pub mod analysis;
 pub mod bench;
+mod bounds;
 pub mod catalogue;
 pub mod control;
 pub mod equations;

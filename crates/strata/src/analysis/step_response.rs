@@ -4,6 +4,7 @@
 use nalgebra::DMatrix;
 
 use crate::model::DiscreteModel;
+use crate::model::rollout::rollout;
 
 /// Unit-step response coefficients `g_1..g_K` of output row `c` for input `input` of the
 /// continuous linear model `ẋ = A x + B u`, sampled with a zero-order hold over `sample_time`
@@ -52,7 +53,7 @@ pub fn discrete_step_response(
     let info = model.info();
     let mut states = vec![0.0; (samples + 1) * info.state_dim()];
     let mut outputs = vec![0.0; samples * info.output_dim()];
-    crate::predict::rollout(model, x0, &plan, &mut states, &mut outputs);
+    rollout(model, x0, &plan, &mut states, &mut outputs);
     outputs
         .chunks_exact(info.output_dim())
         .map(|y| (y[output] - y0) / size)

@@ -9,6 +9,7 @@ mod generic;
 mod info;
 mod integrator;
 mod jacobian;
+pub(crate) mod rollout;
 mod scalar;
 mod tangent;
 

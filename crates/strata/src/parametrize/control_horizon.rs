@@ -3,7 +3,7 @@
 
 use super::clipped_step;
 use crate::error::ControlError;
-use crate::problem::Bounds;
+use crate::bounds::Bounds;
 
 /// Move `q` of each input happens at sample `q·b` and is held for `b` samples:
 /// `u(k+j) = u(k+j−1) + Δu_q` when `j = q·b`, `q < Nu`, else `u(k+j) = u(k+j−1)`. With `b = 1`
@@ -73,7 +73,7 @@ impl ControlHorizon {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::problem::Interval;
+    use crate::bounds::Interval;
 
     #[test]
     fn held_after_the_moves() {

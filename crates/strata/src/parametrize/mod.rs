@@ -15,7 +15,7 @@ pub use control_horizon::ControlHorizon;
 pub use stair_like::StairLike;
 
 use crate::error::ControlError;
-use crate::problem::{Bounds, Interval};
+use crate::bounds::{Bounds, Interval};
 
 /// A parametrisation of the planned inputs.
 #[derive(Debug, Clone, PartialEq)]

@@ -2,7 +2,7 @@
 
 use super::clipped_step;
 use crate::error::ControlError;
-use crate::problem::Bounds;
+use crate::bounds::Bounds;
 
 /// `u(k) = u(k−1) + Δu(k)`, `u(k+j) = u(k+j−1) + β^j·Δu(k)`, `1 ≤ j ≤ p−1`: a single decision
 /// `Δu(k)` per input fixes the whole planned sequence, and every planned move has the sign of
@@ -151,7 +151,7 @@ impl StairLike {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::problem::Interval;
+    use crate::bounds::Interval;
 
     fn bounds() -> Bounds {
         Bounds {

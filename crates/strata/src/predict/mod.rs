@@ -6,7 +6,6 @@
 mod gradient;
 mod move_plan;
 mod receding;
-mod rollout;
 mod sensitivity;
 mod step_jacobians;
 
@@ -16,7 +15,7 @@ pub use gradient::{
 };
 pub use move_plan::MovePlan;
 pub use receding::RecedingPlan;
-pub use rollout::{rollout, rollout_lockstep};
+pub use crate::model::rollout::{rollout, rollout_lockstep};
 pub use sensitivity::{
     PredictionDims, SensitivityBuffers, SensitivityMethod, output_sensitivities,
     output_sensitivities_from_jacobians, perturbation_steps, prediction_matrix,

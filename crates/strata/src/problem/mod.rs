@@ -2,7 +2,6 @@
 //! goals and their priorities, the tracking objective, and the [`ControlProblem`] that holds
 //! them for every controller.
 
-mod bounds;
 mod control_problem;
 mod goal;
 mod horizon;
@@ -10,7 +9,7 @@ mod objective;
 mod output_limit;
 mod priority;
 
-pub use bounds::{Bounds, Interval};
+pub use crate::bounds::{Bounds, Interval};
 pub use control_problem::ControlProblem;
 pub use goal::{ExtremumSense, Goal, GoalKind, GoalSignal, HorizonView, Setpoint, fitness};
 pub use horizon::Horizon;

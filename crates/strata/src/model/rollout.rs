@@ -1,6 +1,8 @@
 //! The rollout of a model over the horizon: one prediction, and many advanced in lockstep.
+//! It needs the discrete model only, so it sits on the model's floor, where the model analysis
+//! uses it too; the prediction layer re-exports it (`strata::predict::rollout`).
 
-use crate::model::DiscreteModel;
+use super::DiscreteModel;
 
 /// Simulates the model from `x0` with the planned inputs `plan[k·m..]`, `k = 0..N−1`, writing
 /// the states `states[k·n..]`, `k = 0..N`, and the outputs `outputs[(k−1)·p..]` of

@@ -1,5 +1,7 @@
 //! Box bounds on inputs `u`, input moves `Δu` and outputs `y`, part of the problem description
-//! and shared by every controller and by the simulator's violation counts.
+//! and shared by every controller and by the simulator's violation counts. They sit on the
+//! floor below the parametrisations, which clip the planned moves to them, and the problem
+//! re-exports them (`strata::problem::{Bounds, Interval}`).
 
 use crate::error::ModelError;
 use crate::model::ModelInfo;
