@@ -152,7 +152,10 @@ pub fn sweep(path: &Path, out: &Path, mode: &Mode<'_>) -> Result<ExitCode, CliEr
     }
     // The final file: every row in variant order.
     let mut rows: Vec<(usize, String)> = done;
-    rows.extend(runs.iter().map(|r| (r.index, strata::sweep::sweep_csv_row(r))));
+    rows.extend(
+        runs.iter()
+            .map(|r| (r.index, strata::sweep::sweep_csv_row(r))),
+    );
     rows.sort_by_key(|(i, _)| *i);
     let header = header.or_else(|| {
         runs.first()
@@ -279,7 +282,10 @@ fn collect(sweep: &Sweep, dir: &Path, out: &Path) -> Result<(), CliError> {
         crate::output::OutputDir::claim_for(out, &["sweep.csv", "sweep.json", "sweep.svg"])?;
     let labels = sweep.labels();
     let csv_path = out.join("sweep.csv");
-    write_atomic(&csv_path, strata::sweep::sweep_csv(&labels, &runs).as_bytes())?;
+    write_atomic(
+        &csv_path,
+        strata::sweep::sweep_csv(&labels, &runs).as_bytes(),
+    )?;
     write_json_and_svg(sweep.name(), &runs, out)?;
     let passed = runs.iter().filter(|r| r.passed).count();
     crate::console::say(&format!(

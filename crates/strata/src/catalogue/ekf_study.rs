@@ -6,9 +6,9 @@
 use super::epsac_study::segment_checks;
 use super::{Check, Experiment, ExperimentResult};
 use crate::error::SimError;
-use crate::strata_error::StrataError;
 use crate::scenario::{BuiltScenario, Scenario};
 use crate::sim::{EventAction, SimOutcome, StepRecord};
+use crate::strata_error::StrataError;
 
 /// The experiment.
 pub(super) const CSTR_EKF: Experiment = Experiment {

@@ -11,9 +11,9 @@ use super::{Check, Experiment, ExperimentResult};
 use crate::analysis::reduce::{max_abs, max_of};
 use crate::control::SensitivityMethod;
 use crate::control::epsac::prediction_matrix;
-use crate::strata_error::StrataError;
 use crate::plants::{PlantKind, PlantSpec};
 use crate::problem::Horizon;
+use crate::strata_error::StrataError;
 
 /// The `G` test vectors.
 pub(super) const PREDICTION_MATRIX: Experiment = Experiment {

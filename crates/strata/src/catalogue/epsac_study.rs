@@ -5,9 +5,9 @@ use std::f64::consts::FRAC_PI_2;
 
 use super::{Check, Experiment, ExperimentResult};
 use crate::control::ControlStatus;
-use crate::strata_error::StrataError;
 use crate::scenario::Scenario;
 use crate::sim::{EventAction, SimOutcome, Summary};
+use crate::strata_error::StrataError;
 
 /// The robot setpoint experiment.
 pub(super) const ROBOT: Experiment = Experiment {

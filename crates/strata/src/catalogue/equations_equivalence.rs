@@ -10,11 +10,11 @@ use super::{Check, Experiment, ExperimentResult};
 use crate::analysis::{NewtonSettings, discrete_step_response, steady_state, zoh_step_response};
 use crate::equations::ContinuousEquations;
 use crate::error::ModelError;
-use crate::strata_error::StrataError;
 use crate::model::{ContinuousDynamics, continuous_jacobians};
 use crate::plants::Cstr;
 use crate::scenario::Scenario;
 use crate::sim::Trajectory;
+use crate::strata_error::StrataError;
 
 /// The equivalence experiment.
 pub(super) const EQUIVALENCE: Experiment = Experiment {

@@ -1,8 +1,8 @@
 //! A registered experiment and what it produces.
 
 use super::Check;
-use crate::strata_error::StrataError;
 use crate::figure::Figure;
+use crate::strata_error::StrataError;
 
 /// What one experiment produced.
 #[derive(Debug, Clone, Default)]

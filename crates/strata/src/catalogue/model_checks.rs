@@ -6,12 +6,12 @@ use super::{Check, Experiment, ExperimentResult};
 use crate::analysis::reduce::max_abs;
 use crate::analysis::{NewtonSettings, discrete_step_response, steady_state, zoh_step_response};
 use crate::control::HoldController;
-use crate::strata_error::StrataError;
 use crate::figure::Figure;
 use crate::model::{ContinuousDynamics, continuous_jacobians};
 use crate::plants::{Cstr, PlantKind, PlantSpec, TwoTank};
 use crate::problem::Bounds;
 use crate::sim::Simulation;
+use crate::strata_error::StrataError;
 
 /// The CSTR validations.
 pub(super) const CSTR: Experiment = Experiment {

@@ -6,9 +6,9 @@ use super::epsac_study::segment_checks;
 use super::{Check, Experiment, ExperimentResult};
 use crate::control::ControlStatus;
 use crate::error::SimError;
-use crate::strata_error::StrataError;
 use crate::scenario::{BuiltScenario, Scenario};
 use crate::sim::{SimOutcome, Summary, Trajectory};
+use crate::strata_error::StrataError;
 
 /// The robot: NMPC and EPSAC on one problem.
 pub(super) const ROBOT: Experiment = Experiment {

@@ -9,9 +9,9 @@
 //! a fallback, a last iterate or computed on a degraded estimate.
 
 use super::{Check, Experiment, ExperimentResult};
-use crate::strata_error::StrataError;
 use crate::scenario::Scenario;
 use crate::sim::UnsolvedSteps;
+use crate::strata_error::StrataError;
 
 /// The experiment.
 pub(super) const SCENARIOS_SOLVED: Experiment = Experiment {

@@ -6,9 +6,9 @@
 //! every step solved.
 
 use super::{Check, Experiment, ExperimentResult, UnsolvedSteps};
-use crate::strata_error::StrataError;
 use crate::scenario::Scenario;
 use crate::sim::{Summary, Trajectory};
+use crate::strata_error::StrataError;
 
 /// The experiment.
 pub(super) const UNSEEN_PLANTS: Experiment = Experiment {

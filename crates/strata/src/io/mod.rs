@@ -18,8 +18,8 @@ pub use csv::{
 pub use decimate::MAX_POINTS_PER_LINE;
 pub use error::OutputError;
 pub use summary::{RunSummary, summary_json, write_summary_json};
-pub use svg::{figure_svg, write_figure_svg};
 pub(crate) use svg::{Entry, LEGEND_WIDTH, draw_legend, panel_chart, plot_range, unplottable};
+pub use svg::{figure_svg, write_figure_svg};
 
 #[cfg(test)]
 mod tests {

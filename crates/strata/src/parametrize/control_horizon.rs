@@ -2,8 +2,8 @@
 //! the input held after the last one.
 
 use super::clipped_step;
-use crate::error::ControlError;
 use crate::bounds::Bounds;
+use crate::error::ControlError;
 
 /// Move `q` of each input happens at sample `q·b` and is held for `b` samples:
 /// `u(k+j) = u(k+j−1) + Δu_q` when `j = q·b`, `q < Nu`, else `u(k+j) = u(k+j−1)`. With `b = 1`

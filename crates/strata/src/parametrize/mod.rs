@@ -14,8 +14,8 @@ mod stair_like;
 pub use control_horizon::ControlHorizon;
 pub use stair_like::StairLike;
 
-use crate::error::ControlError;
 use crate::bounds::{Bounds, Interval};
+use crate::error::ControlError;
 
 /// A parametrisation of the planned inputs.
 #[derive(Debug, Clone, PartialEq)]

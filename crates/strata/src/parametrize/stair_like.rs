@@ -1,8 +1,8 @@
 //! Stair-like control strategy, eq. (9) of the lexicographic chapter.
 
 use super::clipped_step;
-use crate::error::ControlError;
 use crate::bounds::Bounds;
+use crate::error::ControlError;
 
 /// `u(k) = u(k−1) + Δu(k)`, `u(k+j) = u(k+j−1) + β^j·Δu(k)`, `1 ≤ j ≤ p−1`: a single decision
 /// `Δu(k)` per input fixes the whole planned sequence, and every planned move has the sign of

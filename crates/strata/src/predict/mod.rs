@@ -9,13 +9,13 @@ mod receding;
 mod sensitivity;
 mod step_jacobians;
 
+pub use crate::model::rollout::{rollout, rollout_lockstep};
 pub use gradient::{
     GradientBuffers, GradientMethod, TrackingTerms, output_gradient_from_jacobians,
     tracking_gradient, tracking_gradient_from_jacobians, tracking_gradient_from_sensitivities,
 };
 pub use move_plan::MovePlan;
 pub use receding::RecedingPlan;
-pub use crate::model::rollout::{rollout, rollout_lockstep};
 pub use sensitivity::{
     PredictionDims, SensitivityBuffers, SensitivityMethod, output_sensitivities,
     output_sensitivities_from_jacobians, perturbation_steps, prediction_matrix,

@@ -1,7 +1,7 @@
 //! The input plan of a problem: its parametrisation together with its horizons.
 
-use crate::parametrize::{Parametrization, StairLike};
 use crate::model::DiscreteModel;
+use crate::parametrize::{Parametrization, StairLike};
 use crate::problem::{Bounds, ControlProblem, Horizon, Interval};
 
 /// How the decision vector of a control step becomes the planned inputs

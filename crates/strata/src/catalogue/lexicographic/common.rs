@@ -1,10 +1,10 @@
 //! Shared helpers: run an embedded scenario file, steady-state means, goal checks.
 
 use crate::error::SimError;
-use crate::strata_error::StrataError;
 use crate::figure::Figure;
 use crate::scenario::Scenario;
 use crate::sim::Trajectory;
+use crate::strata_error::StrataError;
 
 /// The window of the steady-state checks for Figs 6 and 8 (seconds, chosen here: the last
 /// 50 s of the chapter's 150 s plots).

@@ -4,9 +4,9 @@
 use super::common::{WINDOW, f3, mean, run_scenario};
 use super::orders::{full_rate_check, lower_limit_check, steady_checks};
 use crate::catalogue::{Check, ExperimentResult};
-use crate::strata_error::StrataError;
 use crate::model::DiscreteDynamics;
 use crate::plants::TwoTank;
+use crate::strata_error::StrataError;
 
 const FIG05: &str = include_str!("../../../../../scenarios/two_tank/fig05.toml");
 const FIG05_SEQUENTIAL: &str =
