@@ -7,7 +7,7 @@ use super::epsac_study::segment_checks;
 use super::{Check, Experiment, ExperimentResult};
 use crate::error::SimError;
 use crate::scenario::{BuiltScenario, Scenario};
-use crate::sim::{EventAction, SimOutcome, StepRecord};
+use crate::sim::{EventAction, SimOutcome, StepRecord, percentile};
 use crate::strata_error::StrataError;
 
 /// The experiment.
@@ -142,7 +142,7 @@ fn fig2_checks(result: &mut ExperimentResult, run: &Run, label: &str) {
     times.sort_by(f64::total_cmp);
     result.notes.push(format!(
         "{name}: {label}; median step {:.0} µs including the EKF update; {resets} steps with a skipped update or a reset; final ĉ_A0 = {:.3} mol/l, k̂10 = {:.4e} 1/h (the plant's c_A0 is 5.10 and its k10 {:.4e}: the random walks absorb the whole mismatch, so they are lumped disturbances, not the plant's parameters)",
-        times.get(times.len() / 2).copied().unwrap_or(f64::NAN),
+        percentile(&times, 0.5).unwrap_or(f64::NAN),
         t.steps.last().map_or(f64::NAN, |s| diagnostic(s, "estimate_c_a0")),
         t.steps.last().map_or(f64::NAN, |s| diagnostic(s, "estimate_k10")),
         run.built

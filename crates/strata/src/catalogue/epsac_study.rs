@@ -6,7 +6,7 @@ use std::f64::consts::FRAC_PI_2;
 use super::{Check, Experiment, ExperimentResult};
 use crate::control::ControlStatus;
 use crate::scenario::Scenario;
-use crate::sim::{EventAction, SimOutcome, Summary};
+use crate::sim::{EventAction, SimOutcome, Summary, percentile};
 use crate::strata_error::StrataError;
 
 /// The robot setpoint experiment.
@@ -57,7 +57,7 @@ fn iteration_note(name: &str, outcome: &SimOutcome) -> String {
         .iter()
         .filter(|s| s.status == ControlStatus::Solved)
         .count();
-    let median = iterations.get(iterations.len() / 2).copied().unwrap_or(0);
+    let median = percentile(&iterations, 0.5).unwrap_or(0);
     let max = iterations.last().copied().unwrap_or(0);
     format!(
         "{name}: EPSAC iterations per sample median {median}, max {max}; converged (Σδu² < ε) at {converged} of {} samples",

@@ -7,7 +7,7 @@ use super::{Check, Experiment, ExperimentResult};
 use crate::control::ControlStatus;
 use crate::error::SimError;
 use crate::scenario::{BuiltScenario, Scenario};
-use crate::sim::{SimOutcome, Summary, Trajectory};
+use crate::sim::{SimOutcome, Summary, Trajectory, percentile};
 use crate::strata_error::StrataError;
 
 /// The robot: NMPC and EPSAC on one problem.
@@ -118,7 +118,7 @@ fn unsolved(t: &Trajectory) -> usize {
 fn median_time(t: &Trajectory) -> f64 {
     let mut times: Vec<f64> = t.steps.iter().map(|s| s.compute_time_us).collect();
     times.sort_by(f64::total_cmp);
-    times.get(times.len() / 2).copied().unwrap_or(f64::NAN)
+    percentile(&times, 0.5).unwrap_or(f64::NAN)
 }
 
 fn with_kind(text: &str, kind: &str) -> Result<String, StrataError> {

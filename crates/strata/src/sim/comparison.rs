@@ -1,7 +1,7 @@
 //! Closed-loop measures for comparing runs of one plant: the study's cost with one set of
 //! weights for every run, integral absolute errors, violations, statuses and step times.
 
-use super::{Summary, Trajectory};
+use super::{Summary, TimingStats, Trajectory, percentile};
 use crate::control::ControlStatus;
 use crate::problem::{Bounds, Objective, Tracking};
 
@@ -17,9 +17,10 @@ pub struct RunComparison {
     pub violations: usize,
     /// Steps per status, by name.
     pub statuses: Vec<(&'static str, usize)>,
-    /// Controller time per step, µs: median, 95th percentile, largest.
+    /// Controller time per step, µs: median, 95th percentile (nearest rank, as in
+    /// [`TimingStats`]), largest.
     pub step_time_us: (f64, f64, f64),
-    /// Controller iterations per step: median, largest.
+    /// Controller iterations per step: median (nearest rank), largest.
     pub iterations: (usize, usize),
 }
 
@@ -39,14 +40,6 @@ pub fn comparison_weights(
         (0..outputs).map(|i| tracking.output_weight(i)).collect(),
         (0..inputs).map(|i| tracking.move_weight(i)).collect(),
     )
-}
-
-fn percentile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let at = ((sorted.len() - 1) as f64 * q).round() as usize;
-    sorted[at.min(sorted.len() - 1)]
 }
 
 impl RunComparison {
@@ -93,8 +86,8 @@ impl RunComparison {
                 None => statuses.push((name, 1)),
             }
         }
-        let mut times: Vec<f64> = t.steps.iter().map(|s| s.compute_time_us).collect();
-        times.sort_by(f64::total_cmp);
+        let times: Vec<f64> = t.steps.iter().map(|s| s.compute_time_us).collect();
+        let times = TimingStats::of(&times);
         let mut iterations: Vec<usize> = t.steps.iter().map(|s| s.iterations).collect();
         iterations.sort_unstable();
         Self {
@@ -102,13 +95,9 @@ impl RunComparison {
             iae,
             violations: Summary::of(t, bounds).total_violations(),
             statuses,
-            step_time_us: (
-                percentile(&times, 0.5),
-                percentile(&times, 0.95),
-                times.last().copied().unwrap_or(f64::NAN),
-            ),
+            step_time_us: (times.median, times.p95, times.max),
             iterations: (
-                iterations.get(iterations.len() / 2).copied().unwrap_or(0),
+                percentile(&iterations, 0.5).unwrap_or(0),
                 iterations.last().copied().unwrap_or(0),
             ),
         }

@@ -56,11 +56,14 @@ fn nearest_rank(q: f64, n: usize) -> usize {
     ((q * n as f64).ceil() as usize).clamp(1, n)
 }
 
-fn percentile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    sorted[nearest_rank(q, sorted.len()) - 1]
+/// The quantile `q` of a sample sorted ascending, by nearest rank: the value of rank
+/// `⌈q·n⌉` (at least 1), so the median of `[1, 2, 3, 4]` is 2 and every percentile is one of
+/// the values; `None` for an empty sample. The one definition of a median or a p95 in strata
+/// (`summary.json`, `compare.json`, sweeps, benchmarks and the experiments' notes).
+pub fn percentile<T: Copy>(sorted: &[T], q: f64) -> Option<T> {
+    sorted
+        .get(nearest_rank(q, sorted.len().max(1)) - 1)
+        .copied()
 }
 
 impl TimingStats {
@@ -99,8 +102,8 @@ impl TimingStats {
     /// Statistics of a sample of times sorted by `f64::total_cmp`.
     pub fn of_sorted(sorted: &[f64]) -> Self {
         Self {
-            median: percentile(sorted, 0.5),
-            p95: percentile(sorted, 0.95),
+            median: percentile(sorted, 0.5).unwrap_or(f64::NAN),
+            p95: percentile(sorted, 0.95).unwrap_or(f64::NAN),
             max: sorted.last().copied().unwrap_or(f64::NAN),
         }
     }
