@@ -9,6 +9,7 @@ mod build;
 mod comparison;
 mod context;
 pub(crate) mod controllers;
+mod equation_plant;
 mod error;
 mod estimator;
 mod file;
