@@ -4,6 +4,7 @@
 //!
 //! The format is documented in the README; every file under `scenarios/` is an example.
 
+mod annotations;
 mod bounds;
 mod build;
 mod comparison;
