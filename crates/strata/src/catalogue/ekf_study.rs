@@ -4,10 +4,9 @@
 //! bias of the estimate when only the temperatures are measured.
 
 use super::epsac_study::segment_checks;
+use super::scenario_runs::{Run, diagnostic, median_time, run, variant};
 use super::{Check, Experiment, ExperimentResult};
-use crate::error::SimError;
-use crate::scenario::{BuiltScenario, Scenario};
-use crate::sim::{EventAction, SimOutcome, StepRecord, percentile};
+use crate::sim::EventAction;
 use crate::strata_error::StrataError;
 
 /// The experiment.
@@ -56,28 +55,6 @@ const ESTIMATE_WINDOW: f64 = 100.0;
 /// the plant's value (chosen).
 const FEED_TOLERANCE: f64 = 0.05;
 const FEED_WINDOW: f64 = 600.0;
-
-struct Run {
-    built: BuiltScenario,
-    outcome: SimOutcome,
-}
-
-fn run(text: &str, file: &str) -> Result<Run, StrataError> {
-    let mut built = Scenario::from_toml_str(text, file)?.build()?;
-    let outcome = built.run(&mut |_, _| {});
-    if let Some(error) = outcome.error.clone() {
-        return Err(StrataError::Sim(error));
-    }
-    Ok(Run { built, outcome })
-}
-
-/// A diagnostic of one step by name (NaN when absent).
-pub(super) fn diagnostic(step: &StepRecord, name: &str) -> f64 {
-    step.diagnostics
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map_or(f64::NAN, |(_, v)| *v)
-}
 
 /// Ends of the segments between events, and the end of the run.
 fn segment_ends(run: &Run) -> Vec<f64> {
@@ -138,11 +115,9 @@ fn fig2_checks(result: &mut ExperimentResult, run: &Run, label: &str) {
         .iter()
         .filter(|s| diagnostic(s, "estimate_status") >= 4.0)
         .count();
-    let mut times: Vec<f64> = t.steps.iter().map(|s| s.compute_time_us).collect();
-    times.sort_by(f64::total_cmp);
     result.notes.push(format!(
         "{name}: {label}; median step {:.0} µs including the EKF update; {resets} steps with a skipped update or a reset; final ĉ_A0 = {:.3} mol/l, k̂10 = {:.4e} 1/h (the plant's c_A0 is 5.10 and its k10 {:.4e}: the random walks absorb the whole mismatch, so they are lumped disturbances, not the plant's parameters)",
-        percentile(&times, 0.5).unwrap_or(f64::NAN),
+        median_time(t),
         t.steps.last().map_or(f64::NAN, |s| diagnostic(s, "estimate_c_a0")),
         t.steps.last().map_or(f64::NAN, |s| diagnostic(s, "estimate_k10")),
         run.built
@@ -161,21 +136,6 @@ fn fig2_checks(result: &mut ExperimentResult, run: &Run, label: &str) {
             "u.dilution",
             "u.Q_K",
         ]));
-}
-
-fn replaced(text: &str, from: &str, to: &str) -> Result<String, StrataError> {
-    if text.contains(from) {
-        Ok(text.replacen(from, to, 1))
-    } else {
-        Err(StrataError::Sim(SimError::Controller {
-            step: 0,
-            source: crate::error::ControlError::InvalidSetting {
-                field: "scenario".into(),
-                value: from.into(),
-                accepted: "a scenario line to replace".into(),
-            },
-        }))
-    }
 }
 
 fn run_ekf() -> Result<ExperimentResult, StrataError> {
@@ -233,12 +193,12 @@ fn run_ekf() -> Result<ExperimentResult, StrataError> {
     );
 
     // Chen et al.'s measurements alone: ϑ and ϑ_K, c_A0 augmented.
-    let temperatures = replaced(
+    let temperatures = variant(
         EPSAC_FIG2,
         "measured = [\"c_B\", \"theta\", \"theta_K\"]",
         "measured = [\"theta\", \"theta_K\"]",
     )?;
-    let temperatures = replaced(
+    let temperatures = variant(
         &temperatures,
         "measurement_noise = { c_B = 4e-6, theta = 0.0025, theta_K = 0.0025 }",
         "measurement_noise = { theta = 0.0025, theta_K = 0.0025 }",
@@ -316,7 +276,7 @@ fn campaign(
 /// only perturbs the measurements, which state feedback does not read).
 fn with_estimator(text: &str, kind: &str) -> Result<String, StrataError> {
     let (Some(start), Some(end)) = (text.find("[estimator]"), text.find("[bounds.input]")) else {
-        return Err(replaced(text, "[estimator]", "").unwrap_err());
+        return Err(variant(text, "[estimator]", "").unwrap_err());
     };
     Ok(format!(
         "{}[estimator]\nkind = \"{kind}\"\n\n{}",

@@ -11,6 +11,7 @@ mod experiment;
 mod lexicographic;
 mod model_checks;
 mod nmpc_study;
+mod scenario_runs;
 mod scenarios_solved;
 mod study_problems;
 mod two_tank_problem;

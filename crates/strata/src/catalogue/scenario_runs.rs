@@ -1,0 +1,54 @@
+//! Helpers of the experiments that run the shipped scenario files (the NMPC and the EKF
+//! studies): a scenario text run to its end, a variant of it with one line replaced, the
+//! median step time of a run and a step's diagnostic by name.
+
+use crate::error::{ControlError, SimError};
+use crate::scenario::{BuiltScenario, Scenario};
+use crate::sim::{SimOutcome, StepRecord, Trajectory, percentile};
+use crate::strata_error::StrataError;
+
+/// Replaces the first `from` of a scenario text, or fails.
+pub(super) fn variant(text: &str, from: &str, to: &str) -> Result<String, StrataError> {
+    if !text.contains(from) {
+        return Err(StrataError::Sim(SimError::Controller {
+            step: 0,
+            source: ControlError::InvalidSetting {
+                field: "scenario".into(),
+                value: from.into(),
+                accepted: "a scenario line to replace".into(),
+            },
+        }));
+    }
+    Ok(text.replacen(from, to, 1))
+}
+
+/// A finished run.
+pub(super) struct Run {
+    pub(super) built: BuiltScenario,
+    pub(super) outcome: SimOutcome,
+}
+
+/// Runs the scenario `text` (read from `file`) to its end; a run stopped early is an error.
+pub(super) fn run(text: &str, file: &str) -> Result<Run, StrataError> {
+    let mut built = Scenario::from_toml_str(text, file)?.build()?;
+    let outcome = built.run(&mut |_, _| {});
+    if let Some(error) = outcome.error.clone() {
+        return Err(StrataError::Sim(error));
+    }
+    Ok(Run { built, outcome })
+}
+
+/// The median controller time per step of a run, µs.
+pub(super) fn median_time(t: &Trajectory) -> f64 {
+    let mut times: Vec<f64> = t.steps.iter().map(|s| s.compute_time_us).collect();
+    times.sort_by(f64::total_cmp);
+    percentile(&times, 0.5).unwrap_or(f64::NAN)
+}
+
+/// A diagnostic of one step by name (NaN when absent).
+pub(super) fn diagnostic(step: &StepRecord, name: &str) -> f64 {
+    step.diagnostics
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map_or(f64::NAN, |(_, v)| *v)
+}
