@@ -46,8 +46,14 @@ fn compare_json_and_summary_json_agree_on_the_percentiles_of_one_run() {
     let summary: Value = serde_json::from_str(&run.built.summary_json(&run.outcome)).unwrap();
     let row = &compare["runs"][0];
     // 600 samples of 1..=40 µs, 15 each: rank 300 is 20 µs, rank 570 is 38 µs.
-    assert_eq!(number(row, &["step_time_us", "median"]), 20.0);
-    assert_eq!(number(row, &["step_time_us", "p95"]), 38.0);
+    assert_eq!(
+        number(row, &["step_time_us", "median"]).to_bits(),
+        20.0f64.to_bits()
+    );
+    assert_eq!(
+        number(row, &["step_time_us", "p95"]).to_bits(),
+        38.0f64.to_bits()
+    );
     for field in ["median", "p95", "max"] {
         assert_eq!(
             number(row, &["step_time_us", field]).to_bits(),
@@ -56,8 +62,14 @@ fn compare_json_and_summary_json_agree_on_the_percentiles_of_one_run() {
         );
     }
     // Iterations 0..=3, 150 each: rank 300 is 1.
-    assert_eq!(number(row, &["iterations", "median"]), 1.0);
-    assert_eq!(number(&summary, &["iterations", "median"]), 1.0);
+    assert_eq!(
+        number(row, &["iterations", "median"]).to_bits(),
+        1.0f64.to_bits()
+    );
+    assert_eq!(
+        number(&summary, &["iterations", "median"]).to_bits(),
+        1.0f64.to_bits()
+    );
 }
 
 #[test]

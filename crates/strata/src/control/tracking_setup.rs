@@ -108,7 +108,7 @@ pub(crate) fn tracking_setup(
                 .into(),
         ));
     }
-    let move_plan = MovePlan::for_problem(&problem);
+    let move_plan = MovePlan::for_problem(problem);
     let dims = PredictionDims::new(problem.model.as_ref(), &move_plan);
     let limits = (0..problem.model.info().output_dim())
         .map(|i| problem.output_limit(i))
