@@ -10,7 +10,7 @@ use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use strata::control::{Controller, EpsacController, EpsacSettings, Observation, SensitivityMethod};
 use strata::plants::{PlantKind, PlantSpec};
 use strata::problem::{ControlProblem, Horizon, Objective, Tracking};
-use strata::sim::Simulation;
+use strata::sim::{Simulation, percentile};
 
 struct Case {
     name: String,
@@ -132,9 +132,9 @@ fn bench(c: &mut Criterion) {
             "{}: closed loop of {} steps: iterations per step median {} max {}; step time median {:.1} µs, max {:.1} µs (wall clock inside the simulator)",
             case.name,
             iterations.len(),
-            iterations[iterations.len() / 2],
+            percentile(&iterations, 0.5).unwrap_or(0),
             iterations[iterations.len() - 1],
-            times[times.len() / 2],
+            percentile(&times, 0.5).unwrap_or(f64::NAN),
             times[times.len() - 1],
         );
         for &k in &case.samples {
