@@ -39,6 +39,7 @@
 
 pub mod analysis;
 pub mod bench;
+mod bounds;
 pub mod catalogue;
 pub mod control;
 pub mod equations;
@@ -58,9 +59,12 @@ pub mod sim;
 pub mod solve;
 pub mod sweep;
 
+mod strata_error;
+
 /// The README's code blocks, compiled and run as documentation tests.
 #[cfg(doctest)]
 #[doc = include_str!("../../../README.md")]
 mod readme {}
 
-pub use error::{ControlError, ModelError, SimError, StrataError};
+pub use error::{ControlError, ModelError, SimError};
+pub use strata_error::StrataError;

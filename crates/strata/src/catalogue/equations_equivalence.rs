@@ -9,11 +9,12 @@ use super::model_checks::{CSTR_ROUNDED_OPERATING_POINT, CSTR_STEADY_STATES};
 use super::{Check, Experiment, ExperimentResult};
 use crate::analysis::{NewtonSettings, discrete_step_response, steady_state, zoh_step_response};
 use crate::equations::ContinuousEquations;
-use crate::error::{ModelError, StrataError};
+use crate::error::ModelError;
 use crate::model::{ContinuousDynamics, continuous_jacobians};
 use crate::plants::Cstr;
 use crate::scenario::Scenario;
 use crate::sim::Trajectory;
+use crate::strata_error::StrataError;
 
 /// The equivalence experiment.
 pub(super) const EQUIVALENCE: Experiment = Experiment {

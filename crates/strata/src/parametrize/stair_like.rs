@@ -1,8 +1,8 @@
 //! Stair-like control strategy, eq. (9) of the lexicographic chapter.
 
 use super::clipped_step;
+use crate::bounds::Bounds;
 use crate::error::ControlError;
-use crate::problem::Bounds;
 
 /// `u(k) = u(k−1) + Δu(k)`, `u(k+j) = u(k+j−1) + β^j·Δu(k)`, `1 ≤ j ≤ p−1`: a single decision
 /// `Δu(k)` per input fixes the whole planned sequence, and every planned move has the sign of
@@ -151,7 +151,7 @@ impl StairLike {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::problem::Interval;
+    use crate::bounds::Interval;
 
     fn bounds() -> Bounds {
         Bounds {

@@ -4,11 +4,13 @@
 //!
 //! The format is documented in the README; every file under `scenarios/` is an example.
 
+mod annotations;
 mod bounds;
 mod build;
 mod comparison;
 mod context;
 pub(crate) mod controllers;
+mod equation_plant;
 mod error;
 mod estimator;
 mod file;
