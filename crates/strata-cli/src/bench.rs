@@ -10,7 +10,7 @@ use strata::bench::{BenchReport, Machine, cases, measure_case, measure_scaling, 
 
 use crate::error::CliError;
 use crate::output::{Staging, write_atomic};
-use crate::run::progress_bar;
+use crate::progress::progress_bar;
 
 /// Seconds of timed stepping per case (1 to 5 closed loops), by mode.
 const SECONDS_PER_CASE: f64 = 3.0;

@@ -5,24 +5,18 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use strata::scenario::{Comparison, Scenario};
+use strata::scenario::Comparison;
 
 use crate::error::CliError;
 use crate::output::{Staging, write_atomic};
-use crate::run::progress_bar;
+use crate::progress::progress_bar;
 
-/// Runs the scenarios and writes the comparison.
-pub fn compare(paths: &[PathBuf], out: &Path) -> Result<ExitCode, CliError> {
+/// Runs the scenarios, each with the `--set` keys `settings`, and writes the comparison.
+pub fn compare(paths: &[PathBuf], out: &Path, settings: &[String]) -> Result<ExitCode, CliError> {
+    let settings = crate::run::parse_settings(settings)?;
     let mut built = Vec::new();
     for path in paths {
-        let text = crate::run::read_scenario(path)?;
-        let scenario_error = |source| CliError::Scenario {
-            path: path.clone(),
-            source,
-        };
-        let scenario =
-            Scenario::from_toml_str(&text, &path.display().to_string()).map_err(scenario_error)?;
-        let one = scenario.build().map_err(scenario_error)?;
+        let one = crate::run::build_scenario(path, &settings, false)?;
         for warning in &one.warnings {
             crate::console::warn(&format!("warning: {}: {warning}", path.display()));
         }

@@ -19,6 +19,19 @@ pub enum CliError {
         path: PathBuf,
         source: strata::scenario::ScenarioError,
     },
+    /// A `--set` key or value that the scenario does not accept (the key path, the value or
+    /// what the built scenario says of it).
+    #[error("{}: --set {settings}: {}{}", path.display(), first_line(source), keys_hint(source))]
+    Setting {
+        path: PathBuf,
+        settings: String,
+        source: strata::scenario::ScenarioError,
+    },
+    /// A `--set` argument that is not `KEY=VALUE`.
+    #[error(
+        "--set `{setting}`: not KEY=VALUE; accepted: a dotted key of the scenario file and a value, such as --set problem.prediction_horizon=20 or --set controller.kind=nmpc"
+    )]
+    SettingSyntax { setting: String },
     /// An output could not be written.
     #[error("cannot write `{}`: {source}", path.display())]
     Write {
@@ -58,6 +71,12 @@ fn at(error: &strata::scenario::ScenarioError) -> String {
     error
         .location()
         .map_or_else(String::new, |(line, column)| format!(":{line}:{column}"))
+}
+
+/// The first line of an error's message: what is wrong, without the quoted line of the
+/// scenario text with the settings applied (which is not the user's file).
+fn first_line(error: &strata::scenario::ScenarioError) -> String {
+    error.to_string().lines().next().unwrap_or("").to_string()
 }
 
 fn keys_hint(error: &strata::scenario::ScenarioError) -> String {

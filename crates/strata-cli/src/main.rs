@@ -11,6 +11,7 @@ mod console;
 mod error;
 mod output;
 mod plants_cmd;
+mod progress;
 mod report_intro;
 mod reproduce;
 mod run;
@@ -39,6 +40,10 @@ enum Command {
         /// Output directory (created if missing).
         #[arg(long, default_value = "out")]
         out: PathBuf,
+        /// Set a scalar key of the scenario file by its dotted path, as a [sweep] does
+        /// (repeatable): --set problem.prediction_horizon=20 --set controller.kind=nmpc.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
         /// Exit with status 4 when a step did not end `solved` or `open` (the outputs are
         /// written all the same).
         #[arg(long)]
@@ -68,6 +73,9 @@ enum Command {
         /// Output directory (created if missing).
         #[arg(long, default_value = "compare")]
         out: PathBuf,
+        /// Set a scalar key by its dotted path in every scenario (repeatable), as for `run`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
     /// Run every variant of a scenario's [sweep] section (plant parameters, noise seeds, any
     /// scalar key) in parallel and write sweep.csv, sweep.json and sweep.svg; or, with
@@ -134,13 +142,18 @@ fn main() -> ExitCode {
         Command::Run {
             scenario,
             out,
+            set,
             strict,
             allow_large,
-        } => run::run(&scenario, &out, strict, allow_large),
+        } => run::run(&scenario, &out, &set, strict, allow_large),
         Command::Reproduce { out, only } => reproduce::reproduce(&out, only.as_deref()),
         Command::Bench { out, quick, only } => bench::bench(&out, quick, only.as_deref()),
         Command::Plants { file } => plants_cmd::plants(file.as_deref()),
-        Command::Compare { scenarios, out } => compare::compare(&scenarios, &out),
+        Command::Compare {
+            scenarios,
+            out,
+            set,
+        } => compare::compare(&scenarios, &out, &set),
         Command::Sweep {
             scenario,
             out,

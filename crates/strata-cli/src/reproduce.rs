@@ -13,7 +13,6 @@ use strata::catalogue::{
 use crate::error::CliError;
 use crate::output::{Staging, write_atomic, write_figure};
 use crate::report_intro::{INTRODUCTION, guide};
-use crate::run::progress_bar;
 
 fn number(v: f64) -> Value {
     if v.is_finite() { json!(v) } else { Value::Null }
@@ -56,10 +55,10 @@ pub fn reproduce(out: &Path, only: Option<&str>) -> Result<ExitCode, CliError> {
         "interrupted: nothing written; `{}` holds the previous report, if any",
         out.display()
     ));
-    let bar = progress_bar(list.len() as u64, "reproducing");
+    let mut progress = crate::progress::Steps::new(list.len(), "reproducing");
     let mut sections = Vec::new();
     for experiment in &list {
-        bar.set_message(experiment.id.to_string());
+        progress.start(experiment.id);
         let started = Instant::now();
         let mut result = match (experiment.run)() {
             Ok(result) => result,
@@ -73,6 +72,7 @@ pub fn reproduce(out: &Path, only: Option<&str>) -> Result<ExitCode, CliError> {
             },
         };
         let seconds = started.elapsed().as_secs_f64();
+        progress.finish_one(experiment.id, seconds);
         let mut figure_files = Vec::new();
         for figure in &result.figures {
             let file = format!("{}.svg", figure.name);
@@ -88,9 +88,8 @@ pub fn reproduce(out: &Path, only: Option<&str>) -> Result<ExitCode, CliError> {
             result,
             figure_files,
         });
-        bar.inc(1);
     }
-    bar.finish_and_clear();
+    progress.finish();
 
     let checks: Vec<Value> = sections
         .iter()

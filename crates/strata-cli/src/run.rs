@@ -6,7 +6,6 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use strata::io::CsvStream;
 use strata::scenario::{BuiltScenario, Scenario};
 use strata::sim::{
@@ -16,31 +15,28 @@ use strata::sim::{
 use crate::error::CliError;
 use crate::output::{Staging, write_atomic, write_atomic_with, write_figure};
 
-/// Samples between progress-bar updates.
+/// Samples between progress updates.
 const PROGRESS_EVERY: usize = 25;
-
-pub fn progress_bar(total: u64, message: &str) -> ProgressBar {
-    let bar = ProgressBar::new(total);
-    if let Ok(style) =
-        ProgressStyle::with_template("{msg:40!} [{bar:30}] {pos}/{len} ({elapsed}, eta {eta})")
-    {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar.set_message(message.to_string());
-    bar
-}
 
 /// Largest scenario file read, bytes (16 MiB).
 pub const MAX_SCENARIO_BYTES: u64 = 16 * 1024 * 1024;
 
-/// The text of the scenario file `path`, reading at most [`MAX_SCENARIO_BYTES`] of it (devices
-/// such as `/dev/zero` included); a larger file is an error naming the file and the limit.
+/// The text of the scenario file `path`, reading at most [`MAX_SCENARIO_BYTES`] of it; a larger
+/// file is an error naming the file and the limit. Only a regular file (or a link to one) is
+/// read: a named pipe with no writer would block forever, and a device never ends.
 pub fn read_scenario(path: &Path) -> Result<String, CliError> {
     use std::io::Read as _;
     let error = |source| CliError::Read {
         path: path.to_path_buf(),
         source,
     };
+    let kind = std::fs::metadata(path).map_err(error)?.file_type();
+    if !kind.is_file() {
+        return Err(error(std::io::Error::other(format!(
+            "it is {}, not a regular file; accepted: a scenario file (TOML) on disk — write a pipe's or a device's text to a file first",
+            file_kind(&kind)
+        ))));
+    }
     let file = std::fs::File::open(path).map_err(error)?;
     let mut text = String::new();
     file.take(MAX_SCENARIO_BYTES + 1)
@@ -54,21 +50,97 @@ pub fn read_scenario(path: &Path) -> Result<String, CliError> {
     Ok(text)
 }
 
+/// What a file that is not a regular file is, for the message that refuses it.
+fn file_kind(kind: &std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt as _;
+        if kind.is_fifo() {
+            return "a named pipe (FIFO)";
+        }
+        if kind.is_char_device() || kind.is_block_device() {
+            return "a device";
+        }
+        if kind.is_socket() {
+            return "a socket";
+        }
+    }
+    if kind.is_dir() {
+        "a directory"
+    } else {
+        "not a regular file"
+    }
+}
+
+/// `KEY=VALUE` of `--set`, split at the first `=`; anything else is an error naming it.
+pub fn parse_settings(settings: &[String]) -> Result<Vec<(String, String)>, CliError> {
+    settings
+        .iter()
+        .map(|s| match s.split_once('=') {
+            Some((key, value)) if !key.trim().is_empty() => {
+                Ok((key.trim().to_string(), value.trim().to_string()))
+            }
+            _ => Err(CliError::SettingSyntax { setting: s.clone() }),
+        })
+        .collect()
+}
+
+/// The scenario `path`, with the `--set` keys `settings` set as a `[sweep]` variant sets its
+/// keys ([`strata::sweep::with_keys`]), built. An error of the file itself is reported at its
+/// line in the file; one that only the settings cause names the settings.
+pub fn build_scenario(
+    path: &Path,
+    settings: &[(String, String)],
+    allow_large: bool,
+) -> Result<BuiltScenario, CliError> {
+    let text = read_scenario(path)?;
+    let file = path.display().to_string();
+    let scenario_error = |source| CliError::Scenario {
+        path: path.to_path_buf(),
+        source,
+    };
+    let scenario = Scenario::from_toml_str(&text, &file)
+        .map_err(scenario_error)?
+        .allow_large(allow_large);
+    if settings.is_empty() {
+        return scenario.build().map_err(scenario_error);
+    }
+    let setting_error = |source| CliError::Setting {
+        path: path.to_path_buf(),
+        settings: settings
+            .iter()
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect::<Vec<_>>()
+            .join(" --set "),
+        source,
+    };
+    let set_text = strata::sweep::with_keys(&text, settings).map_err(setting_error)?;
+    match Scenario::from_toml_str(&set_text, &file).and_then(|s| s.allow_large(allow_large).build())
+    {
+        Ok(built) => Ok(built),
+        Err(source) => {
+            // The file's own error, at its line, before one of the settings.
+            scenario.build().map_err(scenario_error)?;
+            Err(setting_error(source))
+        }
+    }
+}
+
 /// Exit status of a `--strict` run with unsolved steps.
 pub const UNSOLVED_EXIT: u8 = 4;
 
 /// Runs `path`, writes the outputs to `out`; with `strict`, a run with a step that did not end
 /// `solved` or `open` exits with [`UNSOLVED_EXIT`].
-pub fn run(path: &Path, out: &Path, strict: bool, allow_large: bool) -> Result<ExitCode, CliError> {
-    let text = read_scenario(path)?;
-    let scenario_error = |source| CliError::Scenario {
-        path: path.to_path_buf(),
-        source,
-    };
-    let scenario = Scenario::from_toml_str(&text, &path.display().to_string())
-        .map_err(scenario_error)?
-        .allow_large(allow_large);
-    let mut built = scenario.build().map_err(scenario_error)?;
+/// `settings` are the `--set` keys.
+pub fn run(
+    path: &Path,
+    out: &Path,
+    settings: &[String],
+    strict: bool,
+    allow_large: bool,
+) -> Result<ExitCode, CliError> {
+    let settings = parse_settings(settings)?;
+    let mut built = build_scenario(path, &settings, allow_large)?;
     for warning in &built.warnings {
         crate::console::warn(&format!("warning: {}: {warning}", path.display()));
     }
@@ -82,13 +154,14 @@ pub fn run(path: &Path, out: &Path, strict: bool, allow_large: bool) -> Result<E
         out.display()
     ));
     let steps = built.simulation.steps();
-    let bar = progress_bar(steps as u64, &built.name);
+    let mut progress = crate::progress::Quiet::new(steps as u64, &built.name);
     let streamed = stream(&mut built, &staging, &mut |done| {
         if done % PROGRESS_EVERY == 0 {
-            bar.set_position(done as u64);
+            progress.set(done as u64);
         }
     });
-    bar.finish_and_clear();
+    progress.set(steps as u64);
+    progress.finish();
     let (outcome, summary) = streamed?;
     let trajectory = &outcome.trajectory;
     let unsolved = &summary.unsolved;
@@ -119,7 +192,7 @@ pub fn run(path: &Path, out: &Path, strict: bool, allow_large: bool) -> Result<E
     let finals: Vec<String> = summary
         .final_outputs
         .iter()
-        .map(|(n, v)| format!("{n} = {v:.4}"))
+        .map(|(n, v)| format!("{n} = {}", strata::figure::compact_number(*v, 6)))
         .collect();
     crate::console::say(&format!("final outputs: {}", finals.join(", ")));
     crate::console::say(&format!(

@@ -107,7 +107,7 @@ pub fn sweep(path: &Path, out: &Path, mode: &Mode<'_>) -> Result<ExitCode, CliEr
     }
     let sink = Mutex::new((file, header.is_some(), None::<std::io::Error>));
     let total = todo.len();
-    let bar = crate::run::progress_bar(total as u64, &format!("sweep {}", path.display()));
+    let bar = crate::progress::progress_bar(total as u64, &format!("sweep {}", path.display()));
     let terminal = std::io::stderr().is_terminal();
     let counter = Mutex::new(0usize);
     let started = Instant::now();

@@ -354,6 +354,19 @@ fn reproduce_writes_report_and_checks() {
         "{}",
         String::from_utf8_lossy(&output.stdout)
     );
+    // Off a terminal, one plain line per finished experiment on stderr.
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let progress: Vec<&str> = stderr.lines().filter(|l| l.starts_with('[')).collect();
+    assert!(!progress.is_empty(), "{stderr}");
+    let total = progress.len();
+    for (k, line) in progress.iter().enumerate() {
+        assert!(
+            line.starts_with(&format!("[{}/{total}] ", k + 1))
+                && line.contains("model … ")
+                && line.ends_with(" s"),
+            "{line}"
+        );
+    }
     let checks: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("checks.json")).unwrap()).unwrap();
     let list = checks.as_array().unwrap();
@@ -1191,5 +1204,158 @@ fn messages_speak_of_the_file_not_of_rust_types() {
         for internal in ["untagged", "enum", "i128", "i64", "u64", "usize", "f64"] {
             assert!(!stderr.contains(internal), "`{internal}` in: {stderr}");
         }
+    }
+}
+
+/// VALID with an output bound that the held input violates.
+const BOUNDED: &str = r#"
+name = "tank"
+duration = 20.0
+[plant]
+kind = "two_tank"
+[initial]
+state = { y1 = 80.0, y2 = 0.0 }
+input = { u = 20.0 }
+[bounds.input]
+u = [20.0, 80.0]
+[bounds.output]
+y1 = [0.0, 50.0]
+[controller]
+kind = "hold"
+"#;
+
+fn write_scenario(dir: &Path, text: &str) -> String {
+    let file = dir.join("scenario.toml");
+    std::fs::write(&file, text).expect("scenario written");
+    file.display().to_string()
+}
+
+fn summary_of(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary"))
+        .expect("summary.json is JSON")
+}
+
+#[test]
+fn set_changes_scalar_keys_and_refuses_unknown_keys_and_bad_values() {
+    let dir = temp_dir("set");
+    let file = write_scenario(&dir, BOUNDED);
+    let out = dir.join("out");
+    let output = strata(&[
+        "run",
+        &file,
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "duration=10",
+        "--set",
+        "initial.state.y1=40",
+    ]);
+    assert!(output.status.success(), "{output:?}");
+    let summary = summary_of(&out);
+    assert_eq!(summary["steps"], 10, "{summary}");
+    // y1 starts at 40, below its bound of 50, and falls: no violation.
+    assert_eq!(summary["violations"]["y.y1.high"], 0, "{summary}");
+    for (setting, must_mention) in [
+        ("problem.foo=3", vec!["problem", "foo"]),
+        ("controller.nonsense=1", vec!["nonsense", "controller"]),
+        ("initial.state.y1=high", vec!["initial.state.y1", "high"]),
+        ("nosuch.key=1", vec!["nosuch", "accepted"]),
+        ("bounds=1", vec!["bounds", "accepted"]),
+        ("duration", vec!["KEY=VALUE", "accepted"]),
+    ] {
+        let out = dir.join("refused");
+        let output = strata(&[
+            "run",
+            &file,
+            "--out",
+            out.to_str().unwrap(),
+            "--set",
+            setting,
+        ]);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{setting}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{setting}: {stderr}");
+        for m in must_mention {
+            assert!(stderr.contains(m), "{setting}: mentions `{m}`: {stderr}");
+        }
+        assert!(!out.exists(), "{setting}: nothing written");
+    }
+    // compare takes the same settings for every scenario.
+    let compared = dir.join("compared");
+    let output = strata(&[
+        "compare",
+        &file,
+        &file,
+        "--out",
+        compared.to_str().unwrap(),
+        "--set",
+        "duration=5",
+    ]);
+    assert!(output.status.success(), "{output:?}");
+    let json: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(compared.join("compare.json")).expect("compare.json"),
+    )
+    .expect("JSON");
+    assert!(json.to_string().contains("\"steps\":5"), "{json}");
+}
+
+#[test]
+fn summary_gives_the_largest_violation_of_each_bound_and_the_console_prints_short_numbers() {
+    let dir = temp_dir("max-violation");
+    let file = write_scenario(&dir, &BOUNDED.replace("y1 = 80.0", "y1 = 1e306"));
+    let out = dir.join("out");
+    let output = strata(&["run", &file, "--out", out.to_str().unwrap()]);
+    assert!(output.status.success(), "{output:?}");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(stdout.contains("y1 = 1e306"), "{stdout}");
+    assert!(stdout.lines().all(|l| l.len() < 200), "{stdout}");
+    let file = write_scenario(&dir, BOUNDED);
+    let output = strata(&["run", &file, "--out", out.to_str().unwrap()]);
+    assert!(output.status.success(), "{output:?}");
+    let summary = summary_of(&out);
+    // y1 starts at 80 against its upper bound 50 and falls from there.
+    let worst = summary["max_violation"]["y.y1.high"]
+        .as_f64()
+        .expect("a number");
+    assert!((worst - 30.0).abs() < 1e-9, "{summary}");
+    assert_eq!(summary["max_violation"]["u.u.low"], 0.0, "{summary}");
+    assert!(summary["violations"]["y.y1.high"].as_u64() > Some(0));
+}
+
+#[cfg(unix)]
+#[test]
+fn a_named_pipe_or_a_device_is_refused_instead_of_read_forever() {
+    let dir = temp_dir("fifo");
+    let fifo = dir.join("scenario.toml");
+    let made = Command::new("mkfifo").arg(&fifo).status();
+    if !made.is_ok_and(|s| s.success()) {
+        return; // no mkfifo on this machine
+    }
+    for path in [fifo.to_str().unwrap(), "/dev/zero"] {
+        let out = dir.join("out");
+        let mut child = Command::new(env!("CARGO_BIN_EXE_strata"))
+            .args(["run", path, "--out", out.to_str().unwrap()])
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("strata starts");
+        // A refusal is immediate; a reader blocked on the pipe is stopped after a minute so
+        // that the test fails instead of hanging.
+        let mut waited = 0;
+        let status = loop {
+            if let Some(status) = child.try_wait().expect("wait") {
+                break Some(status);
+            }
+            if waited > 600 {
+                let _ = child.kill();
+                break None;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(100));
+            waited += 1;
+        };
+        let output = child.wait_with_output().expect("output");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(status.and_then(|s| s.code()), Some(2), "{path}: {stderr}");
+        assert!(stderr.contains("not a regular file"), "{path}: {stderr}");
+        assert!(!out.exists(), "{path}");
     }
 }

@@ -61,6 +61,7 @@ fn document(run: &RunSummary<'_>) -> Value {
             "max": finite(iter_stats.max),
         },
         "violations": summary.violations.iter().map(|v| (v.bound.clone(), v.count)).collect::<BTreeMap<_, _>>(),
+        "max_violation": summary.violations.iter().map(|v| (v.bound.clone(), finite(v.max_violation))).collect::<BTreeMap<_, _>>(),
         "total_violations": summary.total_violations(),
         "status_counts": summary.status_counts,
         "unsolved_steps": unsolved.total(),
@@ -69,8 +70,8 @@ fn document(run: &RunSummary<'_>) -> Value {
 }
 
 /// The summary document of a run as pretty-printed JSON: scenario, plant, controller, steps,
-/// final outputs and inputs, computation time and iteration statistics, violation and status
-/// counts, `completed` and `error`, and the steps that did not end solved or open
+/// final outputs and inputs, computation time and iteration statistics, violation counts and
+/// the largest distance beyond each bound (`max_violation`), status counts, `completed` and `error`, and the steps that did not end solved or open
 /// (`unsolved_steps`, `first_unsolved_step`).
 pub fn summary_json(run: &RunSummary<'_>) -> String {
     serde_json::to_string_pretty(&document(run)).unwrap_or_else(|_| "{}".into())

@@ -21,13 +21,16 @@ pub struct TimingStats {
     pub max: f64,
 }
 
-/// Number of samples at which one bound was violated.
+/// Number of samples at which one bound was violated, and by how much at most.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Violation {
     /// Bound name, `u.NAME`, `du.NAME` or `y.NAME`, then `.low` or `.high`.
     pub bound: String,
     /// Samples violating it.
     pub count: usize,
+    /// Largest distance beyond the bound over the violating samples, in the signal's unit
+    /// (0 when `count` is 0).
+    pub max_violation: f64,
 }
 
 /// Summary of a run.
@@ -123,6 +126,8 @@ struct Counter {
     limit: f64,
     low: bool,
     count: usize,
+    /// Largest distance beyond the limit among the violating samples.
+    worst: f64,
 }
 
 /// A [`Summary`] built one step at a time, as a run streams its steps (the memory it keeps is
@@ -156,6 +161,7 @@ impl SummaryBuilder {
                         limit,
                         low,
                         count: 0,
+                        worst: 0.0,
                     });
                 }
             }
@@ -199,6 +205,10 @@ impl SummaryBuilder {
                 v > c.limit + slack
             };
             c.count += usize::from(violated);
+            if violated {
+                let beyond = if c.low { c.limit - v } else { v - c.limit };
+                c.worst = c.worst.max(beyond);
+            }
         }
         self.previous_input.copy_from_slice(&step.input);
         match &mut self.last_outputs {
@@ -240,6 +250,7 @@ impl SummaryBuilder {
                 .map(|c| Violation {
                     bound: c.bound.clone(),
                     count: c.count,
+                    max_violation: c.worst,
                 })
                 .collect(),
             iterations: TimingStats::of_counts(&self.iterations),

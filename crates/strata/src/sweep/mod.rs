@@ -6,4 +6,4 @@ mod run;
 mod spec;
 
 pub use run::{SegmentOffset, SweepRun, collect_variant, run_sweep, run_variant};
-pub use spec::{MAX_VARIANTS, Sweep, Variant, describe_values};
+pub use spec::{MAX_VARIANTS, Sweep, Variant, describe_values, with_keys};

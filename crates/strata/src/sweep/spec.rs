@@ -377,6 +377,58 @@ impl Sweep {
     }
 }
 
+/// `text` with every `(dotted key, value)` of `settings` set, as a `[sweep]` variant sets its
+/// keys (`strata run --set problem.prediction_horizon=20`): the value is read as a TOML value
+/// (`20`, `0.5`, `true`, `"epsac"`), else taken as a string (`epsac`); only a scalar can be set,
+/// and every parent of the key must exist in the file except `plant.parameters`. The scenario
+/// built from the result checks the key and the value as it checks the file's own.
+pub fn with_keys(text: &str, settings: &[(String, String)]) -> Result<String, ScenarioError> {
+    let mut table: toml::Table =
+        toml::from_str(text).map_err(|e| ScenarioError::parse(text, &e))?;
+    for (dotted, written) in settings {
+        let field = format!("--set {dotted}");
+        let path: Vec<String> = dotted.split('.').map(str::to_string).collect();
+        if path.iter().any(String::is_empty) || path[0] == "sweep" {
+            return Err(invalid(
+                &field,
+                "not a key path",
+                "a dotted path such as problem.prediction_horizon",
+            ));
+        }
+        let value = toml::from_str::<toml::Table>(&format!("value = {written}"))
+            .ok()
+            .and_then(|mut t| t.remove("value"))
+            .unwrap_or_else(|| toml::Value::String(written.clone()));
+        if matches!(value, toml::Value::Array(_) | toml::Value::Table(_)) {
+            return Err(invalid(
+                &field,
+                format!("`{written}` is not a scalar"),
+                "a number, a string or a boolean",
+            ));
+        }
+        let existing = path[..path.len() - 1]
+            .iter()
+            .try_fold(&table, |t, k| t.get(k).and_then(toml::Value::as_table))
+            .and_then(|t| t.get(&path[path.len() - 1]));
+        if let Some(toml::Value::Table(_) | toml::Value::Array(_)) = existing {
+            return Err(invalid(
+                &field,
+                "a section or a list, not a scalar key",
+                "the dotted path of a number, string or boolean",
+            ));
+        }
+        set(&mut table, &path, value).map_err(|problem| {
+            invalid(
+                &field,
+                problem,
+                "a key whose parent section exists in the scenario",
+            )
+        })?;
+    }
+    toml::to_string(&table)
+        .map_err(|e| invalid("--set", e.to_string(), "values a scenario TOML can hold"))
+}
+
 /// `k10 = "+", noise_seed = 3`.
 pub fn describe_values(values: &[(String, String)]) -> String {
     values
