@@ -1359,3 +1359,54 @@ fn a_named_pipe_or_a_device_is_refused_instead_of_read_forever() {
         assert!(!out.exists(), "{path}");
     }
 }
+
+#[test]
+fn figures_label_events_shortly_and_show_far_bounds_as_markers() {
+    let dir = temp_dir("figure-events");
+    let text = BOUNDED.replace("y1 = [0.0, 50.0]", "y1 = [0.0, 1000.0]")
+        + "[[events]]\nt = 5.0\nreference = { y1 = 60.5666390146827502 }\n";
+    let file = write_scenario(&dir, &text);
+    let out = dir.join("out");
+    let output = strata(&["run", &file, "--out", out.to_str().unwrap()]);
+    assert!(output.status.success(), "{output:?}");
+    let svg = std::fs::read_to_string(out.join("plot.svg")).expect("plot.svg");
+    assert!(svg.contains("y1 → 60.57"), "short event label");
+    assert!(!svg.contains("60.5666390146827502"), "no 16-digit label");
+    // y1 falls from 80 to about 55: the bound at 1000 is a marker, not the axis' top.
+    assert!(svg.contains("↑ bounds 1000"), "far bound marker");
+    assert!(
+        !svg.contains(">800<") && !svg.contains(">1000<"),
+        "axis fits the data"
+    );
+}
+
+#[test]
+fn compare_names_each_of_six_runs_once_above_the_panels() {
+    let dir = temp_dir("compare-six");
+    let files: Vec<String> = (0..6)
+        .map(|k| {
+            let file = dir.join(format!("run{k}.toml"));
+            std::fs::write(
+                &file,
+                BOUNDED.replace("name = \"tank\"", &format!("name = \"tank_number_{k}\"")),
+            )
+            .expect("scenario written");
+            file.display().to_string()
+        })
+        .collect();
+    let out = dir.join("out");
+    let mut args = vec!["compare"];
+    args.extend(files.iter().map(String::as_str));
+    args.extend(["--out", out.to_str().unwrap()]);
+    let output = strata(&args);
+    assert!(output.status.success(), "{output:?}");
+    let svg = std::fs::read_to_string(out.join("compare.svg")).expect("compare.svg");
+    for k in 0..6 {
+        let label = format!("tank_number_{k} (");
+        assert_eq!(
+            svg.matches(&label).count(),
+            1,
+            "{label} once, in the runs' legend"
+        );
+    }
+}

@@ -102,9 +102,10 @@ fn run_robot() -> Result<ExperimentResult, StrataError> {
                 0.0,
                 summary.total_violations() as f64,
             )
-            .with_detail(
-                "samples outside the torque bounds or the φ, r ranges (counted by the simulator)",
-            )
+            .with_detail(format!(
+                "samples outside the torque bounds or the φ, r ranges (counted by the simulator); {}",
+                summary.describe_violations("")
+            ))
             .published("SPEC B.5 constraints: φ ∈ [0°, 270°], r ∈ [0.27, 1] m, T1 ∈ [−20, 20] N m, T2 ∈ [−10, 10] N m; none may be violated"),
         );
         result.notes.push(iteration_note(&name, &outcome));
@@ -139,7 +140,10 @@ fn run_cstr() -> Result<ExperimentResult, StrataError> {
             0.0,
             input_violations as f64,
         )
-        .with_detail("samples with V̇/V_R outside [3, 35] 1/h or Q̇_K outside [−9000, 0] kJ/h")
+        .with_detail(format!(
+            "samples with V̇/V_R outside [3, 35] 1/h or Q̇_K outside [−9000, 0] kJ/h; {}",
+            summary.describe_violations("u.")
+        ))
         .published("SPEC B.6 input constraints 3 ≤ V̇/V_R ≤ 35 1/h, −9000 ≤ Q̇_K ≤ 0 kJ/h; none may be violated"),
     );
     result.notes.push(iteration_note(&name, &outcome));

@@ -293,7 +293,10 @@ fn run_robot() -> Result<ExperimentResult, StrataError> {
                 0.0,
                 summary.total_violations() as f64,
             )
-            .with_detail("samples outside the torque bounds or the φ, r ranges")
+            .with_detail(format!(
+                "samples outside the torque bounds or the φ, r ranges; {}",
+                summary.describe_violations("")
+            ))
             .published("SPEC B.5 constraints"),
         );
         let (me, mn) = (median_time(te), median_time(tn));
@@ -301,10 +304,18 @@ fn run_robot() -> Result<ExperimentResult, StrataError> {
             "{name}: per-step time median NMPC {mn:.1} µs, EPSAC (LTI) {me:.1} µs: ratio NMPC/EPSAC {:.1} (the study: {STUDY_TIME_RATIO:.1}, 39.2 min against 2.1 min for the whole experiment in interpreted MATLAB); wall clock of this run, not a benchmark",
             mn / me
         ));
-        result.figures.push(
-            nmpc.built
-                .figure(&format!("{}_nmpc", epsac.built.name), &nmpc.outcome),
+        // The NMPC run is the EPSAC file with its controller kind changed: its name and
+        // description are the EPSAC scenario's, so the figure says what was run.
+        let mut figure = nmpc
+            .built
+            .figure(&format!("{}_nmpc", epsac.built.name), &nmpc.outcome);
+        figure.title = format!("{}_nmpc", epsac.built.name);
+        figure.subtitle = format!(
+            "standard NMPC (SQP, adjoint gradients) on the problem of {} (controller {})",
+            epsac.built.name,
+            nmpc.built.controller.name()
         );
+        result.figures.push(figure);
     }
     Ok(result)
 }
@@ -510,7 +521,10 @@ fn run_fig2() -> Result<ExperimentResult, StrataError> {
             0.0,
             inputs as f64,
         )
-        .with_detail("samples with V̇/V_R outside [3, 35] 1/h or Q̇_K outside [−9000, 0] kJ/h")
+        .with_detail(format!(
+            "samples with V̇/V_R outside [3, 35] 1/h or Q̇_K outside [−9000, 0] kJ/h; {}",
+            summary.describe_violations("u.")
+        ))
         .published("SPEC B.6 input constraints"),
     );
     result.notes.push(format!(

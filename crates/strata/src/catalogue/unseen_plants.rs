@@ -134,7 +134,10 @@ fn run() -> Result<ExperimentResult, StrataError> {
                 0.0,
                 summary.total_violations() as f64,
             )
-            .with_detail("samples outside the input bounds or the hard output bounds")
+            .with_detail(format!(
+                "samples outside the input bounds or the hard output bounds; {}",
+                summary.describe_violations("")
+            ))
             .chosen("hard bounds are never violated"),
         );
         let unsolved = UnsolvedSteps::of(trajectory);

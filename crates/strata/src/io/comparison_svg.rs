@@ -4,13 +4,20 @@
 use plotters::prelude::*;
 
 use super::OutputError;
-use super::svg::{Entry, LEGEND_WIDTH, draw_legend, panel_chart, plot_range, unplottable};
+use super::svg::{
+    Entry, LEGEND_WIDTH, draw_far_levels, draw_legend, held, is_far, panel_chart, plot_range,
+    room_for_markers, unplottable,
+};
 use crate::problem::Bounds;
 use crate::sim::Trajectory;
 
 const WIDTH: u32 = 900;
 const PANEL_HEIGHT: u32 = 220;
 const TITLE_HEIGHT: u32 = 40;
+/// Height of one row of the runs' legend under the title, px; the runs fill two columns.
+const RUN_ROW_HEIGHT: u32 = 17;
+/// Characters of a run's label in the legend under the title (longer ones end in "…").
+const RUN_LABEL_CHARS: usize = 68;
 /// Colours of the runs, in order (repeated beyond eight runs).
 const COLOURS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
@@ -61,18 +68,23 @@ fn render(
             bounds.input[i].high,
         ));
     }
-    let height = TITLE_HEIGHT + PANEL_HEIGHT * signals.len().max(1) as u32;
+    // The runs are named once, under the title (two columns); each panel's legend has only
+    // the reference, bounds and events, so that six runs or more fit.
+    let run_rows = runs.len().div_ceil(2) as u32;
+    let head_height = TITLE_HEIGHT + RUN_ROW_HEIGHT * run_rows + 4;
+    let height = head_height + PANEL_HEIGHT * signals.len().max(1) as u32;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (WIDTH, height)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let (head, body) = root.split_vertically(TITLE_HEIGHT);
+        let (head, body) = root.split_vertically(head_height);
         head.draw_text(
             title,
             &TextStyle::from(("sans-serif", 18).into_font()).color(&BLACK),
             (10, 12),
         )
         .map_err(|e| e.to_string())?;
+        run_legend(&head, runs)?;
         let areas = body.split_evenly((signals.len().max(1), 1));
         for (area, (name, output, low, high)) in areas.iter().zip(&signals) {
             panel(area, runs, name, *output, (*low, *high), events)?;
@@ -80,6 +92,42 @@ fn render(
         root.present().map_err(|e| e.to_string())?;
     }
     Ok(svg)
+}
+
+/// The runs' colours and labels, in two columns under the title.
+fn run_legend<DB: DrawingBackend>(
+    head: &DrawingArea<DB, plotters::coord::Shift>,
+    runs: &[(String, &Trajectory)],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let rows = runs.len().div_ceil(2);
+    let column_width = (WIDTH / 2) as i32;
+    for (k, (label, _)) in runs.iter().enumerate() {
+        let colour = COLOURS[k % COLOURS.len()];
+        let (column, row) = (k / rows.max(1), k % rows.max(1));
+        let x = 10 + column_width * column as i32;
+        let y = TITLE_HEIGHT as i32 + RUN_ROW_HEIGHT as i32 * row as i32 + 8;
+        head.draw(&PathElement::new(
+            vec![(x, y), (x + 28, y)],
+            colour.stroke_width(2),
+        ))
+        .map_err(err)?;
+        let text: String = if label.chars().count() > RUN_LABEL_CHARS {
+            label.chars().take(RUN_LABEL_CHARS - 1).collect::<String>() + "…"
+        } else {
+            label.clone()
+        };
+        head.draw(&Text::new(
+            text,
+            (x + 34, y - 7),
+            ("sans-serif", 12).into_font(),
+        ))
+        .map_err(err)?;
+    }
+    Ok(())
 }
 
 fn panel<DB: DrawingBackend>(
@@ -127,9 +175,29 @@ where
         lo = lo.min(*v);
         hi = hi.max(*v);
     }
+    // Bounds near the data widen the axis; far ones are markers at the edge.
+    let finite_bounds: Vec<f64> = [bound.0, bound.1]
+        .into_iter()
+        .filter(|v| v.is_finite() && v.abs() <= 1e300)
+        .collect();
+    let (data_lo, data_hi) = (lo, hi);
+    for &v in &finite_bounds {
+        if !is_far(v, data_lo, data_hi) {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
     let Some((lo, hi)) = plot_range(lo, hi).filter(|_| t_end > 0.0) else {
         return unplottable(area, name);
     };
+    let (lo, hi) = room_for_markers(
+        (lo, hi),
+        finite_bounds
+            .iter()
+            .copied()
+            .filter(|&v| is_far(v, data_lo, data_hi)),
+        (data_lo, data_hi),
+    );
     let unit = {
         let info = &runs[0].1.info;
         if output {
@@ -156,10 +224,16 @@ where
                 .map_err(err)?;
         }
     }
-    let mut bounded = false;
-    for v in [bound.0, bound.1] {
-        if v.is_finite() && v > lo && v < hi {
-            bounded = true;
+    let bounded = !finite_bounds.is_empty();
+    let bound_colour = RGBColor(200, 30, 30);
+    let far: Vec<(f64, String, RGBColor)> = finite_bounds
+        .iter()
+        .filter(|&&v| is_far(v, data_lo, data_hi))
+        .map(|&v| (v, "bound".to_string(), bound_colour))
+        .collect();
+    draw_far_levels(&mut chart, &far, (t_end, lo, hi))?;
+    for &v in &finite_bounds {
+        if !is_far(v, data_lo, data_hi) {
             chart
                 .draw_series(DashedLineSeries::new(
                     vec![(0.0, v), (t_end, v)],
@@ -180,7 +254,8 @@ where
             .collect();
         chart
             .draw_series(DashedLineSeries::new(
-                super::decimate::envelope(points),
+                // A reference changes at its event time and holds until the next.
+                super::decimate::envelope(held(&points, runs[0].1.sample_time)),
                 2,
                 4,
                 BLACK.stroke_width(2),
@@ -194,7 +269,7 @@ where
             gap: 4,
         });
     }
-    for (k, (label, t)) in runs.iter().enumerate() {
+    for (k, (_, t)) in runs.iter().enumerate() {
         let colour = COLOURS[k % COLOURS.len()];
         let ys = values(t).unwrap_or_default();
         let mut points: Vec<(f64, f64)> = t
@@ -204,11 +279,7 @@ where
             .filter(|(_, y)| y.is_finite())
             .collect();
         if !output {
-            let ts = t.sample_time;
-            points = points
-                .iter()
-                .flat_map(|&(x, u)| [(x, u), (x + ts, u)])
-                .collect();
+            points = held(&points, t.sample_time);
         }
         chart
             .draw_series(LineSeries::new(
@@ -216,13 +287,6 @@ where
                 colour.stroke_width(2),
             ))
             .map_err(err)?;
-        entries.push(Entry {
-            text: label.clone(),
-            colour,
-            width: 2,
-            dash: 0,
-            gap: 0,
-        });
     }
     if bounded {
         entries.push(Entry {

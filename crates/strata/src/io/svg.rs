@@ -10,6 +10,11 @@ use crate::sim::Trajectory;
 const WIDTH: u32 = 900;
 const PANEL_HEIGHT: u32 = 230;
 const TITLE_HEIGHT: u32 = 44;
+/// Rows of event labels in the strip between the title and the first panel, and their height.
+const EVENT_ROWS: usize = 3;
+const EVENT_ROW_HEIGHT: u32 = 13;
+/// Estimated width of one character of an event label (sans-serif 11 px), px.
+const EVENT_CHAR_WIDTH: i32 = 6;
 
 fn series(trajectory: &Trajectory, signal: &str) -> Option<(Vec<f64>, String)> {
     let (prefix, name) = signal.split_once('.')?;
@@ -97,6 +102,94 @@ pub(super) fn plot_range(lo: f64, hi: f64) -> Option<(f64, f64)> {
         0.06 * span
     };
     Some((lo - pad, hi + pad))
+}
+
+/// Whether a horizontal line at `v` is far from data spanning `[lo, hi]`: more than the data's
+/// span (at least 10 % of its magnitude) away from it. Such a line would squash the data into a
+/// sliver of the axis, so it is shown as a marker at the panel's edge instead
+/// ([`draw_far_levels`]).
+pub(super) fn is_far(v: f64, lo: f64, hi: f64) -> bool {
+    if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+        return false;
+    }
+    let span = (hi - lo).max(0.1 * lo.abs().max(hi.abs()));
+    let span = if span > 0.0 { span } else { 1.0 };
+    v < lo - span || v > hi + span
+}
+
+/// The points `(t, v)` of a signal held over each sample of length `ts` (a zero-order hold:
+/// inputs, and references, which change at their event times), drawn as steps.
+pub(super) fn held(points: &[(f64, f64)], ts: f64) -> Vec<(f64, f64)> {
+    points
+        .iter()
+        .flat_map(|&(t, v)| [(t, v), (t + ts, v)])
+        .collect()
+}
+
+/// The axis range `(lo, hi)` widened by 12 % at the top when a far line lies above the data
+/// `(data_lo, data_hi)` and at the bottom when one lies below: the marker of such a line is
+/// written there, clear of the curves.
+pub(super) fn room_for_markers(
+    (lo, hi): (f64, f64),
+    far: impl Iterator<Item = f64>,
+    (data_lo, data_hi): (f64, f64),
+) -> (f64, f64) {
+    let room = 0.12 * (hi - lo);
+    let (mut above, mut below) = (false, false);
+    for v in far {
+        above |= v > data_hi;
+        below |= v < data_lo;
+    }
+    (
+        if below { lo - room } else { lo },
+        if above { hi + room } else { hi },
+    )
+}
+
+/// Lines beyond the axis range, each as an arrow and its value at the top (above the range)
+/// or bottom (below) right corner of the chart, in the line's colour: `(value, label, colour)`.
+pub(super) fn draw_far_levels<DB: DrawingBackend>(
+    chart: &mut ChartContext<
+        '_,
+        DB,
+        plotters::coord::cartesian::Cartesian2d<
+            plotters::coord::types::RangedCoordf64,
+            plotters::coord::types::RangedCoordf64,
+        >,
+    >,
+    far: &[(f64, String, RGBColor)],
+    (t_end, lo, hi): (f64, f64, f64),
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    let (mut above, mut below) = (0, 0);
+    for (value, label, colour) in far {
+        let up = *value > hi;
+        let (y, row, vpos) = if up {
+            (hi, &mut above, VPos::Top)
+        } else {
+            (lo, &mut below, VPos::Bottom)
+        };
+        let offset = if up { 3 + 13 * *row } else { -3 - 13 * *row };
+        *row += 1;
+        let text = format!(
+            "{} {label} {}",
+            if up { "↑" } else { "↓" },
+            crate::figure::compact_number(*value, 4)
+        );
+        let style = ("sans-serif", 11)
+            .into_font()
+            .color(colour)
+            .pos(Pos::new(HPos::Right, vpos));
+        chart
+            .draw_series(std::iter::once(
+                EmptyElement::at((t_end, y)) + Text::new(text, (-4, offset), style),
+            ))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
 }
 
 /// A panel whose values cannot be drawn: the reason, in place of the chart.
@@ -237,13 +330,14 @@ where
     Ok(())
 }
 
+/// Draws one panel; returns the horizontal pixel position (on the whole figure) of every event
+/// inside the time axis, for the labels above the first panel.
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     trajectory: &Trajectory,
     panel: &Panel,
     events: &[crate::figure::EventMarker],
-    label_events: bool,
-) -> Result<(), String>
+) -> Result<Vec<(i32, String)>, String>
 where
     DB::ErrorType: 'static,
 {
@@ -280,27 +374,39 @@ where
             AnnotationKind::Level { .. } => {}
         }
     }
+    // The axis spans the data and the reference, and the lines near them; a line far from
+    // them is a marker at the edge (a bound of 0 and 2 around c_B going from 0.5 to 0.6).
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
     for v in values
         .iter()
         .chain(reference.iter().flatten())
-        .chain(levels.iter().map(|(v, _, _)| v))
         .filter(|v| v.is_finite())
     {
+        lo = lo.min(*v);
+        hi = hi.max(*v);
+    }
+    let (data_lo, data_hi) = (lo, hi);
+    let (levels, far): (Vec<_>, Vec<_>) = levels
+        .into_iter()
+        .partition(|(v, _, _)| !is_far(*v, data_lo, data_hi));
+    for (v, _, _) in &levels {
         lo = lo.min(*v);
         hi = hi.max(*v);
     }
     // A constant signal gets a range of ±5 % of its value (±1 when it is 0), so that its
     // ticks are distinct.
     let Some((lo, hi)) = plot_range(lo, hi) else {
-        return unplottable(&plot_area, &panel.signal);
+        unplottable(&plot_area, &panel.signal)?;
+        return Ok(Vec::new());
     };
+    let (lo, hi) = room_for_markers((lo, hi), far.iter().map(|(v, _, _)| *v), (data_lo, data_hi));
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     let mut chart = panel_chart(&plot_area, t_end, (lo, hi), &label)?;
     let mut entries: Vec<Entry> = Vec::new();
-    // Events: thin grey dashed verticals, labelled on the first panel.
-    for (k, event) in events.iter().enumerate() {
+    let mut event_positions = Vec::new();
+    // Events: thin grey dashed verticals, labelled above the first panel.
+    for event in events {
         if event.time <= 0.0 || event.time >= t_end {
             continue;
         }
@@ -312,18 +418,8 @@ where
                 RGBColor(150, 150, 150).stroke_width(1),
             ))
             .map_err(err)?;
-        if label_events {
-            let (x, y) = chart.backend_coord(&(event.time, hi));
-            // Alternate rows so that neighbouring labels do not overlap.
-            let row = i32::try_from(k % 2).unwrap_or(0);
-            plot_area
-                .draw(&Text::new(
-                    event.label.clone(),
-                    (x + 3, y + 2 + 12 * row),
-                    ("sans-serif", 11).into_font().color(&RGBColor(90, 90, 90)),
-                ))
-                .map_err(err)?;
-        }
+        let (x, _) = chart.backend_coord(&(event.time, hi));
+        event_positions.push((x, event.label.clone()));
     }
     let points = |ys: &[f64]| -> Vec<(f64, f64)> {
         times
@@ -341,11 +437,7 @@ where
     let mut line = points(&values);
     if staircase {
         // Inputs are held over each sample (zero-order hold): draw them as steps.
-        let ts = trajectory.sample_time;
-        line = line
-            .iter()
-            .flat_map(|&(t, u)| [(t, u), (t + ts, u)])
-            .collect();
+        line = held(&line, trajectory.sample_time);
     }
     chart
         .draw_series(LineSeries::new(
@@ -364,7 +456,8 @@ where
         let (colour, dash, gap) = style_of(LineStyle::Dotted);
         chart
             .draw_series(DashedLineSeries::new(
-                super::decimate::envelope(points(&r)),
+                // A reference changes at its event time and holds until the next.
+                super::decimate::envelope(held(&points(&r), trajectory.sample_time)),
                 dash,
                 gap,
                 colour.stroke_width(2),
@@ -378,20 +471,28 @@ where
             gap,
         });
     }
-    for (value, style, text) in levels {
+    let far_lines: Vec<(f64, String, RGBColor)> = far
+        .iter()
+        .map(|(v, style, text)| (*v, text.clone(), style_of(*style).0))
+        .collect();
+    draw_far_levels(&mut chart, &far_lines, (t_end, lo, hi))?;
+    for (value, style, text) in levels.into_iter().chain(far) {
         let (colour, dash, gap) = style_of(style);
         let line = vec![(0.0, value), (t_end, value)];
-        if gap == 0 {
-            chart.draw_series(LineSeries::new(line, colour.stroke_width(1)))
-        } else {
-            chart.draw_series(DashedLineSeries::new(
-                line,
-                dash,
-                gap,
-                colour.stroke_width(1),
-            ))
+        // A far line is shown as a marker (drawn above); it keeps its legend entry.
+        if !is_far(value, data_lo, data_hi) {
+            if gap == 0 {
+                chart.draw_series(LineSeries::new(line, colour.stroke_width(1)))
+            } else {
+                chart.draw_series(DashedLineSeries::new(
+                    line,
+                    dash,
+                    gap,
+                    colour.stroke_width(1),
+                ))
+            }
+            .map_err(err)?;
         }
-        .map_err(err)?;
         if !entries.iter().any(|e| e.text == text) {
             entries.push(Entry {
                 text,
@@ -402,7 +503,45 @@ where
             });
         }
     }
-    draw_legend(&legend_area, &entries)
+    draw_legend(&legend_area, &entries)?;
+    Ok(event_positions)
+}
+
+/// The event labels in the strip above the first panel, each starting at its event's line, in
+/// the first of [`EVENT_ROWS`] rows where it does not run into the label before it (the row
+/// that ends first when none is free).
+fn draw_event_labels<DB: DrawingBackend>(
+    strip: &DrawingArea<DB, plotters::coord::Shift>,
+    labels: &[(i32, String)],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let (x0, _) = strip.get_base_pixel();
+    let mut ends = [i32::MIN; EVENT_ROWS];
+    for (x, label) in labels {
+        let x = x - x0;
+        let width = EVENT_CHAR_WIDTH * i32::try_from(label.chars().count()).unwrap_or(100);
+        let row = (0..EVENT_ROWS)
+            .find(|&r| ends[r] < x)
+            .unwrap_or_else(|| (0..EVENT_ROWS).min_by_key(|&r| ends[r]).unwrap_or(0));
+        ends[row] = x + width + 6;
+        let y = 2 + EVENT_ROW_HEIGHT as i32 * row as i32;
+        strip
+            .draw(&PathElement::new(
+                vec![(x, y + 1), (x, y + EVENT_ROW_HEIGHT as i32 - 2)],
+                RGBColor(150, 150, 150).stroke_width(1),
+            ))
+            .map_err(|e| e.to_string())?;
+        strip
+            .draw(&Text::new(
+                label.clone(),
+                (x + 3, y),
+                ("sans-serif", 11).into_font().color(&RGBColor(90, 90, 90)),
+            ))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
 }
 
 /// The SVG text of a figure.
@@ -412,7 +551,12 @@ pub fn figure_svg(figure: &Figure) -> Result<String, OutputError> {
 
 fn svg_text(figure: &Figure) -> Result<String, String> {
     let panels = figure.panels.len().max(1) as u32;
-    let height = TITLE_HEIGHT + PANEL_HEIGHT * panels;
+    let strip = if figure.events.is_empty() {
+        0
+    } else {
+        EVENT_ROW_HEIGHT * EVENT_ROWS as u32 + 4
+    };
+    let height = TITLE_HEIGHT + strip + PANEL_HEIGHT * panels;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (WIDTH, height)).into_drawing_area();
@@ -438,9 +582,14 @@ fn svg_text(figure: &Figure) -> Result<String, String> {
                 )
                 .map_err(|e| e.to_string())?;
         }
+        // Event labels go in a strip above the first panel, clear of every curve.
+        let (labels_strip, body) = body.split_vertically(strip);
         let areas = body.split_evenly((panels as usize, 1));
         for (k, (area, panel)) in areas.iter().zip(&figure.panels).enumerate() {
-            draw_panel(area, &figure.trajectory, panel, &figure.events, k == 0)?;
+            let positions = draw_panel(area, &figure.trajectory, panel, &figure.events)?;
+            if k == 0 {
+                draw_event_labels(&labels_strip, &positions)?;
+            }
         }
         root.present().map_err(|e| e.to_string())?;
     }
@@ -458,7 +607,34 @@ pub fn write_figure_svg<W: std::io::Write>(
 
 #[cfg(test)]
 mod tests {
-    use super::plot_range;
+    use super::{held, is_far, plot_range, room_for_markers};
+
+    #[test]
+    fn a_held_signal_changes_at_its_sample_time() {
+        // A reference that is 1 from t = 2: the line is 0 until t = 2, then 1.
+        let steps = held(&[(0.0, 0.0), (1.0, 0.0), (2.0, 1.0)], 1.0);
+        assert_eq!(
+            steps,
+            vec![
+                (0.0, 0.0),
+                (1.0, 0.0),
+                (1.0, 0.0),
+                (2.0, 0.0),
+                (2.0, 1.0),
+                (3.0, 1.0)
+            ]
+        );
+    }
+
+    #[test]
+    fn far_lines_leave_the_axis_to_the_data() {
+        // c_B from 0.5 to 0.6 with bounds 0 and 2: both far.
+        assert!(is_far(0.0, 0.5, 0.6) && is_far(2.0, 0.5, 0.6));
+        // r from 0.5 to 0.8 with bounds 0.27 and 1: both near.
+        assert!(!is_far(0.27, 0.5, 0.8) && !is_far(1.0, 0.5, 0.8));
+        let (lo, hi) = room_for_markers((0.0, 1.0), [2.0].into_iter(), (0.1, 0.9));
+        assert!(lo.abs() < 1e-12 && hi > 1.0);
+    }
 
     #[test]
     fn axis_ranges_are_finite_and_distinct_for_any_finite_values() {

@@ -107,10 +107,13 @@ impl BuiltScenario {
             }
             let change = match &event.action {
                 EventAction::SetReference { output, value } => format!(
-                    "{} → {value}",
-                    info.outputs.get(*output).map_or("?", |s| s.name.as_str())
+                    "{} → {}",
+                    info.outputs.get(*output).map_or("?", |s| s.name.as_str()),
+                    crate::figure::compact_number(*value, 4)
                 ),
-                EventAction::SetPlantParameter { name, value, .. } => format!("{name} → {value}"),
+                EventAction::SetPlantParameter { name, value, .. } => {
+                    format!("{name} → {}", crate::figure::compact_number(*value, 4))
+                }
             };
             match markers
                 .iter_mut()

@@ -279,4 +279,28 @@ impl Summary {
     pub fn total_violations(&self) -> usize {
         self.violations.iter().map(|v| v.count).sum()
     }
+
+    /// The violated bounds whose name starts with `prefix` (`""` for all, `"u."` for the
+    /// inputs), each with its largest distance beyond the bound and its count
+    /// (`largest violation: y.r.low by 0.0031 (4 samples)`), or `no bound violated`.
+    pub fn describe_violations(&self, prefix: &str) -> String {
+        let violated: Vec<String> = self
+            .violations
+            .iter()
+            .filter(|v| v.count > 0 && v.bound.starts_with(prefix))
+            .map(|v| {
+                format!(
+                    "{} by {} ({} samples)",
+                    v.bound,
+                    crate::figure::compact_number(v.max_violation, 4),
+                    v.count
+                )
+            })
+            .collect();
+        if violated.is_empty() {
+            "no bound violated".to_string()
+        } else {
+            format!("largest violation: {}", violated.join(", "))
+        }
+    }
 }
