@@ -14,6 +14,7 @@ def test_the_example_runs(tmp_path, example):
                           cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert "y1" in done.stdout
+    assert list(tmp_path.iterdir()) == [], "an example writes nothing into the current folder"
 
 
 def test_the_readme_example_runs(monkeypatch, capsys):

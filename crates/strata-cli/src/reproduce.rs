@@ -6,9 +6,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use serde_json::{Value, json};
-use strata::catalogue::{
-    Check, ExperimentResult, SourceKind, scenario_description, select_experiments,
-};
+use strata::catalogue::{Check, ExperimentResult, scenario_description, select_experiments};
 
 use crate::error::CliError;
 use crate::output::{Staging, write_atomic, write_figure};
@@ -18,19 +16,10 @@ fn number(v: f64) -> Value {
     if v.is_finite() { json!(v) } else { Value::Null }
 }
 
+/// A number of the report: up to 7 significant digits, in exponent form when very large or
+/// small (`1.7e308`); checks.json keeps every digit.
 fn fmt_number(v: f64) -> String {
-    if !v.is_finite() {
-        return format!("{v}");
-    }
-    let a = v.abs();
-    if a != 0.0 && !(1e-3..1e5).contains(&a) {
-        format!("{v:.4e}")
-    } else {
-        format!("{v:.6}")
-            .trim_end_matches('0')
-            .trim_end_matches('.')
-            .to_string()
-    }
+    strata::figure::compact_number(v, 7)
 }
 
 struct Section {
@@ -120,7 +109,7 @@ pub fn reproduce(out: &Path, only: Option<&str>) -> Result<ExitCode, CliError> {
     write_atomic(&staging.path("checks.json"), text.as_bytes())?;
     write_atomic(
         &staging.path("report.md"),
-        report(&sections, total, failed.len()).as_bytes(),
+        report(&sections, total, failed.len(), out).as_bytes(),
     )?;
     // The previous report: its `report.md`, `checks.json` and figures.
     staging.publish(&|path| {
@@ -161,30 +150,70 @@ fn figure_title(title: &str) -> String {
     }
 }
 
-/// Where the expected values of every experiment come from, in the source tree.
-const CHECKS_DOC: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/checks.md");
+/// The source tree this binary was built from.
+const SOURCE_TREE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
 
-/// `docs/checks.md` as a Markdown link to the source tree this binary was built from, or as
-/// plain text when that tree is not on this machine.
-fn checks_doc_link() -> String {
-    match Path::new(CHECKS_DOC).canonicalize() {
-        Ok(path) => format!("[docs/checks.md]({})", path.display()),
-        Err(_) => "`docs/checks.md` in the strata source tree".to_string(),
+/// `docs/checks.md` as a Markdown link relative to the report's folder `out` when the report
+/// is written inside the source tree this binary was built from (the link then works on any
+/// copy of the tree), else as plain text: a report never links to a path of the machine that
+/// made it.
+fn checks_doc_link(out: &Path) -> String {
+    let plain = "`docs/checks.md` in the strata source tree".to_string();
+    let (Ok(tree), Ok(out)) = (Path::new(SOURCE_TREE).canonicalize(), out.canonicalize()) else {
+        return plain;
+    };
+    match out.strip_prefix(&tree) {
+        Ok(inside) if tree.join("docs/checks.md").is_file() => {
+            let up = "../".repeat(inside.components().count());
+            format!("[docs/checks.md]({up}docs/checks.md)")
+        }
+        _ => plain,
     }
 }
 
-/// The expected value in the column of its source: published, derived, chosen here (the
-/// other two cells empty).
-fn value_columns(c: &Check) -> [String; 3] {
+/// The expected value with its comparison in one cell: `0.8 ± 0.008` (abs), `0.8 ± 1 %` (rel),
+/// `≤ 0` (at_most), `≥ 5` (at_least), `true` (holds).
+fn expected_cell(c: &Check) -> String {
     let value = fmt_number(c.expected);
-    match c.source.kind {
-        SourceKind::Published => [value, String::new(), String::new()],
-        SourceKind::Derived => [String::new(), value, String::new()],
-        SourceKind::Chosen | SourceKind::Unstated => [String::new(), String::new(), value],
+    match c.comparison {
+        "abs" => format!("{value} ± {}", fmt_number(c.tolerance)),
+        "rel" => format!("{value} ± {} %", fmt_number(100.0 * c.tolerance)),
+        "at_most" => format!("≤ {value}"),
+        "at_least" => format!("≥ {value}"),
+        "holds" => "true".to_string(),
+        other => format!("{value} ({other}, tolerance {})", fmt_number(c.tolerance)),
     }
 }
 
-fn report(sections: &[Section], total: usize, failed: usize) -> String {
+/// The measured value; a condition as `true` or `false`.
+fn measured_cell(c: &Check) -> String {
+    if c.comparison == "holds" {
+        // A condition is measured as 1 (true) or 0 (false).
+        return if c.measured > 0.5 { "true" } else { "false" }.to_string();
+    }
+    fmt_number(c.measured)
+}
+
+/// Where the expected value comes from: its kind, then the reference (`published: SPEC B.5 …`),
+/// without repeating the kind when the reference starts with it.
+fn source_cell(c: &Check) -> String {
+    let kind = c.source.kind.as_str();
+    let detail = c.source.detail.trim();
+    let text = if detail.is_empty() {
+        kind.to_string()
+    } else if detail
+        .get(..kind.len())
+        .is_some_and(|head| head.eq_ignore_ascii_case(kind))
+        && detail[kind.len()..].starts_with(':')
+    {
+        format!("{kind}{}", &detail[kind.len()..])
+    } else {
+        format!("{kind}: {detail}")
+    };
+    text.replace('|', "\\|")
+}
+
+fn report(sections: &[Section], total: usize, failed: usize, out: &Path) -> String {
     let mut md = String::new();
     let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
     let _ = writeln!(md, "# strata reproduction report\n");
@@ -200,12 +229,12 @@ fn report(sections: &[Section], total: usize, failed: usize) -> String {
     );
     let _ = writeln!(
         md,
-        "Comparisons: `abs` |measured − expected| ≤ tolerance; `rel` |measured − expected| ≤ tolerance·|expected|; `at_most` measured ≤ expected; `at_least` measured ≥ expected; `holds` a condition (1 = true).\n"
+        "The *expected* column gives the value and how the measured one is compared with it: `x ± t` passes when |measured − x| ≤ t, `x ± t %` when |measured − x| ≤ t % of |x|, `≤ x` and `≥ x` are limits, `true` a condition that must hold.\n"
     );
     let _ = writeln!(
         md,
-        "Every expected value (or limit) sits in the column of its source: *published* (printed in one of the works, SPEC A or B), *derived* (computed from published equations or parameters), *chosen here* (a threshold of this project, with its reason). A tolerance is always chosen here. The source column says where each number comes from; {} lists them per experiment.\n",
-        checks_doc_link()
+        "The *source* column says where the expected value (or limit) comes from: *published* (printed in one of the works, SPEC A or B), *derived* (computed from published equations or parameters), *chosen* (a threshold of this project, with its reason). A tolerance is always chosen here. {} lists them per experiment.\n",
+        checks_doc_link(out)
     );
     let _ = writeln!(md, "{INTRODUCTION}");
     for s in sections {
@@ -227,21 +256,18 @@ fn report(sections: &[Section], total: usize, failed: usize) -> String {
         );
         let _ = writeln!(
             md,
-            "| check | published value | derived value | chosen here | measured | tolerance | comparison | pass | source | detail |"
+            "| check | expected | measured | pass | source | detail |"
         );
-        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(md, "|---|---|---|---|---|---|");
         for c in &s.result.checks {
-            let [published, derived, chosen] = value_columns(c);
             let _ = writeln!(
                 md,
-                "| {} | {published} | {derived} | {chosen} | {} | {} | {} | {} | {}: {} | {} |",
+                "| {} | {} | {} | {} | {} | {} |",
                 c.name,
-                fmt_number(c.measured),
-                fmt_number(c.tolerance),
-                c.comparison,
+                expected_cell(c),
+                measured_cell(c),
                 if c.pass { "yes" } else { "**NO**" },
-                c.source.kind.as_str(),
-                c.source.detail.replace('|', "\\|"),
+                source_cell(c),
                 c.detail.replace('|', "\\|")
             );
         }
@@ -257,4 +283,25 @@ fn report(sections: &[Section], total: usize, failed: usize) -> String {
         }
     }
     md
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_check_is_one_compact_row_without_the_kind_twice() {
+        let limit = Check::at_most("x/violations", 0.0, 0.0).chosen("chosen: hard bounds hold");
+        assert_eq!(expected_cell(&limit), "≤ 0");
+        assert_eq!(source_cell(&limit), "chosen: hard bounds hold");
+        let near = Check::relative("x/final", 0.8, 0.801, 0.01).published("SPEC B.5");
+        assert_eq!(expected_cell(&near), "0.8 ± 1 %");
+        assert_eq!(source_cell(&near), "published: SPEC B.5");
+        let holds = Check::holds("x/runs", false).chosen("it must run");
+        assert_eq!(
+            (expected_cell(&holds), measured_cell(&holds)),
+            ("true".into(), "false".into())
+        );
+        assert_eq!(fmt_number(1.7e308), "1.7e308");
+    }
 }

@@ -395,10 +395,14 @@ fn reproduce_writes_report_and_checks() {
         assert!(!c["source_detail"].as_str().unwrap().is_empty(), "{c}");
     }
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(report.contains(
-        "| check | published value | derived value | chosen here | measured | tolerance |"
-    ));
+    // One compact table: the expected value with its comparison, then its source.
+    assert!(report.contains("| check | expected | measured | pass | source | detail |"));
     assert!(report.contains("docs/checks.md"));
+    // No link to a path of the machine that wrote the report (the test's folder is outside
+    // the source tree: the document is named, not linked).
+    assert!(!report.contains("](/"), "absolute link in the report");
+    assert!(!report.contains(env!("CARGO_MANIFEST_DIR")));
+    assert!(!report.contains("chosen: chosen:"));
     // For a newcomer: the introduction, the glossary of the orders, a guide per experiment.
     for text in [
         "## What this report is",
@@ -442,6 +446,19 @@ fn plants_lists_a_scenario_files_equation_plant() {
         "gamma1             0.7 ± 0.05",
     ] {
         assert!(text.contains(expected), "{expected} missing in\n{text}");
+    }
+    // The units the file gives in its comments, also for the lines of a commented family.
+    for (name, unit) in [
+        ("A1", "cm^2"),
+        ("A3", "cm^2"),
+        ("kc", "V/cm"),
+        ("k2", "cm^3/(V s)"),
+    ] {
+        let line = text
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(name))
+            .unwrap_or_else(|| panic!("{name} listed in\n{text}"));
+        assert!(line.contains(unit), "{name}: {unit} in `{line}`");
     }
     let file = repo_file("scenarios/cstr/epsac_fig2.toml");
     let output = strata(&["plants", "--file", &file]);
