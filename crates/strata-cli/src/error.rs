@@ -25,7 +25,7 @@ pub enum CliError {
     Setting {
         path: PathBuf,
         settings: String,
-        source: strata::scenario::ScenarioError,
+        source: Box<strata::scenario::ScenarioError>,
     },
     /// A `--set` argument that is not `KEY=VALUE`.
     #[error(

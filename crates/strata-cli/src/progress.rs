@@ -84,10 +84,8 @@ impl Quiet {
         self.bar.finish_and_clear();
         if self.shown && !self.terminal {
             crate::console::warn(&format!(
-                "{}: {}/{} samples, {:.1} s",
+                "{}: simulation ended after {:.1} s",
                 self.name,
-                self.bar.position(),
-                self.total,
                 self.started.elapsed().as_secs_f64()
             ));
         }

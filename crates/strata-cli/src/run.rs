@@ -105,14 +105,14 @@ pub fn build_scenario(
     if settings.is_empty() {
         return scenario.build().map_err(scenario_error);
     }
-    let setting_error = |source| CliError::Setting {
+    let setting_error = |source: strata::scenario::ScenarioError| CliError::Setting {
         path: path.to_path_buf(),
         settings: settings
             .iter()
             .map(|(k, v)| format!("{k}={v}"))
             .collect::<Vec<_>>()
             .join(" --set "),
-        source,
+        source: Box::new(source),
     };
     let set_text = strata::sweep::with_keys(&text, settings).map_err(setting_error)?;
     match Scenario::from_toml_str(&set_text, &file).and_then(|s| s.allow_large(allow_large).build())
@@ -160,7 +160,6 @@ pub fn run(
             progress.set(done as u64);
         }
     });
-    progress.set(steps as u64);
     progress.finish();
     let (outcome, summary) = streamed?;
     let trajectory = &outcome.trajectory;
