@@ -21,13 +21,16 @@ pub struct TimingStats {
     pub max: f64,
 }
 
-/// Number of samples at which one bound was violated.
+/// Number of samples at which one bound was violated, and by how much at most.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Violation {
     /// Bound name, `u.NAME`, `du.NAME` or `y.NAME`, then `.low` or `.high`.
     pub bound: String,
     /// Samples violating it.
     pub count: usize,
+    /// Largest distance beyond the bound over the violating samples, in the signal's unit
+    /// (0 when `count` is 0).
+    pub max_violation: f64,
 }
 
 /// Summary of a run.
@@ -126,6 +129,8 @@ struct Counter {
     limit: f64,
     low: bool,
     count: usize,
+    /// Largest distance beyond the limit among the violating samples.
+    worst: f64,
 }
 
 /// A [`Summary`] built one step at a time, as a run streams its steps (the memory it keeps is
@@ -159,6 +164,7 @@ impl SummaryBuilder {
                         limit,
                         low,
                         count: 0,
+                        worst: 0.0,
                     });
                 }
             }
@@ -202,6 +208,10 @@ impl SummaryBuilder {
                 v > c.limit + slack
             };
             c.count += usize::from(violated);
+            if violated {
+                let beyond = if c.low { c.limit - v } else { v - c.limit };
+                c.worst = c.worst.max(beyond);
+            }
         }
         self.previous_input.copy_from_slice(&step.input);
         match &mut self.last_outputs {
@@ -243,6 +253,7 @@ impl SummaryBuilder {
                 .map(|c| Violation {
                     bound: c.bound.clone(),
                     count: c.count,
+                    max_violation: c.worst,
                 })
                 .collect(),
             iterations: TimingStats::of_counts(&self.iterations),
@@ -270,5 +281,29 @@ impl Summary {
     /// Total number of violations over all bounds.
     pub fn total_violations(&self) -> usize {
         self.violations.iter().map(|v| v.count).sum()
+    }
+
+    /// The violated bounds whose name starts with `prefix` (`""` for all, `"u."` for the
+    /// inputs), each with its largest distance beyond the bound and its count
+    /// (`largest violation: y.r.low by 0.0031 (4 samples)`), or `no bound violated`.
+    pub fn describe_violations(&self, prefix: &str) -> String {
+        let violated: Vec<String> = self
+            .violations
+            .iter()
+            .filter(|v| v.count > 0 && v.bound.starts_with(prefix))
+            .map(|v| {
+                format!(
+                    "{} by {} ({} samples)",
+                    v.bound,
+                    crate::figure::compact_number(v.max_violation, 4),
+                    v.count
+                )
+            })
+            .collect();
+        if violated.is_empty() {
+            "no bound violated".to_string()
+        } else {
+            format!("largest violation: {}", violated.join(", "))
+        }
     }
 }

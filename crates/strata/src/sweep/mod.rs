@@ -8,4 +8,4 @@ mod spec;
 
 pub use output::{sweep_csv, sweep_csv_header, sweep_csv_row, sweep_json, sweep_svg};
 pub use run::{SegmentOffset, SweepRun, collect_variant, run_sweep, run_variant};
-pub use spec::{MAX_VARIANTS, Sweep, Variant, describe_values};
+pub use spec::{MAX_VARIANTS, Sweep, Variant, describe_values, with_keys};

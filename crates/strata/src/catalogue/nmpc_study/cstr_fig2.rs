@@ -64,7 +64,10 @@ fn run_fig2() -> Result<ExperimentResult, StrataError> {
             0.0,
             inputs as f64,
         )
-        .with_detail("samples with V̇/V_R outside [3, 35] 1/h or Q̇_K outside [−9000, 0] kJ/h")
+        .with_detail(format!(
+            "samples with V̇/V_R outside [3, 35] 1/h or Q̇_K outside [−9000, 0] kJ/h; {}",
+            summary.describe_violations("u.")
+        ))
         .published("SPEC B.6 input constraints"),
     );
     result.notes.push(format!(
