@@ -77,6 +77,22 @@ pub enum ControlError {
     Model(#[from] ModelError),
 }
 
+impl ControlError {
+    /// [`ControlError::InvalidSetting`]: `field` = `value` is not accepted; `accepted` says
+    /// what would be.
+    pub fn invalid(
+        field: impl Into<String>,
+        value: impl ToString,
+        accepted: impl Into<String>,
+    ) -> Self {
+        Self::InvalidSetting {
+            field: field.into(),
+            value: value.to_string(),
+            accepted: accepted.into(),
+        }
+    }
+}
+
 /// Errors that stop a closed-loop simulation; the trajectory simulated until then is kept in
 /// the [`SimOutcome`](crate::sim::SimOutcome).
 #[derive(Debug, Error, Clone, PartialEq)]

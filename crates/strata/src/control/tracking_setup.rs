@@ -21,14 +21,6 @@ pub(crate) struct TrackingSetup {
     pub limits: Vec<OutputLimit>,
 }
 
-fn invalid(field: &str, value: &str, accepted: String) -> ControlError {
-    ControlError::InvalidSetting {
-        field: field.into(),
-        value: value.into(),
-        accepted,
-    }
-}
-
 /// Checks the settings EPSAC and NMPC share: the Hessian regularisation (≥ 0), the input scales
 /// `s_i` (none, or one finite number > 0 per input), the time budget (> 0 or none) and the QP
 /// settings (reported under `qp.`).
@@ -39,10 +31,8 @@ pub(crate) fn validate_common_settings(
     max_duration: Option<Duration>,
     qp: &QpSettings,
 ) -> Result<(), ControlError> {
-    let invalid =
-        |field: &str, value: String, accepted: &str| invalid(field, &value, accepted.to_string());
     if !(hessian_regularisation.is_finite() && hessian_regularisation >= 0.0) {
-        return Err(invalid(
+        return Err(ControlError::invalid(
             "hessian_regularisation",
             hessian_regularisation.to_string(),
             "a finite number ≥ 0",
@@ -56,14 +46,14 @@ pub(crate) fn validate_common_settings(
         });
     }
     if let Some(v) = input_scaling.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
-        return Err(invalid(
+        return Err(ControlError::invalid(
             "input_scaling",
             v.to_string(),
             "finite numbers > 0",
         ));
     }
     if max_duration.is_some_and(|d| d.is_zero()) {
-        return Err(invalid(
+        return Err(ControlError::invalid(
             "max_duration",
             "0 s".to_string(),
             "a time budget > 0 seconds (or none)",
@@ -74,8 +64,8 @@ pub(crate) fn validate_common_settings(
             field,
             value,
             accepted,
-        } => invalid(&format!("qp.{field}"), value, accepted),
-        other => invalid("qp", other.to_string(), "valid QP settings"),
+        } => ControlError::invalid(&format!("qp.{field}"), value, accepted),
+        other => ControlError::invalid("qp", other.to_string(), "valid QP settings"),
     })
 }
 
@@ -89,7 +79,7 @@ pub(crate) fn tracking_setup(
     let tracking = match &problem.objective {
         Objective::Tracking(t) => t.clone(),
         Objective::Prioritised(_) => {
-            return Err(invalid(
+            return Err(ControlError::invalid(
                 "objective",
                 "prioritised goals",
                 format!(
@@ -100,12 +90,11 @@ pub(crate) fn tracking_setup(
         }
     };
     if let Parametrization::StairLike(_) = problem.parametrization {
-        return Err(invalid(
+        return Err(ControlError::invalid(
             "parametrization",
             "stair_like",
             "control_horizon (with or without move blocking); the stair-like plan is the GA's \
-             (lmga, psmga)"
-                .into(),
+             (lmga, psmga)",
         ));
     }
     let move_plan = problem.move_plan();

@@ -124,14 +124,6 @@ pub struct ExtendedKalmanFilter {
     diagnostics: Vec<(&'static str, f64)>,
 }
 
-fn invalid(field: &str, value: String, accepted: &str) -> ControlError {
-    ControlError::InvalidSetting {
-        field: field.into(),
-        value,
-        accepted: accepted.into(),
-    }
-}
-
 /// Checks a covariance: square of size `dim`, finite, symmetric to 1e-12 relative, and
 /// positive definite (`definite`) or semi-definite.
 fn check_covariance(
@@ -141,14 +133,18 @@ fn check_covariance(
     definite: bool,
 ) -> Result<(), ControlError> {
     if m.nrows() != dim || m.ncols() != dim {
-        return Err(invalid(
+        return Err(ControlError::invalid(
             field,
             format!("a {}×{} matrix", m.nrows(), m.ncols()),
             &format!("a {dim}×{dim} matrix"),
         ));
     }
     if let Some(v) = m.iter().find(|v| !v.is_finite()) {
-        return Err(invalid(field, v.to_string(), "finite numbers"));
+        return Err(ControlError::invalid(
+            field,
+            v.to_string(),
+            "finite numbers",
+        ));
     }
     let scale = m
         .iter()
@@ -157,7 +153,7 @@ fn check_covariance(
     for i in 0..dim {
         for j in 0..i {
             if (m[(i, j)] - m[(j, i)]).abs() > 1e-12 * scale {
-                return Err(invalid(
+                return Err(ControlError::invalid(
                     field,
                     format!(
                         "not symmetric: entry ({i}, {j}) = {} but ({j}, {i}) = {}",
@@ -178,7 +174,7 @@ fn check_covariance(
     if ok {
         Ok(())
     } else {
-        Err(invalid(
+        Err(ControlError::invalid(
             field,
             format!("smallest eigenvalue {smallest:e}"),
             if definite {
@@ -202,29 +198,29 @@ impl ExtendedKalmanFilter {
         let (n, m, p) = (info.state_dim(), info.input_dim(), info.output_dim());
         check_len("estimator initial state", initial_state.len(), n)?;
         if let Some(v) = initial_state.iter().find(|v| !v.is_finite()) {
-            return Err(invalid(
+            return Err(ControlError::invalid(
                 "estimator.initial_state",
                 v.to_string(),
                 "finite numbers",
             ));
         }
         if settings.measured.is_empty() {
-            return Err(invalid(
+            return Err(ControlError::invalid(
                 "estimator.measured",
-                "an empty list".into(),
+                "an empty list",
                 "at least one output of the model",
             ));
         }
         for (i, &index) in settings.measured.iter().enumerate() {
             if index >= p {
-                return Err(invalid(
+                return Err(ControlError::invalid(
                     "estimator.measured",
                     format!("output index {index}"),
                     &format!("an output index below {p}"),
                 ));
             }
             if settings.measured[..i].contains(&index) {
-                return Err(invalid(
+                return Err(ControlError::invalid(
                     "estimator.measured",
                     format!("`{}` twice", info.outputs[index].name),
                     "each output at most once",
@@ -237,7 +233,7 @@ impl ExtendedKalmanFilter {
         for (i, name) in settings.augmented.iter().enumerate() {
             let Some(parameter) = known.iter().find(|q| &q.name == name) else {
                 let names: Vec<&str> = known.iter().map(|q| q.name.as_str()).collect();
-                return Err(invalid(
+                return Err(ControlError::invalid(
                     "estimator.augment",
                     format!("`{name}`, which the model does not have"),
                     &if names.is_empty() {
@@ -248,7 +244,7 @@ impl ExtendedKalmanFilter {
                 ));
             };
             if settings.augmented[..i].contains(name) {
-                return Err(invalid(
+                return Err(ControlError::invalid(
                     "estimator.augment",
                     format!("`{name}` twice"),
                     "each parameter at most once",

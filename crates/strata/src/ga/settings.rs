@@ -48,29 +48,25 @@ impl Default for GaSettings {
     }
 }
 
-fn invalid(field: &str, value: String, accepted: &str) -> ControlError {
-    ControlError::InvalidSetting {
-        field: field.into(),
-        value,
-        accepted: accepted.into(),
-    }
-}
-
 impl GaSettings {
     /// Checks every field; `inputs` is the number of inputs the mutation variances refer to.
     pub fn validate(&self, inputs: usize) -> Result<(), ControlError> {
         if self.population < 2 {
-            return Err(invalid(
+            return Err(ControlError::invalid(
                 "population",
                 self.population.to_string(),
                 "M ≥ 2 (crossover needs two parents)",
             ));
         }
         if self.generations == 0 {
-            return Err(invalid("generations", "0".into(), "at least 1 generation"));
+            return Err(ControlError::invalid(
+                "generations",
+                "0",
+                "at least 1 generation",
+            ));
         }
         if !(0.0..=1.0).contains(&self.crossover) {
-            return Err(invalid(
+            return Err(ControlError::invalid(
                 "crossover",
                 self.crossover.to_string(),
                 "λ in [0, 1]",
@@ -78,7 +74,7 @@ impl GaSettings {
         }
         let n = self.mutation_variance.len();
         if n != 1 && n != inputs {
-            return Err(invalid(
+            return Err(ControlError::invalid(
                 "mutation_variance",
                 format!("{n} values"),
                 &format!("one value or one per input ({inputs})"),
@@ -89,14 +85,14 @@ impl GaSettings {
             .iter()
             .find(|v| !(v.is_finite() && **v >= 0.0))
         {
-            return Err(invalid(
+            return Err(ControlError::invalid(
                 "mutation_variance",
                 v.to_string(),
                 "a finite variance σ² ≥ 0",
             ));
         }
         if !(self.mutation_fine > 0.0 && self.mutation_fine <= 1.0) {
-            return Err(invalid(
+            return Err(ControlError::invalid(
                 "mutation_fine",
                 self.mutation_fine.to_string(),
                 "a factor 0 < f ≤ 1 on the second offspring's mutation (1: off)",
@@ -105,14 +101,14 @@ impl GaSettings {
         if let Some(scale) = &self.mutation_scale {
             let n = scale.len();
             if n != 1 && n != inputs {
-                return Err(invalid(
+                return Err(ControlError::invalid(
                     "mutation_scale",
                     format!("{n} values"),
                     &format!("one value or one per input ({inputs})"),
                 ));
             }
             if let Some(v) = scale.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
-                return Err(invalid(
+                return Err(ControlError::invalid(
                     "mutation_scale",
                     v.to_string(),
                     "a finite scale > 0 (σ = scale·(u_max − u_min))",

@@ -27,14 +27,6 @@ impl Default for Horizon {
     }
 }
 
-fn invalid(field: &str, value: usize, accepted: String) -> ControlError {
-    ControlError::InvalidSetting {
-        field: field.into(),
-        value: value.to_string(),
-        accepted,
-    }
-}
-
 impl Horizon {
     /// `N1 = 1`, `N2 = prediction`, `Nu = control`.
     pub fn new(prediction: usize, control: usize) -> Self {
@@ -48,21 +40,21 @@ impl Horizon {
     /// Checks `1 ≤ N1 ≤ N2` and `1 ≤ Nu ≤ N2`.
     pub fn validate(&self) -> Result<(), ControlError> {
         if self.first_sample < 1 {
-            return Err(invalid(
+            return Err(ControlError::invalid(
                 "first_sample",
                 self.first_sample,
-                "an integer N1 ≥ 1 (y(t) cannot be changed by u(t))".into(),
+                "an integer N1 ≥ 1 (y(t) cannot be changed by u(t))",
             ));
         }
         if self.prediction < self.first_sample {
-            return Err(invalid(
+            return Err(ControlError::invalid(
                 "prediction_horizon",
                 self.prediction,
                 format!("an integer N2 ≥ N1 = {}", self.first_sample),
             ));
         }
         if self.control < 1 || self.control > self.prediction {
-            return Err(invalid(
+            return Err(ControlError::invalid(
                 "control_horizon",
                 self.control,
                 format!("an integer Nu with 1 ≤ Nu ≤ N2 = {}", self.prediction),

@@ -49,14 +49,6 @@ impl Objective {
     }
 }
 
-fn invalid(field: &str, value: impl ToString, accepted: &str) -> ControlError {
-    ControlError::InvalidSetting {
-        field: field.to_string(),
-        value: value.to_string(),
-        accepted: accepted.to_string(),
-    }
-}
-
 impl Tracking {
     /// Checks the weights against the model's dimensions.
     pub fn validate(&self, info: &ModelInfo) -> Result<(), ControlError> {
@@ -79,7 +71,7 @@ impl Tracking {
                 });
             }
             if let Some(v) = values.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
-                return Err(invalid(field, v, "finite numbers ≥ 0"));
+                return Err(ControlError::invalid(field, v, "finite numbers ≥ 0"));
             }
         }
         if self.input_weights.iter().any(|w| *w > 0.0) {
@@ -91,7 +83,11 @@ impl Tracking {
                 });
             }
             if let Some(v) = self.input_reference.iter().find(|v| !v.is_finite()) {
-                return Err(invalid("input_reference", v, "finite numbers"));
+                return Err(ControlError::invalid(
+                    "input_reference",
+                    v,
+                    "finite numbers",
+                ));
             }
         }
         Ok(())

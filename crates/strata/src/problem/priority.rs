@@ -146,14 +146,6 @@ pub struct Priorities {
     pub weight_exponent: f64,
 }
 
-fn invalid(field: String, value: String, accepted: &str) -> ControlError {
-    ControlError::InvalidSetting {
-        field,
-        value,
-        accepted: accepted.to_string(),
-    }
-}
-
 impl Priorities {
     /// A lexicographic problem: one goal per level, in the order given.
     pub fn lexicographic(goals: Vec<Goal>) -> Self {
@@ -192,15 +184,15 @@ impl Priorities {
     /// maximising). Errors name the field (`levels[l].goals[g].…`) and what is accepted.
     pub fn resolve(&self, info: &ModelInfo, bounds: &Bounds) -> Result<Self, ControlError> {
         if self.levels.is_empty() {
-            return Err(invalid(
-                "levels".into(),
-                "[]".into(),
+            return Err(ControlError::invalid(
+                "levels",
+                "[]",
                 "at least one priority level",
             ));
         }
         if !(self.weight_exponent.is_finite() && self.weight_exponent > 0.0) {
-            return Err(invalid(
-                "weight_exponent".into(),
+            return Err(ControlError::invalid(
+                "weight_exponent",
                 self.weight_exponent.to_string(),
                 "a finite number > 0",
             ));
@@ -208,9 +200,9 @@ impl Priorities {
         let mut resolved = self.clone();
         for (l, level) in resolved.levels.iter_mut().enumerate() {
             if level.goals.is_empty() {
-                return Err(invalid(
+                return Err(ControlError::invalid(
                     format!("levels[{l}].goals"),
-                    "[]".into(),
+                    "[]",
                     "at least one goal per level",
                 ));
             }
@@ -218,7 +210,7 @@ impl Priorities {
             for (g, weighted) in level.goals.iter_mut().enumerate() {
                 let field = format!("levels[{l}].goals[{g}]");
                 if !(weighted.weight.is_finite() && weighted.weight >= 0.0) {
-                    return Err(invalid(
+                    return Err(ControlError::invalid(
                         format!("{field}.weight"),
                         weighted.weight.to_string(),
                         "a finite number ≥ 0",
@@ -228,9 +220,9 @@ impl Priorities {
                 resolve_goal(&mut weighted.goal, &field, info, bounds)?;
             }
             if level.goals.len() > 1 && weight_sum <= 0.0 {
-                return Err(invalid(
+                return Err(ControlError::invalid(
                     format!("levels[{l}].goals[..].weight"),
-                    "all 0".into(),
+                    "all 0",
                     "at least one weight > 0 in a level",
                 ));
             }
@@ -248,7 +240,7 @@ fn resolve_goal(
     let (signal_bound, name) = match goal.signal {
         GoalSignal::Output(i) => {
             if i >= info.output_dim() {
-                return Err(invalid(
+                return Err(ControlError::invalid(
                     format!("{field}.output"),
                     i.to_string(),
                     &format!("an output of the model: {}", names(&info.outputs)),
@@ -258,7 +250,7 @@ fn resolve_goal(
         }
         GoalSignal::Input(i) => {
             if i >= info.input_dim() {
-                return Err(invalid(
+                return Err(ControlError::invalid(
                     format!("{field}.input"),
                     i.to_string(),
                     &format!("an input of the model: {}", names(&info.inputs)),
@@ -270,7 +262,7 @@ fn resolve_goal(
     match &mut goal.kind {
         GoalKind::Range(band) => {
             if band.low.is_nan() || band.high.is_nan() || band.low > band.high {
-                return Err(invalid(
+                return Err(ControlError::invalid(
                     format!("{field}.range"),
                     format!("[{}, {}]", band.low, band.high),
                     "[low, high] with low ≤ high (numbers or ±inf)",
@@ -283,14 +275,14 @@ fn resolve_goal(
             tolerance,
         } => {
             if !(tolerance.is_finite() && *tolerance >= 0.0) {
-                return Err(invalid(
+                return Err(ControlError::invalid(
                     format!("{field}.tolerance"),
                     tolerance.to_string(),
                     "a finite tolerance ≥ 0 in the signal's units (0: met only exactly)",
                 ));
             }
             if !(*smoothing >= 0.0 && *smoothing < 1.0) {
-                return Err(invalid(
+                return Err(ControlError::invalid(
                     format!("{field}.smoothing"),
                     smoothing.to_string(),
                     "α in [0, 1)",
@@ -299,7 +291,7 @@ fn resolve_goal(
             if let super::Setpoint::Fixed(v) = setpoint
                 && !v.is_finite()
             {
-                return Err(invalid(
+                return Err(ControlError::invalid(
                     format!("{field}.setpoint"),
                     v.to_string(),
                     "a finite number",
@@ -308,16 +300,16 @@ fn resolve_goal(
             if matches!(setpoint, super::Setpoint::FollowReference)
                 && matches!(goal.signal, GoalSignal::Input(_))
             {
-                return Err(invalid(
+                return Err(ControlError::invalid(
                     format!("{field}.setpoint"),
-                    "\"reference\"".into(),
+                    "\"reference\"",
                     "a number (inputs have no closed-loop reference)",
                 ));
             }
         }
         GoalKind::Extremum { sense, threshold } => match threshold {
             Some(t) if !t.is_finite() => {
-                return Err(invalid(
+                return Err(ControlError::invalid(
                     format!("{field}.threshold"),
                     t.to_string(),
                     "a finite number",
@@ -332,9 +324,9 @@ fn resolve_goal(
                 match bound {
                     Some(b) if b.is_finite() => *threshold = Some(b),
                     _ => {
-                        return Err(invalid(
+                        return Err(ControlError::invalid(
                             format!("{field}.threshold"),
-                            "none".into(),
+                            "none",
                             &format!("a threshold, or a finite bound on `{name}` to use instead"),
                         ));
                     }

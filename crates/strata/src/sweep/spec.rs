@@ -47,15 +47,11 @@ pub struct Variant {
     pub text: String,
 }
 
-fn invalid(field: &str, problem: impl Into<String>, accepted: &str) -> ScenarioError {
-    ScenarioError::invalid(field, problem.into(), accepted)
-}
-
 fn values_of(value: &toml::Value, field: &str) -> Result<Vec<toml::Value>, ScenarioError> {
     let list = match value {
         toml::Value::Array(list) => list.clone(),
         _ => {
-            return Err(invalid(
+            return Err(ScenarioError::invalid(
                 field,
                 format!("`{value}` is not a list"),
                 "a non-empty list of values",
@@ -63,7 +59,7 @@ fn values_of(value: &toml::Value, field: &str) -> Result<Vec<toml::Value>, Scena
         }
     };
     if list.is_empty() {
-        return Err(invalid(
+        return Err(ScenarioError::invalid(
             field,
             "an empty list",
             "a non-empty list of values",
@@ -73,7 +69,7 @@ fn values_of(value: &toml::Value, field: &str) -> Result<Vec<toml::Value>, Scena
         .iter()
         .find(|v| matches!(v, toml::Value::Array(_) | toml::Value::Table(_)))
     {
-        return Err(invalid(
+        return Err(ScenarioError::invalid(
             field,
             format!("`{bad}` is not a scalar"),
             "numbers, strings or booleans",
@@ -89,14 +85,18 @@ impl Sweep {
         let mut base: toml::Table =
             toml::from_str(text).map_err(|e| ScenarioError::parse(text, &e))?;
         let Some(section) = base.remove("sweep") else {
-            return Err(invalid(
+            return Err(ScenarioError::invalid(
                 "sweep",
                 "missing",
                 "a [sweep] section with plant, noise_seeds or keys (see README, strata sweep)",
             ));
         };
         let toml::Value::Table(section) = section else {
-            return Err(invalid("sweep", "not a table", "a [sweep] section"));
+            return Err(ScenarioError::invalid(
+                "sweep",
+                "not a table",
+                "a [sweep] section",
+            ));
         };
         let mut axes = Vec::new();
         let mut tolerance = Vec::new();
@@ -113,7 +113,7 @@ impl Sweep {
             match key.as_str() {
                 "plant" => {
                     let Some(table) = value.as_table() else {
-                        return Err(invalid(
+                        return Err(ScenarioError::invalid(
                             "sweep.plant",
                             "not a table",
                             "{ parameter = [values] }",
@@ -135,7 +135,7 @@ impl Sweep {
                                     .get(k)
                                     .and_then(toml::Value::as_integer)
                                     .ok_or_else(|| {
-                                        invalid(
+                                        ScenarioError::invalid(
                                             &format!("sweep.noise_seeds.{k}"),
                                             "missing or not an integer",
                                             "{ from = first seed, to = last seed }",
@@ -144,7 +144,7 @@ impl Sweep {
                             };
                             let (from, to) = (bound("from")?, bound("to")?);
                             if from < 0 || to < from || to - from >= MAX_VARIANTS as i64 {
-                                return Err(invalid(
+                                return Err(ScenarioError::invalid(
                                     "sweep.noise_seeds",
                                     format!("from = {from}, to = {to}"),
                                     &format!("0 ≤ from ≤ to, at most {MAX_VARIANTS} seeds"),
@@ -155,14 +155,14 @@ impl Sweep {
                         other => values_of(other, "sweep.noise_seeds")?,
                     };
                     if let Some(bad) = seeds.iter().find(|v| v.as_integer().is_none_or(|s| s < 0)) {
-                        return Err(invalid(
+                        return Err(ScenarioError::invalid(
                             "sweep.noise_seeds",
                             format!("`{bad}`"),
                             "non-negative integers",
                         ));
                     }
                     if !base.contains_key("noise") {
-                        return Err(invalid(
+                        return Err(ScenarioError::invalid(
                             "sweep.noise_seeds",
                             "the scenario has no [noise] section",
                             "noise_seeds with a [noise] section",
@@ -176,7 +176,7 @@ impl Sweep {
                 }
                 "keys" => {
                     let Some(table) = value.as_table() else {
-                        return Err(invalid(
+                        return Err(ScenarioError::invalid(
                             "sweep.keys",
                             "not a table",
                             "{ \"section.key\" = [values] }",
@@ -185,7 +185,7 @@ impl Sweep {
                     for (dotted, list) in table {
                         let path: Vec<String> = dotted.split('.').map(str::to_string).collect();
                         if path.iter().any(String::is_empty) || path[0] == "sweep" {
-                            return Err(invalid(
+                            return Err(ScenarioError::invalid(
                                 &format!("sweep.keys.{dotted}"),
                                 "not a key path",
                                 "a dotted path such as problem.prediction_horizon",
@@ -200,7 +200,7 @@ impl Sweep {
                 }
                 "tolerance" => {
                     let Some(table) = value.as_table() else {
-                        return Err(invalid(
+                        return Err(ScenarioError::invalid(
                             "sweep.tolerance",
                             "not a table",
                             "{ output = tolerance }",
@@ -213,7 +213,7 @@ impl Sweep {
                                 tolerance.push((name.clone(), x));
                             }
                             _ => {
-                                return Err(invalid(
+                                return Err(ScenarioError::invalid(
                                     &format!("sweep.tolerance.{name}"),
                                     format!("`{v}`"),
                                     "a positive number",
@@ -223,7 +223,7 @@ impl Sweep {
                     }
                 }
                 other => {
-                    return Err(invalid(
+                    return Err(ScenarioError::invalid(
                         &format!("sweep.{other}"),
                         "unknown key",
                         "plant, noise_seeds, keys, tolerance",
@@ -232,7 +232,7 @@ impl Sweep {
             }
         }
         if axes.is_empty() {
-            return Err(invalid(
+            return Err(ScenarioError::invalid(
                 "sweep",
                 "nothing to vary",
                 "plant, noise_seeds or keys with at least one value",
@@ -243,7 +243,7 @@ impl Sweep {
             .try_fold(1usize, |n, a| n.checked_mul(a.values.len()))
             .filter(|&n| n <= MAX_VARIANTS);
         if count.is_none() {
-            return Err(invalid(
+            return Err(ScenarioError::invalid(
                 "sweep",
                 "too many combinations",
                 &format!("at most {MAX_VARIANTS} variants"),
@@ -258,14 +258,14 @@ impl Sweep {
         for i in 0..sweep.len() {
             let variant = sweep.variant(i)?;
             let scenario = Scenario::from_toml_str(&variant.text, file).map_err(|e| {
-                invalid(
+                ScenarioError::invalid(
                     "sweep",
                     format!("variant {i} ({}): {e}", describe_values(&variant.values)),
                     "values the scenario accepts",
                 )
             })?;
             let built = scenario.build().map_err(|e| {
-                invalid(
+                ScenarioError::invalid(
                     "sweep",
                     format!("variant {i} ({}): {e}", describe_values(&variant.values)),
                     "values the scenario accepts",
@@ -285,7 +285,7 @@ impl Sweep {
                     .iter()
                     .find(|(n, _)| !outputs.contains(&n.as_str()))
                 {
-                    return Err(invalid(
+                    return Err(ScenarioError::invalid(
                         &format!("sweep.tolerance.{output}"),
                         "not an output of the plant",
                         &outputs.join(", "),
@@ -346,7 +346,7 @@ impl Sweep {
                 .map_or_else(|| value.to_string(), str::to_string);
             values.push((axis.label.clone(), shown));
             set(&mut table, &axis.path, value).map_err(|problem| {
-                invalid(
+                ScenarioError::invalid(
                     &format!("sweep.{}", axis.label),
                     problem,
                     "a key whose parent section exists in the scenario",
@@ -363,7 +363,7 @@ impl Sweep {
             toml::Value::String(format!("{name}_{index:04}")),
         );
         let text = toml::to_string(&table).map_err(|e| {
-            invalid(
+            ScenarioError::invalid(
                 "sweep",
                 format!("variant {index}: {e}"),
                 "a scenario TOML can hold",

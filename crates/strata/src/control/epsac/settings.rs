@@ -59,19 +59,11 @@ impl Default for EpsacSettings {
     }
 }
 
-fn invalid(field: &str, value: impl ToString, accepted: &str) -> ControlError {
-    ControlError::InvalidSetting {
-        field: field.to_string(),
-        value: value.to_string(),
-        accepted: accepted.to_string(),
-    }
-}
-
 impl EpsacSettings {
     /// Checks every field against the model's dimensions.
     pub fn validate(&self, info: &ModelInfo) -> Result<(), ControlError> {
         if self.max_iterations < 1 {
-            return Err(invalid(
+            return Err(ControlError::invalid(
                 "max_iterations",
                 self.max_iterations,
                 "an integer ≥ 1",
@@ -83,7 +75,7 @@ impl EpsacSettings {
         ];
         for (field, v) in positive {
             if !(v.is_finite() && v > 0.0) {
-                return Err(invalid(field, v, "a finite number > 0"));
+                return Err(ControlError::invalid(field, v, "a finite number > 0"));
             }
         }
         crate::control::tracking_setup::validate_common_settings(

@@ -65,14 +65,6 @@ impl Default for LmgaSettings {
     }
 }
 
-fn invalid(field: &str, value: String, accepted: String) -> ControlError {
-    ControlError::InvalidSetting {
-        field: field.into(),
-        value,
-        accepted,
-    }
-}
-
 impl LmgaSettings {
     /// Checks every setting against the prediction model; `moves` is the number of decisions
     /// per input of the problem's parametrisation.
@@ -82,17 +74,17 @@ impl LmgaSettings {
         if let Some(d) = self.max_duration
             && d.is_zero()
         {
-            return Err(invalid(
+            return Err(ControlError::invalid(
                 "max_duration",
-                "0 s".into(),
-                "a time budget > 0 seconds (or none)".into(),
+                "0 s",
+                "a time budget > 0 seconds (or none)",
             ));
         }
         if let InputPriority::Ordered(order) = &self.input_priority {
             let mut sorted = order.clone();
             sorted.sort_unstable();
             if sorted != (0..nu).collect::<Vec<_>>() {
-                return Err(invalid(
+                return Err(ControlError::invalid(
                     "input_priority",
                     format!("{order:?}"),
                     format!("every input exactly once (inputs 0..{nu})"),
@@ -106,10 +98,10 @@ impl LmgaSettings {
         for (field, points) in grids {
             let Some(points) = points else { continue };
             if points < 2 {
-                return Err(invalid(
+                return Err(ControlError::invalid(
                     field,
                     points.to_string(),
-                    "at least 2 grid points".into(),
+                    "at least 2 grid points",
                 ));
             }
             let per_stage = match self.input_priority {
@@ -117,12 +109,11 @@ impl LmgaSettings {
                 InputPriority::Ordered(_) => moves,
             };
             if per_stage != 1 {
-                return Err(invalid(
+                return Err(ControlError::invalid(
                     field,
-                    "grid".into(),
+                    "grid",
                     "the GA (a grid needs one decision per stage: stair-like control and one \
-                     input, or prioritised inputs)"
-                        .into(),
+                     input, or prioritised inputs)",
                 ));
             }
         }

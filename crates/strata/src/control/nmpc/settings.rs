@@ -129,19 +129,11 @@ impl Default for NmpcSettings {
     }
 }
 
-fn invalid(field: &str, value: impl ToString, accepted: &str) -> ControlError {
-    ControlError::InvalidSetting {
-        field: field.to_string(),
-        value: value.to_string(),
-        accepted: accepted.to_string(),
-    }
-}
-
 impl NmpcSettings {
     /// Checks every field against the model's dimensions.
     pub fn validate(&self, info: &ModelInfo) -> Result<(), ControlError> {
         if self.max_iterations < 1 {
-            return Err(invalid(
+            return Err(ControlError::invalid(
                 "max_iterations",
                 self.max_iterations,
                 "an integer ≥ 1",
@@ -156,7 +148,7 @@ impl NmpcSettings {
             ),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(invalid(field, v, "a finite number > 0"));
+                return Err(ControlError::invalid(field, v, "a finite number > 0"));
             }
         }
         for (field, v) in [
@@ -167,14 +159,22 @@ impl NmpcSettings {
             ),
         ] {
             if v < 1 {
-                return Err(invalid(field, v, "an integer ≥ 1"));
+                return Err(ControlError::invalid(field, v, "an integer ≥ 1"));
             }
         }
         if !(self.armijo.is_finite() && self.armijo > 0.0 && self.armijo < 0.5) {
-            return Err(invalid("armijo", self.armijo, "a number in (0, 0.5)"));
+            return Err(ControlError::invalid(
+                "armijo",
+                self.armijo,
+                "a number in (0, 0.5)",
+            ));
         }
         if self.min_step >= 1.0 {
-            return Err(invalid("min_step", self.min_step, "a number in (0, 1)"));
+            return Err(ControlError::invalid(
+                "min_step",
+                self.min_step,
+                "a number in (0, 1)",
+            ));
         }
         crate::control::tracking_setup::validate_common_settings(
             info,
