@@ -75,6 +75,12 @@ pub enum ControlError {
     /// An error of the prediction model.
     #[error(transparent)]
     Model(#[from] ModelError),
+    /// Several problems of one settings struct at once (its `validate` reports them all).
+    #[error("{}", problems.iter().map(ToString::to_string).collect::<Vec<_>>().join("; "))]
+    InvalidSettings {
+        /// Each problem, in the order of the fields.
+        problems: Vec<ControlError>,
+    },
 }
 
 impl ControlError {
@@ -89,6 +95,26 @@ impl ControlError {
             field: field.into(),
             value: value.to_string(),
             accepted: accepted.into(),
+        }
+    }
+
+    /// `Ok` without problems, the one problem, or [`ControlError::InvalidSettings`] with all.
+    pub fn from_problems(mut problems: Vec<ControlError>) -> Result<(), ControlError> {
+        match problems.len() {
+            0 => Ok(()),
+            1 => Err(problems.remove(0)),
+            _ => Err(Self::InvalidSettings { problems }),
+        }
+    }
+
+    /// The problems this error stands for: those of [`ControlError::InvalidSettings`], else
+    /// the error itself.
+    pub fn into_problems(self) -> Vec<ControlError> {
+        match self {
+            Self::InvalidSettings { problems } => {
+                problems.into_iter().flat_map(Self::into_problems).collect()
+            }
+            other => vec![other],
         }
     }
 }

@@ -186,7 +186,10 @@ fn invalid_settings_are_errors_naming_the_field() {
     };
     assert_eq!(field_of(settings(iterations)), "max_iterations");
     let budget = EpsacSettings {
-        max_duration: Some(std::time::Duration::ZERO),
+        tracking: strata::control::TrackingQpSettings {
+            max_duration: Some(std::time::Duration::ZERO),
+            ..Default::default()
+        },
         ..EpsacSettings::default()
     };
     assert_eq!(field_of(settings(budget)), "max_duration");

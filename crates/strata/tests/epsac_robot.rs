@@ -236,10 +236,8 @@ fn both_qp_backends_give_the_same_closed_loop() {
     let sim = simulation(0.5, 0.8, 20);
     let mut runs = Vec::new();
     for backend in [QpBackend::ActiveSet, QpBackend::Clarabel] {
-        let settings = EpsacSettings {
-            qp_backend: backend,
-            ..robot_settings(SensitivityMethod::Ltv)
-        };
+        let mut settings = robot_settings(SensitivityMethod::Ltv);
+        settings.tracking.qp_backend = backend;
         let mut c = EpsacController::new(
             robot_problem(robot_bounds()),
             settings,

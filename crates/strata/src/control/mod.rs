@@ -8,6 +8,8 @@ mod hold;
 pub mod lmga;
 pub mod nmpc;
 mod schedule;
+pub(crate) mod settings_data;
+mod tracking_settings;
 mod tracking_setup;
 
 pub use controller::{ControlOutput, ControlStatus, Controller, Observation};
@@ -16,3 +18,4 @@ pub use hold::HoldController;
 pub use lmga::{LmgaController, LmgaSettings};
 pub use nmpc::{HessianApproximation, NmpcController, NmpcSettings};
 pub use schedule::ScheduleController;
+pub use tracking_settings::TrackingQpSettings;

@@ -6,7 +6,6 @@ use std::time::Duration;
 
 use crate::error::ControlError;
 use crate::estimate::{DisturbanceFilter, Estimator, OutputDisturbance};
-use crate::model::ModelInfo;
 use crate::parametrize::Parametrization;
 use crate::predict::{MovePlan, PredictionDims};
 use crate::problem::{ControlProblem, Objective, OutputLimit, Tracking};
@@ -19,54 +18,6 @@ pub(crate) struct TrackingSetup {
     pub move_plan: MovePlan,
     pub dims: PredictionDims,
     pub limits: Vec<OutputLimit>,
-}
-
-/// Checks the settings EPSAC and NMPC share: the Hessian regularisation (≥ 0), the input scales
-/// `s_i` (none, or one finite number > 0 per input), the time budget (> 0 or none) and the QP
-/// settings (reported under `qp.`).
-pub(crate) fn validate_common_settings(
-    info: &ModelInfo,
-    hessian_regularisation: f64,
-    input_scaling: &[f64],
-    max_duration: Option<Duration>,
-    qp: &QpSettings,
-) -> Result<(), ControlError> {
-    if !(hessian_regularisation.is_finite() && hessian_regularisation >= 0.0) {
-        return Err(ControlError::invalid(
-            "hessian_regularisation",
-            hessian_regularisation.to_string(),
-            "a finite number ≥ 0",
-        ));
-    }
-    if !input_scaling.is_empty() && input_scaling.len() != info.input_dim() {
-        return Err(ControlError::DimensionMismatch {
-            what: "input_scaling".into(),
-            expected: info.input_dim(),
-            found: input_scaling.len(),
-        });
-    }
-    if let Some(v) = input_scaling.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
-        return Err(ControlError::invalid(
-            "input_scaling",
-            v.to_string(),
-            "finite numbers > 0",
-        ));
-    }
-    if max_duration.is_some_and(|d| d.is_zero()) {
-        return Err(ControlError::invalid(
-            "max_duration",
-            "0 s".to_string(),
-            "a time budget > 0 seconds (or none)",
-        ));
-    }
-    qp.validate().map_err(|e| match e {
-        crate::solve::qp::QpError::InvalidSetting {
-            field,
-            value,
-            accepted,
-        } => ControlError::invalid(&format!("qp.{field}"), value, accepted),
-        other => ControlError::invalid("qp", other.to_string(), "valid QP settings"),
-    })
 }
 
 /// Checks that `problem` is one `controller` (for messages: "EPSAC", "NMPC") can solve — a

@@ -1,9 +1,13 @@
 //! Settings of the genetic algorithm.
 
+use serde::Deserialize;
+
 use crate::error::ControlError;
 
-/// Settings of the GA, with the chapter's values as defaults (SPEC A.4).
-#[derive(Debug, Clone, PartialEq)]
+/// Settings of the GA, with the chapter's values as defaults (SPEC A.4), as data: every field
+/// optional in a file (`#[serde(default)]`), an unknown key refused.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct GaSettings {
     /// Population size `M ≥ 2` (default 10).
     pub population: usize,
@@ -29,7 +33,7 @@ pub struct GaSettings {
     /// (every move Δu = 0) and the previous step's best plan shifted by one sample. Default
     /// `false` (the chapter's: every individual drawn uniformly, SPEC A.4 Step 1).
     pub warm_start: bool,
-    /// Seed of the random stream (ChaCha8).
+    /// Seed of the random stream (ChaCha8; default 0).
     pub seed: u64,
 }
 
@@ -49,24 +53,26 @@ impl Default for GaSettings {
 }
 
 impl GaSettings {
-    /// Checks every field; `inputs` is the number of inputs the mutation variances refer to.
-    pub fn validate(&self, inputs: usize) -> Result<(), ControlError> {
+    /// Every problem of these settings, in the order of the fields; `inputs` is the number of
+    /// inputs the mutation variances refer to.
+    pub fn problems(&self, inputs: usize) -> Vec<ControlError> {
+        let mut problems = Vec::new();
         if self.population < 2 {
-            return Err(ControlError::invalid(
+            problems.push(ControlError::invalid(
                 "population",
                 self.population.to_string(),
                 "M ≥ 2 (crossover needs two parents)",
             ));
         }
         if self.generations == 0 {
-            return Err(ControlError::invalid(
+            problems.push(ControlError::invalid(
                 "generations",
                 "0",
                 "at least 1 generation",
             ));
         }
         if !(0.0..=1.0).contains(&self.crossover) {
-            return Err(ControlError::invalid(
+            problems.push(ControlError::invalid(
                 "crossover",
                 self.crossover.to_string(),
                 "λ in [0, 1]",
@@ -74,7 +80,7 @@ impl GaSettings {
         }
         let n = self.mutation_variance.len();
         if n != 1 && n != inputs {
-            return Err(ControlError::invalid(
+            problems.push(ControlError::invalid(
                 "mutation_variance",
                 format!("{n} values"),
                 &format!("one value or one per input ({inputs})"),
@@ -85,14 +91,14 @@ impl GaSettings {
             .iter()
             .find(|v| !(v.is_finite() && **v >= 0.0))
         {
-            return Err(ControlError::invalid(
+            problems.push(ControlError::invalid(
                 "mutation_variance",
                 v.to_string(),
                 "a finite variance σ² ≥ 0",
             ));
         }
         if !(self.mutation_fine > 0.0 && self.mutation_fine <= 1.0) {
-            return Err(ControlError::invalid(
+            problems.push(ControlError::invalid(
                 "mutation_fine",
                 self.mutation_fine.to_string(),
                 "a factor 0 < f ≤ 1 on the second offspring's mutation (1: off)",
@@ -101,21 +107,35 @@ impl GaSettings {
         if let Some(scale) = &self.mutation_scale {
             let n = scale.len();
             if n != 1 && n != inputs {
-                return Err(ControlError::invalid(
+                problems.push(ControlError::invalid(
                     "mutation_scale",
                     format!("{n} values"),
                     &format!("one value or one per input ({inputs})"),
                 ));
             }
             if let Some(v) = scale.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
-                return Err(ControlError::invalid(
+                problems.push(ControlError::invalid(
                     "mutation_scale",
                     v.to_string(),
                     "a finite scale > 0 (σ = scale·(u_max − u_min))",
                 ));
             }
         }
-        Ok(())
+        problems
+    }
+
+    /// Checks every field; `inputs` is the number of inputs the mutation variances refer to.
+    /// The error holds every problem.
+    pub fn validate(&self, inputs: usize) -> Result<(), ControlError> {
+        ControlError::from_problems(self.problems(inputs))
+    }
+
+    /// Model predictions per step of one GA run: `M` initial individuals plus `M` offspring
+    /// per generation ([`evaluations_per_run`](Self::evaluations_per_run)).
+    pub fn work_estimate(&self) -> u64 {
+        let m = crate::control::settings_data::as_u64(self.population);
+        let g = crate::control::settings_data::as_u64(self.generations);
+        m.saturating_mul(g.saturating_add(1))
     }
 
     /// Mutation standard deviation `σ` for input `i` whose bounds are `range = u_max − u_min`

@@ -1,6 +1,7 @@
 //! Validates a parsed scenario and builds the simulation and the controller.
 
 use super::bounds::{intervals, output_bounds};
+use super::error::Problems;
 use super::file::ScenarioFile;
 use super::limits::MAX_STEPS;
 use super::plant::PlantModels;
@@ -205,159 +206,99 @@ impl Scenario {
         let model = wrap(model);
         let info = plant.info().clone();
         let ts = plant.sample_time();
-        if !(raw.duration.is_finite() && raw.duration > 0.0) {
-            return Err(ScenarioError::invalid(
-                "duration",
-                format!("{} s", raw.duration),
-                "a finite number of seconds > 0",
-            ));
-        }
-        let steps = (raw.duration / ts).round();
-        if !(1.0..=MAX_STEPS as f64).contains(&steps) {
-            return Err(ScenarioError::invalid(
-                "duration",
-                format!("{} s is {steps} samples of {ts} s", raw.duration),
-                format!("from one sample to {MAX_STEPS} samples"),
-            ));
-        }
-        let initial_state = names::complete(&info.states, &raw.initial.state, "initial.state")?;
-        let initial_input = names::complete(&info.inputs, &raw.initial.input, "initial.input")?;
-        let initial_reference = names::partial(
+        // Every section that can be read without the others is read, and all their errors
+        // reported together.
+        let mut problems = Problems::default();
+        let steps = problems.keep(steps_of(raw.duration, ts));
+        let initial_state = problems.keep(names::complete(
+            &info.states,
+            &raw.initial.state,
+            "initial.state",
+        ));
+        let initial_input = problems.keep(names::complete(
+            &info.inputs,
+            &raw.initial.input,
+            "initial.input",
+        ));
+        let initial_reference = problems.keep(names::partial(
             &info.outputs,
             &raw.initial.reference,
             "initial.reference",
             f64::NAN,
-        )?;
-        let (output, output_limits) = output_bounds(&info.outputs, &raw.bounds.output)?;
-        let bounds = Bounds {
-            input: intervals(&info.inputs, &raw.bounds.input, "bounds.input")?,
-            input_rate: intervals(&info.inputs, &raw.bounds.input_rate, "bounds.input_rate")?,
-            output,
-        };
-        bounds.validate(&info).map_err(|e| match e {
-            crate::error::ModelError::InvalidSetting {
-                field,
-                value,
-                accepted,
-            } => ScenarioError::invalid(field, format!("{value} is not accepted"), accepted),
-            other => ScenarioError::invalid("bounds", other.to_string(), "one interval per signal"),
-        })?;
+        ));
+        let bounds = problems.keep(bounds_of(raw, &info));
         // u(−1), the input the plant held before the run, outside its bounds: legitimate (a
         // plant switched off before the controller starts; do-mpc's default u(−1) = 0), but
         // worth saying, since the first move is measured from it.
         let mut warnings = Vec::new();
-        for (i, (u, b)) in initial_input.iter().zip(&bounds.input).enumerate() {
-            if !b.contains(*u, 0.0) {
-                let name = &info.inputs[i].name;
-                warnings.push(format!(
-                    "initial.input.{name} = {u} is outside bounds.input.{name} = [{}, {}]: the plant held it before t = 0; the first move is measured from it",
-                    b.low, b.high
-                ));
-            }
-        }
-        let noise = match &raw.noise {
-            None => None,
-            Some(section) => {
-                let std = names::partial(&info.outputs, &section.std, "noise.std", 0.0)?;
-                if let Some((i, s)) = std.iter().enumerate().find(|(_, s)| **s < 0.0) {
-                    return Err(ScenarioError::invalid(
-                        format!("noise.std.{}", info.outputs[i].name),
-                        format!("{s}"),
-                        "a standard deviation ≥ 0",
+        if let (Some(initial_input), Some((bounds, _))) = (&initial_input, &bounds) {
+            for (i, (u, b)) in initial_input.iter().zip(&bounds.input).enumerate() {
+                if !b.contains(*u, 0.0) {
+                    let name = &info.inputs[i].name;
+                    warnings.push(format!(
+                        "initial.input.{name} = {u} is outside bounds.input.{name} = [{}, {}]: the plant held it before t = 0; the first move is measured from it",
+                        b.low, b.high
                     ));
                 }
-                Some(MeasurementNoise {
-                    standard_deviation: std,
-                    seed: section.seed,
-                })
             }
+        }
+        let noise = problems.keep(noise_of(raw, &info));
+        let end = steps.map(|steps| steps * ts);
+        let events = problems.keep(events_of(
+            raw,
+            plant.as_ref(),
+            &parameters,
+            end,
+            &mut warnings,
+        ));
+        let spec = match &raw.problem {
+            None => Some(None),
+            Some(table) => problems.keep(problem::parse(table, model.info())).map(Some),
         };
-        limits::at_most(
-            raw.events.len(),
-            limits::MAX_EVENTS,
-            "events (the number of [[events]])",
-        )?;
-        let mut events = Vec::new();
-        let mut scratch = plant.clone();
-        let mut order: Vec<usize> = (0..raw.events.len()).collect();
-        order.sort_by(|&a, &b| raw.events[a].t.total_cmp(&raw.events[b].t));
-        let end = steps * ts;
-        // What each event changes, to refuse two events changing one thing at one time.
-        let mut changed: Vec<(f64, String, usize)> = Vec::new();
-        for &e in &order {
-            let section = &raw.events[e];
-            let field = format!("events[{e}]");
-            if !(section.t.is_finite() && section.t >= 0.0) {
-                return Err(ScenarioError::invalid(
-                    format!("{field}.t"),
-                    format!("{} s", section.t),
-                    "a finite time ≥ 0 in seconds",
-                ));
-            }
-            if section.reference.is_empty() && section.plant.is_empty() {
-                return Err(ScenarioError::invalid(
-                    &field,
-                    format!("the event at t = {} s changes nothing", section.t),
-                    "reference = { output = value } and/or plant = { parameter = value }",
-                ));
-            }
-            if section.t >= end - 1e-9 {
-                warnings.push(format!(
-                    "{field} at t = {} s is at or after the end of the run ({end} s): it never happens",
-                    section.t
-                ));
-            }
-            let targets = section
-                .reference
-                .keys()
-                .map(|n| format!("reference.{n}"))
-                .chain(section.plant.keys().map(|n| format!("plant.{n}")));
-            for target in targets {
-                if let Some((_, _, other)) = changed
-                    .iter()
-                    .find(|(t, what, _)| (t - section.t).abs() < 1e-9 && *what == target)
-                {
-                    return Err(ScenarioError::invalid(
-                        format!("{field}.{target}"),
-                        format!(
-                            "also set by events[{other}] at the same time t = {} s (which one wins would be arbitrary)",
-                            section.t
-                        ),
-                        "one event per change and time",
-                    ));
-                }
-                changed.push((section.t, target, e));
-            }
-            for (name, &value) in &section.reference {
-                let output = names::index(&info.outputs, name, &format!("{field}.reference"))?;
-                if !value.is_finite() {
-                    return Err(ScenarioError::invalid(
-                        format!("{field}.reference.{name}"),
-                        format!("{value}"),
-                        "a finite number",
-                    ));
-                }
-                events.push(Event {
-                    time: section.t,
-                    action: EventAction::SetReference { output, value },
-                });
-            }
-            for (name, value) in &section.plant {
-                let f = format!("{field}.plant.{name}");
-                let value = parameters.value(name, value, &f)?;
-                scratch.set_parameter(name, value).map_err(|err| {
-                    ScenarioError::invalid(&f, err.to_string(), "see `strata plants`")
-                })?;
-                events.push(Event {
-                    time: section.t,
-                    action: EventAction::SetPlantParameter {
-                        name: name.clone(),
-                        value,
-                        measured: section.measured,
-                    },
-                });
-            }
-        }
+        let estimator_spec = match &raw.estimator {
+            None => Some(None),
+            Some(table) => problems.keep(estimator::parse(table)).map(Some),
+        };
+        let moves = spec
+            .as_ref()
+            .and_then(|spec| spec.as_ref().map(moves_per_input));
+        let settings_context = controllers::SettingsContext {
+            info: model.info(),
+            bounds: bounds.as_ref().map(|(bounds, _)| bounds),
+            moves,
+        };
+        let controller = controllers::parse(&raw.controller, &settings_context, &mut problems);
+        problems.into_result()?;
+        let (
+            Some(steps),
+            Some(initial_state),
+            Some(initial_input),
+            Some(initial_reference),
+            Some((bounds, output_limits)),
+            Some(noise),
+            Some(events),
+            Some(spec),
+            Some(estimator_spec),
+            Some(controller),
+        ) = (
+            steps,
+            initial_state,
+            initial_input,
+            initial_reference,
+            bounds,
+            noise,
+            events,
+            spec,
+            estimator_spec,
+            controller,
+        )
+        else {
+            return Err(ScenarioError::invalid(
+                "scenario",
+                "a section could not be read",
+                "a complete scenario file (see docs/problem.md)",
+            ));
+        };
         let mut simulation = Simulation::new(plant, initial_state, initial_input, steps as usize)
             .map_err(|e| ScenarioError::invalid("initial", e.to_string(), "finite initial values"))?
             .with_references(
@@ -375,28 +316,20 @@ impl Scenario {
                 ScenarioError::invalid("noise.std", e.to_string(), "one per output")
             })?;
         }
-        let spec = match &raw.problem {
-            None => None,
-            Some(table) => Some(problem::parse(table, model.info())?),
-        };
         // The work of the run, before the controller allocates anything.
         let (horizon, decisions) = match &spec {
             None => (1, 1),
-            Some(spec) => {
-                let moves = match spec.parametrization {
-                    crate::parametrize::Parametrization::StairLike(_) => 1,
-                    crate::parametrize::Parametrization::ControlHorizon(_) => spec.horizon.control,
-                };
-                (
-                    spec.horizon.prediction,
-                    model.info().inputs.len().saturating_mul(moves),
-                )
-            }
+            Some(spec) => (
+                spec.horizon.prediction,
+                model
+                    .info()
+                    .inputs
+                    .len()
+                    .saturating_mul(moves_per_input(spec)),
+            ),
         };
-        if let Some(evaluations) = limits::evaluations_per_step(&raw.controller, decisions)
-            && !self.allow_large
-        {
-            limits::check_work(steps as usize, horizon, evaluations)?;
+        if !self.allow_large {
+            limits::check_work(steps as usize, horizon, controller.work_estimate(decisions))?;
         }
         let control_problem = match &spec {
             None => None,
@@ -409,11 +342,9 @@ impl Scenario {
                 Some(p)
             }
         };
-        let estimator = match &raw.estimator {
+        let estimator = match &estimator_spec {
             None => None,
-            Some(table) => {
-                Some(estimator::parse(table)?.build(model.as_ref(), simulation.initial_state())?)
-            }
+            Some(spec) => Some(spec.build(model.as_ref(), simulation.initial_state())?),
         };
         let context = BuildContext {
             file: &self.file,
@@ -425,13 +356,9 @@ impl Scenario {
             initial_input: simulation.initial_input(),
             initial_reference: simulation.initial_reference(),
         };
-        let built = controllers::build(&raw.controller, &context)?;
+        let built = controller.build(&context)?;
         // A tracking controller with nothing to track would never move the plant.
-        let tracking_kind = raw
-            .controller
-            .get("kind")
-            .and_then(|k| k.as_str())
-            .filter(|k| matches!(*k, "epsac" | "nmpc"));
+        let tracking_kind = controller.is_tracking();
         let tracks = matches!(
             control_problem.as_ref().map(|p| &p.objective),
             Some(crate::problem::Objective::Tracking(_))
@@ -469,4 +396,176 @@ impl Scenario {
             warnings,
         })
     }
+}
+
+/// The parametrisation's decisions per input of a parsed `[problem]`.
+fn moves_per_input(spec: &problem::ProblemSpec) -> usize {
+    match spec.parametrization {
+        crate::parametrize::Parametrization::StairLike(_) => 1,
+        crate::parametrize::Parametrization::ControlHorizon(_) => spec.horizon.control,
+    }
+}
+
+/// The number of samples of a run of `duration` seconds at sample time `ts`.
+fn steps_of(duration: f64, ts: f64) -> Result<f64, ScenarioError> {
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(ScenarioError::invalid(
+            "duration",
+            format!("{duration} s"),
+            "a finite number of seconds > 0",
+        ));
+    }
+    let steps = (duration / ts).round();
+    if !(1.0..=MAX_STEPS as f64).contains(&steps) {
+        return Err(ScenarioError::invalid(
+            "duration",
+            format!("{duration} s is {steps} samples of {ts} s"),
+            format!("from one sample to {MAX_STEPS} samples"),
+        ));
+    }
+    Ok(steps)
+}
+
+/// The events of `[[events]]` in time order, checked against the plant (a parameter event is
+/// tried on a copy of it); an event at or after `end` (seconds) is a warning.
+fn events_of(
+    raw: &ScenarioFile,
+    plant: &dyn DiscreteModel,
+    parameters: &super::plant::ParameterResolver,
+    end: Option<f64>,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<Event>, ScenarioError> {
+    let info = plant.info();
+    limits::at_most(
+        raw.events.len(),
+        limits::MAX_EVENTS,
+        "events (the number of [[events]])",
+    )?;
+    let mut events = Vec::new();
+    let mut scratch = plant.clone_box();
+    let mut order: Vec<usize> = (0..raw.events.len()).collect();
+    order.sort_by(|&a, &b| raw.events[a].t.total_cmp(&raw.events[b].t));
+    // What each event changes, to refuse two events changing one thing at one time.
+    let mut changed: Vec<(f64, String, usize)> = Vec::new();
+    for &e in &order {
+        let section = &raw.events[e];
+        let field = format!("events[{e}]");
+        if !(section.t.is_finite() && section.t >= 0.0) {
+            return Err(ScenarioError::invalid(
+                format!("{field}.t"),
+                format!("{} s", section.t),
+                "a finite time ≥ 0 in seconds",
+            ));
+        }
+        if section.reference.is_empty() && section.plant.is_empty() {
+            return Err(ScenarioError::invalid(
+                &field,
+                format!("the event at t = {} s changes nothing", section.t),
+                "reference = { output = value } and/or plant = { parameter = value }",
+            ));
+        }
+        if let Some(end) = end
+            && section.t >= end - 1e-9
+        {
+            warnings.push(format!(
+                "{field} at t = {} s is at or after the end of the run ({end} s): it never happens",
+                section.t
+            ));
+        }
+        let targets = section
+            .reference
+            .keys()
+            .map(|n| format!("reference.{n}"))
+            .chain(section.plant.keys().map(|n| format!("plant.{n}")));
+        for target in targets {
+            if let Some((_, _, other)) = changed
+                .iter()
+                .find(|(t, what, _)| (t - section.t).abs() < 1e-9 && *what == target)
+            {
+                return Err(ScenarioError::invalid(
+                    format!("{field}.{target}"),
+                    format!(
+                        "also set by events[{other}] at the same time t = {} s (which one wins would be arbitrary)",
+                        section.t
+                    ),
+                    "one event per change and time",
+                ));
+            }
+            changed.push((section.t, target, e));
+        }
+        for (name, &value) in &section.reference {
+            let output = names::index(&info.outputs, name, &format!("{field}.reference"))?;
+            if !value.is_finite() {
+                return Err(ScenarioError::invalid(
+                    format!("{field}.reference.{name}"),
+                    format!("{value}"),
+                    "a finite number",
+                ));
+            }
+            events.push(Event {
+                time: section.t,
+                action: EventAction::SetReference { output, value },
+            });
+        }
+        for (name, value) in &section.plant {
+            let f = format!("{field}.plant.{name}");
+            let value = parameters.value(name, value, &f)?;
+            scratch.set_parameter(name, value).map_err(|err| {
+                ScenarioError::invalid(&f, err.to_string(), "see `strata plants`")
+            })?;
+            events.push(Event {
+                time: section.t,
+                action: EventAction::SetPlantParameter {
+                    name: name.clone(),
+                    value,
+                    measured: section.measured,
+                },
+            });
+        }
+    }
+    Ok(events)
+}
+
+/// The bounds of `[bounds]` and the hard or soft limit per output.
+fn bounds_of(
+    raw: &ScenarioFile,
+    info: &crate::model::ModelInfo,
+) -> Result<(Bounds, Vec<OutputLimit>), ScenarioError> {
+    let (output, output_limits) = output_bounds(&info.outputs, &raw.bounds.output)?;
+    let bounds = Bounds {
+        input: intervals(&info.inputs, &raw.bounds.input, "bounds.input")?,
+        input_rate: intervals(&info.inputs, &raw.bounds.input_rate, "bounds.input_rate")?,
+        output,
+    };
+    bounds.validate(info).map_err(|e| match e {
+        crate::error::ModelError::InvalidSetting {
+            field,
+            value,
+            accepted,
+        } => ScenarioError::invalid(field, format!("{value} is not accepted"), accepted),
+        other => ScenarioError::invalid("bounds", other.to_string(), "one interval per signal"),
+    })?;
+    Ok((bounds, output_limits))
+}
+
+/// The measurement noise of `[noise]`, when the file has one.
+fn noise_of(
+    raw: &ScenarioFile,
+    info: &crate::model::ModelInfo,
+) -> Result<Option<MeasurementNoise>, ScenarioError> {
+    let Some(section) = &raw.noise else {
+        return Ok(None);
+    };
+    let std = names::partial(&info.outputs, &section.std, "noise.std", 0.0)?;
+    if let Some((i, s)) = std.iter().enumerate().find(|(_, s)| **s < 0.0) {
+        return Err(ScenarioError::invalid(
+            format!("noise.std.{}", info.outputs[i].name),
+            format!("{s}"),
+            "a standard deviation ≥ 0",
+        ));
+    }
+    Ok(Some(MeasurementNoise {
+        standard_deviation: std,
+        seed: section.seed,
+    }))
 }

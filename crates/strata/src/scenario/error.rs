@@ -26,6 +26,58 @@ pub enum ScenarioError {
         /// it (or the deepest part of its path); set by [`Scenario::build`](super::Scenario::build).
         location: Option<(usize, usize)>,
     },
+    /// Several errors of one file, each with its own field and location, in the order of the
+    /// file's sections; at most [`MAX_REPORTED_ERRORS`](super::limits::MAX_REPORTED_ERRORS).
+    #[error("{}", several(errors, *omitted))]
+    Several {
+        /// The errors, none of them `Several`.
+        errors: Vec<ScenarioError>,
+        /// How many more the file has beyond those (not shown).
+        omitted: usize,
+    },
+}
+
+/// The first error as it is (its location is the whole error's), then one line per further
+/// error, `LINE:COLUMN: message` where its location is known.
+fn several(errors: &[ScenarioError], omitted: usize) -> String {
+    let mut lines: Vec<String> = errors
+        .iter()
+        .enumerate()
+        .map(|(i, e)| match e.location() {
+            Some((line, column)) if i > 0 => format!("{line}:{column}: {e}"),
+            _ => e.to_string(),
+        })
+        .collect();
+    if omitted > 0 {
+        lines.push(format!("… and {omitted} more errors not shown"));
+    }
+    lines.join("\n")
+}
+
+/// The errors found while reading a file, for reporting them all at once.
+#[derive(Debug, Default)]
+pub(crate) struct Problems {
+    errors: Vec<ScenarioError>,
+}
+
+impl Problems {
+    /// Adds `error` (each of a [`ScenarioError::Several`]).
+    pub fn push(&mut self, error: ScenarioError) {
+        self.errors.extend(error.into_errors());
+    }
+
+    /// The value of `result`, or `None` with its error kept.
+    pub fn keep<T>(&mut self, result: Result<T, ScenarioError>) -> Option<T> {
+        result.map_err(|e| self.push(e)).ok()
+    }
+
+    /// `Ok` without errors, else the one error or [`ScenarioError::Several`].
+    pub fn into_result(self) -> Result<(), ScenarioError> {
+        match ScenarioError::from_errors(self.errors) {
+            None => Ok(()),
+            Some(error) => Err(error),
+        }
+    }
 }
 
 impl ScenarioError {
@@ -52,10 +104,46 @@ impl ScenarioError {
         }
     }
 
-    /// Line and column of the offending value in the file, when known.
+    /// Line and column of the offending value in the file, when known (of the first error of
+    /// [`ScenarioError::Several`]).
     pub fn location(&self) -> Option<(usize, usize)> {
         match self {
             Self::Invalid { location, .. } | Self::Parse { location, .. } => *location,
+            Self::Several { errors, .. } => errors.first().and_then(Self::location),
+        }
+    }
+
+    /// The errors this one stands for: those of [`ScenarioError::Several`], else itself.
+    pub fn errors(&self) -> Vec<&ScenarioError> {
+        match self {
+            Self::Several { errors, .. } => errors.iter().collect(),
+            other => vec![other],
+        }
+    }
+
+    /// [`errors`](Self::errors), owned.
+    pub fn into_errors(self) -> Vec<ScenarioError> {
+        match self {
+            Self::Several { errors, .. } => errors,
+            other => vec![other],
+        }
+    }
+
+    /// The one error of `errors`, [`ScenarioError::Several`] for more (the first
+    /// [`MAX_REPORTED_ERRORS`](super::limits::MAX_REPORTED_ERRORS) of them), `None` for none.
+    pub fn from_errors(errors: Vec<ScenarioError>) -> Option<Self> {
+        let mut errors: Vec<Self> = errors.into_iter().flat_map(Self::into_errors).collect();
+        match errors.len() {
+            0 => None,
+            1 => errors.pop(),
+            n => {
+                let max = super::limits::MAX_REPORTED_ERRORS;
+                errors.truncate(max);
+                Some(Self::Several {
+                    errors,
+                    omitted: n.saturating_sub(max),
+                })
+            }
         }
     }
 
@@ -95,6 +183,10 @@ impl ScenarioError {
     /// The error with the location of its field in `text` (the scenario file's text).
     pub(crate) fn located_in(self, text: &str) -> Self {
         match self {
+            Self::Several { errors, omitted } => Self::Several {
+                errors: errors.into_iter().map(|e| e.located_in(text)).collect(),
+                omitted,
+            },
             Self::Invalid {
                 field,
                 problem,

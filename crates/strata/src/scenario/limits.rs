@@ -22,6 +22,8 @@ pub const MAX_ITERATIONS: usize = 10_000;
 pub const MAX_EVENTS: usize = 100_000;
 /// Largest estimated work of a run: samples × N2 × model predictions per step, in model steps.
 pub const MAX_WORK: u64 = 10_000_000_000;
+/// Most errors of one file reported at once.
+pub const MAX_REPORTED_ERRORS: usize = 20;
 /// Most characters of user text quoted in a message.
 pub const MAX_QUOTED_CHARS: usize = 200;
 
@@ -153,70 +155,10 @@ pub(crate) fn check_work(
                 )
             ),
             format!(
-                "at most {:.0e} model steps (see Limits in docs/problem.md): reduce duration, prediction_horizon, population × generations, grid_points or max_iterations, or lift this limit for a long run on purpose (strata run --allow-large)",
+                "at most {:.0e} model steps (see Limits in docs/problem.md): reduce duration, prediction_horizon, population × generations, grid_points, max_iterations or panoc_max_iterations, or lift this limit for a long run on purpose (strata run --allow-large)",
                 MAX_WORK as f64
             ),
         )),
-    }
-}
-
-/// Model predictions per step of the controller described by the `[controller]` table, for the
-/// work estimate; `decisions` is the number of decision variables of the plan. `None` when a
-/// count is missing its own limit or is malformed (the controller's parser reports it).
-pub(crate) fn evaluations_per_step(table: &toml::Table, decisions: usize) -> Option<u64> {
-    let kind = table.get("kind")?.as_str()?;
-    let own = if kind == "psmga" { "lmga" } else { kind };
-    let sub = table.get(own).and_then(toml::Value::as_table);
-    let get = |key: &str, default: usize, limit: usize| -> Option<u64> {
-        let value = table
-            .get(key)
-            .or_else(|| sub.and_then(|s| s.get(key)))
-            .map_or(Some(i64::try_from(default).ok()?), toml::Value::as_integer)?;
-        let value = usize::try_from(value).ok().filter(|v| *v <= limit)?;
-        u64::try_from(value).ok()
-    };
-    let decisions = u64::try_from(decisions).ok()?;
-    let ga = crate::ga::GaSettings::default();
-    match kind {
-        "lmga" | "psmga" => {
-            let grid = table
-                .get("optimiser")
-                .or_else(|| sub.and_then(|s| s.get("optimiser")))
-                .and_then(toml::Value::as_str)
-                == Some("grid");
-            let search = if grid {
-                get("grid_points", 2001, MAX_GRID_POINTS)?.checked_mul(decisions)?
-            } else {
-                get("population", ga.population, MAX_POPULATION)?.checked_mul(get(
-                    "generations",
-                    ga.generations,
-                    MAX_GENERATIONS,
-                )?)?
-            };
-            let comparison = match table
-                .get("grid_comparison_points")
-                .or_else(|| sub.and_then(|s| s.get("grid_comparison_points")))
-            {
-                None => 0,
-                Some(_) => {
-                    get("grid_comparison_points", 0, MAX_GRID_POINTS)?.checked_mul(decisions)?
-                }
-            };
-            search.checked_add(comparison)
-        }
-        "epsac" => get(
-            "max_iterations",
-            crate::control::EpsacSettings::default().max_iterations,
-            MAX_ITERATIONS,
-        )?
-        .checked_mul(decisions.checked_add(1)?),
-        "nmpc" => get(
-            "max_iterations",
-            crate::control::NmpcSettings::default().max_iterations,
-            MAX_ITERATIONS,
-        )?
-        .checked_mul(decisions.checked_add(2)?),
-        _ => Some(1),
     }
 }
 

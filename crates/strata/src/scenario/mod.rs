@@ -18,6 +18,7 @@ mod names;
 mod pair;
 mod plant;
 mod problem;
+mod tables;
 
 pub use build::{BuiltScenario, Scenario};
 pub use comparison::{ComparedRun, Comparison};

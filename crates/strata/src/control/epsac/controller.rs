@@ -100,9 +100,9 @@ impl EpsacController {
         let scales = settings.input_scales(&problem.bounds);
         let workspace = EpsacWorkspace::new(&move_plan, dims, scales, &problem.bounds);
         let qp = tracking_qp_solver(
-            settings.qp,
-            settings.qp_backend,
-            settings.max_duration,
+            settings.tracking.qp,
+            settings.tracking.qp_backend,
+            settings.tracking.max_duration,
             dims,
         )?;
         let estimator = default_estimator(&problem, initial_state)?;
@@ -206,7 +206,7 @@ impl EpsacController {
                 reference: obs.reference,
                 disturbance: offset,
                 previous_input: obs.previous_input,
-                regularisation: self.settings.hessian_regularisation,
+                regularisation: self.settings.tracking.hessian_regularisation,
                 plan: &ws.receding.plan,
                 outputs: &ws.outputs,
                 g: &ws.g,
@@ -304,7 +304,7 @@ impl Controller for EpsacController {
                 .extend_from_slice(self.estimator.diagnostics());
             return Ok(());
         }
-        let deadline = self.settings.max_duration.map(|d| started + d);
+        let deadline = self.settings.tracking.max_duration.map(|d| started + d);
         let step = if estimate == EstimateStatus::NonFiniteModel {
             StepResult::failed(ControlStatus::NumericalFailure)
         } else {

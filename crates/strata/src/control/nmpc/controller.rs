@@ -109,7 +109,12 @@ impl NmpcController {
         } = tracking_setup(&problem, "NMPC")?;
         let scales = settings.input_scales(&problem.bounds);
         let tracking_qp = TrackingQp::new(&move_plan, d, scales, &problem.bounds);
-        let qp = tracking_qp_solver(settings.qp, settings.qp_backend, settings.max_duration, d)?;
+        let qp = tracking_qp_solver(
+            settings.tracking.qp,
+            settings.tracking.qp_backend,
+            settings.tracking.max_duration,
+            d,
+        )?;
         let estimator = default_estimator(&problem, initial_state)?;
         let cols = d.cols();
         let panoc = match settings.nlp_solver {
@@ -264,7 +269,7 @@ impl NmpcController {
             reference: obs.reference,
             offset,
             previous: obs.previous_input,
-            hard_tolerance: self.settings.qp.feasibility_tolerance,
+            hard_tolerance: self.settings.tracking.qp.feasibility_tolerance,
         };
         let gradient_terms = TrackingTerms {
             tracking: &self.tracking,
@@ -361,7 +366,7 @@ impl NmpcController {
                 reference: obs.reference,
                 disturbance: offset,
                 previous_input: obs.previous_input,
-                regularisation: self.settings.hessian_regularisation,
+                regularisation: self.settings.tracking.hessian_regularisation,
                 plan,
                 outputs: &self.outputs,
                 g: &self.g,
@@ -550,7 +555,7 @@ impl Controller for NmpcController {
                 .extend_from_slice(self.estimator.diagnostics());
             return Ok(());
         }
-        let deadline = self.settings.max_duration.map(|t| started + t);
+        let deadline = self.settings.tracking.max_duration.map(|t| started + t);
         let sqp = if estimate == EstimateStatus::NonFiniteModel {
             None
         } else if self.panoc.is_some() {

@@ -1,12 +1,13 @@
 //! Settings of the NMPC controller: the algorithm's knobs only.
 
-use std::time::Duration;
+use serde::Deserialize;
 
+use crate::control::TrackingQpSettings;
+use crate::control::settings_data::as_u64;
 use crate::error::ControlError;
 use crate::model::ModelInfo;
 use crate::predict::GradientMethod;
 use crate::problem::Bounds;
-use crate::solve::qp::{QpBackend, QpSettings};
 
 /// The Hessian of the SQP subproblems.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
@@ -65,8 +66,11 @@ impl NlpSolver {
     }
 }
 
-/// Settings of [`NmpcController`](super::NmpcController).
-#[derive(Debug, Clone, PartialEq)]
+/// Settings of [`NmpcController`](super::NmpcController), as data: every field optional in a
+/// file (`#[serde(default)]`, the values below), an unknown key refused. The
+/// [`tracking`](Self::tracking) settings are written beside these keys in the same flat table.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct NmpcSettings {
     /// How the gradient is computed (default the discrete adjoint).
     pub gradient: GradientMethod,
@@ -82,18 +86,6 @@ pub struct NmpcSettings {
     pub armijo: f64,
     /// Smallest step length tried by the line search before it gives up.
     pub min_step: f64,
-    /// Added to the diagonal of the move block of the QP Hessian, relative to its largest
-    /// diagonal entry.
-    pub hessian_regularisation: f64,
-    /// Scale `s_i > 0` of each input (conditioning; empty: the width of the input bounds where
-    /// finite, else 1).
-    pub input_scaling: Vec<f64>,
-    /// QP backend.
-    pub qp_backend: QpBackend,
-    /// QP settings.
-    pub qp: QpSettings,
-    /// Time budget of one step (default none: a budget makes results depend on the machine).
-    pub max_duration: Option<Duration>,
     /// The NLP solver (default the SQP).
     pub nlp_solver: NlpSolver,
     /// Iteration cap of PANOC per sample (its iterations are much cheaper than SQP's; with
@@ -105,6 +97,10 @@ pub struct NmpcSettings {
     /// With rate or output bounds: cap on the ALM's outer iterations (penalty and multiplier
     /// updates) per sample.
     pub panoc_max_outer_iterations: usize,
+    /// The tracking QP's regularisation, input scales, backend and time budget (shared with
+    /// EPSAC; the QP is the SQP's subproblem).
+    #[serde(skip)]
+    pub tracking: TrackingQpSettings,
 }
 
 impl Default for NmpcSettings {
@@ -116,24 +112,21 @@ impl Default for NmpcSettings {
             tolerance: 1e-6,
             armijo: 1e-4,
             min_step: 1e-6,
-            hessian_regularisation: 1e-9,
-            input_scaling: Vec::new(),
-            qp_backend: QpBackend::Automatic,
-            qp: QpSettings::default(),
-            max_duration: None,
             nlp_solver: NlpSolver::Sqp,
             panoc_max_iterations: 2000,
             panoc_constraint_tolerance: 1e-6,
             panoc_max_outer_iterations: 20,
+            tracking: TrackingQpSettings::default(),
         }
     }
 }
 
 impl NmpcSettings {
-    /// Checks every field against the model's dimensions.
-    pub fn validate(&self, info: &ModelInfo) -> Result<(), ControlError> {
+    /// Every problem of these settings for a model with `info`, in the order of the fields.
+    pub fn problems(&self, info: &ModelInfo) -> Vec<ControlError> {
+        let mut problems = Vec::new();
         if self.max_iterations < 1 {
-            return Err(ControlError::invalid(
+            problems.push(ControlError::invalid(
                 "max_iterations",
                 self.max_iterations,
                 "an integer ≥ 1",
@@ -148,7 +141,7 @@ impl NmpcSettings {
             ),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(ControlError::invalid(field, v, "a finite number > 0"));
+                problems.push(ControlError::invalid(field, v, "a finite number > 0"));
             }
         }
         for (field, v) in [
@@ -159,34 +152,48 @@ impl NmpcSettings {
             ),
         ] {
             if v < 1 {
-                return Err(ControlError::invalid(field, v, "an integer ≥ 1"));
+                problems.push(ControlError::invalid(field, v, "an integer ≥ 1"));
             }
         }
         if !(self.armijo.is_finite() && self.armijo > 0.0 && self.armijo < 0.5) {
-            return Err(ControlError::invalid(
+            problems.push(ControlError::invalid(
                 "armijo",
                 self.armijo,
                 "a number in (0, 0.5)",
             ));
         }
         if self.min_step >= 1.0 {
-            return Err(ControlError::invalid(
+            problems.push(ControlError::invalid(
                 "min_step",
                 self.min_step,
                 "a number in (0, 1)",
             ));
         }
-        crate::control::tracking_setup::validate_common_settings(
-            info,
-            self.hessian_regularisation,
-            &self.input_scaling,
-            self.max_duration,
-            &self.qp,
-        )
+        problems.extend(self.tracking.problems(info));
+        problems
+    }
+
+    /// Checks every field against the model's dimensions; the error holds every problem.
+    pub fn validate(&self, info: &ModelInfo) -> Result<(), ControlError> {
+        ControlError::from_problems(self.problems(info))
     }
 
     /// The input scales `s_i` in use with these bounds.
     pub fn input_scales(&self, bounds: &Bounds) -> Vec<f64> {
-        crate::solve::input_scales(&self.input_scaling, bounds)
+        self.tracking.input_scales(bounds)
+    }
+
+    /// Model predictions per step, for the work estimate of a run (`decisions` decisions in
+    /// the plan). The SQP: per iteration one rollout, the gradient sweep and one response per
+    /// decision for the Gauss–Newton Hessian. PANOC: per iteration a cost and its gradient (a
+    /// rollout and the adjoint sweep), [`panoc_max_iterations`](Self::panoc_max_iterations)
+    /// in all.
+    pub fn work_estimate(&self, decisions: usize) -> u64 {
+        match self.nlp_solver {
+            NlpSolver::Sqp => {
+                as_u64(self.max_iterations).saturating_mul(as_u64(decisions).saturating_add(2))
+            }
+            NlpSolver::Panoc => as_u64(self.panoc_max_iterations).saturating_mul(2),
+        }
     }
 }

@@ -14,79 +14,51 @@
 //! # max_duration = 0.01            # time budget per step, seconds (default: none)
 //! ```
 
-use std::collections::BTreeMap;
+use super::super::error::Problems;
+use super::super::{BuildContext, BuiltController, ScenarioError, limits, tables};
+use super::SettingsContext;
+use crate::control::{EpsacController, EpsacSettings, TrackingQpSettings};
 
-use serde::Deserialize;
-
-use super::super::limits;
-use super::super::{BuildContext, BuiltController, ScenarioError};
-use crate::control::{EpsacController, EpsacSettings, SensitivityMethod};
-use crate::solve::qp::QpBackend;
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct EpsacSection {
-    sensitivity: Option<String>,
-    #[serde(default)]
-    input_scaling: BTreeMap<String, f64>,
-    max_iterations: Option<usize>,
-    tolerance: Option<f64>,
-    hessian_regularisation: Option<f64>,
-    perturbation_step: Option<f64>,
-    qp_backend: Option<String>,
-    max_duration: Option<f64>,
+/// Reads the `epsac` keys of `table` (flat: EPSAC's own and the tracking QP's), every error
+/// kept in `problems`; with the bounds known, the input scales are completed and the settings
+/// checked.
+pub(super) fn parse(
+    table: &toml::Table,
+    context: &SettingsContext<'_>,
+    problems: &mut Problems,
+) -> EpsacSettings {
+    let mut table = table.clone();
+    super::resolve_input_scaling(&mut table, context.info, problems);
+    let shared = tables::fields_of::<TrackingQpSettings>();
+    let keys = super::accepted_keys("epsac", &[tables::fields_of::<EpsacSettings>(), shared]);
+    let (tracking, own) = tables::split(&table, shared);
+    let mut settings: EpsacSettings = tables::read(&own, "controller", &keys, problems);
+    settings.tracking = tables::read(&tracking, "controller", &keys, problems);
+    super::limited(
+        settings.max_iterations,
+        limits::MAX_ITERATIONS,
+        "controller.max_iterations",
+        problems,
+    );
+    if let Some(bounds) = context.bounds {
+        super::fill_input_scaling(&mut settings.tracking, bounds);
+        super::keep_control_errors(settings.problems(context.info), problems);
+    }
+    settings
 }
 
+/// The EPSAC controller of `settings` on the scenario's problem.
 pub(super) fn build(
-    table: &toml::Table,
+    settings: &EpsacSettings,
     context: &BuildContext<'_>,
 ) -> Result<BuiltController, ScenarioError> {
-    let section: EpsacSection = super::section(table, "epsac")?;
     let problem = super::problem(context, "epsac")?;
-    let defaults = EpsacSettings::default();
-    let sensitivity = match &section.sensitivity {
-        None => defaults.sensitivity,
-        Some(name) => SensitivityMethod::from_name(name).ok_or_else(|| {
-            ScenarioError::invalid(
-                "controller.sensitivity",
-                format!("unknown method `{name}`"),
-                "lti, ltv, ltv_directional, perturbation",
-            )
-        })?,
-    };
-    let qp_backend = match &section.qp_backend {
-        None => defaults.qp_backend,
-        Some(name) => QpBackend::from_name(name).ok_or_else(|| {
-            ScenarioError::invalid(
-                "controller.qp_backend",
-                format!("unknown backend `{name}`"),
-                "automatic, active_set, clarabel",
-            )
-        })?,
-    };
-    let input_scaling = super::input_scaling(&section.input_scaling, context)?;
-    let settings = EpsacSettings {
-        sensitivity,
-        max_iterations: limits::at_most(
-            section.max_iterations.unwrap_or(defaults.max_iterations),
-            limits::MAX_ITERATIONS,
-            "controller.max_iterations",
-        )?,
-        tolerance: section.tolerance.unwrap_or(defaults.tolerance),
-        perturbation_step: section
-            .perturbation_step
-            .unwrap_or(defaults.perturbation_step),
-        hessian_regularisation: section
-            .hessian_regularisation
-            .unwrap_or(defaults.hessian_regularisation),
-        input_scaling,
-        qp_backend,
-        qp: defaults.qp,
-        max_duration: super::duration(section.max_duration, "controller.max_duration")?,
-    };
-    let mut controller =
-        EpsacController::new(problem.clone(), settings, context.initial_state.to_vec())
-            .map_err(super::control_error)?;
+    let mut controller = EpsacController::new(
+        problem.clone(),
+        settings.clone(),
+        context.initial_state.to_vec(),
+    )
+    .map_err(super::control_error)?;
     if let Some(estimator) = context.estimator {
         controller = controller.with_estimator(estimator.clone_box());
     }

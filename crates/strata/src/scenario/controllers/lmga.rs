@@ -17,72 +17,193 @@
 //! # max_duration = 0.5            # time budget per step, seconds (default: none)
 //! ```
 
-use serde::Deserialize;
-
+use super::super::error::Problems;
 use super::super::problem::{PerInput, per_input};
-use super::super::{BuildContext, BuiltController, ScenarioError};
+use super::super::{BuildContext, BuiltController, ScenarioError, tables};
 use super::super::{limits, names};
+use super::SettingsContext;
 use crate::control::LmgaController;
-use crate::control::lmga::{InputPriority, LmgaSettings, Optimiser};
+use crate::control::lmga::{LmgaSettings, Optimiser};
 use crate::ga::GaSettings;
 use crate::problem::Objective;
 
-/// Default first-grid size of `optimiser = "grid"`.
-const DEFAULT_GRID_POINTS: usize = 2001;
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct LmgaSection {
-    population: Option<i64>,
-    generations: Option<i64>,
-    crossover: Option<f64>,
-    mutation_variance: Option<PerInput>,
-    mutation_scale: Option<PerInput>,
-    mutation_fine: Option<f64>,
-    warm_start: Option<bool>,
-    #[serde(default)]
-    seed: u64,
-    optimiser: Option<String>,
-    grid_points: Option<i64>,
-    grid_comparison_points: Option<i64>,
-    input_priority: Option<Vec<String>>,
-    max_duration: Option<f64>,
-}
-
-/// An integer key `controller.NAME`, 0 ≤ value ≤ `max`.
-fn count(
-    value: Option<i64>,
-    default: usize,
-    field: &str,
-    max: usize,
-    accepted: &str,
-) -> Result<usize, ScenarioError> {
-    match value {
-        None => Ok(default),
-        Some(v) if v >= 0 => match usize::try_from(v) {
-            Ok(v) if v <= max => Ok(v),
-            _ => Err(ScenarioError::invalid(
-                format!("controller.{field}"),
-                format!("{v} is above the limit of {max}"),
-                format!("{accepted}, at most {max} (see Limits in docs/problem.md)"),
-            )),
-        },
-        Some(v) => Err(ScenarioError::invalid(
-            format!("controller.{field}"),
-            format!("{v} is negative"),
-            accepted,
-        )),
+/// `key` of `table`, one number or `{ input = number }` per input, replaced by the numbers
+/// (one, or one per input in input order).
+fn resolve_per_input(
+    table: &mut toml::Table,
+    key: &str,
+    context: &SettingsContext<'_>,
+    problems: &mut Problems,
+) {
+    let Some(value) = table.remove(key) else {
+        return;
+    };
+    let field = format!("controller.{key}");
+    let given: PerInput = match value.try_into() {
+        Ok(given) => given,
+        Err(e) => {
+            problems.push(ScenarioError::invalid(
+                &field,
+                limits::plain(e.to_string().trim_end()),
+                "a number, or { input = number } per input",
+            ));
+            return;
+        }
+    };
+    if let Some(values) = problems.keep(per_input(
+        Some(given),
+        Vec::new(),
+        &context.info.inputs,
+        &field,
+    )) {
+        let array = values.into_iter().map(toml::Value::Float).collect();
+        table.insert(key.into(), toml::Value::Array(array));
     }
 }
 
-pub(super) fn build(
+/// `input_priority` of `table`, input names, replaced by their indices.
+fn resolve_input_priority(
+    table: &mut toml::Table,
+    context: &SettingsContext<'_>,
+    problems: &mut Problems,
+) {
+    let Some(value) = table.remove("input_priority") else {
+        return;
+    };
+    let field = "controller.input_priority";
+    let list: Vec<String> = match value.try_into() {
+        Ok(list) => list,
+        Err(e) => {
+            problems.push(ScenarioError::invalid(
+                field,
+                limits::plain(e.to_string().trim_end()),
+                "a list of input names, highest priority first",
+            ));
+            return;
+        }
+    };
+    let indices: Option<Vec<toml::Value>> = list
+        .iter()
+        .map(|name| {
+            problems
+                .keep(names::index(&context.info.inputs, name, field))
+                .map(|i| toml::Value::Integer(i64::try_from(i).unwrap_or(i64::MAX)))
+        })
+        .collect();
+    if let Some(indices) = indices {
+        table.insert("input_priority".into(), toml::Value::Array(indices));
+    }
+}
+
+/// `grid_points` of `table`, taken out: the first grid of `optimiser = "grid"`.
+fn take_grid_points(table: &mut toml::Table, problems: &mut Problems) -> Option<usize> {
+    let value = table.remove("grid_points")?;
+    let points = match value.try_into::<usize>() {
+        Ok(points) => points,
+        Err(e) => {
+            problems.push(ScenarioError::invalid(
+                "controller.grid_points",
+                limits::plain(e.to_string().trim_end()),
+                "at least 2",
+            ));
+            return None;
+        }
+    };
+    problems.keep(limits::at_most(
+        points,
+        limits::MAX_GRID_POINTS,
+        "controller.grid_points",
+    ))
+}
+
+/// Reads the `lmga` / `psmga` keys of `table` (flat: the GA's and the controller's), every
+/// error kept in `problems`; with the problem's plan known, the settings are checked.
+pub(super) fn parse(
     table: &toml::Table,
+    context: &SettingsContext<'_>,
+    kind: &str,
+    problems: &mut Problems,
+) -> LmgaSettings {
+    let mut table = table.clone();
+    if table.contains_key("mutation_variance") && table.contains_key("mutation_scale") {
+        problems.push(ScenarioError::invalid(
+            "controller.mutation_scale",
+            "given together with mutation_variance",
+            "one of mutation_variance (σ² in input units, the chapter's) and mutation_scale (σ = scale·(u_max − u_min), a number > 0 or one per input)",
+        ));
+        table.remove("mutation_scale");
+    }
+    resolve_per_input(&mut table, "mutation_variance", context, problems);
+    resolve_per_input(&mut table, "mutation_scale", context, problems);
+    if let Some(scales) = table.get("mutation_scale").and_then(toml::Value::as_array)
+        && let Some(v) = scales
+            .iter()
+            .filter_map(toml::Value::as_float)
+            .find(|v| !(v.is_finite() && *v > 0.0))
+    {
+        problems.push(ScenarioError::invalid(
+            "controller.mutation_scale",
+            format!("{v} is not accepted"),
+            "a finite number > 0, or { input = number } per input (σ = scale·(u_max − u_min))",
+        ));
+        table.remove("mutation_scale");
+    }
+    resolve_input_priority(&mut table, context, problems);
+    let grid_points = take_grid_points(&mut table, problems);
+    let shared = tables::fields_of::<GaSettings>();
+    let own_keys = tables::fields_of::<LmgaSettings>();
+    let keys = super::accepted_keys(kind, &[shared, own_keys, &["grid_points"]]);
+    let (ga, own) = tables::split(&table, shared);
+    let mut settings: LmgaSettings = tables::read(&own, "controller", &keys, problems);
+    settings.ga = tables::read(&ga, "controller", &keys, problems);
+    match (&mut settings.optimiser, grid_points) {
+        (Optimiser::Grid { points }, Some(given)) => *points = given,
+        (Optimiser::Genetic, Some(_)) => problems.push(ScenarioError::invalid(
+            "controller.grid_points",
+            "has no effect with the genetic optimiser",
+            "grid_points with optimiser = \"grid\"",
+        )),
+        _ => {}
+    }
+    let sizes = [
+        (
+            Some(settings.ga.population),
+            limits::MAX_POPULATION,
+            "controller.population",
+        ),
+        (
+            Some(settings.ga.generations),
+            limits::MAX_GENERATIONS,
+            "controller.generations",
+        ),
+        (
+            settings.grid_comparison,
+            limits::MAX_GRID_POINTS,
+            "controller.grid_comparison_points",
+        ),
+    ];
+    for (value, limit, field) in sizes {
+        if let Some(value) = value {
+            super::limited(value, limit, field, problems);
+        }
+    }
+    if let Some(moves) = context.moves {
+        super::keep_control_errors(
+            settings.problems(context.info, moves).into_iter().collect(),
+            problems,
+        );
+    }
+    settings
+}
+
+/// The GA controller of `settings` on the scenario's problem; `kind = "lmga"` needs one goal
+/// per level.
+pub(super) fn build(
+    settings: &LmgaSettings,
     context: &BuildContext<'_>,
     kind: &str,
 ) -> Result<BuiltController, ScenarioError> {
-    let section: LmgaSection = super::section(table, kind)?;
     let problem = super::problem(context, kind)?;
-    let info = context.model.info();
     if kind == "lmga"
         && let Objective::Prioritised(priorities) = &problem.objective
     {
@@ -96,118 +217,7 @@ pub(super) fn build(
             }
         }
     }
-    let defaults = GaSettings::default();
-    if section.mutation_variance.is_some() && section.mutation_scale.is_some() {
-        return Err(ScenarioError::invalid(
-            "controller.mutation_scale",
-            "given together with mutation_variance",
-            "one of mutation_variance (σ² in input units, the chapter's) and mutation_scale              (σ = scale·(u_max − u_min), a number > 0 or one per input)",
-        ));
-    }
-    let mutation_scale = section
-        .mutation_scale
-        .map(|v| {
-            per_input(
-                Some(v),
-                Vec::new(),
-                &info.inputs,
-                "controller.mutation_scale",
-            )
-        })
-        .transpose()?;
-    if let Some(v) = mutation_scale
-        .iter()
-        .flatten()
-        .find(|v| !(v.is_finite() && **v > 0.0))
-    {
-        return Err(ScenarioError::invalid(
-            "controller.mutation_scale",
-            format!("{v} is not accepted"),
-            "a finite number > 0, or { input = number } per input (σ = scale·(u_max − u_min))",
-        ));
-    }
-    let ga = GaSettings {
-        population: count(
-            section.population,
-            defaults.population,
-            "population",
-            limits::MAX_POPULATION,
-            "M ≥ 2",
-        )?,
-        generations: count(
-            section.generations,
-            defaults.generations,
-            "generations",
-            limits::MAX_GENERATIONS,
-            "at least 1",
-        )?,
-        crossover: section.crossover.unwrap_or(defaults.crossover),
-        mutation_variance: per_input(
-            section.mutation_variance,
-            defaults.mutation_variance,
-            &info.inputs,
-            "controller.mutation_variance",
-        )?,
-        mutation_scale,
-        mutation_fine: section.mutation_fine.unwrap_or(defaults.mutation_fine),
-        warm_start: section.warm_start.unwrap_or(defaults.warm_start),
-        seed: section.seed,
-    };
-    let optimiser = match section.optimiser.as_deref() {
-        None | Some("genetic") => {
-            if section.grid_points.is_some() {
-                return Err(ScenarioError::invalid(
-                    "controller.grid_points",
-                    "has no effect with the genetic optimiser",
-                    "grid_points with optimiser = \"grid\"",
-                ));
-            }
-            Optimiser::Genetic
-        }
-        Some("grid") => Optimiser::Grid {
-            points: count(
-                section.grid_points,
-                DEFAULT_GRID_POINTS,
-                "grid_points",
-                limits::MAX_GRID_POINTS,
-                "at least 2",
-            )?,
-        },
-        Some(other) => {
-            return Err(ScenarioError::invalid(
-                "controller.optimiser",
-                format!("`{other}` is not accepted"),
-                "genetic, grid",
-            ));
-        }
-    };
-    let input_priority = match &section.input_priority {
-        None => InputPriority::Equal,
-        Some(list) => InputPriority::Ordered(
-            list.iter()
-                .map(|name| names::index(&info.inputs, name, "controller.input_priority"))
-                .collect::<Result<_, _>>()?,
-        ),
-    };
-    let settings = LmgaSettings {
-        ga,
-        input_priority,
-        optimiser,
-        grid_comparison: section
-            .grid_comparison_points
-            .map(|p| {
-                count(
-                    Some(p),
-                    0,
-                    "grid_comparison_points",
-                    limits::MAX_GRID_POINTS,
-                    "at least 2",
-                )
-            })
-            .transpose()?,
-        max_duration: super::duration(section.max_duration, "controller.max_duration")?,
-    };
-    let mut controller = LmgaController::new(problem.clone(), settings)
+    let mut controller = LmgaController::new(problem.clone(), settings.clone())
         .map_err(super::control_error)?
         .with_name(kind);
     if let Some(estimator) = context.estimator {

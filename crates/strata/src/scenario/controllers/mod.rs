@@ -10,9 +10,12 @@ mod schedule;
 
 use std::collections::BTreeMap;
 
-use super::{BuildContext, BuiltController, ScenarioError, names};
+use super::error::Problems;
+use super::{BuildContext, BuiltController, ScenarioError, limits, names, tables};
+use crate::control::{EpsacSettings, LmgaSettings, NmpcSettings, TrackingQpSettings};
 use crate::error::ControlError;
-use crate::problem::ControlProblem;
+use crate::model::ModelInfo;
+use crate::problem::{Bounds, ControlProblem};
 
 /// Every accepted controller kind.
 pub const KINDS: &[&str] = &["hold", "schedule", "lmga", "psmga", "epsac", "nmpc"];
@@ -54,72 +57,191 @@ const MOVED: &[(&str, &str)] = &[
     ),
 ];
 
-/// `controller.input_scaling` of EPSAC and NMPC: the scales `s_i` named per input; an input
-/// left out keeps its default (the width of its bounds, else 1). Empty when none is given.
-fn input_scaling(
-    given: &BTreeMap<String, f64>,
-    context: &BuildContext<'_>,
-) -> Result<Vec<f64>, ScenarioError> {
-    if given.is_empty() {
-        return Ok(Vec::new());
-    }
-    let defaults = crate::solve::input_scales(&[], context.bounds);
-    let given = names::partial(
-        &context.model.info().inputs,
-        given,
-        "controller.input_scaling",
-        f64::NAN,
-    )?;
-    Ok(given
-        .iter()
-        .zip(defaults)
-        .map(|(g, d)| if g.is_nan() { d } else { *g })
-        .collect())
+/// A parsed `[controller]`: the kind and its settings, before the controller is built.
+#[derive(Debug, Clone)]
+pub(crate) enum ControllerSpec {
+    /// `hold`: the held input (`None`: the initial input).
+    Hold(Option<Vec<f64>>),
+    /// `schedule`: the points `(t, u)`.
+    Schedule(Vec<(f64, Vec<f64>)>),
+    /// `lmga` or `psmga` (`kind`).
+    Lmga {
+        /// `lmga` or `psmga`.
+        kind: &'static str,
+        /// The GA controller's settings.
+        settings: LmgaSettings,
+    },
+    /// `epsac`.
+    Epsac(EpsacSettings),
+    /// `nmpc`.
+    Nmpc(NmpcSettings),
 }
 
-pub(crate) fn build(
+/// What the settings of a controller are read against: the model's signals, and, when they
+/// could be read, the bounds (the default input scales) and the number of decisions per input
+/// of the problem's plan.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SettingsContext<'a> {
+    /// The controller's model.
+    pub info: &'a ModelInfo,
+    /// The bounds of `[bounds]`.
+    pub bounds: Option<&'a Bounds>,
+    /// Decisions per input of the plan of `[problem]`.
+    pub moves: Option<usize>,
+}
+
+impl ControllerSpec {
+    /// Model predictions per step, for the work estimate of a run whose plan has `decisions`
+    /// decision variables: each kind's own count (hold and schedule: the one model step of
+    /// their estimator).
+    pub fn work_estimate(&self, decisions: usize) -> u64 {
+        match self {
+            Self::Hold(_) | Self::Schedule(_) => 1,
+            Self::Lmga { settings, .. } => settings.work_estimate(decisions),
+            Self::Epsac(settings) => settings.work_estimate(decisions),
+            Self::Nmpc(settings) => settings.work_estimate(decisions),
+        }
+    }
+
+    /// `epsac` or `nmpc`: the tracking controllers.
+    pub fn is_tracking(&self) -> Option<&'static str> {
+        match self {
+            Self::Epsac(_) => Some("epsac"),
+            Self::Nmpc(_) => Some("nmpc"),
+            _ => None,
+        }
+    }
+
+    /// Builds the controller.
+    pub fn build(&self, context: &BuildContext<'_>) -> Result<BuiltController, ScenarioError> {
+        match self {
+            Self::Hold(input) => hold::build(input.as_deref(), context),
+            Self::Schedule(points) => schedule::build(points, context),
+            Self::Lmga { kind, settings } => lmga::build(settings, context, kind),
+            Self::Epsac(settings) => epsac::build(settings, context),
+            Self::Nmpc(settings) => nmpc::build(settings, context),
+        }
+    }
+}
+
+/// `controller.input_scaling` of EPSAC and NMPC, `{ name = s }`, replaced in `table` by one
+/// scale per input in input order, NaN for an input left out (its default, filled in by
+/// [`fill_input_scaling`]); removed when empty.
+fn resolve_input_scaling(table: &mut toml::Table, info: &ModelInfo, problems: &mut Problems) {
+    let Some(value) = table.remove("input_scaling") else {
+        return;
+    };
+    let field = "controller.input_scaling";
+    let given: BTreeMap<String, f64> = match value.try_into() {
+        Ok(given) => given,
+        Err(e) => {
+            let message = super::limits::plain(e.to_string().trim_end());
+            problems.push(ScenarioError::invalid(
+                field,
+                message,
+                "{ input = scale } per input",
+            ));
+            return;
+        }
+    };
+    if given.is_empty() {
+        return;
+    }
+    if let Some(scales) = problems.keep(names::partial(&info.inputs, &given, field, f64::NAN)) {
+        let array = scales.into_iter().map(toml::Value::Float).collect();
+        table.insert("input_scaling".into(), toml::Value::Array(array));
+    }
+}
+
+/// The inputs left out of `input_scaling` (NaN) given their default: the width of their
+/// bounds where finite, else 1.
+fn fill_input_scaling(tracking: &mut TrackingQpSettings, bounds: &Bounds) {
+    if tracking.input_scaling.is_empty() {
+        return;
+    }
+    let defaults = crate::solve::input_scales(&[], bounds);
+    for (s, d) in tracking.input_scaling.iter_mut().zip(defaults) {
+        if s.is_nan() {
+            *s = d;
+        }
+    }
+}
+
+/// `value` of `field` within `limit`, or the limit's error kept in `problems`.
+fn limited(value: usize, limit: usize, field: &str, problems: &mut Problems) {
+    let _ = problems.keep(limits::at_most(value, limit, field));
+}
+
+/// What an unknown key of a `kind` controller accepts: the keys of its settings.
+fn accepted_keys(kind: &str, keys: &[&[&str]]) -> String {
+    format!(
+        "the keys of a `{kind}` controller: {} (see docs/problem.md)",
+        tables::key_list(keys)
+    )
+}
+
+/// A settings struct's problems (its `problems()`) as scenario errors, kept in `problems`.
+fn keep_control_errors(errors: Vec<ControlError>, problems: &mut Problems) {
+    for error in errors {
+        problems.push(control_error(error));
+    }
+}
+
+/// Parses `[controller]` into its kind and settings, every error of the table kept in
+/// `problems` (`None` when the kind is missing or unknown).
+pub(crate) fn parse(
     table: &toml::Table,
-    context: &BuildContext<'_>,
-) -> Result<BuiltController, ScenarioError> {
+    context: &SettingsContext<'_>,
+    problems: &mut Problems,
+) -> Option<ControllerSpec> {
     let kind = match table.get("kind") {
         Some(toml::Value::String(kind)) => kind.as_str(),
         Some(other) => {
-            return Err(ScenarioError::invalid(
+            problems.push(ScenarioError::invalid(
                 "controller.kind",
                 format!("{other} is not a string"),
                 KINDS.join(", "),
             ));
+            return None;
         }
         None => {
-            return Err(ScenarioError::invalid(
+            problems.push(ScenarioError::invalid(
                 "controller.kind",
                 "missing",
                 KINDS.join(", "),
             ));
+            return None;
         }
     };
+    let Some(kind) = KINDS.iter().copied().find(|k| *k == kind) else {
+        problems.push(ScenarioError::invalid(
+            "controller.kind",
+            format!("unknown controller `{kind}`"),
+            KINDS.join(", "),
+        ));
+        return None;
+    };
+    let mut table = table.clone();
     for (key, now) in MOVED {
-        if table.contains_key(*key) {
-            return Err(ScenarioError::invalid(
+        if table.remove(*key).is_some() {
+            problems.push(ScenarioError::invalid(
                 format!("controller.{key}"),
                 "this key is no longer part of [controller]",
                 format!("it moved to {now} (see docs/problem.md)"),
             ));
         }
     }
-    let rest = settings_for(table, kind)?;
-    match kind {
-        "hold" => hold::build(&rest, context),
-        "schedule" => schedule::build(&rest, context),
-        "lmga" | "psmga" => lmga::build(&rest, context, kind),
-        "epsac" => epsac::build(&rest, context),
-        "nmpc" => nmpc::build(&rest, context),
-        other => Err(ScenarioError::invalid(
-            "controller.kind",
-            format!("unknown controller `{other}`"),
-            KINDS.join(", "),
-        )),
-    }
+    let rest = problems.keep(settings_for(&table, kind))?;
+    Some(match kind {
+        "hold" => ControllerSpec::Hold(hold::parse(&rest, context, problems)),
+        "schedule" => ControllerSpec::Schedule(schedule::parse(&rest, context, problems)),
+        "epsac" => ControllerSpec::Epsac(epsac::parse(&rest, context, problems)),
+        "nmpc" => ControllerSpec::Nmpc(nmpc::parse(&rest, context, problems)),
+        _ => ControllerSpec::Lmga {
+            kind,
+            settings: lmga::parse(&rest, context, kind, problems),
+        },
+    })
 }
 
 /// The algorithm keys of `kind`: the keys directly under `[controller]` plus those of the
@@ -180,18 +302,6 @@ pub(crate) fn parse_table<T: serde::de::DeserializeOwned>(
     })
 }
 
-/// Deserialises a controller table into its section type, naming the controller in errors.
-pub(crate) fn section<T: serde::de::DeserializeOwned>(
-    table: &toml::Table,
-    kind: &str,
-) -> Result<T, ScenarioError> {
-    parse_table(
-        table,
-        "controller",
-        &format!("the keys of a `{kind}` controller (see docs/problem.md)"),
-    )
-}
-
 /// The problem of the scenario, or an error saying that `kind` needs one.
 pub(crate) fn problem<'a>(
     context: &BuildContext<'a>,
@@ -204,24 +314,6 @@ pub(crate) fn problem<'a>(
             "a [problem] section with the horizons and [problem.tracking] or [[problem.levels]]",
         )
     })
-}
-
-/// A seconds key as a time budget.
-pub(crate) fn duration(
-    seconds: Option<f64>,
-    field: &str,
-) -> Result<Option<std::time::Duration>, ScenarioError> {
-    match seconds {
-        None => Ok(None),
-        Some(s) if s.is_finite() && s > 0.0 && s < 1e9 => {
-            Ok(Some(std::time::Duration::from_secs_f64(s)))
-        }
-        Some(s) => Err(ScenarioError::invalid(
-            field,
-            format!("{s} s is not accepted"),
-            "a time budget in seconds, 0 < t < 1e9",
-        )),
-    }
 }
 
 /// A controller's setting error as a scenario error; problem fields are named under
@@ -258,6 +350,12 @@ pub(crate) fn control_error(error: ControlError) -> ScenarioError {
                 format!("controller.{field}")
             };
             ScenarioError::invalid(qualified, format!("{value} is not accepted"), accepted)
+        }
+        ControlError::InvalidSettings { problems } => {
+            ScenarioError::from_errors(problems.into_iter().map(control_error).collect())
+                .unwrap_or_else(|| {
+                    ScenarioError::invalid("controller", "invalid", "settings matching the model")
+                })
         }
         other => ScenarioError::invalid(
             "controller",

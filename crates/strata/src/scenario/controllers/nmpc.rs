@@ -20,128 +20,64 @@
 //! # max_duration = 0.01            # time budget per step, seconds (default: none)
 //! ```
 
-use std::collections::BTreeMap;
+use super::super::error::Problems;
+use super::super::{BuildContext, BuiltController, ScenarioError, limits, tables};
+use super::SettingsContext;
+use crate::control::{NmpcController, NmpcSettings, TrackingQpSettings};
 
-use serde::Deserialize;
-
-use super::super::limits;
-use super::super::{BuildContext, BuiltController, ScenarioError};
-use crate::control::nmpc::NlpSolver;
-use crate::control::{HessianApproximation, NmpcController, NmpcSettings};
-use crate::predict::GradientMethod;
-use crate::solve::qp::QpBackend;
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct NmpcSection {
-    gradient: Option<String>,
-    hessian: Option<String>,
-    #[serde(default)]
-    input_scaling: BTreeMap<String, f64>,
-    max_iterations: Option<usize>,
-    tolerance: Option<f64>,
-    armijo: Option<f64>,
-    min_step: Option<f64>,
-    hessian_regularisation: Option<f64>,
-    qp_backend: Option<String>,
-    max_duration: Option<f64>,
-    nlp_solver: Option<String>,
-    panoc_max_iterations: Option<usize>,
-    panoc_constraint_tolerance: Option<f64>,
-    panoc_max_outer_iterations: Option<usize>,
-}
-
-fn choice<T>(
-    value: &Option<String>,
-    default: T,
-    field: &str,
-    parse: impl Fn(&str) -> Option<T>,
-    accepted: &str,
-) -> Result<T, ScenarioError> {
-    match value {
-        None => Ok(default),
-        Some(name) => parse(name).ok_or_else(|| {
-            ScenarioError::invalid(
-                format!("controller.{field}"),
-                format!("unknown choice `{name}`"),
-                accepted,
-            )
-        }),
-    }
-}
-
-pub(super) fn build(
+/// Reads the `nmpc` keys of `table` (flat: NMPC's own and the tracking QP's), every error
+/// kept in `problems`; with the bounds known, the input scales are completed and the settings
+/// checked.
+pub(super) fn parse(
     table: &toml::Table,
-    context: &BuildContext<'_>,
-) -> Result<BuiltController, ScenarioError> {
-    let section: NmpcSection = super::section(table, "nmpc")?;
-    let problem = super::problem(context, "nmpc")?;
-    let defaults = NmpcSettings::default();
-    let input_scaling = super::input_scaling(&section.input_scaling, context)?;
-    let settings = NmpcSettings {
-        gradient: choice(
-            &section.gradient,
-            defaults.gradient,
-            "gradient",
-            GradientMethod::from_name,
-            "adjoint, forward",
-        )?,
-        hessian: choice(
-            &section.hessian,
-            defaults.hessian,
-            "hessian",
-            HessianApproximation::from_name,
-            "gauss_newton, bfgs",
-        )?,
-        max_iterations: limits::at_most(
-            section.max_iterations.unwrap_or(defaults.max_iterations),
+    context: &SettingsContext<'_>,
+    problems: &mut Problems,
+) -> NmpcSettings {
+    let mut table = table.clone();
+    super::resolve_input_scaling(&mut table, context.info, problems);
+    let shared = tables::fields_of::<TrackingQpSettings>();
+    let keys = super::accepted_keys("nmpc", &[tables::fields_of::<NmpcSettings>(), shared]);
+    let (tracking, own) = tables::split(&table, shared);
+    let mut settings: NmpcSettings = tables::read(&own, "controller", &keys, problems);
+    settings.tracking = tables::read(&tracking, "controller", &keys, problems);
+    for (value, limit, field) in [
+        (
+            settings.max_iterations,
             limits::MAX_ITERATIONS,
             "controller.max_iterations",
-        )?,
-        tolerance: section.tolerance.unwrap_or(defaults.tolerance),
-        armijo: section.armijo.unwrap_or(defaults.armijo),
-        min_step: section.min_step.unwrap_or(defaults.min_step),
-        hessian_regularisation: section
-            .hessian_regularisation
-            .unwrap_or(defaults.hessian_regularisation),
-        input_scaling,
-        qp_backend: choice(
-            &section.qp_backend,
-            defaults.qp_backend,
-            "qp_backend",
-            QpBackend::from_name,
-            "automatic, active_set, clarabel",
-        )?,
-        qp: defaults.qp,
-        max_duration: super::duration(section.max_duration, "controller.max_duration")?,
-        nlp_solver: choice(
-            &section.nlp_solver,
-            defaults.nlp_solver,
-            "nlp_solver",
-            NlpSolver::from_name,
-            "sqp, panoc",
-        )?,
-        panoc_max_iterations: limits::at_most(
-            section
-                .panoc_max_iterations
-                .unwrap_or(defaults.panoc_max_iterations),
+        ),
+        (
+            settings.panoc_max_iterations,
             limits::MAX_PANOC_ITERATIONS,
             "controller.panoc_max_iterations",
-        )?,
-        panoc_constraint_tolerance: section
-            .panoc_constraint_tolerance
-            .unwrap_or(defaults.panoc_constraint_tolerance),
-        panoc_max_outer_iterations: limits::at_most(
-            section
-                .panoc_max_outer_iterations
-                .unwrap_or(defaults.panoc_max_outer_iterations),
+        ),
+        (
+            settings.panoc_max_outer_iterations,
             limits::MAX_ITERATIONS,
             "controller.panoc_max_outer_iterations",
-        )?,
-    };
-    let mut controller =
-        NmpcController::new(problem.clone(), settings, context.initial_state.to_vec())
-            .map_err(super::control_error)?;
+        ),
+    ] {
+        super::limited(value, limit, field, problems);
+    }
+    if let Some(bounds) = context.bounds {
+        super::fill_input_scaling(&mut settings.tracking, bounds);
+        super::keep_control_errors(settings.problems(context.info), problems);
+    }
+    settings
+}
+
+/// The NMPC controller of `settings` on the scenario's problem.
+pub(super) fn build(
+    settings: &NmpcSettings,
+    context: &BuildContext<'_>,
+) -> Result<BuiltController, ScenarioError> {
+    let problem = super::problem(context, "nmpc")?;
+    let mut controller = NmpcController::new(
+        problem.clone(),
+        settings.clone(),
+        context.initial_state.to_vec(),
+    )
+    .map_err(super::control_error)?;
     if let Some(estimator) = context.estimator {
         controller = controller.with_estimator(estimator.clone_box());
     }

@@ -4,8 +4,9 @@ use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
-use super::super::names;
-use super::super::{BuildContext, BuiltController, ScenarioError};
+use super::super::error::Problems;
+use super::super::{BuildContext, BuiltController, ScenarioError, names, tables};
+use super::SettingsContext;
 use crate::control::ScheduleController;
 
 #[derive(Debug, Deserialize)]
@@ -15,24 +16,48 @@ struct SchedulePoint {
     input: BTreeMap<String, f64>,
 }
 
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ScheduleSection {
-    points: Vec<SchedulePoint>,
+/// The keys of `kind = "schedule"`: the points of the schedule.
+#[derive(Debug, Default, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct ScheduleKeys {
+    points: Option<Vec<SchedulePoint>>,
 }
 
-pub(super) fn build(
+/// The points `(t, u)` of `table`, every error kept in `problems`.
+pub(super) fn parse(
     table: &toml::Table,
-    context: &BuildContext<'_>,
-) -> Result<BuiltController, ScenarioError> {
-    let section: ScheduleSection = super::section(table, "schedule")?;
-    let inputs = &context.model.info().inputs;
-    let mut points = Vec::with_capacity(section.points.len());
-    for (i, p) in section.points.iter().enumerate() {
+    context: &SettingsContext<'_>,
+    problems: &mut Problems,
+) -> Vec<(f64, Vec<f64>)> {
+    let keys = super::accepted_keys("schedule", &[tables::fields_of::<ScheduleKeys>()]);
+    let schedule: ScheduleKeys = tables::read(table, "controller", &keys, problems);
+    let Some(given) = schedule.points else {
+        if !table.contains_key("points") {
+            problems.push(ScenarioError::invalid(
+                "controller.points",
+                "missing",
+                "[[controller.points]] with t and input = { name = value }",
+            ));
+        }
+        return Vec::new();
+    };
+    let inputs = &context.info.inputs;
+    let mut points = Vec::with_capacity(given.len());
+    for (i, p) in given.iter().enumerate() {
         let field = format!("controller.points[{i}].input");
-        points.push((p.t, names::complete(inputs, &p.input, &field)?));
+        if let Some(u) = problems.keep(names::complete(inputs, &p.input, &field)) {
+            points.push((p.t, u));
+        }
     }
-    let controller = ScheduleController::new(points).map_err(|e| {
+    points
+}
+
+/// The schedule controller of `points`.
+pub(super) fn build(
+    points: &[(f64, Vec<f64>)],
+    _context: &BuildContext<'_>,
+) -> Result<BuiltController, ScenarioError> {
+    let controller = ScheduleController::new(points.to_vec()).map_err(|e| {
         ScenarioError::invalid(
             "controller.points",
             e.to_string(),
