@@ -21,6 +21,7 @@
 use nalgebra::DMatrix;
 use serde::Deserialize;
 
+use super::error::Problems;
 use super::{ScenarioError, names};
 use crate::error::ControlError;
 use crate::estimate::{
@@ -33,17 +34,34 @@ use crate::model::DiscreteModel;
 pub const ESTIMATOR_KINDS: &str =
     "ekf, one_step_compensation, output_disturbance, outputs_as_states, state_feedback";
 
+/// The kinds of [`ESTIMATOR_KINDS`], one by one.
+const KINDS: [&str; 5] = [
+    "ekf",
+    "one_step_compensation",
+    "output_disturbance",
+    "outputs_as_states",
+    "state_feedback",
+];
+
+/// `[estimator]`: one variant per `kind`, each with its own keys (any other key refused).
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct EstimatorSection {
-    kind: String,
-    state: Option<String>,
-    filter: Option<f64>,
-    measured: Option<Vec<String>>,
-    augment: Option<Vec<String>>,
-    process_noise: Option<toml::Value>,
-    measurement_noise: Option<toml::Value>,
-    initial_covariance: Option<toml::Value>,
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+enum EstimatorKeys {
+    OneStepCompensation {
+        state: Option<String>,
+    },
+    OutputDisturbance {
+        filter: Option<f64>,
+    },
+    OutputsAsStates {},
+    StateFeedback {},
+    Ekf {
+        measured: Option<Vec<String>>,
+        augment: Option<Vec<String>>,
+        process_noise: Option<toml::Value>,
+        measurement_noise: Option<toml::Value>,
+        initial_covariance: Option<toml::Value>,
+    },
 }
 
 /// `[estimator] kind = "ekf"` before the model is known: names and covariance values.
@@ -66,53 +84,101 @@ pub(crate) enum EstimatorSpec {
     Ekf(EkfSpec),
 }
 
-fn only(kind: &str, key: &str, given: bool, applies: &str) -> Result<(), ScenarioError> {
-    if given {
-        Err(ScenarioError::invalid(
-            format!("estimator.{key}"),
-            format!("has no effect with kind = \"{kind}\""),
-            format!("{key} with kind = \"{applies}\""),
-        ))
-    } else {
-        Ok(())
-    }
+/// `key = value` of `[estimator]` read alone for `kind`: the error when `kind` has no such
+/// key or refuses the value.
+fn key_alone(kind: &str, key: &str, value: &toml::Value) -> Result<(), toml::de::Error> {
+    let mut table = toml::Table::new();
+    table.insert("kind".into(), toml::Value::String(kind.into()));
+    table.insert(key.into(), value.clone());
+    table.try_into::<EstimatorKeys>().map(|_| ())
 }
 
-/// Parses `[estimator]`.
+/// Whether `error` says the key is not one of the kind's.
+fn is_unknown_key(error: &toml::de::Error) -> bool {
+    error.to_string().contains("unknown field `")
+}
+
+/// The error of `key = value` under `kind`, if any: a key of another kind says which kinds
+/// take it; a refused value says why.
+fn key_error(kind: &str, key: &str, value: &toml::Value) -> Option<ScenarioError> {
+    let error = key_alone(kind, key, value).err()?;
+    let field = format!("estimator.{key}");
+    if is_unknown_key(&error) {
+        let takes: Vec<String> = KINDS
+            .iter()
+            .filter(|k| key_alone(k, key, value).map_or_else(|e| !is_unknown_key(&e), |_| true))
+            .map(|k| format!("kind = \"{k}\""))
+            .collect();
+        let accepted = if takes.is_empty() {
+            "the keys kind, state, filter, measured, augment, process_noise, measurement_noise, \
+             initial_covariance (see docs/problem.md)"
+                .to_string()
+        } else {
+            format!("{key} with {}", takes.join(" or "))
+        };
+        let problem = format!("has no effect with kind = \"{kind}\"");
+        return Some(ScenarioError::invalid(field, problem, accepted));
+    }
+    let message = super::limits::plain(error.to_string().trim_end());
+    let message = message
+        .rsplit_once("\nin `")
+        .map_or(message.as_str(), |(problem, _)| problem)
+        .to_string();
+    Some(ScenarioError::invalid(
+        field,
+        message,
+        format!("a value of {key} for kind = \"{kind}\" (see docs/problem.md)"),
+    ))
+}
+
+/// Parses `[estimator]`: the kind, then each key against it (every key's error reported).
 pub(crate) fn parse(table: &toml::Table) -> Result<EstimatorSpec, ScenarioError> {
-    let section: EstimatorSection = super::controllers::parse_table(
-        table,
-        "estimator",
-        "kind (one of: ekf, one_step_compensation, output_disturbance, outputs_as_states, \
-         state_feedback), state, filter, measured, augment, process_noise, measurement_noise, \
-         initial_covariance (see docs/problem.md)",
-    )?;
-    let kind = section.kind.as_str();
-    if kind != "ekf" {
-        for (key, given) in [
-            ("measured", section.measured.is_some()),
-            ("augment", section.augment.is_some()),
-            ("process_noise", section.process_noise.is_some()),
-            ("measurement_noise", section.measurement_noise.is_some()),
-            ("initial_covariance", section.initial_covariance.is_some()),
-        ] {
-            only(kind, key, given, "ekf")?;
+    let kind = match table.get("kind") {
+        Some(toml::Value::String(kind)) => kind.as_str(),
+        Some(other) => {
+            return Err(ScenarioError::invalid(
+                "estimator.kind",
+                format!("{other} is not a string"),
+                ESTIMATOR_KINDS,
+            ));
+        }
+        None => {
+            return Err(ScenarioError::invalid(
+                "estimator.kind",
+                "missing",
+                ESTIMATOR_KINDS,
+            ));
+        }
+    };
+    if !KINDS.contains(&kind) {
+        return Err(ScenarioError::invalid(
+            "estimator.kind",
+            format!("unknown estimator `{kind}`"),
+            ESTIMATOR_KINDS,
+        ));
+    }
+    let mut problems = Problems::default();
+    for (key, value) in table.iter().filter(|(key, _)| *key != "kind") {
+        if let Some(error) = key_error(kind, key, value) {
+            problems.push(error);
         }
     }
-    let spec = match kind {
-        "ekf" => {
-            only(
-                kind,
-                "state",
-                section.state.is_some(),
-                "one_step_compensation",
-            )?;
-            only(
-                kind,
-                "filter",
-                section.filter.is_some(),
-                "output_disturbance",
-            )?;
+    problems.into_result()?;
+    let keys: EstimatorKeys = table.clone().try_into().map_err(|e: toml::de::Error| {
+        ScenarioError::invalid(
+            "estimator",
+            super::limits::plain(e.to_string().trim_end()),
+            ESTIMATOR_KINDS,
+        )
+    })?;
+    let spec = match keys {
+        EstimatorKeys::Ekf {
+            measured,
+            augment,
+            process_noise,
+            measurement_noise,
+            initial_covariance,
+        } => {
             let required = |value: Option<toml::Value>, key: &str| {
                 value.ok_or_else(|| {
                     ScenarioError::invalid(
@@ -123,21 +189,15 @@ pub(crate) fn parse(table: &toml::Table) -> Result<EstimatorSpec, ScenarioError>
                 })
             };
             EstimatorSpec::Ekf(EkfSpec {
-                measured: section.measured,
-                augment: section.augment.unwrap_or_default(),
-                process_noise: required(section.process_noise, "process_noise")?,
-                measurement_noise: required(section.measurement_noise, "measurement_noise")?,
-                initial_covariance: section.initial_covariance,
+                measured,
+                augment: augment.unwrap_or_default(),
+                process_noise: required(process_noise, "process_noise")?,
+                measurement_noise: required(measurement_noise, "measurement_noise")?,
+                initial_covariance,
             })
         }
-        "one_step_compensation" => {
-            only(
-                kind,
-                "filter",
-                section.filter.is_some(),
-                "output_disturbance",
-            )?;
-            EstimatorSpec::OneStep(match section.state.as_deref() {
+        EstimatorKeys::OneStepCompensation { state } => {
+            EstimatorSpec::OneStep(match state.as_deref() {
                 None | Some("outputs") => StateSource::Outputs,
                 Some("plant_state") => StateSource::PlantState,
                 Some(other) => {
@@ -149,51 +209,20 @@ pub(crate) fn parse(table: &toml::Table) -> Result<EstimatorSpec, ScenarioError>
                 }
             })
         }
-        "output_disturbance" => {
-            only(
-                kind,
-                "state",
-                section.state.is_some(),
-                "one_step_compensation",
-            )?;
-            EstimatorSpec::OutputDisturbance(match section.filter {
+        EstimatorKeys::OutputDisturbance { filter } => {
+            let filter = match filter {
                 None => DisturbanceFilter::Integrating,
                 Some(c) if c.to_bits() == 0.0f64.to_bits() => DisturbanceFilter::Integrating,
                 Some(c) => DisturbanceFilter::Filtered { c },
-            })
+            };
+            filter
+                .validate()
+                .map_err(|e| estimator_error(e, "estimator.filter"))?;
+            EstimatorSpec::OutputDisturbance(filter)
         }
-        "outputs_as_states" | "state_feedback" => {
-            only(
-                kind,
-                "state",
-                section.state.is_some(),
-                "one_step_compensation",
-            )?;
-            only(
-                kind,
-                "filter",
-                section.filter.is_some(),
-                "output_disturbance",
-            )?;
-            if kind == "state_feedback" {
-                EstimatorSpec::StateFeedback
-            } else {
-                EstimatorSpec::OutputsAsStates
-            }
-        }
-        other => {
-            return Err(ScenarioError::invalid(
-                "estimator.kind",
-                format!("unknown estimator `{other}`"),
-                ESTIMATOR_KINDS,
-            ));
-        }
+        EstimatorKeys::OutputsAsStates {} => EstimatorSpec::OutputsAsStates,
+        EstimatorKeys::StateFeedback {} => EstimatorSpec::StateFeedback,
     };
-    if let EstimatorSpec::OutputDisturbance(filter) = &spec {
-        filter
-            .validate()
-            .map_err(|e| estimator_error(e, "estimator.filter"))?;
-    }
     Ok(spec)
 }
 
@@ -384,5 +413,65 @@ impl EkfSpec {
             measurement_noise,
             initial_covariance,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn errors(text: &str) -> Vec<(String, String)> {
+        let table: toml::Table = toml::from_str(text).expect("toml");
+        match parse(&table) {
+            Ok(spec) => panic!("accepted: {spec:?}"),
+            Err(e) => e
+                .into_errors()
+                .into_iter()
+                .map(|e| match &e {
+                    ScenarioError::Invalid { field, .. } => (field.clone(), e.to_string()),
+                    other => panic!("{other:?}"),
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn each_kind_takes_its_own_keys() {
+        let table: toml::Table =
+            toml::from_str("kind = \"output_disturbance\"\nfilter = 0.5").expect("toml");
+        assert_eq!(
+            parse(&table).expect("valid"),
+            EstimatorSpec::OutputDisturbance(DisturbanceFilter::Filtered { c: 0.5 })
+        );
+        let found = errors("kind = \"ekf\"\nfilter = 0.5\nstate = \"outputs\"\nspeed = 1");
+        let fields: Vec<&str> = found.iter().map(|(f, _)| f.as_str()).collect();
+        assert_eq!(
+            fields,
+            ["estimator.filter", "estimator.speed", "estimator.state"]
+        );
+        assert!(
+            found[0].1.contains("has no effect with kind = \"ekf\"")
+                && found[0]
+                    .1
+                    .contains("filter with kind = \"output_disturbance\""),
+            "{}",
+            found[0].1
+        );
+        assert!(
+            found[2]
+                .1
+                .contains("state with kind = \"one_step_compensation\""),
+            "{}",
+            found[2].1
+        );
+    }
+
+    #[test]
+    fn a_refused_value_is_reported_at_its_key() {
+        let found = errors("kind = \"output_disturbance\"\nfilter = \"strong\"");
+        assert_eq!(found.len(), 1);
+        assert_eq!(found[0].0, "estimator.filter", "{}", found[0].1);
+        let found = errors("kind = \"state_feedback\"\nfilter = 0.5");
+        assert_eq!(found[0].0, "estimator.filter");
     }
 }
