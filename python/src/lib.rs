@@ -44,15 +44,30 @@ create_exception!(
 const PROGRESS_EVERY: usize = 25;
 
 fn scenario_error(py: Python<'_>, file: &str, error: &RustScenarioError) -> PyErr {
-    let at = error
-        .location()
-        .map_or_else(String::new, |(line, column)| format!(":{line}:{column}"));
-    let message = format!("{file}{at}: {error}");
+    // One line per error of the file, each `file:line:column: …`.
+    let message = error
+        .errors()
+        .iter()
+        .map(|e| {
+            let at = e
+                .location()
+                .map_or_else(String::new, |(line, column)| format!(":{line}:{column}"));
+            format!("{file}{at}: {e}")
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
     let (field, line) = match error {
         RustScenarioError::Parse { .. } => (None, error.location().map(|(line, _)| line)),
         RustScenarioError::Invalid { field, .. } => {
             (Some(field.clone()), error.location().map(|(line, _)| line))
         }
+        RustScenarioError::Several { errors, .. } => (
+            errors.first().and_then(|e| match e {
+                RustScenarioError::Invalid { field, .. } => Some(field.clone()),
+                _ => None,
+            }),
+            error.location().map(|(line, _)| line),
+        ),
     };
     let err = ScenarioError::new_err(message);
     let value = err.value(py);

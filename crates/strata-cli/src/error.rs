@@ -14,7 +14,7 @@ pub enum CliError {
         source: std::io::Error,
     },
     /// The scenario file is malformed or inconsistent.
-    #[error("{}{}: {source}{}", path.display(), at(source), keys_hint(source))]
+    #[error("{}", scenario_message(path, source))]
     Scenario {
         path: PathBuf,
         source: strata::scenario::ScenarioError,
@@ -50,9 +50,6 @@ pub enum CliError {
     UnknownBenchCase { only: String, ids: Vec<String> },
 }
 
-/// Where the keys of the section an error is in are listed, when the message does not say it
-/// already: `[problem]` in docs/problem.md, the GA's `[controller]` keys in
-/// docs/goals-and-priorities.md, EPSAC's in docs/epsac.md.
 /// `:line:column` of the offending value, when the error knows it (`file:line:column: …`).
 fn at(error: &strata::scenario::ScenarioError) -> String {
     error
@@ -60,6 +57,44 @@ fn at(error: &strata::scenario::ScenarioError) -> String {
         .map_or_else(String::new, |(line, column)| format!(":{line}:{column}"))
 }
 
+/// One line per error of the file, each `file:line:column: …`, then where the keys are listed
+/// (once per section named).
+fn scenario_message(path: &std::path::Path, error: &strata::scenario::ScenarioError) -> String {
+    let mut lines = Vec::new();
+    let mut hints: Vec<String> = Vec::new();
+    for e in error.errors() {
+        lines.push(format!("{}{}: {e}", path.display(), at(e)));
+        let hint = keys_hint(e);
+        if !hint.is_empty() && !hints.contains(&hint) {
+            hints.push(hint);
+        }
+    }
+    if let strata::scenario::ScenarioError::Several { omitted, .. } = error
+        && *omitted > 0
+    {
+        lines.push(format!(
+            "{}: … and {omitted} more errors not shown",
+            path.display()
+        ));
+    }
+    // A single error keeps its hint on its line.
+    match (lines.len(), hints.len()) {
+        (1, _) => format!("{}{}", lines[0], hints.concat()),
+        _ => {
+            let hints: Vec<&str> = hints.iter().map(|h| h.trim_start()).collect();
+            let mut text = lines.join("\n");
+            for hint in hints {
+                text.push('\n');
+                text.push_str(hint);
+            }
+            text
+        }
+    }
+}
+
+/// Where the keys of the section an error is in are listed, when the message does not say it
+/// already: `[problem]` in docs/problem.md, the GA's `[controller]` keys in
+/// docs/goals-and-priorities.md, EPSAC's in docs/epsac.md.
 fn keys_hint(error: &strata::scenario::ScenarioError) -> String {
     let text = error.to_string();
     if text.contains("docs/") {

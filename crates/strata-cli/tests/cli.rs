@@ -232,6 +232,28 @@ fn unknown_parameter_and_signal() {
 }
 
 #[test]
+fn every_error_of_a_file_is_printed_on_its_own_line_with_its_location() {
+    let text = VALID
+        .replace("y2 = 0.0", "y3 = 0.0")
+        .replace("kind = \"hold\"", "kind = \"hold\"\nspeed = 3");
+    let (code, stderr, _) = run_text("several-errors", &text);
+    assert_eq!(code, 2, "{stderr}");
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.contains("scenario.toml:7:") && l.contains("initial.state.y3")),
+        "{stderr}"
+    );
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.contains("scenario.toml:13:9: field `controller.speed`: unknown key")),
+        "{stderr}"
+    );
+}
+
+#[test]
 fn unknown_controller() {
     assert_bad_input(
         "unknown-controller",

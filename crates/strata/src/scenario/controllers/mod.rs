@@ -364,3 +364,109 @@ pub(crate) fn control_error(error: ControlError) -> ScenarioError {
         ),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Signal;
+
+    fn spec(text: &str) -> ControllerSpec {
+        let info = ModelInfo {
+            name: "two_inputs".into(),
+            states: vec![Signal::new("x", "", "")],
+            inputs: vec![Signal::new("u", "", ""), Signal::new("v", "", "")],
+            outputs: vec![Signal::new("y", "", "")],
+            seconds_per_time_unit: 1.0,
+        };
+        let context = SettingsContext {
+            info: &info,
+            bounds: None,
+            moves: None,
+        };
+        let table: toml::Table = toml::from_str(text).expect("toml");
+        let mut problems = Problems::default();
+        let spec = parse(&table, &context, &mut problems);
+        problems.into_result().expect("valid settings");
+        spec.expect("a kind")
+    }
+
+    #[test]
+    fn each_kind_counts_its_own_work() {
+        let decisions = 4;
+        let work = |text: &str| spec(text).work_estimate(decisions);
+        assert_eq!(work("kind = \"hold\""), 1);
+        assert_eq!(
+            work("kind = \"schedule\"\npoints = [{ t = 0.0, input = { u = 1.0, v = 2.0 } }]"),
+            1
+        );
+        // M·(1 + G) evaluations; prioritised inputs run the GA once per input.
+        assert_eq!(
+            work("kind = \"lmga\"\npopulation = 10\ngenerations = 20"),
+            210
+        );
+        assert_eq!(
+            work("kind = \"psmga\"\npopulation = 10\ngenerations = 20"),
+            210
+        );
+        assert_eq!(
+            work(
+                "kind = \"lmga\"\npopulation = 10\ngenerations = 20\ninput_priority = [\"v\", \"u\"]"
+            ),
+            420
+        );
+        assert_eq!(
+            work("kind = \"lmga\"\noptimiser = \"grid\"\ngrid_points = 101"),
+            404
+        );
+        assert_eq!(
+            work("kind = \"lmga\"\ngrid_comparison_points = 11"),
+            210 + 44
+        );
+        // EPSAC: a base response and one per decision per iteration.
+        assert_eq!(work("kind = \"epsac\"\nmax_iterations = 3"), 3 * 5);
+        // NMPC: the SQP's iterations, or PANOC's (a cost and its gradient each).
+        assert_eq!(work("kind = \"nmpc\"\nmax_iterations = 3"), 3 * 6);
+        assert_eq!(
+            work("kind = \"nmpc\"\nnlp_solver = \"panoc\"\npanoc_max_iterations = 500"),
+            1000
+        );
+    }
+
+    #[test]
+    fn the_settings_keep_the_file_format() {
+        let ControllerSpec::Nmpc(settings) = spec(
+            "kind = \"nmpc\"\nmax_duration = 0.5\nqp_backend = \"clarabel\"\ntolerance = 1e-3\n\
+             input_scaling = { v = 2.0 }",
+        ) else {
+            panic!("nmpc")
+        };
+        assert_eq!(
+            settings.tracking.max_duration,
+            Some(std::time::Duration::from_millis(500))
+        );
+        assert_eq!(
+            settings.tracking.qp_backend,
+            crate::solve::qp::QpBackend::Clarabel
+        );
+        // Without the bounds, an input left out keeps NaN until its default is known.
+        assert!(settings.tracking.input_scaling[0].is_nan());
+        assert!((settings.tracking.input_scaling[1] - 2.0).abs() < 1e-15);
+        assert!((settings.tolerance - 1e-3).abs() < 1e-18);
+        let ControllerSpec::Lmga { settings, .. } = spec(
+            "kind = \"lmga\"\nmutation_variance = { u = 4.0, v = 1.0 }\noptimiser = \"grid\"\n\
+             grid_points = 11\ninput_priority = [\"v\", \"u\"]\nseed = 3",
+        ) else {
+            panic!("lmga")
+        };
+        assert_eq!(settings.ga.mutation_variance, [4.0, 1.0]);
+        assert_eq!(settings.ga.seed, 3);
+        assert_eq!(
+            settings.optimiser,
+            crate::control::lmga::Optimiser::Grid { points: 11 }
+        );
+        assert_eq!(
+            settings.input_priority,
+            crate::control::lmga::InputPriority::Ordered(vec![1, 0])
+        );
+    }
+}
