@@ -23,6 +23,7 @@ use std::collections::BTreeMap;
 use serde::Deserialize;
 
 use super::pair::Pair;
+use super::tables::{PerInput, per_input};
 use super::{ScenarioError, limits, names};
 use crate::figure::{Annotation, AnnotationKind, LineStyle};
 use crate::model::{ModelInfo, Signal};
@@ -34,14 +35,6 @@ use crate::problem::{
 
 /// Default smoothing α of setpoint goals (SPEC A.4).
 const DEFAULT_SMOOTHING: f64 = 0.95;
-
-/// A number, or one value per input by name.
-#[derive(Debug, Deserialize)]
-#[serde(untagged)]
-pub(crate) enum PerInput {
-    One(f64),
-    Each(BTreeMap<String, f64>),
-}
 
 #[derive(Debug, Deserialize)]
 #[serde(untagged)]
@@ -142,23 +135,9 @@ fn count(
     }
 }
 
-/// A number for every input, or one for all.
-pub(crate) fn per_input(
-    value: Option<PerInput>,
-    default: Vec<f64>,
-    inputs: &[Signal],
-    field: &str,
-) -> Result<Vec<f64>, ScenarioError> {
-    match value {
-        None => Ok(default),
-        Some(PerInput::One(v)) => Ok(vec![v]),
-        Some(PerInput::Each(table)) => names::complete(inputs, &table, field),
-    }
-}
-
 /// Parses `[problem]` for a model with `info`.
 pub(crate) fn parse(table: &toml::Table, info: &ModelInfo) -> Result<ProblemSpec, ScenarioError> {
-    let section: ProblemSection = super::controllers::parse_table(
+    let section: ProblemSection = super::tables::parse_table(
         table,
         "problem",
         "the keys of [problem] (see docs/problem.md)",

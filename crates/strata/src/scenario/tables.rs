@@ -1,11 +1,14 @@
-//! General helpers for the TOML tables of a scenario file: a table read into a serde settings
-//! struct with the error of every key, the field names of such a struct (to split one flat
-//! table between two structs), and one number or one number per input.
+//! General helpers for the TOML tables of a scenario file: a table read into a serde struct
+//! (with the error of every key, or the first), the field names of such a struct (to split one
+//! flat table between two structs), and one number or one number per input.
+
+use std::collections::BTreeMap;
 
 use serde::Deserialize;
 use serde::de::DeserializeOwned;
 
-use super::{ScenarioError, error::Problems};
+use super::{ScenarioError, error::Problems, names};
+use crate::model::Signal;
 
 /// The field names of the serde struct `T`, as its derived `Deserialize` asks for them
 /// (renamed fields by their file name, `#[serde(skip)]` fields left out).
@@ -110,6 +113,48 @@ fn key_error(error: &toml::de::Error, prefix: &str, keys: &str) -> (Option<Strin
 /// The keys of `names` for a message: `a, b, c`.
 pub(crate) fn key_list(names: &[&[&str]]) -> String {
     names.concat().join(", ")
+}
+
+/// Deserialises a table into a section type, naming `field` in errors.
+pub(crate) fn parse_table<T: serde::de::DeserializeOwned>(
+    table: &toml::Table,
+    field: &str,
+    accepted: &str,
+) -> Result<T, ScenarioError> {
+    table.clone().try_into().map_err(|e: toml::de::Error| {
+        // serde's "problem\nin `key`": the key belongs in the field.
+        let message = super::limits::plain(e.to_string().trim_end());
+        match message.rsplit_once("\nin `") {
+            Some((problem, key)) if key.ends_with('`') => ScenarioError::invalid(
+                format!("{field}.{}", key.trim_end_matches('`')),
+                problem,
+                accepted,
+            ),
+            _ => ScenarioError::invalid(field, message, accepted),
+        }
+    })
+}
+
+/// A number, or one value per input by name.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub(crate) enum PerInput {
+    One(f64),
+    Each(BTreeMap<String, f64>),
+}
+
+/// A number for every input, or one for all.
+pub(crate) fn per_input(
+    value: Option<PerInput>,
+    default: Vec<f64>,
+    inputs: &[Signal],
+    field: &str,
+) -> Result<Vec<f64>, ScenarioError> {
+    match value {
+        None => Ok(default),
+        Some(PerInput::One(v)) => Ok(vec![v]),
+        Some(PerInput::Each(table)) => names::complete(inputs, &table, field),
+    }
 }
 
 #[cfg(test)]

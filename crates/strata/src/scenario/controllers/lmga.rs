@@ -18,7 +18,7 @@
 //! ```
 
 use super::super::error::Problems;
-use super::super::problem::{PerInput, per_input};
+use super::super::tables::{PerInput, per_input};
 use super::super::{BuildContext, BuiltController, ScenarioError, tables};
 use super::super::{limits, names};
 use super::SettingsContext;

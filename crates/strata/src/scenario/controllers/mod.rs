@@ -282,26 +282,6 @@ fn settings_for(table: &toml::Table, kind: &str) -> Result<toml::Table, Scenario
     Ok(rest)
 }
 
-/// Deserialises a table into a section type, naming `field` in errors.
-pub(crate) fn parse_table<T: serde::de::DeserializeOwned>(
-    table: &toml::Table,
-    field: &str,
-    accepted: &str,
-) -> Result<T, ScenarioError> {
-    table.clone().try_into().map_err(|e: toml::de::Error| {
-        // serde's "problem\nin `key`": the key belongs in the field.
-        let message = super::limits::plain(e.to_string().trim_end());
-        match message.rsplit_once("\nin `") {
-            Some((problem, key)) if key.ends_with('`') => ScenarioError::invalid(
-                format!("{field}.{}", key.trim_end_matches('`')),
-                problem,
-                accepted,
-            ),
-            _ => ScenarioError::invalid(field, message, accepted),
-        }
-    })
-}
-
 /// The problem of the scenario, or an error saying that `kind` needs one.
 pub(crate) fn problem<'a>(
     context: &BuildContext<'a>,
