@@ -9,7 +9,9 @@ pub mod lmga;
 pub mod nmpc;
 mod predictive;
 mod schedule;
+pub(crate) mod settings_data;
 pub mod step_solver;
+mod tracking_settings;
 mod tracking_setup;
 
 pub use controller::{ControlOutput, ControlStatus, Controller, Observation};
@@ -20,3 +22,4 @@ pub use nmpc::{HessianApproximation, NmpcController, NmpcSettings};
 pub use predictive::PredictiveController;
 pub use schedule::ScheduleController;
 pub use step_solver::{Fallback, StepContext, StepOutcome, StepSolver};
+pub use tracking_settings::TrackingQpSettings;

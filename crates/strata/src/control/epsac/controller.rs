@@ -45,9 +45,9 @@ impl PredictiveController<EpsacSolver> {
         let scales = settings.input_scales(&problem.bounds);
         let workspace = EpsacWorkspace::new(&move_plan, dims, scales, &problem.bounds);
         let qp = tracking_qp_solver(
-            settings.qp,
-            settings.qp_backend,
-            settings.max_duration,
+            settings.tracking.qp,
+            settings.tracking.qp_backend,
+            settings.tracking.max_duration,
             dims,
         )?;
         let estimator = default_estimator(&problem, initial_state)?;

@@ -62,7 +62,7 @@ impl StepSolver for EpsacSolver {
     }
 
     fn time_budget(&self) -> Option<Duration> {
-        self.settings.max_duration
+        self.settings.tracking.max_duration
     }
 
     fn skip(&mut self) {
@@ -134,7 +134,7 @@ impl StepSolver for EpsacSolver {
                 reference: obs.reference,
                 disturbance: context.offset,
                 previous_input: obs.previous_input,
-                regularisation: self.settings.hessian_regularisation,
+                regularisation: self.settings.tracking.hessian_regularisation,
                 plan: &receding.plan,
                 outputs: &ws.outputs,
                 g: &ws.g,

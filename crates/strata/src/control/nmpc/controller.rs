@@ -106,9 +106,9 @@ impl PredictiveController<NmpcSolver> {
             NlpSolver::Sqp => {
                 let tracking_qp = TrackingQp::new(&move_plan, dims, scales, &problem.bounds);
                 let qp = tracking_qp_solver(
-                    settings.qp,
-                    settings.qp_backend,
-                    settings.max_duration,
+                    settings.tracking.qp,
+                    settings.tracking.qp_backend,
+                    settings.tracking.max_duration,
                     dims,
                 )?;
                 NmpcSolver::Sqp(SqpSolver::new(

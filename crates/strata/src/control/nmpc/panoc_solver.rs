@@ -72,7 +72,7 @@ impl StepSolver for PanocSolver {
     }
 
     fn time_budget(&self) -> Option<Duration> {
-        self.settings.max_duration
+        self.settings.tracking.max_duration
     }
 
     fn skip(&mut self) {

@@ -136,7 +136,7 @@ impl StepSolver for SqpSolver {
     }
 
     fn time_budget(&self) -> Option<Duration> {
-        self.settings.max_duration
+        self.settings.tracking.max_duration
     }
 
     fn skip(&mut self) {
@@ -170,7 +170,7 @@ impl StepSolver for SqpSolver {
             reference: obs.reference,
             offset,
             previous: obs.previous_input,
-            hard_tolerance: self.settings.qp.feasibility_tolerance,
+            hard_tolerance: self.settings.tracking.qp.feasibility_tolerance,
         };
         let gradient_terms = TrackingTerms {
             tracking: &self.tracking,
@@ -267,7 +267,7 @@ impl StepSolver for SqpSolver {
                 reference: obs.reference,
                 disturbance: offset,
                 previous_input: obs.previous_input,
-                regularisation: self.settings.hessian_regularisation,
+                regularisation: self.settings.tracking.hessian_regularisation,
                 plan,
                 outputs: &self.outputs,
                 g: &self.g,

@@ -10,9 +10,12 @@ mod schedule;
 
 use std::collections::BTreeMap;
 
-use super::{BuildContext, BuiltController, ScenarioError, names};
+use super::error::Problems;
+use super::{BuildContext, BuiltController, ScenarioError, limits, names, tables};
+use crate::control::{EpsacSettings, LmgaSettings, NmpcSettings, TrackingQpSettings};
 use crate::error::ControlError;
-use crate::problem::ControlProblem;
+use crate::model::ModelInfo;
+use crate::problem::{Bounds, ControlProblem};
 
 /// Every accepted controller kind.
 pub const KINDS: &[&str] = &["hold", "schedule", "lmga", "psmga", "epsac", "nmpc"];
@@ -54,72 +57,191 @@ const MOVED: &[(&str, &str)] = &[
     ),
 ];
 
-/// `controller.input_scaling` of EPSAC and NMPC: the scales `s_i` named per input; an input
-/// left out keeps its default (the width of its bounds, else 1). Empty when none is given.
-fn input_scaling(
-    given: &BTreeMap<String, f64>,
-    context: &BuildContext<'_>,
-) -> Result<Vec<f64>, ScenarioError> {
-    if given.is_empty() {
-        return Ok(Vec::new());
-    }
-    let defaults = crate::solve::input_scales(&[], context.bounds);
-    let given = names::partial(
-        &context.model.info().inputs,
-        given,
-        "controller.input_scaling",
-        f64::NAN,
-    )?;
-    Ok(given
-        .iter()
-        .zip(defaults)
-        .map(|(g, d)| if g.is_nan() { d } else { *g })
-        .collect())
+/// A parsed `[controller]`: the kind and its settings, before the controller is built.
+#[derive(Debug, Clone)]
+pub(crate) enum ControllerSpec {
+    /// `hold`: the held input (`None`: the initial input).
+    Hold(Option<Vec<f64>>),
+    /// `schedule`: the points `(t, u)`.
+    Schedule(Vec<(f64, Vec<f64>)>),
+    /// `lmga` or `psmga` (`kind`).
+    Lmga {
+        /// `lmga` or `psmga`.
+        kind: &'static str,
+        /// The GA controller's settings.
+        settings: LmgaSettings,
+    },
+    /// `epsac`.
+    Epsac(EpsacSettings),
+    /// `nmpc`.
+    Nmpc(NmpcSettings),
 }
 
-pub(crate) fn build(
+/// What the settings of a controller are read against: the model's signals, and, when they
+/// could be read, the bounds (the default input scales) and the number of decisions per input
+/// of the problem's plan.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SettingsContext<'a> {
+    /// The controller's model.
+    pub info: &'a ModelInfo,
+    /// The bounds of `[bounds]`.
+    pub bounds: Option<&'a Bounds>,
+    /// Decisions per input of the plan of `[problem]`.
+    pub moves: Option<usize>,
+}
+
+impl ControllerSpec {
+    /// Model predictions per step, for the work estimate of a run whose plan has `decisions`
+    /// decision variables: each kind's own count (hold and schedule: the one model step of
+    /// their estimator).
+    pub fn work_estimate(&self, decisions: usize) -> u64 {
+        match self {
+            Self::Hold(_) | Self::Schedule(_) => 1,
+            Self::Lmga { settings, .. } => settings.work_estimate(decisions),
+            Self::Epsac(settings) => settings.work_estimate(decisions),
+            Self::Nmpc(settings) => settings.work_estimate(decisions),
+        }
+    }
+
+    /// `epsac` or `nmpc`: the tracking controllers.
+    pub fn is_tracking(&self) -> Option<&'static str> {
+        match self {
+            Self::Epsac(_) => Some("epsac"),
+            Self::Nmpc(_) => Some("nmpc"),
+            _ => None,
+        }
+    }
+
+    /// Builds the controller.
+    pub fn build(&self, context: &BuildContext<'_>) -> Result<BuiltController, ScenarioError> {
+        match self {
+            Self::Hold(input) => hold::build(input.as_deref(), context),
+            Self::Schedule(points) => schedule::build(points, context),
+            Self::Lmga { kind, settings } => lmga::build(settings, context, kind),
+            Self::Epsac(settings) => epsac::build(settings, context),
+            Self::Nmpc(settings) => nmpc::build(settings, context),
+        }
+    }
+}
+
+/// `controller.input_scaling` of EPSAC and NMPC, `{ name = s }`, replaced in `table` by one
+/// scale per input in input order, NaN for an input left out (its default, filled in by
+/// [`fill_input_scaling`]); removed when empty.
+fn resolve_input_scaling(table: &mut toml::Table, info: &ModelInfo, problems: &mut Problems) {
+    let Some(value) = table.remove("input_scaling") else {
+        return;
+    };
+    let field = "controller.input_scaling";
+    let given: BTreeMap<String, f64> = match value.try_into() {
+        Ok(given) => given,
+        Err(e) => {
+            let message = super::limits::plain(e.to_string().trim_end());
+            problems.push(ScenarioError::invalid(
+                field,
+                message,
+                "{ input = scale } per input",
+            ));
+            return;
+        }
+    };
+    if given.is_empty() {
+        return;
+    }
+    if let Some(scales) = problems.keep(names::partial(&info.inputs, &given, field, f64::NAN)) {
+        let array = scales.into_iter().map(toml::Value::Float).collect();
+        table.insert("input_scaling".into(), toml::Value::Array(array));
+    }
+}
+
+/// The inputs left out of `input_scaling` (NaN) given their default: the width of their
+/// bounds where finite, else 1.
+fn fill_input_scaling(tracking: &mut TrackingQpSettings, bounds: &Bounds) {
+    if tracking.input_scaling.is_empty() {
+        return;
+    }
+    let defaults = crate::solve::input_scales(&[], bounds);
+    for (s, d) in tracking.input_scaling.iter_mut().zip(defaults) {
+        if s.is_nan() {
+            *s = d;
+        }
+    }
+}
+
+/// `value` of `field` within `limit`, or the limit's error kept in `problems`.
+fn limited(value: usize, limit: usize, field: &str, problems: &mut Problems) {
+    let _ = problems.keep(limits::at_most(value, limit, field));
+}
+
+/// What an unknown key of a `kind` controller accepts: the keys of its settings.
+fn accepted_keys(kind: &str, keys: &[&[&str]]) -> String {
+    format!(
+        "the keys of a `{kind}` controller: {} (see docs/problem.md)",
+        tables::key_list(keys)
+    )
+}
+
+/// A settings struct's problems (its `problems()`) as scenario errors, kept in `problems`.
+fn keep_control_errors(errors: Vec<ControlError>, problems: &mut Problems) {
+    for error in errors {
+        problems.push(control_error(error));
+    }
+}
+
+/// Parses `[controller]` into its kind and settings, every error of the table kept in
+/// `problems` (`None` when the kind is missing or unknown).
+pub(crate) fn parse(
     table: &toml::Table,
-    context: &BuildContext<'_>,
-) -> Result<BuiltController, ScenarioError> {
+    context: &SettingsContext<'_>,
+    problems: &mut Problems,
+) -> Option<ControllerSpec> {
     let kind = match table.get("kind") {
         Some(toml::Value::String(kind)) => kind.as_str(),
         Some(other) => {
-            return Err(ScenarioError::invalid(
+            problems.push(ScenarioError::invalid(
                 "controller.kind",
                 format!("{other} is not a string"),
                 KINDS.join(", "),
             ));
+            return None;
         }
         None => {
-            return Err(ScenarioError::invalid(
+            problems.push(ScenarioError::invalid(
                 "controller.kind",
                 "missing",
                 KINDS.join(", "),
             ));
+            return None;
         }
     };
+    let Some(kind) = KINDS.iter().copied().find(|k| *k == kind) else {
+        problems.push(ScenarioError::invalid(
+            "controller.kind",
+            format!("unknown controller `{kind}`"),
+            KINDS.join(", "),
+        ));
+        return None;
+    };
+    let mut table = table.clone();
     for (key, now) in MOVED {
-        if table.contains_key(*key) {
-            return Err(ScenarioError::invalid(
+        if table.remove(*key).is_some() {
+            problems.push(ScenarioError::invalid(
                 format!("controller.{key}"),
                 "this key is no longer part of [controller]",
                 format!("it moved to {now} (see docs/problem.md)"),
             ));
         }
     }
-    let rest = settings_for(table, kind)?;
-    match kind {
-        "hold" => hold::build(&rest, context),
-        "schedule" => schedule::build(&rest, context),
-        "lmga" | "psmga" => lmga::build(&rest, context, kind),
-        "epsac" => epsac::build(&rest, context),
-        "nmpc" => nmpc::build(&rest, context),
-        other => Err(ScenarioError::invalid(
-            "controller.kind",
-            format!("unknown controller `{other}`"),
-            KINDS.join(", "),
-        )),
-    }
+    let rest = problems.keep(settings_for(&table, kind))?;
+    Some(match kind {
+        "hold" => ControllerSpec::Hold(hold::parse(&rest, context, problems)),
+        "schedule" => ControllerSpec::Schedule(schedule::parse(&rest, context, problems)),
+        "epsac" => ControllerSpec::Epsac(epsac::parse(&rest, context, problems)),
+        "nmpc" => ControllerSpec::Nmpc(nmpc::parse(&rest, context, problems)),
+        _ => ControllerSpec::Lmga {
+            kind,
+            settings: lmga::parse(&rest, context, kind, problems),
+        },
+    })
 }
 
 /// The algorithm keys of `kind`: the keys directly under `[controller]` plus those of the
@@ -160,38 +282,6 @@ fn settings_for(table: &toml::Table, kind: &str) -> Result<toml::Table, Scenario
     Ok(rest)
 }
 
-/// Deserialises a table into a section type, naming `field` in errors.
-pub(crate) fn parse_table<T: serde::de::DeserializeOwned>(
-    table: &toml::Table,
-    field: &str,
-    accepted: &str,
-) -> Result<T, ScenarioError> {
-    table.clone().try_into().map_err(|e: toml::de::Error| {
-        // serde's "problem\nin `key`": the key belongs in the field.
-        let message = super::limits::plain(e.to_string().trim_end());
-        match message.rsplit_once("\nin `") {
-            Some((problem, key)) if key.ends_with('`') => ScenarioError::invalid(
-                format!("{field}.{}", key.trim_end_matches('`')),
-                problem,
-                accepted,
-            ),
-            _ => ScenarioError::invalid(field, message, accepted),
-        }
-    })
-}
-
-/// Deserialises a controller table into its section type, naming the controller in errors.
-pub(crate) fn section<T: serde::de::DeserializeOwned>(
-    table: &toml::Table,
-    kind: &str,
-) -> Result<T, ScenarioError> {
-    parse_table(
-        table,
-        "controller",
-        &format!("the keys of a `{kind}` controller (see docs/problem.md)"),
-    )
-}
-
 /// The problem of the scenario, or an error saying that `kind` needs one.
 pub(crate) fn problem<'a>(
     context: &BuildContext<'a>,
@@ -204,24 +294,6 @@ pub(crate) fn problem<'a>(
             "a [problem] section with the horizons and [problem.tracking] or [[problem.levels]]",
         )
     })
-}
-
-/// A seconds key as a time budget.
-pub(crate) fn duration(
-    seconds: Option<f64>,
-    field: &str,
-) -> Result<Option<std::time::Duration>, ScenarioError> {
-    match seconds {
-        None => Ok(None),
-        Some(s) if s.is_finite() && s > 0.0 && s < 1e9 => {
-            Ok(Some(std::time::Duration::from_secs_f64(s)))
-        }
-        Some(s) => Err(ScenarioError::invalid(
-            field,
-            format!("{s} s is not accepted"),
-            "a time budget in seconds, 0 < t < 1e9",
-        )),
-    }
 }
 
 /// A controller's setting error as a scenario error; problem fields are named under
@@ -259,10 +331,122 @@ pub(crate) fn control_error(error: ControlError) -> ScenarioError {
             };
             ScenarioError::invalid(qualified, format!("{value} is not accepted"), accepted)
         }
+        ControlError::InvalidSettings { problems } => {
+            ScenarioError::from_errors(problems.into_iter().map(control_error).collect())
+                .unwrap_or_else(|| {
+                    ScenarioError::invalid("controller", "invalid", "settings matching the model")
+                })
+        }
         other => ScenarioError::invalid(
             "controller",
             other.to_string(),
             "settings matching the model",
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Signal;
+
+    fn spec(text: &str) -> ControllerSpec {
+        let info = ModelInfo {
+            name: "two_inputs".into(),
+            states: vec![Signal::new("x", "", "")],
+            inputs: vec![Signal::new("u", "", ""), Signal::new("v", "", "")],
+            outputs: vec![Signal::new("y", "", "")],
+            seconds_per_time_unit: 1.0,
+        };
+        let context = SettingsContext {
+            info: &info,
+            bounds: None,
+            moves: None,
+        };
+        let table: toml::Table = toml::from_str(text).expect("toml");
+        let mut problems = Problems::default();
+        let spec = parse(&table, &context, &mut problems);
+        problems.into_result().expect("valid settings");
+        spec.expect("a kind")
+    }
+
+    #[test]
+    fn each_kind_counts_its_own_work() {
+        let decisions = 4;
+        let work = |text: &str| spec(text).work_estimate(decisions);
+        assert_eq!(work("kind = \"hold\""), 1);
+        assert_eq!(
+            work("kind = \"schedule\"\npoints = [{ t = 0.0, input = { u = 1.0, v = 2.0 } }]"),
+            1
+        );
+        // M·(1 + G) evaluations; prioritised inputs run the GA once per input.
+        assert_eq!(
+            work("kind = \"lmga\"\npopulation = 10\ngenerations = 20"),
+            210
+        );
+        assert_eq!(
+            work("kind = \"psmga\"\npopulation = 10\ngenerations = 20"),
+            210
+        );
+        assert_eq!(
+            work(
+                "kind = \"lmga\"\npopulation = 10\ngenerations = 20\ninput_priority = [\"v\", \"u\"]"
+            ),
+            420
+        );
+        assert_eq!(
+            work("kind = \"lmga\"\noptimiser = \"grid\"\ngrid_points = 101"),
+            404
+        );
+        assert_eq!(
+            work("kind = \"lmga\"\ngrid_comparison_points = 11"),
+            210 + 44
+        );
+        // EPSAC: a base response and one per decision per iteration.
+        assert_eq!(work("kind = \"epsac\"\nmax_iterations = 3"), 3 * 5);
+        // NMPC: the SQP's iterations, or PANOC's (a cost and its gradient each).
+        assert_eq!(work("kind = \"nmpc\"\nmax_iterations = 3"), 3 * 6);
+        assert_eq!(
+            work("kind = \"nmpc\"\nnlp_solver = \"panoc\"\npanoc_max_iterations = 500"),
+            1000
+        );
+    }
+
+    #[test]
+    fn the_settings_keep_the_file_format() {
+        let ControllerSpec::Nmpc(settings) = spec(
+            "kind = \"nmpc\"\nmax_duration = 0.5\nqp_backend = \"clarabel\"\ntolerance = 1e-3\n\
+             input_scaling = { v = 2.0 }",
+        ) else {
+            panic!("nmpc")
+        };
+        assert_eq!(
+            settings.tracking.max_duration,
+            Some(std::time::Duration::from_millis(500))
+        );
+        assert_eq!(
+            settings.tracking.qp_backend,
+            crate::solve::qp::QpBackend::Clarabel
+        );
+        // Without the bounds, an input left out keeps NaN until its default is known.
+        assert!(settings.tracking.input_scaling[0].is_nan());
+        assert!((settings.tracking.input_scaling[1] - 2.0).abs() < 1e-15);
+        assert!((settings.tolerance - 1e-3).abs() < 1e-18);
+        let ControllerSpec::Lmga { settings, .. } = spec(
+            "kind = \"lmga\"\nmutation_variance = { u = 4.0, v = 1.0 }\noptimiser = \"grid\"\n\
+             grid_points = 11\ninput_priority = [\"v\", \"u\"]\nseed = 3",
+        ) else {
+            panic!("lmga")
+        };
+        assert_eq!(settings.ga.mutation_variance, [4.0, 1.0]);
+        assert_eq!(settings.ga.seed, 3);
+        assert_eq!(
+            settings.optimiser,
+            crate::control::lmga::Optimiser::Grid { points: 11 }
+        );
+        assert_eq!(
+            settings.input_priority,
+            crate::control::lmga::InputPriority::Ordered(vec![1, 0])
+        );
     }
 }
