@@ -2,15 +2,15 @@
 //! algorithm starts: the objective, the input plan, the dimensions, the output limits, a QP
 //! solver sized for the largest QP, and the default estimator.
 
-use std::time::Duration;
-
 use crate::error::ControlError;
 use crate::estimate::{DisturbanceFilter, Estimator, OutputDisturbance};
 use crate::parametrize::Parametrization;
 use crate::predict::{MovePlan, PredictionDims};
 use crate::problem::{ControlProblem, Objective, OutputLimit, Tracking};
 use crate::solve::TrackingQp;
-use crate::solve::qp::{QpBackend, QpSettings, QpSolver};
+use crate::solve::qp::QpSolver;
+
+use super::TrackingQpSettings;
 
 /// The parts of a tracking problem a tracking controller works with.
 pub(crate) struct TrackingSetup {
@@ -64,20 +64,19 @@ pub(crate) fn tracking_setup(
 /// A QP solver for the tracking QP of `dims`, its buffers reserved for the largest one, with
 /// the step's time budget as Clarabel's time limit.
 pub(crate) fn tracking_qp_solver(
-    settings: QpSettings,
-    backend: QpBackend,
-    budget: Option<Duration>,
+    tracking: &TrackingQpSettings,
     dims: PredictionDims,
 ) -> Result<QpSolver, ControlError> {
-    let mut settings = settings;
-    if let Some(budget) = budget {
+    let mut settings = tracking.qp;
+    if let Some(budget) = tracking.max_duration {
         settings.time_limit = Some(budget.as_secs_f64());
     }
-    let mut qp = QpSolver::new(settings, backend).map_err(|e| ControlError::InvalidSetting {
-        field: "qp".into(),
-        value: e.to_string(),
-        accepted: "valid QP settings".into(),
-    })?;
+    let mut qp =
+        QpSolver::new(settings, tracking.qp_backend).map_err(|e| ControlError::InvalidSetting {
+            field: "qp".into(),
+            value: e.to_string(),
+            accepted: "valid QP settings".into(),
+        })?;
     let (variables, rows) = TrackingQp::largest(dims);
     qp.reserve(variables, rows);
     Ok(qp)

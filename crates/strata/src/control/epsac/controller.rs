@@ -44,12 +44,7 @@ impl PredictiveController<EpsacSolver> {
         } = tracking_setup(&problem, "EPSAC")?;
         let scales = settings.input_scales(&problem.bounds);
         let workspace = EpsacWorkspace::new(&move_plan, dims, scales, &problem.bounds);
-        let qp = tracking_qp_solver(
-            settings.tracking.qp,
-            settings.tracking.qp_backend,
-            settings.tracking.max_duration,
-            dims,
-        )?;
+        let qp = tracking_qp_solver(&settings.tracking, dims)?;
         let estimator = default_estimator(&problem, initial_state)?;
         let name = format!("epsac_{}", settings.sensitivity.as_str());
         let solver = EpsacSolver {

@@ -105,12 +105,7 @@ impl PredictiveController<NmpcSolver> {
         let solver = match settings.nlp_solver {
             NlpSolver::Sqp => {
                 let tracking_qp = TrackingQp::new(&move_plan, dims, scales, &problem.bounds);
-                let qp = tracking_qp_solver(
-                    settings.tracking.qp,
-                    settings.tracking.qp_backend,
-                    settings.tracking.max_duration,
-                    dims,
-                )?;
+                let qp = tracking_qp_solver(&settings.tracking, dims)?;
                 NmpcSolver::Sqp(SqpSolver::new(
                     tracking,
                     limits,
