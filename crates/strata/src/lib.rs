@@ -49,6 +49,7 @@ pub mod figure;
 pub mod ga;
 pub mod io;
 pub mod model;
+mod number;
 pub mod observation;
 pub mod parametrize;
 pub mod plants;

@@ -15,11 +15,13 @@ use std::path::{Path, PathBuf};
 /// it lists may use (the relation is transitive), so each line names the floor just below it.
 /// Modules on one floor do not use each other; `lib.rs` itself may use every module.
 const ALLOWED: &[(&str, &[&str])] = &[
-    // Ground floor: the error enums of each concern and the controller's measurement message.
+    // Ground floor: the error enums of each concern, the controller's measurement message and
+    // the compact writing of numbers.
     ("error", &[]),
     ("observation", &[]),
+    ("number", &[]),
     // Models and what needs only a model.
-    ("model", &["error", "observation"]),
+    ("model", &["error", "observation", "number"]),
     ("bounds", &["model"]),
     ("equations", &["model"]),
     ("plants", &["model"]),
@@ -533,6 +535,6 @@ mod tests {
     let after = format!("{text}use crate::control::Hold;\n");
     assert_eq!(
         synthetic(&[("model/x.rs", after.as_str())]),
-        ["src/model/x.rs:13: module model uses control (allowed: error, observation)"]
+        ["src/model/x.rs:13: module model uses control (allowed: error, number, observation)"]
     );
 }

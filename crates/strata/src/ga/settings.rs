@@ -133,8 +133,8 @@ impl GaSettings {
     /// Model predictions per step of one GA run: `M` initial individuals plus `M` offspring
     /// per generation ([`evaluations_per_run`](Self::evaluations_per_run)).
     pub fn work_estimate(&self) -> u64 {
-        let m = crate::control::settings_data::as_u64(self.population);
-        let g = crate::control::settings_data::as_u64(self.generations);
+        let m = u64::try_from(self.population).unwrap_or(u64::MAX);
+        let g = u64::try_from(self.generations).unwrap_or(u64::MAX);
         m.saturating_mul(g.saturating_add(1))
     }
 

@@ -177,7 +177,7 @@ where
         let text = format!(
             "{} {label} {}",
             if up { "↑" } else { "↓" },
-            crate::figure::compact_number(*value, 4)
+            crate::number::compact_number(*value, 4)
         );
         let style = ("sans-serif", 11)
             .into_font()

@@ -110,10 +110,10 @@ impl BuiltScenario {
                 EventAction::SetReference { output, value } => format!(
                     "{} → {}",
                     info.outputs.get(*output).map_or("?", |s| s.name.as_str()),
-                    crate::figure::compact_number(*value, 4)
+                    crate::number::compact_number(*value, 4)
                 ),
                 EventAction::SetPlantParameter { name, value, .. } => {
-                    format!("{name} → {}", crate::figure::compact_number(*value, 4))
+                    format!("{name} → {}", crate::number::compact_number(*value, 4))
                 }
             };
             match markers

@@ -295,7 +295,7 @@ impl Summary {
                 format!(
                     "{} by {} ({} samples)",
                     v.bound,
-                    crate::figure::compact_number(v.max_violation, 4),
+                    crate::number::compact_number(v.max_violation, 4),
                     v.count
                 )
             })
