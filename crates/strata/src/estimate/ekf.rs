@@ -136,7 +136,7 @@ fn check_covariance(
         return Err(ControlError::invalid(
             field,
             format!("a {}×{} matrix", m.nrows(), m.ncols()),
-            &format!("a {dim}×{dim} matrix"),
+            format!("a {dim}×{dim} matrix"),
         ));
     }
     if let Some(v) = m.iter().find(|v| !v.is_finite()) {
@@ -216,7 +216,7 @@ impl ExtendedKalmanFilter {
                 return Err(ControlError::invalid(
                     "estimator.measured",
                     format!("output index {index}"),
-                    &format!("an output index below {p}"),
+                    format!("an output index below {p}"),
                 ));
             }
             if settings.measured[..i].contains(&index) {

@@ -83,7 +83,7 @@ impl GaSettings {
             problems.push(ControlError::invalid(
                 "mutation_variance",
                 format!("{n} values"),
-                &format!("one value or one per input ({inputs})"),
+                format!("one value or one per input ({inputs})"),
             ));
         }
         if let Some(v) = self
@@ -110,7 +110,7 @@ impl GaSettings {
                 problems.push(ControlError::invalid(
                     "mutation_scale",
                     format!("{n} values"),
-                    &format!("one value or one per input ({inputs})"),
+                    format!("one value or one per input ({inputs})"),
                 ));
             }
             if let Some(v) = scale.iter().find(|v| !(v.is_finite() && **v > 0.0)) {

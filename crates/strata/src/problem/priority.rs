@@ -243,7 +243,7 @@ fn resolve_goal(
                 return Err(ControlError::invalid(
                     format!("{field}.output"),
                     i.to_string(),
-                    &format!("an output of the model: {}", names(&info.outputs)),
+                    format!("an output of the model: {}", names(&info.outputs)),
                 ));
             }
             (bounds.output.get(i).copied(), &info.outputs[i].name)
@@ -253,7 +253,7 @@ fn resolve_goal(
                 return Err(ControlError::invalid(
                     format!("{field}.input"),
                     i.to_string(),
-                    &format!("an input of the model: {}", names(&info.inputs)),
+                    format!("an input of the model: {}", names(&info.inputs)),
                 ));
             }
             (bounds.input.get(i).copied(), &info.inputs[i].name)
@@ -327,7 +327,7 @@ fn resolve_goal(
                         return Err(ControlError::invalid(
                             format!("{field}.threshold"),
                             "none",
-                            &format!("a threshold, or a finite bound on `{name}` to use instead"),
+                            format!("a threshold, or a finite bound on `{name}` to use instead"),
                         ));
                     }
                 }

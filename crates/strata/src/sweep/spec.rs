@@ -136,7 +136,7 @@ impl Sweep {
                                     .and_then(toml::Value::as_integer)
                                     .ok_or_else(|| {
                                         ScenarioError::invalid(
-                                            &format!("sweep.noise_seeds.{k}"),
+                                            format!("sweep.noise_seeds.{k}"),
                                             "missing or not an integer",
                                             "{ from = first seed, to = last seed }",
                                         )
@@ -147,7 +147,7 @@ impl Sweep {
                                 return Err(ScenarioError::invalid(
                                     "sweep.noise_seeds",
                                     format!("from = {from}, to = {to}"),
-                                    &format!("0 ≤ from ≤ to, at most {MAX_VARIANTS} seeds"),
+                                    format!("0 ≤ from ≤ to, at most {MAX_VARIANTS} seeds"),
                                 ));
                             }
                             (from..=to).map(toml::Value::Integer).collect()
@@ -186,7 +186,7 @@ impl Sweep {
                         let path: Vec<String> = dotted.split('.').map(str::to_string).collect();
                         if path.iter().any(String::is_empty) || path[0] == "sweep" {
                             return Err(ScenarioError::invalid(
-                                &format!("sweep.keys.{dotted}"),
+                                format!("sweep.keys.{dotted}"),
                                 "not a key path",
                                 "a dotted path such as problem.prediction_horizon",
                             ));
@@ -214,7 +214,7 @@ impl Sweep {
                             }
                             _ => {
                                 return Err(ScenarioError::invalid(
-                                    &format!("sweep.tolerance.{name}"),
+                                    format!("sweep.tolerance.{name}"),
                                     format!("`{v}`"),
                                     "a positive number",
                                 ));
@@ -224,7 +224,7 @@ impl Sweep {
                 }
                 other => {
                     return Err(ScenarioError::invalid(
-                        &format!("sweep.{other}"),
+                        format!("sweep.{other}"),
                         "unknown key",
                         "plant, noise_seeds, keys, tolerance",
                     ));
@@ -246,7 +246,7 @@ impl Sweep {
             return Err(ScenarioError::invalid(
                 "sweep",
                 "too many combinations",
-                &format!("at most {MAX_VARIANTS} variants"),
+                format!("at most {MAX_VARIANTS} variants"),
             ));
         }
         let sweep = Self {
@@ -286,9 +286,9 @@ impl Sweep {
                     .find(|(n, _)| !outputs.contains(&n.as_str()))
                 {
                     return Err(ScenarioError::invalid(
-                        &format!("sweep.tolerance.{output}"),
+                        format!("sweep.tolerance.{output}"),
                         "not an output of the plant",
-                        &outputs.join(", "),
+                        outputs.join(", "),
                     ));
                 }
             }
@@ -347,7 +347,7 @@ impl Sweep {
             values.push((axis.label.clone(), shown));
             set(&mut table, &axis.path, value).map_err(|problem| {
                 ScenarioError::invalid(
-                    &format!("sweep.{}", axis.label),
+                    format!("sweep.{}", axis.label),
                     problem,
                     "a key whose parent section exists in the scenario",
                 )

@@ -31,6 +31,9 @@ use crate::solve::TrackingQp;
 pub type NmpcController = PredictiveController<NmpcSolver>;
 
 /// The step solver of [`NmpcController`]: the SQP or PANOC.
+// One solver per controller, built once and held by value: the unused bytes of the smaller
+// variant cost nothing per step, a box would cost a pointer chase in every call.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum NmpcSolver {
     /// Sequential quadratic programming (the default).
