@@ -144,6 +144,9 @@ pub fn run(
     for warning in &built.warnings {
         crate::console::warn(&format!("warning: {}: {warning}", path.display()));
     }
+    if let Some(difference) = &built.model_difference {
+        crate::console::warn(&format!("model: {difference}"));
+    }
     let _claimed =
         crate::output::OutputDir::claim_for(out, &["trajectory.csv", "summary.json", "plot.svg"])?;
     // Everything is written into a staging folder and moved into `out` at the end: a run

@@ -23,6 +23,14 @@ impl Integrator {
         }
     }
 
+    /// The name a scenario file uses (`rk4`, `euler`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Rk4 => "rk4",
+            Self::Euler => "euler",
+        }
+    }
+
     /// Advances `x` in place over `substeps` steps of length `h` (model time units) with the
     /// input held. `work` must hold at least `5 * x.len()` scalars.
     pub(crate) fn integrate<M: ContinuousDynamics, S: Scalar>(

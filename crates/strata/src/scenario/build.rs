@@ -44,6 +44,9 @@ pub struct BuiltScenario {
     /// Things the file says that will not happen as written (an event after the end of the
     /// run), for the caller to show; the run is valid all the same.
     pub warnings: Vec<String>,
+    /// How the controller's model differs from the plant (`substeps 4 (plant 8)`, the
+    /// parameters that differ), `None` when it is an exact copy (no `[model]`).
+    pub model_difference: Option<String>,
 }
 
 impl BuiltScenario {
@@ -205,6 +208,7 @@ impl Scenario {
             plant,
             model,
             parameters,
+            model_difference,
         } = super::plant::build(&raw.plant, raw.model.as_ref(), &self.text)?;
         let model = wrap(model);
         let info = plant.info().clone();
@@ -397,6 +401,7 @@ impl Scenario {
             output_limits,
             problem: control_problem,
             warnings,
+            model_difference,
         })
     }
 }

@@ -9,7 +9,7 @@ use toml::Spanned;
 use super::ScenarioError;
 use super::file::{ModelSection, ParameterValue, PlantSection, SignalSection, UncertaintyValue};
 use super::pair::Pair;
-use super::plant::{ParameterResolver, PlantModels, integrator, substeps};
+use super::plant::{ParameterResolver, PlantModels, integrator, model_difference, substeps};
 use crate::equations::{
     ContinuousEquations, DifferenceEquations, EquationError, EquationForm, EquationModel,
     EquationSystem, ParameterDefinition, Uncertainty,
@@ -184,8 +184,11 @@ pub(super) fn build_equations(
         parameters: compiled.parameters(),
     };
     let mut model_compiled = compiled.clone();
+    // No `[model]`: the controller's model is an exact copy of the plant (its parameters,
+    // substeps and integrator); a model that differs is written.
+    let plant_substeps = substeps(plant.substeps, "plant.substeps")?;
     let (model_substeps, model_integrator) = match model {
-        None => (4, None),
+        None => (plant_substeps, None),
         Some(section) => {
             for (name, value) in resolver.resolve_all(&section.parameters, "model.parameters")? {
                 model_compiled.set_parameter(&name, value).map_err(|e| {
@@ -210,7 +213,7 @@ pub(super) fn build_equations(
             let plant_model = Discretized::new(
                 ContinuousEquations::new(compiled).map_err(|e| setting("plant", e))?,
                 ts,
-                substeps(plant.substeps, "plant.substeps")?,
+                plant_substeps,
                 integrator(&plant.integrator, "plant.integrator")?,
             )
             .map_err(|e| setting("plant", e))?;
@@ -224,10 +227,21 @@ pub(super) fn build_equations(
                 },
             )
             .map_err(|e| setting("model", e))?;
+            let model_difference = model_difference(
+                (
+                    &plant_model,
+                    Some((plant_model.substeps(), plant_model.integrator())),
+                ),
+                (
+                    &prediction_model,
+                    Some((prediction_model.substeps(), prediction_model.integrator())),
+                ),
+            );
             Ok(PlantModels {
                 plant: Box::new(plant_model),
                 model: Box::new(prediction_model),
                 parameters: resolver,
+                model_difference,
             })
         }
         EquationForm::Difference => {
@@ -254,10 +268,17 @@ pub(super) fn build_equations(
                 DifferenceEquations::new(compiled, ts).map_err(|e| setting("plant", e))?;
             let prediction_model =
                 DifferenceEquations::new(model_compiled, ts).map_err(|e| setting("model", e))?;
+            let (plant_model, prediction_model) = (
+                ExactDiscrete::new(plant_model),
+                ExactDiscrete::new(prediction_model),
+            );
+            let model_difference =
+                model_difference((&plant_model, None), (&prediction_model, None));
             Ok(PlantModels {
-                plant: Box::new(ExactDiscrete::new(plant_model)),
-                model: Box::new(ExactDiscrete::new(prediction_model)),
+                plant: Box::new(plant_model),
+                model: Box::new(prediction_model),
                 parameters: resolver,
+                model_difference,
             })
         }
     }

@@ -9,6 +9,7 @@ use super::equation_plant::{EQUATION_KINDS, build_equations, compile};
 use super::file::{ModelSection, ParameterValue, PlantSection};
 use super::{Scenario, ScenarioError};
 use crate::equations::EquationModel;
+use crate::figure::compact_number;
 use crate::model::{DiscreteModel, Integrator, Parameter};
 use crate::plants::{PlantKind, PlantSpec};
 
@@ -21,6 +22,50 @@ pub(crate) struct PlantModels {
     pub model: Box<dyn DiscreteModel>,
     /// Resolves `name = value` of `[model.parameters]` and of plant events.
     pub parameters: ParameterResolver,
+    /// How the model differs from the plant (`substeps 4 (plant 8)`, parameters that differ),
+    /// `None` when it is an exact copy.
+    pub model_difference: Option<String>,
+}
+
+/// One integrated model's discretisation: substeps per sample and the integrator (`None` for
+/// a plant that is not integrated).
+pub(super) type Discretisation = Option<(usize, Integrator)>;
+
+/// How `model` differs from `plant`: the discretisation and every parameter whose value
+/// differs, each as `what model-value (plant plant-value)`; `None` when the model is an exact
+/// copy.
+pub(super) fn model_difference(
+    plant: (&dyn DiscreteModel, Discretisation),
+    model: (&dyn DiscreteModel, Discretisation),
+) -> Option<String> {
+    let mut parts = Vec::new();
+    if let (Some((ps, pi)), Some((ms, mi))) = (plant.1, model.1) {
+        if ms != ps {
+            parts.push(format!("substeps {ms} (plant {ps})"));
+        }
+        if mi != pi {
+            parts.push(format!("integrator {} (plant {})", mi.name(), pi.name()));
+        }
+    }
+    let plant_parameters = plant.0.parameters();
+    for m in model.0.parameters() {
+        let p = plant_parameters.iter().find(|p| p.name == m.name);
+        match p {
+            Some(p) if p.value.to_bits() == m.value.to_bits() => {}
+            Some(p) => parts.push(format!(
+                "{} {} (plant {})",
+                m.name,
+                compact_number(m.value, 6),
+                compact_number(p.value, 6)
+            )),
+            None => parts.push(format!(
+                "{} {} (not in the plant)",
+                m.name,
+                compact_number(m.value, 6)
+            )),
+        }
+    }
+    (!parts.is_empty()).then(|| parts.join(", "))
 }
 
 /// Reads parameter values written in a scenario: numbers, or `"nominal"`, `"+"`, `"-"` for a
@@ -198,11 +243,10 @@ pub(crate) fn build(
         integrator: integrator(&plant.integrator, "plant.integrator")?,
     };
     let built_plant = build_model(&plant_spec, "plant")?;
+    // No `[model]`: the controller's model is an exact copy of the plant (its parameters,
+    // substeps and integrator); a model that differs is written.
     let model_spec = match model {
-        None => PlantSpec {
-            substeps: 4,
-            ..plant_spec.clone()
-        },
+        None => plant_spec.clone(),
         Some(section) => PlantSpec {
             kind,
             parameters: resolver.resolve_all(&section.parameters, "model.parameters")?,
@@ -212,10 +256,19 @@ pub(crate) fn build(
         },
     };
     let built_model = build_model(&model_spec, "model")?;
+    let discretisation = |spec: &PlantSpec| {
+        kind.is_continuous()
+            .then_some((spec.substeps, spec.integrator))
+    };
+    let model_difference = model_difference(
+        (built_plant.as_ref(), discretisation(&plant_spec)),
+        (built_model.as_ref(), discretisation(&model_spec)),
+    );
     Ok(PlantModels {
         plant: built_plant,
         model: built_model,
         parameters: resolver,
+        model_difference,
     })
 }
 
