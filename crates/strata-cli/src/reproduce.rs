@@ -233,7 +233,7 @@ fn report(sections: &[Section], total: usize, failed: usize, out: &Path) -> Stri
     );
     let _ = writeln!(
         md,
-        "The *source* column says where the expected value (or limit) comes from: *published* (printed in one of the works, SPEC A or B), *derived* (computed from published equations or parameters), *chosen* (a threshold of this project, with its reason). A tolerance is always chosen here. {} lists them per experiment.\n",
+        "The *source* column says where the expected value (or limit) comes from: *published* (printed in one of the works, SPEC A or B), *derived* (computed from published equations or parameters), *fitted* (a published number a setting of this project was fitted to: the check confirms the fit, it tests no claim), *chosen* (a threshold of this project, with its reason). A tolerance is always chosen here. {} lists them per experiment.\n",
         checks_doc_link(out)
     );
     let _ = writeln!(md, "{INTRODUCTION}");

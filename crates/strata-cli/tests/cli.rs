@@ -411,7 +411,7 @@ fn reproduce_writes_report_and_checks() {
         assert_eq!(c["pass"], true, "{c}");
         let source = c["source"].as_str().unwrap();
         assert!(
-            ["published", "derived", "chosen"].contains(&source),
+            ["published", "derived", "fitted", "chosen"].contains(&source),
             "source {source} in {c}"
         );
         assert!(!c["source_detail"].as_str().unwrap().is_empty(), "{c}");
@@ -1448,4 +1448,24 @@ fn compare_names_each_of_six_runs_once_above_the_panels() {
             "{label} once, in the runs' legend"
         );
     }
+}
+
+#[test]
+fn run_says_how_the_model_differs_from_the_plant() {
+    let text = |model: &str| {
+        format!(
+            "name = \"model-line\"\nduration = 60.0\n[plant]\nkind = \"cstr\"\nsample_time = 20.0\nsubsteps = 8\n{model}[initial]\nstate = {{ c_A = 2.14, c_B = 1.09, theta = 114.2, theta_K = 112.9 }}\ninput = {{ dilution = 14.19, Q_K = -1113.5 }}\n[controller]\nkind = \"hold\"\n"
+        )
+    };
+    let (code, stderr, _) = run_text("model-line", &text("[model]\nsubsteps = 4\n"));
+    assert_eq!(code, 0, "{stderr}");
+    let lines: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.starts_with("model: "))
+        .collect();
+    assert_eq!(lines, ["model: substeps 4 (plant 8)"], "{stderr}");
+    // No [model]: an exact copy, nothing to say.
+    let (code, stderr, _) = run_text("model-copy", &text(""));
+    assert_eq!(code, 0, "{stderr}");
+    assert!(!stderr.contains("model: "), "{stderr}");
 }

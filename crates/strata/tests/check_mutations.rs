@@ -138,3 +138,173 @@ fn the_mutants_themselves_are_decisive() {
         }
     }
 }
+
+// The mutants above replace a check's measured value: they show the comparators can fail, not
+// that a measurement can. Below, the inputs of a sample of checks are corrupted instead (the
+// solved steps dropped, the controller swapped, the trajectory shifted or cut short) and the
+// check, measured again on the corrupted run, must fail. The runs are the cheap shipped
+// scenarios (EPSAC on the robot, the CSTR and the chemostat), a few seconds in all.
+
+mod inputs {
+    use strata::catalogue::{
+        Check, first_move_check, segment_checks, setpoint_checks, solved_check,
+    };
+    use strata::control::ControlStatus;
+    use strata::scenario::{BuiltScenario, Scenario};
+    use strata::sim::SimOutcome;
+
+    const SCENARIOS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/");
+
+    fn run(file: &str, text: &str) -> (BuiltScenario, SimOutcome) {
+        let mut built = Scenario::from_toml_str(text, file)
+            .and_then(|s| s.build())
+            .unwrap_or_else(|e| panic!("{file}: {e}"));
+        let outcome = built.run(&mut |_, _| {});
+        assert!(outcome.error.is_none(), "{file}: {:?}", outcome.error);
+        (built, outcome)
+    }
+
+    fn shipped(file: &str) -> (String, BuiltScenario, SimOutcome) {
+        let text = std::fs::read_to_string(format!("{SCENARIOS}{file}")).expect(file);
+        let (built, outcome) = run(file, &text);
+        (text, built, outcome)
+    }
+
+    fn all_pass(checks: &[Check]) -> bool {
+        !checks.is_empty() && checks.iter().all(|c| c.pass)
+    }
+
+    fn all_fail(checks: &[Check]) -> bool {
+        !checks.is_empty() && checks.iter().all(|c| !c.pass)
+    }
+
+    fn cut_short(outcome: &SimOutcome, keep: usize) -> SimOutcome {
+        let mut cut = outcome.clone();
+        cut.trajectory.steps.truncate(keep);
+        cut
+    }
+
+    #[test]
+    fn scenarios_solved_fails_without_its_solved_steps() {
+        let file = "robot/epsac_setpoint.toml";
+        let (_, built, outcome) = shipped(file);
+        assert!(solved_check(file, &built, &outcome).pass);
+        // The solved steps dropped: the run cut to its first half, or to nothing.
+        let half = outcome.trajectory.len() / 2;
+        for keep in [half, 0] {
+            let check = solved_check(file, &built, &cut_short(&outcome, keep));
+            assert!(!check.pass, "{keep} steps kept: {check:?}");
+        }
+        // The solved steps replaced by steps at the iteration cap.
+        let mut capped = outcome.clone();
+        for s in capped.trajectory.steps.iter_mut().skip(half) {
+            s.status = ControlStatus::MaxIterations;
+        }
+        assert!(!solved_check(file, &built, &capped).pass);
+    }
+
+    #[test]
+    fn first_moves_fail_where_the_solvers_did_not_both_converge() {
+        let (_, _, outcome) = shipped("robot/epsac_setpoint.toml");
+        let mut a = outcome.trajectory.clone();
+        for s in &mut a.steps {
+            s.status = ControlStatus::Solved;
+        }
+        assert!(first_move_check("t/first-move", &a, &a).pass);
+        // PANOC's solved steps dropped: none, half or two of the 100 converged (the check
+        // compares at least 99 %).
+        for unsolved in [a.len(), a.len() / 2, 2] {
+            let mut b = a.clone();
+            for s in b.steps.iter_mut().take(unsolved) {
+                s.status = ControlStatus::NotConverged;
+            }
+            let check = first_move_check("t/first-move", &a, &b);
+            assert!(!check.pass, "{unsolved} unsolved: {check:?}");
+        }
+        // A run cut short, or empty, is not compared.
+        let mut short = a.clone();
+        short.steps.truncate(a.len() / 2);
+        assert!(!first_move_check("t/first-move", &a, &short).pass);
+        let mut empty = a.clone();
+        empty.steps.clear();
+        assert!(!first_move_check("t/first-move", &empty, &empty).pass);
+        // A trajectory shifted by one sample.
+        let mut shifted = a.clone();
+        shifted.steps.remove(0);
+        shifted.steps.push(a.steps[a.len() - 1].clone());
+        assert!(!first_move_check("t/first-move", &a, &shifted).pass);
+    }
+
+    #[test]
+    fn cstr_segments_fail_on_a_shifted_swapped_or_short_run() {
+        let (text, built, outcome) = shipped("cstr/epsac_fig2.toml");
+        let name = built.name.clone();
+        let checks = segment_checks(&built, &outcome, &name);
+        assert!(all_pass(&checks), "{checks:?}");
+        // c_B shifted by 0.05 mol/l, more than twice the requirement.
+        let c_b = outcome.trajectory.info.state_index("c_B").unwrap();
+        let mut shifted = outcome.clone();
+        for s in &mut shifted.trajectory.steps {
+            s.state[c_b] += 0.05;
+        }
+        assert!(all_fail(&segment_checks(&built, &shifted, &name)));
+        // Cut after the first segment: the later segments are not measured, not missing.
+        let first_event = built
+            .simulation
+            .events()
+            .iter()
+            .map(|e| e.time)
+            .filter(|t| *t > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        let keep = (first_event / outcome.trajectory.sample_time) as usize;
+        let short = segment_checks(&built, &cut_short(&outcome, keep), &name);
+        assert_eq!(short.len(), checks.len());
+        assert!(short.iter().skip(1).all(|c| !c.pass), "{short:?}");
+        // The controller swapped for one that holds the inputs.
+        let held = swap_controller(&text, "hold");
+        let (held_built, held_outcome) = run("cstr/epsac_fig2.toml", &held);
+        let checks = segment_checks(&held_built, &held_outcome, &name);
+        assert!(checks.iter().any(|c| !c.pass), "{checks:?}");
+    }
+
+    #[test]
+    fn unseen_setpoints_fail_on_a_swapped_shifted_or_short_run() {
+        let file = "unseen/chemostat_epsac.toml";
+        let (text, built, outcome) = shipped(file);
+        let checks = setpoint_checks(&built, &outcome);
+        assert!(all_pass(&checks), "{checks:?}");
+        let held = swap_controller(&text, "hold");
+        let (held_built, held_outcome) = run(file, &held);
+        assert!(all_fail(&setpoint_checks(&held_built, &held_outcome)));
+        // Every output shifted by 5 % of its reference step.
+        let mut shifted = outcome.clone();
+        let (first, last) = (
+            outcome.trajectory.steps[0].clone(),
+            outcome.trajectory.steps[outcome.trajectory.len() - 1].clone(),
+        );
+        for s in &mut shifted.trajectory.steps {
+            for (i, y) in s.outputs.iter_mut().enumerate() {
+                *y += 0.05 * (last.reference[i] - first.reference[i]).abs();
+            }
+        }
+        assert!(all_fail(&setpoint_checks(&built, &shifted)));
+        let half = outcome.trajectory.len() / 2;
+        assert!(all_fail(&setpoint_checks(
+            &built,
+            &cut_short(&outcome, half)
+        )));
+        assert!(all_fail(&setpoint_checks(&built, &cut_short(&outcome, 0))));
+    }
+
+    /// `text` with its `[controller]` section replaced by `kind = "KIND"` (the section is the
+    /// last of the shipped files used here).
+    fn swap_controller(text: &str, kind: &str) -> String {
+        let start = text.find("[controller]").expect("a [controller] section");
+        let rest = &text[start..];
+        assert!(
+            !rest["[controller]".len()..].contains("\n["),
+            "[controller] is not the last section"
+        );
+        format!("{}[controller]\nkind = \"{kind}\"\n", &text[..start])
+    }
+}

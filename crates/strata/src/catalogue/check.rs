@@ -1,4 +1,4 @@
-//! One comparison of a measured number with a published, derived or chosen one.
+//! One comparison of a measured number with a published, derived, fitted or chosen one.
 
 use crate::analysis::reduce::is_nan_free;
 
@@ -16,17 +16,21 @@ pub enum SourceKind {
     /// A threshold or reference chosen in this project (a tolerance, a window, a limit), with
     /// its reason.
     Chosen,
+    /// A published number that a setting of this project was fitted to (a parameter tuned
+    /// until the run reproduces it): the check confirms the fit, it cannot test a claim.
+    Fitted,
 }
 
 impl SourceKind {
     /// The lower-case name written to `checks.json` (`published`, `derived`, `chosen`,
-    /// `unstated`).
+    /// `fitted`, `unstated`).
     pub fn as_str(self) -> &'static str {
         match self {
             Self::Unstated => "unstated",
             Self::Published => "published",
             Self::Derived => "derived",
             Self::Chosen => "chosen",
+            Self::Fitted => "fitted",
         }
     }
 }
@@ -35,7 +39,7 @@ impl SourceKind {
 /// section and figure, the derivation, or the reason for the choice).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Source {
-    /// Published, derived or chosen.
+    /// Published, derived, chosen or fitted.
     pub kind: SourceKind,
     /// The citation, the derivation or the reason.
     pub detail: String,
@@ -47,7 +51,7 @@ pub struct Source {
 pub struct Check {
     /// Unique name, `experiment/what`.
     pub name: String,
-    /// Published, derived or chosen value (see `source`).
+    /// Published, derived, fitted or chosen value (see `source`).
     pub expected: f64,
     /// Value measured by this run.
     pub measured: f64,
@@ -159,6 +163,12 @@ impl Check {
     /// The expected value or limit is chosen here; `reason` says why.
     pub fn chosen(self, reason: impl Into<String>) -> Self {
         self.with_source(SourceKind::Chosen, reason)
+    }
+
+    /// The expected value is a published number that a setting was fitted to; `fit` says
+    /// which setting and how, so that a reader does not take the check for a confirmation.
+    pub fn fitted(self, fit: impl Into<String>) -> Self {
+        self.with_source(SourceKind::Fitted, fit)
     }
 
     fn with_source(mut self, kind: SourceKind, detail: impl Into<String>) -> Self {

@@ -4,8 +4,9 @@
 //! bias of the estimate when only the temperatures are measured.
 
 use super::epsac_study::segment_checks;
-use super::scenario_runs::{Run, diagnostic, median_time, run, variant};
+use super::scenario_runs::{Run, diagnostic, median_time, planned_samples, run, variant};
 use super::{Check, Experiment, ExperimentResult};
+use crate::analysis::reduce::{max_of, max_of_complete};
 use crate::sim::EventAction;
 use crate::strata_error::StrataError;
 
@@ -73,22 +74,77 @@ fn segment_ends(run: &Run) -> Vec<f64> {
     ends
 }
 
-/// Largest |ĉ_B − c_B| over the last `ESTIMATE_WINDOW` seconds before each segment end.
-fn estimate_errors(run: &Run) -> Vec<(f64, f64)> {
+/// Largest |ĉ_B − c_B| over the last `ESTIMATE_WINDOW` seconds before each segment end, with
+/// the number of samples seen and needed: NaN unless every planned sample of the window was
+/// recorded and carries an estimate.
+fn estimate_errors(run: &Run) -> Vec<(f64, f64, usize, usize)> {
     let t = &run.outcome.trajectory;
     let c_b = t.info.state_index("c_B").unwrap_or(1);
     segment_ends(run)
         .into_iter()
         .map(|end| {
-            let worst = t
-                .steps
-                .iter()
-                .filter(|s| s.time < end - 1e-9 && s.time >= end - ESTIMATE_WINDOW - 1e-9)
-                .map(|s| (diagnostic(s, "estimate_c_B") - s.state[c_b]).abs())
-                .fold(f64::NAN, f64::max);
-            (end, worst)
+            let from = end - ESTIMATE_WINDOW;
+            let needed = planned_samples(&run.built, from, end);
+            let (worst, seen) = max_of_complete(
+                t.steps
+                    .iter()
+                    .filter(|s| s.time < end - 1e-9 && s.time >= from - 1e-9)
+                    .map(|s| (diagnostic(s, "estimate_c_B") - s.state[c_b]).abs()),
+                needed,
+            );
+            (end, worst, seen, needed)
         })
         .collect()
+}
+
+/// The largest predicted decrease of the SQP's last iteration at which a step may end unsolved
+/// on the EKF's estimate: below it the next iterate would change the cost by nothing
+/// measurable, so the last iterate applied is as good as the converged one.
+const STALL_DECREASE: f64 = 1e-9;
+
+/// The check that explains the NMPC steps on the EKF's estimate that did not end `solved`:
+/// each stalled at a predicted decrease of at most [`STALL_DECREASE`] (NaN when one records
+/// none; 0 when every step ended `solved`).
+fn stalls_only_without_decrease(run: &Run) -> Check {
+    let t = &run.outcome.trajectory;
+    let unsolved: Vec<_> = t
+        .steps
+        .iter()
+        .filter(|s| s.status != crate::control::ControlStatus::Solved)
+        .collect();
+    let largest = unsolved
+        .iter()
+        .map(|s| diagnostic(s, "predicted_decrease").abs())
+        .fold(0.0f64, |m, v| if v.is_nan() { f64::NAN } else { m.max(v) });
+    let steps: Vec<String> = unsolved
+        .iter()
+        .map(|s| {
+            format!(
+                "{:.0} s {} after {} iterations, KKT {:.1e}, predicted decrease {:.1e}",
+                s.time,
+                s.status.as_str(),
+                s.iterations,
+                diagnostic(s, "kkt"),
+                diagnostic(s, "predicted_decrease")
+            )
+        })
+        .collect();
+    Check::at_most(
+        &format!("{}/nmpc-unsolved-only-stalled", run.built.name),
+        STALL_DECREASE,
+        largest,
+    )
+    .with_detail(format!(
+        "largest |predicted decrease| of the last SQP iteration over the {} of {} steps that did not end `solved`{}",
+        unsolved.len(),
+        t.len(),
+        if steps.is_empty() {
+            String::new()
+        } else {
+            format!(": {}", steps.join("; "))
+        }
+    ))
+    .chosen("a step may end unsolved on the EKF's estimate only where the SQP stalls with nothing left to gain (predicted decrease ≤ 1e-9); the stall itself is a finding, not fixed")
 }
 
 fn fig2_checks(result: &mut ExperimentResult, run: &Run, label: &str) {
@@ -96,7 +152,7 @@ fn fig2_checks(result: &mut ExperimentResult, run: &Run, label: &str) {
     result
         .checks
         .extend(segment_checks(&run.built, &run.outcome, &name));
-    for (end, worst) in estimate_errors(run) {
+    for (end, worst, seen, needed) in estimate_errors(run) {
         result.checks.push(
             Check::at_most(
                 &format!("{name}/c_B-estimate-error-before-{end:.0}s"),
@@ -104,7 +160,8 @@ fn fig2_checks(result: &mut ExperimentResult, run: &Run, label: &str) {
                 worst,
             )
             .with_detail(format!(
-                "largest |ĉ_B − c_B| of the EKF ({label}) over the {ESTIMATE_WINDOW:.0} s before {end:.0} s"
+                "largest |ĉ_B − c_B| of the EKF ({label}) over the {ESTIMATE_WINDOW:.0} s before {end:.0} s ({seen} of the {needed} samples of the window{})",
+                if seen == needed && needed > 0 { "" } else { ": not measured" }
             ))
             .chosen("the estimate must be well inside the 0.02 mol/l control tolerance: half of it"),
         );
@@ -148,6 +205,7 @@ fn run_ekf() -> Result<ExperimentResult, StrataError> {
         &nmpc,
         "NMPC, N2 = 200, Nu = 3, blocks of 2 (Chen et al.)",
     );
+    result.checks.push(stalls_only_without_decrease(&nmpc));
 
     // c_A0 after an unmeasured feed step on a nominal plant.
     let feed = run(FEED_STEP, "epsac_ekf_feed_step.toml")?;
@@ -162,14 +220,20 @@ fn run_ekf() -> Result<ExperimentResult, StrataError> {
             _ => None,
         })
         .unwrap_or(f64::NAN);
-    let end = t.len() as f64 * t.sample_time;
+    // The window of the planned run: a run that stopped early is not measured.
+    let end = feed.built.simulation.steps() as f64 * t.sample_time;
+    let needed = planned_samples(&feed.built, end - FEED_WINDOW, end);
     let window: Vec<f64> = t
         .steps
         .iter()
         .filter(|s| s.time >= end - FEED_WINDOW - 1e-9)
         .map(|s| diagnostic(s, "estimate_c_a0"))
         .collect();
-    let mean = window.iter().sum::<f64>() / window.len().max(1) as f64;
+    let mean = if window.len() == needed && needed > 0 {
+        window.iter().sum::<f64>() / window.len() as f64
+    } else {
+        f64::NAN
+    };
     result.checks.push(
         Check::absolute(
             &format!("{}/c_A0-estimate-after-step", feed.built.name),
@@ -205,7 +269,7 @@ fn run_ekf() -> Result<ExperimentResult, StrataError> {
     )?;
     let temperatures = run(&temperatures, "epsac_ekf_fig2.toml")?;
     let errors = estimate_errors(&temperatures);
-    let worst = errors.iter().map(|e| e.1).fold(f64::NAN, f64::max);
+    let worst = max_of(errors.iter().map(|e| e.1));
     let offsets: Vec<f64> = segment_checks(
         &temperatures.built,
         &temperatures.outcome,
@@ -235,8 +299,17 @@ fn campaign(
     let sweep = crate::sweep::Sweep::from_toml_str(text, "cstr campaign")?;
     let indices: Vec<usize> = (0..sweep.len()).collect();
     let runs = crate::sweep::run_sweep(&sweep, &indices, 0, &|_| {})?;
-    let passed = runs.iter().filter(|r| r.passed).count();
-    let fraction = passed as f64 / runs.len().max(1) as f64;
+    // A run counts when it passed on at least one judged offset; the fraction is of every
+    // plant of the campaign, not measured when a run is missing.
+    let passed = runs
+        .iter()
+        .filter(|r| r.passed && r.offsets.iter().any(|o| o.tolerance.is_finite()))
+        .count();
+    let fraction = if runs.len() == sweep.len() && !runs.is_empty() {
+        passed as f64 / runs.len() as f64
+    } else {
+        f64::NAN
+    };
     let failing: Vec<String> = runs
         .iter()
         .filter(|r| !r.passed)
@@ -248,10 +321,7 @@ fn campaign(
             )
         })
         .collect();
-    let worst = runs
-        .iter()
-        .map(|r| r.worst_offset("c_B"))
-        .fold(f64::NAN, f64::max);
+    let worst = max_of(runs.iter().map(|r| r.worst_offset("c_B")));
     result.checks.push(
         Check::at_least(
             &format!("{experiment}/{label}-fraction-within-tolerance"),
@@ -259,8 +329,10 @@ fn campaign(
             fraction,
         )
         .with_detail(format!(
-            "{passed} of {} plants with c_B within 0.02 mol/l of the reference at the last sample before every event and at the end; largest offset {worst:.4} mol/l{}",
+            "{passed} of {} plants with c_B within 0.02 mol/l of the reference at the last sample before every event and at the end ({} of the {} runs made); largest offset {worst:.4} mol/l{}",
+            sweep.len(),
             runs.len(),
+            sweep.len(),
             if failing.is_empty() {
                 String::new()
             } else {

@@ -175,7 +175,7 @@ fn run_cstr() -> Result<ExperimentResult, StrataError> {
 /// `|c_B − reference|` at the last sample before every event after 0 and before the end of
 /// the run, against the study's 0.02 mol/l (SPEC B.6), for the Fig. 2 scenario of any
 /// controller.
-pub(super) fn segment_checks(
+pub fn segment_checks(
     built: &crate::scenario::BuiltScenario,
     outcome: &SimOutcome,
     name: &str,
@@ -202,41 +202,62 @@ pub(super) fn segment_checks(
         }
     }
     ends.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let end_time = trajectory.len() as f64 * trajectory.sample_time;
+    // The segments are those of the planned run: a trajectory that stops early leaves its
+    // later segments not measured (NaN, failing), not missing.
+    let ts = built.simulation.plant().sample_time();
+    let end_time = built.simulation.steps() as f64 * ts;
+    ends.retain(|(t, _)| *t < end_time - 1e-9);
     ends.push((end_time, "end of run".into()));
     let mut start = 0.0;
     for (end, label) in &ends {
+        // The sample judged is the last one of the segment, one sample time before its end.
         let last = trajectory
             .steps
             .iter()
             .rev()
-            .find(|s| s.time < *end - 1e-9 && s.time >= start);
-        if let Some(sample) = last {
-            let error = (sample.state[c_b_state] - sample.reference[c_b_output]).abs();
-            // First time from which c_B stays within the tolerance until the segment ends.
-            let segment: Vec<_> = trajectory
-                .steps
-                .iter()
-                .filter(|s| s.time >= start && s.time < *end - 1e-9)
-                .collect();
-            let settled = segment
-                .iter()
-                .rposition(|s| (s.state[c_b_state] - s.reference[c_b_output]).abs() > C_B_TOLERANCE)
-                .map_or(Some(start), |i| segment.get(i + 1).map(|s| s.time));
-            let settled = settled.map_or("never".to_string(), |t| format!("{:.0} s", t - start));
+            .find(|s| s.time < *end - 1e-9 && s.time >= start)
+            .filter(|s| s.time >= *end - ts - 1e-9);
+        let Some(sample) = last else {
             checks.push(
                 Check::at_most(
                     &format!("{name}/c_B-error-before-{end:.0}s"),
                     C_B_TOLERANCE,
-                    error,
+                    f64::NAN,
                 )
                 .with_detail(format!(
-                    "|c_B − reference| at t = {:.0} s, the last sample before the next event ({label}); segment from {start:.0} s, reference {}, within 0.02 mol/l from {settled} after the segment start on",
-                    sample.time, sample.reference[c_b_output]
+                    "not measured: no sample in the last {ts:.0} s before {end:.0} s ({label}); {} of {} samples recorded",
+                    trajectory.len(),
+                    built.simulation.steps()
                 ))
                 .published("SPEC B.6: steady-state offset of c_B at most 0.02 mol/l (the study's requirement, Fig. 2 scenario)"),
             );
-        }
+            start = *end;
+            continue;
+        };
+        let error = (sample.state[c_b_state] - sample.reference[c_b_output]).abs();
+        // First time from which c_B stays within the tolerance until the segment ends.
+        let segment: Vec<_> = trajectory
+            .steps
+            .iter()
+            .filter(|s| s.time >= start && s.time < *end - 1e-9)
+            .collect();
+        let settled = segment
+            .iter()
+            .rposition(|s| (s.state[c_b_state] - s.reference[c_b_output]).abs() > C_B_TOLERANCE)
+            .map_or(Some(start), |i| segment.get(i + 1).map(|s| s.time));
+        let settled = settled.map_or("never".to_string(), |t| format!("{:.0} s", t - start));
+        checks.push(
+            Check::at_most(
+                &format!("{name}/c_B-error-before-{end:.0}s"),
+                C_B_TOLERANCE,
+                error,
+            )
+            .with_detail(format!(
+                "|c_B − reference| at t = {:.0} s, the last sample before the next event ({label}); segment from {start:.0} s, reference {}, within 0.02 mol/l from {settled} after the segment start on",
+                sample.time, sample.reference[c_b_output]
+            ))
+            .published("SPEC B.6: steady-state offset of c_B at most 0.02 mol/l (the study's requirement, Fig. 2 scenario)"),
+        );
         start = *end;
     }
     checks

@@ -6,7 +6,7 @@
 use nalgebra::DMatrix;
 
 use super::model_checks::{CSTR_ROUNDED_OPERATING_POINT, CSTR_STEADY_STATES};
-use super::{Check, Experiment, ExperimentResult};
+use super::{Check, Experiment, ExperimentResult, SourceKind};
 use crate::analysis::{NewtonSettings, discrete_step_response, steady_state, zoh_step_response};
 use crate::equations::ContinuousEquations;
 use crate::error::ModelError;
@@ -39,7 +39,8 @@ const CLOSED_LOOP_TOLERANCE: f64 = 1e-9;
 /// Largest relative deviation of `measured` from `reference` (absolute where the reference
 /// is 0; infinite where one is NaN and the other not).
 fn deviation(measured: &[f64], reference: &[f64]) -> f64 {
-    if measured.len() != reference.len() {
+    // Two runs of different length, or nothing to compare, are not the same run.
+    if measured.len() != reference.len() || measured.is_empty() {
         return f64::INFINITY;
     }
     measured
@@ -179,7 +180,8 @@ fn closed_loop(
         if let Some(error) = &outcome.error {
             result.checks.push(
                 Check::holds(&format!("{name}/runs"), false)
-                    .with_detail(format!("{file}: {error}")),
+                    .with_detail(format!("{file}: {error}"))
+                    .chosen("both scenarios must run to their end"),
             );
             return Ok(());
         }
@@ -231,10 +233,14 @@ fn run() -> Result<ExperimentResult, StrataError> {
         (TWO_TANK_BUILTIN, "two_tank/fig06.toml"),
         "The difference equations repeat the built-in update term by term (if() picks the same branch of the signed square root), so the GA, seeded alike, sees the same fitness values and makes the same choices.",
     )?;
-    // The expected value of every check here is the built-in plant's own number.
+    // The expected value of every comparison here is the built-in plant's own number; a check
+    // that states its own source (a run that failed) keeps it.
     result.checks = std::mem::take(&mut result.checks)
         .into_iter()
         .map(|check| {
+            if check.source.kind != SourceKind::Unstated {
+                return check;
+            }
             check.derived(
                 "the built-in plant's number (crates/strata/src/plants): the same equations \
                  written in a scenario must reproduce it (the bound is chosen: 1e-12 relative \

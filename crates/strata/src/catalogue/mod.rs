@@ -21,8 +21,14 @@ pub use crate::sim::{UnsolvedSteps, counts_as_solved};
 pub use check::{Check, Source, SourceKind, passes};
 pub use experiment::{Experiment, ExperimentResult};
 pub use scenarios_solved::scenario_description;
+// Checks as functions of the runs they measure, so that a corrupted run can be shown to fail
+// them (tests/check_mutations.rs).
+pub use epsac_study::segment_checks;
+pub use nmpc_study::first_move_check;
+pub use scenarios_solved::solved_check;
 pub use study_problems::{CSTR_OPERATING_INPUT, CSTR_OPERATING_STATE, cstr_bounds, robot_bounds};
 pub use two_tank_problem::{two_tank_bounds, two_tank_goals, two_tank_order_a, two_tank_order_b};
+pub use unseen_plants::setpoint_checks;
 
 /// The experiments whose id contains `only` (all without it); every id when none does.
 pub fn select_experiments(only: Option<&str>) -> Result<Vec<Experiment>, Vec<&'static str>> {

@@ -38,6 +38,16 @@ pub(super) fn run(text: &str, file: &str) -> Result<Run, StrataError> {
     Ok(Run { built, outcome })
 }
 
+/// How many samples of the planned run (all its steps, not only those recorded) fall in
+/// `[from, to)` seconds: the size of a window a check needs in full.
+pub(super) fn planned_samples(built: &BuiltScenario, from: f64, to: f64) -> usize {
+    let ts = built.simulation.plant().sample_time();
+    (0..built.simulation.steps())
+        .map(|k| k as f64 * ts)
+        .filter(|t| *t >= from - 1e-9 && *t < to - 1e-9)
+        .count()
+}
+
 /// The median controller time per step of a run, µs.
 pub(super) fn median_time(t: &Trajectory) -> f64 {
     let mut times: Vec<f64> = t.steps.iter().map(|s| s.compute_time_us).collect();

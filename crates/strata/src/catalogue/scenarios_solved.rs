@@ -1,6 +1,7 @@
-//! Every shipped scenario ends every step with a status that counts as solved, unless its
-//! experiment expects otherwise (the chapter's scenarios whose published behaviour includes
-//! samples with no feasible candidate).
+//! Every shipped scenario, every file under `scenarios/` (listed by the build script, so a
+//! new file is counted), ends every step with a status that counts as solved, unless an
+//! experiment explains its unsolved steps with a check of its own ([`EXPECTED_UNSOLVED`]); a
+//! campaign (a file with `[sweep]`) is run by its own experiment.
 //!
 //! A step counts as solved when its status is `solved` (the optimiser converged) or `open`
 //! (the controller holds or schedules inputs and optimises nothing). Every other status
@@ -9,8 +10,8 @@
 //! a fallback, a last iterate or computed on a degraded estimate.
 
 use super::{Check, Experiment, ExperimentResult};
-use crate::scenario::Scenario;
-use crate::sim::UnsolvedSteps;
+use crate::scenario::{BuiltScenario, Scenario};
+use crate::sim::{SimOutcome, UnsolvedSteps};
 use crate::strata_error::StrataError;
 
 /// The experiment.
@@ -20,203 +21,47 @@ pub(super) const SCENARIOS_SOLVED: Experiment = Experiment {
     run,
 };
 
-/// Every scenario file under `scenarios/`, with its path relative to that directory (the
-/// campaigns `cstr/*_sweep.toml` are many runs each: experiment `ekf-cstr-campaign`).
-const SCENARIOS: [(&str, &str); 41] = [
-    (
-        "cstr/epsac_fig2.toml",
-        include_str!("../../../../scenarios/cstr/epsac_fig2.toml"),
-    ),
-    (
-        "cstr/hold_disturbances.toml",
-        include_str!("../../../../scenarios/cstr/hold_disturbances.toml"),
-    ),
-    (
-        "cstr/lmga_two_inputs.toml",
-        include_str!("../../../../scenarios/cstr/lmga_two_inputs.toml"),
-    ),
-    (
-        "cstr/lmga_two_inputs_prioritised.toml",
-        include_str!("../../../../scenarios/cstr/lmga_two_inputs_prioritised.toml"),
-    ),
-    (
-        "robot/epsac_setpoint.toml",
-        include_str!("../../../../scenarios/robot/epsac_setpoint.toml"),
-    ),
-    (
-        "robot/epsac_setpoint_r027.toml",
-        include_str!("../../../../scenarios/robot/epsac_setpoint_r027.toml"),
-    ),
-    (
-        "robot/open_loop.toml",
-        include_str!("../../../../scenarios/robot/open_loop.toml"),
-    ),
-    (
-        "two_tank/fig05.toml",
-        include_str!("../../../../scenarios/two_tank/fig05.toml"),
-    ),
-    (
-        "two_tank/fig05_sequential.toml",
-        include_str!("../../../../scenarios/two_tank/fig05_sequential.toml"),
-    ),
-    (
-        "two_tank/fig06.toml",
-        include_str!("../../../../scenarios/two_tank/fig06.toml"),
-    ),
-    (
-        "two_tank/fig06_grid.toml",
-        include_str!("../../../../scenarios/two_tank/fig06_grid.toml"),
-    ),
-    (
-        "two_tank/fig07.toml",
-        include_str!("../../../../scenarios/two_tank/fig07.toml"),
-    ),
-    (
-        "two_tank/fig07_sequential.toml",
-        include_str!("../../../../scenarios/two_tank/fig07_sequential.toml"),
-    ),
-    (
-        "two_tank/fig08.toml",
-        include_str!("../../../../scenarios/two_tank/fig08.toml"),
-    ),
-    (
-        "two_tank/fig08_grid.toml",
-        include_str!("../../../../scenarios/two_tank/fig08_grid.toml"),
-    ),
-    (
-        "two_tank/fig09.toml",
-        include_str!("../../../../scenarios/two_tank/fig09.toml"),
-    ),
-    (
-        "two_tank/fig10.toml",
-        include_str!("../../../../scenarios/two_tank/fig10.toml"),
-    ),
-    (
-        "two_tank/fig11.toml",
-        include_str!("../../../../scenarios/two_tank/fig11.toml"),
-    ),
-    (
-        "two_tank/fig12.toml",
-        include_str!("../../../../scenarios/two_tank/fig12.toml"),
-    ),
-    (
-        "two_tank/fig13.toml",
-        include_str!("../../../../scenarios/two_tank/fig13.toml"),
-    ),
-    (
-        "two_tank/fig14.toml",
-        include_str!("../../../../scenarios/two_tank/fig14.toml"),
-    ),
-    (
-        "two_tank/fig15.toml",
-        include_str!("../../../../scenarios/two_tank/fig15.toml"),
-    ),
-    (
-        "two_tank/fig16.toml",
-        include_str!("../../../../scenarios/two_tank/fig16.toml"),
-    ),
-    (
-        "two_tank/fig16_weight_exponent.toml",
-        include_str!("../../../../scenarios/two_tank/fig16_weight_exponent.toml"),
-    ),
-    (
-        "two_tank/open_loop.toml",
-        include_str!("../../../../scenarios/two_tank/open_loop.toml"),
-    ),
-    (
-        "unseen/chemostat_epsac.toml",
-        include_str!("../../../../scenarios/unseen/chemostat_epsac.toml"),
-    ),
-    (
-        "unseen/chemostat_lmga.toml",
-        include_str!("../../../../scenarios/unseen/chemostat_lmga.toml"),
-    ),
-    (
-        "unseen/exothermic_cstr_epsac.toml",
-        include_str!("../../../../scenarios/unseen/exothermic_cstr_epsac.toml"),
-    ),
-    (
-        "unseen/exothermic_cstr_lmga.toml",
-        include_str!("../../../../scenarios/unseen/exothermic_cstr_lmga.toml"),
-    ),
-    (
-        "unseen/quadruple_tank_epsac.toml",
-        include_str!("../../../../scenarios/unseen/quadruple_tank_epsac.toml"),
-    ),
-    (
-        "unseen/quadruple_tank_lmga.toml",
-        include_str!("../../../../scenarios/unseen/quadruple_tank_lmga.toml"),
-    ),
-    (
-        "cstr/nmpc_fig2.toml",
-        include_str!("../../../../scenarios/cstr/nmpc_fig2.toml"),
-    ),
-    (
-        "cstr/nmpc_setpoint_n20.toml",
-        include_str!("../../../../scenarios/cstr/nmpc_setpoint_n20.toml"),
-    ),
-    (
-        "cstr/nmpc_setpoint_n200.toml",
-        include_str!("../../../../scenarios/cstr/nmpc_setpoint_n200.toml"),
-    ),
-    (
-        "equations/cstr_epsac_fig2.toml",
-        include_str!("../../../../scenarios/equations/cstr_epsac_fig2.toml"),
-    ),
-    (
-        "equations/quadruple_tank_epsac.toml",
-        include_str!("../../../../scenarios/equations/quadruple_tank_epsac.toml"),
-    ),
-    (
-        "robot/nmpc_setpoint.toml",
-        include_str!("../../../../scenarios/robot/nmpc_setpoint.toml"),
-    ),
-    (
-        "equations/two_tank_fig06.toml",
-        include_str!("../../../../scenarios/equations/two_tank_fig06.toml"),
-    ),
-    (
-        "cstr/epsac_ekf_fig2.toml",
-        include_str!("../../../../scenarios/cstr/epsac_ekf_fig2.toml"),
-    ),
-    (
-        "cstr/epsac_ekf_feed_step.toml",
-        include_str!("../../../../scenarios/cstr/epsac_ekf_feed_step.toml"),
-    ),
-    (
-        "cstr/nmpc_ekf_fig2.toml",
-        include_str!("../../../../scenarios/cstr/nmpc_ekf_fig2.toml"),
-    ),
+// `SCENARIO_FILES`: every `*.toml` under `scenarios/`, listed by the build script.
+include!(concat!(env!("OUT_DIR"), "/scenario_files.rs"));
+
+/// The campaigns (files with a `[sweep]` table, many runs each) and the experiment that runs
+/// and checks each. A campaign not listed here fails this experiment.
+const CAMPAIGNS: [(&str, &str); 2] = [
+    ("cstr/epsac_ekf_sweep.toml", "ekf-cstr-campaign"),
+    ("cstr/nmpc_ekf_sweep.toml", "ekf-cstr-campaign-nmpc"),
 ];
 
-/// Scenarios whose published behaviour includes unsolved steps, with the number expected
-/// and why.
+/// Scenarios with steps that end unsolved, each explained by a check of an experiment: the
+/// number measured when that check was written (pinned: more or fewer is a change to look
+/// at), the check that explains them, and why.
 const EXPECTED_UNSOLVED: [(&str, usize, &str); 3] = [
     (
         "cstr/nmpc_setpoint_n200.toml",
         3,
-        "NMPC with λ = 0, N2 = 200: on the setpoint the optima form a manifold (two inputs, one \
+        "measured count, explained by nmpc-cstr-setpoint/n2-200-nu-3/nmpc-unsolved-only-at-the-optimum: \
+         NMPC with λ = 0, N2 = 200; on the setpoint the optima form a manifold (two inputs, one \
          tracked output) and the SQP reaches its 50-iteration cap walking along it at a \
-         predicted cost below 1e-9 (checked in nmpc-cstr-setpoint)",
+         predicted cost of at most 1e-8",
     ),
     (
         "cstr/nmpc_fig2.toml",
         3,
-        "NMPC with λ = 0, N2 = 200: the same flat optimum after the setpoint changes",
+        "measured count, explained by cstr_nmpc_fig2/nmpc-unsolved-only-at-the-optimum: NMPC with \
+         λ = 0, N2 = 200, the same flat optimum after the setpoint changes",
     ),
     (
         "cstr/nmpc_ekf_fig2.toml",
         1,
-        "NMPC with λ = 0, N2 = 200 on the EKF's estimate: at 320 s the SQP stalls 50 iterations \
-         at a KKT residual of 9e-6 (tolerance 1e-6) with a predicted decrease of 8e-11, in the \
-         approach to the 1.09 mol/l setpoint near the gain's change of sign",
+        "measured count, explained by cstr_nmpc_ekf_fig2/nmpc-unsolved-only-stalled: NMPC with \
+         λ = 0, N2 = 200 on the EKF's estimate; the SQP stalls at its 50-iteration cap with a \
+         predicted decrease of at most 1e-9 (a real stall of the solver, not an optimum reached)",
     ),
 ];
 
 /// The `description` of the shipped scenario whose `name` is `name` (a human title for its
 /// figures), `None` when no shipped scenario has that name.
 pub fn scenario_description(name: &str) -> Option<String> {
-    SCENARIOS.iter().find_map(|(_, text)| {
+    SCENARIO_FILES.iter().find_map(|(_, text)| {
         let table: toml::Table = toml::from_str(text).ok()?;
         let named = table.get("name").and_then(|v| v.as_str()) == Some(name);
         named
@@ -226,47 +71,120 @@ pub fn scenario_description(name: &str) -> Option<String> {
     })
 }
 
+/// Whether a scenario text is a campaign (has a `[sweep]` table).
+fn is_campaign(text: &str) -> bool {
+    toml::from_str::<toml::Table>(text).is_ok_and(|t| t.contains_key("sweep"))
+}
+
 fn run() -> Result<ExperimentResult, StrataError> {
     let mut result = ExperimentResult::default();
-    for (file, text) in SCENARIOS {
+    for &(file, text) in SCENARIO_FILES {
         let name = format!("scenarios-solved/{file}");
+        if is_campaign(text) {
+            let runner = CAMPAIGNS.iter().find(|(f, _)| *f == file);
+            result.checks.push(
+                Check::holds(&format!("{name}/run-by-an-experiment"), runner.is_some())
+                    .with_detail(match runner {
+                        Some((_, id)) => format!("a campaign: run and checked by experiment {id}"),
+                        None => "a campaign that no experiment runs".into(),
+                    })
+                    .chosen("every shipped scenario is checked: a campaign by its own experiment"),
+            );
+            continue;
+        }
         let mut built = Scenario::from_toml_str(text, file).and_then(|s| s.build())?;
         let outcome = built.run(&mut |_, _| {});
-        let unsolved = UnsolvedSteps::of(&outcome.trajectory);
-        let expected = EXPECTED_UNSOLVED.iter().find(|(f, _, _)| *f == file);
-        let (limit, reason) = match expected {
-            Some((_, n, why)) => (*n, *why),
-            None => (
-                0,
-                "a shipped scenario must solve every step (statuses solved or open)",
-            ),
-        };
-        let detail = match (&outcome.error, unsolved.first) {
-            (Some(e), _) => format!("stopped early: {e}"),
-            (None, None) => format!("{} steps, all solved or open", outcome.trajectory.len()),
-            (None, Some(k)) => format!(
-                "{} of {} steps unsolved ({}); the first at step {k}",
-                unsolved.total(),
-                outcome.trajectory.len(),
-                unsolved.describe()
-            ),
-        };
-        let measured = if outcome.error.is_some() {
-            f64::NAN
-        } else {
-            unsolved.total() as f64
-        };
-        let check = if limit == 0 {
-            Check::at_most(&format!("{name}/unsolved-steps"), 0.0, measured)
-        } else {
-            Check::absolute(
-                &format!("{name}/unsolved-steps"),
-                limit as f64,
-                measured,
-                0.0,
-            )
-        };
-        result.checks.push(check.with_detail(detail).chosen(reason));
+        result.checks.push(solved_check(file, &built, &outcome));
     }
     Ok(result)
+}
+
+/// The check of one scenario run: the number of steps that did not end solved or open, at
+/// most 0, or the count [`EXPECTED_UNSOLVED`] lists for it; not measured (NaN) when the run
+/// stopped early or recorded fewer steps than planned.
+pub fn solved_check(file: &str, built: &BuiltScenario, outcome: &SimOutcome) -> Check {
+    let name = format!("scenarios-solved/{file}");
+    let unsolved = UnsolvedSteps::of(&outcome.trajectory);
+    let planned = built.simulation.steps();
+    let expected = EXPECTED_UNSOLVED.iter().find(|(f, _, _)| *f == file);
+    let (limit, reason) = match expected {
+        Some((_, n, why)) => (*n, *why),
+        None => (
+            0,
+            "a shipped scenario must solve every step (statuses solved or open)",
+        ),
+    };
+    let complete = outcome.trajectory.len() == planned && planned > 0;
+    let detail = match (&outcome.error, unsolved.first) {
+        (Some(e), _) => format!("stopped early: {e}"),
+        (None, _) if !complete => format!(
+            "not measured: {} of {planned} steps recorded",
+            outcome.trajectory.len()
+        ),
+        (None, None) => format!("{} steps, all solved or open", outcome.trajectory.len()),
+        (None, Some(k)) => format!(
+            "{} of {} steps unsolved ({}); the first at step {k}",
+            unsolved.total(),
+            outcome.trajectory.len(),
+            unsolved.describe()
+        ),
+    };
+    let measured = if outcome.error.is_some() || !complete {
+        f64::NAN
+    } else {
+        unsolved.total() as f64
+    };
+    let check = if limit == 0 {
+        Check::at_most(&format!("{name}/unsolved-steps"), 0.0, measured)
+    } else {
+        Check::absolute(
+            &format!("{name}/unsolved-steps"),
+            limit as f64,
+            measured,
+            0.0,
+        )
+    };
+    check.with_detail(detail).chosen(reason)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn listed_on_disk(dir: &std::path::Path, prefix: &str, out: &mut Vec<String>) {
+        for entry in std::fs::read_dir(dir).expect("scenarios/") {
+            let path = entry.expect("an entry").path();
+            let name = path
+                .file_name()
+                .expect("a name")
+                .to_string_lossy()
+                .into_owned();
+            if path.is_dir() {
+                listed_on_disk(&path, &format!("{prefix}{name}/"), out);
+            } else if name.ends_with(".toml") {
+                out.push(format!("{prefix}{name}"));
+            }
+        }
+    }
+
+    #[test]
+    fn every_file_of_the_scenarios_directory_is_counted() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+        let mut on_disk = Vec::new();
+        listed_on_disk(&dir, "", &mut on_disk);
+        on_disk.sort();
+        let listed: Vec<String> = SCENARIO_FILES.iter().map(|(f, _)| f.to_string()).collect();
+        assert_eq!(listed, on_disk);
+        for (file, _) in CAMPAIGNS {
+            let text = SCENARIO_FILES
+                .iter()
+                .find(|(f, _)| *f == file)
+                .expect(file)
+                .1;
+            assert!(is_campaign(text), "{file}");
+        }
+        for (file, _, _) in EXPECTED_UNSOLVED {
+            assert!(listed.iter().any(|f| f == file), "{file}");
+        }
+    }
 }

@@ -144,7 +144,7 @@ pub(super) fn run() -> Result<ExperimentResult, StrataError> {
         .with_detail(format!(
             "weighted objective with weights ω^0.6 (30^0.6 = 7.7 : 1), {window}; γ = 0.6 was chosen to fit the published pair, so this confirms the fit, not a recovered rule"
         ))
-        .published("SPEC A.7, Fig. 16: y1 = 50.70 %; ±0.05 chosen (GA spread between seeds about ±0.01 plus rounding); the exponent 0.6 is fitted to this value"),
+        .fitted("SPEC A.7, Fig. 16: y1 = 50.70 %, the value the exponent γ = 0.6 of weight_exponent was fitted to (circular: it confirms the fit); ±0.05 chosen (GA spread between seeds about ±0.01 plus rounding)"),
     );
     result.checks.push(
         Check::absolute(
@@ -154,7 +154,7 @@ pub(super) fn run() -> Result<ExperimentResult, StrataError> {
             STEADY_TOLERANCE,
         )
         .with_detail(format!("weights ω^0.6 (fitted, see above), {window}"))
-        .published("SPEC A.7, Fig. 16: y2 = 29.27 %; ±0.1 % of full scale chosen"),
+        .fitted("SPEC A.7, Fig. 16: y2 = 29.27 %, one of the published pair the exponent γ = 0.6 was fitted to (circular: it confirms the fit); ±0.1 % of full scale chosen"),
     );
     result.checks.push(
         Check::holds(

@@ -1,7 +1,7 @@
 //! The CSTR Fig. 2 scenario (SPEC B.6) with Chen et al.'s NMPC settings: the segment checks,
 //! the steady offset after the last event on the run extended to 7200 s, and the input bounds.
 
-use super::common::unsolved;
+use super::common::{unsolved, unsolved_only_at_the_optimum};
 use crate::catalogue::epsac_study::segment_checks;
 use crate::catalogue::scenario_runs::{median_time, run, variant};
 use crate::catalogue::{Check, Experiment, ExperimentResult};
@@ -33,9 +33,11 @@ fn run_fig2() -> Result<ExperimentResult, StrataError> {
     )?;
     let tl = &long.outcome.trajectory;
     let c_b = tl.info.output_index("c_B").unwrap_or(1);
+    // The last planned sample of the long run, not whatever sample came last.
     let end = tl
         .steps
         .last()
+        .filter(|_| tl.len() == long.built.simulation.steps())
         .map_or(f64::NAN, |s| (s.outputs[c_b] - s.reference[c_b]).abs());
     let back = tl
         .steps
@@ -49,7 +51,7 @@ fn run_fig2() -> Result<ExperimentResult, StrataError> {
             .with_detail(format!(
                 "|c_B − 1.09| at 7200 s on the run extended beyond the chosen 3600 s; at 3600 s it is {at_3600:.4} (the 600 s after the ϑ0 step are too short for N2 = 200: c_B overshoots and is back within 0.02 mol/l from {back:.0} s on)"
             ))
-            .published("SPEC B.6: steady-state offset of c_B at most 0.02 mol/l; the 3600 s end of the scenario is a choice, so the last segment is judged at steady state"),
+            .chosen("the limit is SPEC B.6's 0.02 mol/l, but where it is judged is chosen: the last segment of the 3600 s scenario fails it (600 s after the ϑ0 step are too short for N2 = 200), so it is judged on the run extended to 7200 s, a segment the study does not show"),
     );
     let summary = Summary::of(t, &fig2.built.bounds);
     let inputs: usize = summary
@@ -70,8 +72,10 @@ fn run_fig2() -> Result<ExperimentResult, StrataError> {
         ))
         .published("SPEC B.6 input constraints"),
     );
+    // The steps that end unsolved are explained by a check, not by a note.
+    result.checks.push(unsolved_only_at_the_optimum(&name, t));
     result.notes.push(format!(
-        "{name}: {} of {} NMPC steps ended `solved` (the others reached the cap of 50 SQP iterations and applied their last iterate); median step {:.0} µs; the estimator is the model in parallel (the EKF run is experiment ekf-cstr)",
+        "{name}: {} of {} NMPC steps ended `solved` (see {name}/nmpc-unsolved-only-at-the-optimum for the others); median step {:.0} µs; the estimator is the model in parallel (the EKF run is experiment ekf-cstr)",
         t.len() - unsolved(t),
         t.len(),
         median_time(t)

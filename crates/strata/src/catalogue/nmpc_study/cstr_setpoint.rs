@@ -1,10 +1,10 @@
 //! CSTR setpoint change 1.09 → 0.8 (SPEC B.6) with N2 = 20, Nu = 20 and N2 = 200, Nu = 3:
 //! NMPC against EPSAC, the SQP against PANOC, and the two local minima of the long horizon.
 
-use super::common::{FIRST_MOVE_TOLERANCE, closed_loop_cost, unsolved};
+use super::common::{FIRST_MOVE_TOLERANCE, closed_loop_cost, unsolved_only_at_the_optimum};
+use crate::analysis::reduce::{max_of, max_of_complete};
 use crate::catalogue::scenario_runs::{median_time, run, variant};
 use crate::catalogue::{Check, Experiment, ExperimentResult};
-use crate::control::ControlStatus;
 use crate::sim::Trajectory;
 use crate::strata_error::StrataError;
 
@@ -54,33 +54,7 @@ fn run_setpoint() -> Result<ExperimentResult, StrataError> {
         // With λ = 0 two inputs track one output: once c_B sits on its setpoint the optima
         // form a manifold, and the SQP may reach its iteration cap walking along it. Such a
         // step is acceptable only at a negligible predicted cost.
-        let objective_at_cap = tn
-            .steps
-            .iter()
-            .filter(|s| s.status != ControlStatus::Solved)
-            .map(|s| {
-                s.diagnostics
-                    .iter()
-                    .find(|(n, _)| *n == "objective")
-                    .map_or(f64::NAN, |d| d.1)
-            })
-            .fold(0.0f64, |m, v| if v.is_nan() { f64::NAN } else { m.max(v) });
-        let start = tn.steps.first().map_or(f64::NAN, |s| {
-            s.diagnostics
-                .iter()
-                .find(|(n, _)| *n == "objective")
-                .map_or(f64::NAN, |d| d.1)
-        });
-        result.checks.push(
-            Check::at_most(&format!("{name}/nmpc-unsolved-only-at-the-optimum"), 1e-8, objective_at_cap)
-                .with_detail(format!(
-                    "largest predicted cost of the {} of {} NMPC steps that did not end `solved` (cap 50 SQP iterations; 0 when all did), against {start:.3e} at the first step; median step {:.0} µs",
-                    unsolved(tn),
-                    tn.len(),
-                    median_time(tn)
-                ))
-                .chosen("a step may end at the iteration cap only on the (flat) optimum: predicted cost ≤ 1e-8"),
-        );
+        result.checks.push(unsolved_only_at_the_optimum(&name, tn));
         if label == "n2-20-nu-20" {
             // The second NLP solver on the same problem and gradient.
             let panoc = run(
@@ -106,18 +80,20 @@ fn run_setpoint() -> Result<ExperimentResult, StrataError> {
             // With λ = 0 two inputs track one output: the optimal inputs are not unique (a
             // manifold), the tracked c_B is. Compare c_B; the inputs are compared on the robot.
             let c_b = tn.info.output_index("c_B").unwrap_or(1);
-            let outputs = tn
-                .steps
-                .iter()
-                .zip(&tp.steps)
-                .map(|(a, b)| (a.outputs[c_b] - b.outputs[c_b]).abs())
-                .fold(0.0f64, |m, v| if v.is_nan() { f64::NAN } else { m.max(v) });
-            let inputs = tn
-                .steps
-                .iter()
-                .zip(&tp.steps)
-                .map(|(a, b)| (a.input[0] - b.input[0]).abs() / 32.0)
-                .fold(0.0f64, f64::max);
+            // Every sample of both runs: NaN when they differ in length or are empty.
+            let (outputs, _) = max_of_complete(
+                tn.steps
+                    .iter()
+                    .zip(&tp.steps)
+                    .map(|(a, b)| (a.outputs[c_b] - b.outputs[c_b]).abs()),
+                tn.len().max(tp.len()),
+            );
+            let inputs = max_of(
+                tn.steps
+                    .iter()
+                    .zip(&tp.steps)
+                    .map(|(a, b)| (a.input[0] - b.input[0]).abs() / 32.0),
+            );
             result.checks.push(
                 Check::at_most(&format!("{name}/c_B-sqp-vs-panoc"), FIRST_MOVE_TOLERANCE, outputs)
                     .with_detail(format!(

@@ -10,3 +10,4 @@ mod robot;
 pub(super) use cstr_fig2::CSTR_FIG2;
 pub(super) use cstr_setpoint::CSTR_SETPOINT;
 pub(super) use robot::ROBOT;
+pub use robot::first_move_check;

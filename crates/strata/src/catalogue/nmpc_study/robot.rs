@@ -3,6 +3,7 @@
 //! move bounds.
 
 use super::common::{FIRST_MOVE_TOLERANCE, closed_loop_cost, unsolved};
+use crate::analysis::reduce::{max_of, max_of_complete};
 use crate::catalogue::scenario_runs::{median_time, run, variant};
 use crate::catalogue::{Check, Experiment, ExperimentResult};
 use crate::control::ControlStatus;
@@ -47,10 +48,13 @@ const ROBOT_RATE_BOUNDS: [f64; 2] = [4.0, 2.0];
 const PANOC_TOLERANCE: f64 = 1e-9;
 
 /// The largest first-move difference relative to the torque ranges over the sample pairs
-/// `both` keeps (NaN if any is), and the number of pairs kept.
+/// `both` keeps, and the number of pairs kept. NaN when a pair is NaN, when the two runs differ
+/// in length or are empty, or when fewer than `needed` pairs are kept: a comparison over an
+/// empty or partial set is not measured.
 fn first_move_distance(
     a: &Trajectory,
     b: &Trajectory,
+    needed: usize,
     both: impl Fn(&crate::sim::StepRecord, &crate::sim::StepRecord) -> bool,
 ) -> (f64, usize) {
     let kept: Vec<_> = a
@@ -59,11 +63,49 @@ fn first_move_distance(
         .zip(&b.steps)
         .filter(|(x, y)| both(x, y))
         .collect();
-    let largest = kept
-        .iter()
-        .flat_map(|(x, y)| (0..2).map(move |l| (x.input[l] - y.input[l]).abs() / TORQUE_RANGES[l]))
-        .fold(0.0f64, |m, v| if v.is_nan() { f64::NAN } else { m.max(v) });
-    (largest, kept.len())
+    let largest = max_of(kept.iter().flat_map(|(x, y)| {
+        (0..2).map(move |l| (x.input[l] - y.input[l]).abs() / TORQUE_RANGES[l])
+    }));
+    let complete = a.len() == b.len() && !kept.is_empty() && kept.len() >= needed;
+    (if complete { largest } else { f64::NAN }, kept.len())
+}
+
+/// The largest output difference of two runs at every sample: NaN when they differ in length,
+/// are empty or a difference is NaN.
+fn output_distance(a: &Trajectory, b: &Trajectory) -> f64 {
+    let (largest, _) = max_of_complete(
+        a.steps
+            .iter()
+            .zip(&b.steps)
+            .flat_map(|(x, y)| x.outputs.iter().zip(&y.outputs).map(|(p, q)| (p - q).abs())),
+        a.len().max(b.len()) * a.info.output_dim(),
+    );
+    largest
+}
+
+/// The share of the samples at which both solvers must converge for their first moves to be
+/// compared: PANOC does not converge at one of the 100 samples of three of the four robot
+/// runs (measured when this was written), the fourth converges at all; fewer is a partial
+/// comparison.
+const BOTH_CONVERGED_SHARE: f64 = 0.99;
+
+/// The check that two NLP solvers of one robot problem reach the same first move where both
+/// converge: the largest |u_SQP − u_PANOC| relative to the torque ranges over the samples
+/// where both ended `solved`, at most [`FIRST_MOVE_TOLERANCE`]. At least
+/// [`BOTH_CONVERGED_SHARE`] of the samples must be such pairs: runs of different length,
+/// empty runs or fewer converged pairs leave the comparison partial, and a partial comparison
+/// is not measured (NaN, failing).
+pub fn first_move_check(name: &str, sqp: &Trajectory, panoc: &Trajectory) -> Check {
+    let samples = sqp.len().max(panoc.len());
+    let needed = (BOTH_CONVERGED_SHARE * samples as f64).ceil() as usize;
+    let (moves, both) = first_move_distance(sqp, panoc, needed, both_solved);
+    Check::at_most(name, FIRST_MOVE_TOLERANCE, moves)
+        .with_detail(format!(
+            "largest |u_SQP − u_PANOC| relative to the torque ranges (40 and 20 N m) over the samples where both converged ({both} of {}, at least {needed} needed{})",
+            sqp.len(),
+            if moves.is_nan() { ": not measured" } else { "" }
+        ))
+        .chosen("two NLP solvers of one problem reach the same first move where both converge (1e-4 of the range), compared on at least 99 % of the samples")
 }
 
 /// Both steps ended `solved`.
@@ -100,13 +142,7 @@ fn run_robot() -> Result<ExperimentResult, StrataError> {
                 ))
                 .chosen("the study: NMPC and EPSAC give almost identical responses (SPEC B.5); 1 % is the band chosen here"),
         );
-        let distance = |a: &Trajectory, b: &Trajectory| {
-            a.steps
-                .iter()
-                .zip(&b.steps)
-                .flat_map(|(x, y)| x.outputs.iter().zip(&y.outputs).map(|(p, q)| (p - q).abs()))
-                .fold(0.0f64, |m, v| if v.is_nan() { f64::NAN } else { m.max(v) })
-        };
+        let distance = output_distance;
         let lti_distance = distance(tn, te);
         result.checks.push(
             Check::at_most(
@@ -120,7 +156,7 @@ fn run_robot() -> Result<ExperimentResult, StrataError> {
             ))
             .chosen("\"almost identical\" (SPEC B.5) read as 1e-2 rad / m at every sample"),
         );
-        let (first_moves, _) = first_move_distance(tn, tx, |_, _| true);
+        let (first_moves, _) = first_move_distance(tn, tx, tn.len(), |_, _| true);
         result.checks.push(
             Check::at_most(&format!("{name}/first-move-nmpc-vs-exact-epsac"), FIRST_MOVE_TOLERANCE, first_moves)
                 .with_detail("largest |u_NMPC − u_EPSAC| over all samples, relative to the torque ranges (40 and 20 N m); EPSAC with exact LTV G iterated to convergence")
@@ -140,17 +176,14 @@ fn run_robot() -> Result<ExperimentResult, StrataError> {
         };
         let panoc = run(&panoc_of(text)?, file)?;
         let tp = &panoc.outcome.trajectory;
-        let (panoc_moves, both) = first_move_distance(tn, tp, both_solved);
-        result.checks.push(
-            Check::at_most(&format!("{name}/first-move-sqp-vs-panoc"), FIRST_MOVE_TOLERANCE, panoc_moves)
-                .with_detail(format!(
-                    "largest |u_SQP − u_PANOC| relative to the torque ranges over the samples where both converged ({both} of {}), with the soft output bounds (PANOC inside Optimization Engine's augmented Lagrangian, tolerance {PANOC_TOLERANCE:e}); PANOC median step {:.0} µs against the SQP's {:.0} µs",
-                    tn.len(),
-                    median_time(tp),
-                    median_time(tn)
-                ))
-                .chosen("two NLP solvers of one problem reach the same first move where both converge (1e-4 of the range)"),
+        let mut check = first_move_check(&format!("{name}/first-move-sqp-vs-panoc"), tn, tp);
+        check.detail = format!(
+            "{}, with the soft output bounds (PANOC inside Optimization Engine's augmented Lagrangian, tolerance {PANOC_TOLERANCE:e}); PANOC median step {:.0} µs against the SQP's {:.0} µs",
+            check.detail,
+            median_time(tp),
+            median_time(tn)
         );
+        result.checks.push(check);
         // The same with move bounds, active in the first samples: the ALM's rate rows.
         let rated = variant(
             text,
@@ -169,7 +202,6 @@ fn run_robot() -> Result<ExperimentResult, StrataError> {
             &sqp_rated.outcome.trajectory,
             &panoc_rated.outcome.trajectory,
         );
-        let (rated_moves, both) = first_move_distance(ts, tr, both_solved);
         let largest_move = ts
             .steps
             .iter()
@@ -178,19 +210,23 @@ fn run_robot() -> Result<ExperimentResult, StrataError> {
                 previous.clone_from(&s.input);
                 Some(moved)
             })
-            .fold(0.0f64, f64::max);
-        result.checks.push(
-            Check::at_most(&format!("{name}/first-move-sqp-vs-panoc-rate-bounds"), FIRST_MOVE_TOLERANCE, rated_moves)
-                .with_detail(format!(
-                    "as first-move-sqp-vs-panoc with |ΔT1| ≤ {} and |ΔT2| ≤ {} N m per sample ({both} of {} samples both converged; the SQP's largest |ΔT1| is {largest_move:.3} of its bound); PANOC median step {:.0} µs against the SQP's {:.0} µs",
-                    ROBOT_RATE_BOUNDS[0],
-                    ROBOT_RATE_BOUNDS[1],
-                    ts.len(),
-                    median_time(tr),
-                    median_time(ts)
-                ))
-                .chosen("two NLP solvers of one problem reach the same first move where both converge (1e-4 of the range); the move bounds are a choice that binds in the first samples"),
+            .fold(0.0f64, |m, v| if v.is_nan() { f64::NAN } else { m.max(v) });
+        let mut check = first_move_check(
+            &format!("{name}/first-move-sqp-vs-panoc-rate-bounds"),
+            ts,
+            tr,
         );
+        check.detail = format!(
+            "as first-move-sqp-vs-panoc with |ΔT1| ≤ {} and |ΔT2| ≤ {} N m per sample: {} (the SQP's largest |ΔT1| is {largest_move:.3} of its bound); PANOC median step {:.0} µs against the SQP's {:.0} µs",
+            ROBOT_RATE_BOUNDS[0],
+            ROBOT_RATE_BOUNDS[1],
+            check.detail,
+            median_time(tr),
+            median_time(ts)
+        );
+        result
+            .checks
+            .push(check.chosen("two NLP solvers of one problem reach the same first move where both converge (1e-4 of the range); the move bounds are a choice that binds in the first samples; compared on at least 99 % of the samples"));
         result.checks.push(
             Check::at_most(
                 &format!("{name}/nmpc-unsolved-steps"),
