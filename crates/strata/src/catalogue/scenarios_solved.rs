@@ -46,8 +46,9 @@ const EXPECTED_UNSOLVED: [(&str, usize, &str); 3] = [
     (
         "cstr/nmpc_fig2.toml",
         3,
-        "measured count, explained by cstr_nmpc_fig2/nmpc-unsolved-only-at-the-optimum: NMPC with \
-         λ = 0, N2 = 200, the same flat optimum after the setpoint changes",
+        "measured count, to be explained by cstr_nmpc_fig2/nmpc-unsolved-only-at-the-optimum: \
+         NMPC with λ = 0, N2 = 200; whether the steps at the cap sit on the flat optimum is \
+         checked there, and a failure there means these steps are not explained",
     ),
     (
         "cstr/nmpc_ekf_fig2.toml",
