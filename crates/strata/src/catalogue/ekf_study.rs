@@ -4,7 +4,9 @@
 //! bias of the estimate when only the temperatures are measured.
 
 use super::epsac_study::segment_checks;
-use super::scenario_runs::{Run, diagnostic, median_time, planned_samples, run, variant};
+use super::scenario_runs::{
+    Run, diagnostic, median_time, planned_samples, run, unsolved_only_stalled, variant,
+};
 use super::{Check, Experiment, ExperimentResult};
 use crate::analysis::reduce::{max_of, max_of_complete};
 use crate::sim::EventAction;
@@ -102,51 +104,6 @@ fn estimate_errors(run: &Run) -> Vec<(f64, f64, usize, usize)> {
 /// measurable, so the last iterate applied is as good as the converged one.
 const STALL_DECREASE: f64 = 1e-9;
 
-/// The check that explains the NMPC steps on the EKF's estimate that did not end `solved`:
-/// each stalled at a predicted decrease of at most [`STALL_DECREASE`] (NaN when one records
-/// none; 0 when every step ended `solved`).
-fn stalls_only_without_decrease(run: &Run) -> Check {
-    let t = &run.outcome.trajectory;
-    let unsolved: Vec<_> = t
-        .steps
-        .iter()
-        .filter(|s| s.status != crate::control::ControlStatus::Solved)
-        .collect();
-    let largest = unsolved
-        .iter()
-        .map(|s| diagnostic(s, "predicted_decrease").abs())
-        .fold(0.0f64, |m, v| if v.is_nan() { f64::NAN } else { m.max(v) });
-    let steps: Vec<String> = unsolved
-        .iter()
-        .map(|s| {
-            format!(
-                "{:.0} s {} after {} iterations, KKT {:.1e}, predicted decrease {:.1e}",
-                s.time,
-                s.status.as_str(),
-                s.iterations,
-                diagnostic(s, "kkt"),
-                diagnostic(s, "predicted_decrease")
-            )
-        })
-        .collect();
-    Check::at_most(
-        &format!("{}/nmpc-unsolved-only-stalled", run.built.name),
-        STALL_DECREASE,
-        largest,
-    )
-    .with_detail(format!(
-        "largest |predicted decrease| of the last SQP iteration over the {} of {} steps that did not end `solved`{}",
-        unsolved.len(),
-        t.len(),
-        if steps.is_empty() {
-            String::new()
-        } else {
-            format!(": {}", steps.join("; "))
-        }
-    ))
-    .chosen("a step may end unsolved on the EKF's estimate only where the SQP stalls with nothing left to gain (predicted decrease ≤ 1e-9); the stall itself is a finding, not fixed")
-}
-
 fn fig2_checks(result: &mut ExperimentResult, run: &Run, label: &str) {
     let name = run.built.name.clone();
     result
@@ -205,7 +162,12 @@ fn run_ekf() -> Result<ExperimentResult, StrataError> {
         &nmpc,
         "NMPC, N2 = 200, Nu = 3, blocks of 2 (Chen et al.)",
     );
-    result.checks.push(stalls_only_without_decrease(&nmpc));
+    result.checks.push(unsolved_only_stalled(
+        &nmpc.built.name,
+        &nmpc.outcome.trajectory,
+        STALL_DECREASE,
+        "a step may end unsolved on the EKF's estimate only where the SQP stalls with nothing left to gain (predicted decrease ≤ 1e-9); the stall itself is a finding, not fixed",
+    ));
 
     // c_A0 after an unmeasured feed step on a nominal plant.
     let feed = run(FEED_STEP, "epsac_ekf_feed_step.toml")?;

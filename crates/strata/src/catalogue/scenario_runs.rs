@@ -2,6 +2,8 @@
 //! studies): a scenario text run to its end, a variant of it with one line replaced, the
 //! median step time of a run and a step's diagnostic by name.
 
+use super::Check;
+use crate::control::ControlStatus;
 use crate::error::{ControlError, SimError};
 use crate::scenario::{BuiltScenario, Scenario};
 use crate::sim::{SimOutcome, StepRecord, Trajectory, percentile};
@@ -61,4 +63,46 @@ pub(super) fn diagnostic(step: &StepRecord, name: &str) -> f64 {
         .iter()
         .find(|(n, _)| *n == name)
         .map_or(f64::NAN, |(_, v)| *v)
+}
+
+/// The check `NAME/nmpc-unsolved-only-stalled` that explains the NMPC steps of `t` that did
+/// not end `solved`: each stopped with a QP-predicted decrease of its last SQP iteration of at
+/// most `limit` (NaN when one records none; 0 when every step ended `solved`), `reason` saying
+/// why that limit.
+pub(super) fn unsolved_only_stalled(name: &str, t: &Trajectory, limit: f64, reason: &str) -> Check {
+    let unsolved: Vec<_> = t
+        .steps
+        .iter()
+        .filter(|s| s.status != ControlStatus::Solved)
+        .collect();
+    let largest = unsolved
+        .iter()
+        .map(|s| diagnostic(s, "predicted_decrease").abs())
+        .fold(0.0f64, |m, v| if v.is_nan() { f64::NAN } else { m.max(v) });
+    let steps: Vec<String> = unsolved
+        .iter()
+        .map(|s| {
+            format!(
+                "{:.0} s {} after {} iterations, KKT {:.1e}, predicted decrease {:.1e}, cost {:.1e}",
+                s.time,
+                s.status.as_str(),
+                s.iterations,
+                diagnostic(s, "kkt"),
+                diagnostic(s, "predicted_decrease"),
+                diagnostic(s, "objective")
+            )
+        })
+        .collect();
+    Check::at_most(&format!("{name}/nmpc-unsolved-only-stalled"), limit, largest)
+        .with_detail(format!(
+            "largest |predicted decrease| of the last SQP iteration over the {} of {} steps that did not end `solved`{}",
+            unsolved.len(),
+            t.len(),
+            if steps.is_empty() {
+                String::new()
+            } else {
+                format!(": {}", steps.join("; "))
+            }
+        ))
+        .chosen(reason)
 }

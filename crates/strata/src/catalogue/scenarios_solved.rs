@@ -46,9 +46,10 @@ const EXPECTED_UNSOLVED: [(&str, usize, &str); 3] = [
     (
         "cstr/nmpc_fig2.toml",
         3,
-        "measured count, to be explained by cstr_nmpc_fig2/nmpc-unsolved-only-at-the-optimum: \
-         NMPC with λ = 0, N2 = 200; whether the steps at the cap sit on the flat optimum is \
-         checked there, and a failure there means these steps are not explained",
+        "measured count, explained by cstr_nmpc_fig2/nmpc-unsolved-only-stalled: NMPC with \
+         λ = 0, N2 = 200; the SQP reaches its 50-iteration cap in three transients (after the \
+         θ0 and setpoint steps, cost up to 2.5e-2, not a flat optimum) with a predicted \
+         decrease of at most 1e-8 left (every predicted c_B within 1e-4 mol/l of the QP's optimum)",
     ),
     (
         "cstr/nmpc_ekf_fig2.toml",
