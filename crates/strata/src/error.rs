@@ -74,6 +74,16 @@ pub enum ControlError {
         /// Length given.
         found: usize,
     },
+    /// A name (of an output, a parameter) that the controller does not know.
+    #[error("`{what}` names `{name}`; accepted: {accepted}")]
+    UnknownName {
+        /// What was named (`reference`, `measured`).
+        what: String,
+        /// The name given.
+        name: String,
+        /// What would be accepted.
+        accepted: String,
+    },
     /// An error of the prediction model.
     #[error(transparent)]
     Model(#[from] ModelError),

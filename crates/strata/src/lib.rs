@@ -50,6 +50,7 @@ pub mod ga;
 pub mod io;
 pub mod model;
 pub mod observation;
+pub mod online;
 pub mod parametrize;
 pub mod plants;
 pub mod predict;

@@ -46,7 +46,9 @@ const ALLOWED: &[(&str, &[&str])] = &[
     // benchmarks return.
     ("scenario", &["io"]),
     ("strata_error", &["scenario"]),
-    ("sweep", &["strata_error"]),
+    // A scenario's controller stepped from outside the simulator, on a live plant.
+    ("online", &["strata_error"]),
+    ("sweep", &["online"]),
     ("catalogue", &["sweep"]),
     ("bench", &["catalogue"]),
 ];
