@@ -11,9 +11,10 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+use strata::StrataError as RustStrataError;
 use strata::catalogue::select_experiments;
-use strata::control::{ControlOutput, Controller as RustController, Observation};
 use strata::io::{Column, figure_svg, trajectory_columns, trajectory_csv};
+use strata::online::OnlineController;
 use strata::plants::{PlantKind, PlantSpec};
 use strata::scenario::{BuiltScenario, Comparison, Scenario, ScenarioError as RustScenarioError};
 use strata::sim::SimOutcome;
@@ -500,53 +501,35 @@ fn subtable<'a>(
         .ok_or_else(|| StrataError::new_err(format!("{file}: `{path}` is not a table")))
 }
 
-/// A scenario's controller (with its estimator), stepped from Python.
+/// A scenario's controller (with its estimator), stepped from Python: a thin wrapper over
+/// [`strata::online::OnlineController`].
 #[pyclass(module = "strata._strata")]
 struct Controller {
     text: String,
     file: String,
     /// In a mutex because Python objects may be shared between threads (uncontended: a few
     /// nanoseconds per step).
-    controller: std::sync::Mutex<Box<dyn RustController>>,
-    controller_name: String,
-    output_names: Vec<String>,
-    input_names: Vec<String>,
-    state_dim: usize,
-    outputs_are_states: bool,
-    sample_time: f64,
-    step: usize,
-    previous_input: Vec<f64>,
-    reference: Vec<f64>,
-    measured: Vec<(String, f64)>,
+    online: std::sync::Mutex<OnlineController>,
+    /// Argument buffers, reused from step to step.
     outputs: Vec<f64>,
     state: Vec<f64>,
     buffer: Vec<f64>,
-    result: ControlOutput,
+}
+
+/// The controller of `text` (a scenario file named `file`).
+fn online(py: Python<'_>, text: &str, file: &str) -> PyResult<OnlineController> {
+    let scenario = Scenario::from_toml_str(text, file).map_err(|e| scenario_error(py, file, &e))?;
+    OnlineController::from_scenario(scenario).map_err(|e| match e {
+        RustStrataError::Scenario(e) => scenario_error(py, file, &e),
+        other => StrataError::new_err(format!("{file}: {other}")),
+    })
 }
 
 impl Controller {
-    fn from_built(text: String, file: String, built: BuiltScenario) -> Self {
-        let info = built.simulation.plant().info().clone();
-        let outputs_are_states = built.simulation.plant().outputs_are_states();
-        Self {
-            text,
-            file,
-            controller_name: built.controller.name().to_string(),
-            controller: std::sync::Mutex::new(built.controller),
-            output_names: info.outputs.iter().map(|s| s.name.clone()).collect(),
-            input_names: info.inputs.iter().map(|s| s.name.clone()).collect(),
-            state_dim: info.state_dim(),
-            outputs_are_states,
-            sample_time: built.simulation.plant().sample_time(),
-            step: 0,
-            previous_input: built.simulation.initial_input().to_vec(),
-            reference: built.simulation.initial_reference().to_vec(),
-            measured: Vec::new(),
-            outputs: Vec::with_capacity(info.output_dim()),
-            state: vec![f64::NAN; info.state_dim()],
-            buffer: Vec::new(),
-            result: ControlOutput::default(),
-        }
+    fn lock(&self) -> PyResult<std::sync::MutexGuard<'_, OnlineController>> {
+        self.online
+            .lock()
+            .map_err(|_| StrataError::new_err("the controller failed in an earlier step; reset it"))
     }
 }
 
@@ -555,44 +538,51 @@ impl Controller {
     /// The controller of a scenario given as TOML text.
     #[staticmethod]
     fn from_text(py: Python<'_>, text: String, file: String) -> PyResult<Self> {
-        let built = build(py, &text, &file)?;
-        Ok(Self::from_built(text, file, built))
+        let online = online(py, &text, &file)?;
+        Ok(Self {
+            text,
+            file,
+            online: std::sync::Mutex::new(online),
+            outputs: Vec::new(),
+            state: Vec::new(),
+            buffer: Vec::new(),
+        })
     }
 
     /// Controller name.
     #[getter]
-    fn name(&self) -> &str {
-        &self.controller_name
+    fn name(&self) -> PyResult<String> {
+        Ok(self.lock()?.name().to_string())
     }
 
     /// Output names, in the order `step` expects `y`.
     #[getter]
-    fn outputs(&self) -> Vec<String> {
-        self.output_names.clone()
+    fn outputs(&self) -> PyResult<Vec<String>> {
+        Ok(self.lock()?.outputs().to_vec())
     }
 
     /// Input names, in the order of `u`.
     #[getter]
-    fn inputs(&self) -> Vec<String> {
-        self.input_names.clone()
+    fn inputs(&self) -> PyResult<Vec<String>> {
+        Ok(self.lock()?.inputs().to_vec())
     }
 
     /// Sample time, seconds.
     #[getter]
-    fn sample_time(&self) -> f64 {
-        self.sample_time
+    fn sample_time(&self) -> PyResult<f64> {
+        Ok(self.lock()?.sample_time())
     }
 
     /// Samples stepped since construction or the last reset.
     #[getter]
-    fn steps(&self) -> usize {
-        self.step
+    fn steps(&self) -> PyResult<usize> {
+        Ok(self.lock()?.steps())
     }
 
     /// The current references (NaN where an output has none).
     #[getter]
-    fn reference<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
-        self.reference.clone().into_pyarray(py)
+    fn reference<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+        Ok(self.lock()?.reference().to_vec().into_pyarray(py))
     }
 
     /// One sample: `y` measured outputs; `reference` new references (kept for later steps;
@@ -608,76 +598,48 @@ impl Controller {
         measured: Option<BTreeMap<String, f64>>,
         state: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<StepResult> {
-        let ny = self.output_names.len();
-        let mut outputs = std::mem::take(&mut self.outputs);
-        vector(y, "y", ny, &mut outputs)?;
-        self.outputs = outputs;
+        let Self {
+            online,
+            outputs,
+            state: state_buffer,
+            buffer,
+            ..
+        } = self;
+        let mut online = online.lock().map_err(|_| {
+            StrataError::new_err("the controller failed in an earlier step; reset it")
+        })?;
+        let value_error = |e: strata::ControlError| PyValueError::new_err(e.to_string());
+        let ny = online.outputs().len();
+        vector(y, "y", ny, outputs)?;
         if let Some(reference) = reference {
             if let Ok(by_name) = reference.extract::<BTreeMap<String, f64>>() {
                 for (name, value) in by_name {
-                    let Some(i) = self.output_names.iter().position(|n| *n == name) else {
-                        return Err(PyValueError::new_err(format!(
-                            "`reference` names `{name}`; accepted: one of the outputs {}",
-                            self.output_names.join(", ")
-                        )));
-                    };
-                    self.reference[i] = value;
+                    online.set_reference_of(&name, value).map_err(value_error)?;
                 }
             } else {
-                let mut buffer = std::mem::take(&mut self.buffer);
-                vector(reference, "reference", ny, &mut buffer)?;
-                self.reference.copy_from_slice(&buffer);
-                self.buffer = buffer;
+                vector(reference, "reference", ny, buffer)?;
+                online.set_reference(buffer).map_err(value_error)?;
             }
         }
         for (name, value) in measured.into_iter().flatten() {
-            match self.measured.iter_mut().find(|(n, _)| *n == name) {
-                Some(entry) => entry.1 = value,
-                None => self.measured.push((name, value)),
-            }
+            online.set_measured(&name, value).map_err(value_error)?;
         }
-        match state {
-            Some(state) => {
-                let mut buffer = std::mem::take(&mut self.state);
-                vector(state, "state", self.state_dim, &mut buffer)?;
-                self.state = buffer;
-            }
-            None if self.outputs_are_states => self.state.copy_from_slice(&self.outputs),
-            None => self.state.fill(f64::NAN),
+        if let Some(state) = state {
+            let n = online.states().len();
+            vector(state, "state", n, state_buffer)?;
         }
-        let observation = Observation {
-            step: self.step,
-            time: self.step as f64 * self.sample_time,
-            outputs: &self.outputs,
-            plant_state: strata::observation::PlantState::new(&self.state),
-            previous_input: &self.previous_input,
-            reference: &self.reference,
-            measured_disturbances: &self.measured,
-        };
-        let mut controller = self.controller.lock().map_err(|_| {
-            StrataError::new_err("the controller failed in an earlier step; reset it")
-        })?;
-        controller
-            .compute_into(&observation, &mut self.result)
-            .map_err(|e| PyValueError::new_err(format!("step {}: {e}", self.step)))?;
-        self.step += 1;
-        if self.result.input.len() == self.previous_input.len() {
-            self.previous_input.copy_from_slice(&self.result.input);
-        }
+        let k = online.steps();
+        let result = online
+            .step(outputs, state.map(|_| state_buffer.as_slice()))
+            .map_err(|e| PyValueError::new_err(format!("step {k}: {e}")))?;
         let diagnostics = PyDict::new(py);
-        for (name, value) in &self.result.diagnostics {
+        for (name, value) in &result.diagnostics {
             diagnostics.set_item(*name, *value)?;
         }
         Ok(StepResult {
-            u: self
-                .result
-                .input
-                .clone()
-                .into_pyarray(py)
-                .into_any()
-                .unbind(),
-            status: self.result.status.as_str(),
-            iterations: self.result.iterations,
+            u: result.input.clone().into_pyarray(py).into_any().unbind(),
+            status: result.status.as_str(),
+            iterations: result.iterations,
             diagnostics: diagnostics.unbind(),
         })
     }
@@ -702,18 +664,20 @@ impl Controller {
                 table.to_string()
             }
         };
-        let built = build(py, &text, &self.file)?;
-        let file = self.file.clone();
-        let original = std::mem::take(&mut self.text);
-        *self = Self::from_built(original, file, built);
+        let fresh = online(py, &text, &self.file)?;
+        self.online = std::sync::Mutex::new(fresh);
         Ok(())
     }
 
-    fn __repr__(&self) -> String {
-        format!(
+    fn __repr__(&self) -> PyResult<String> {
+        let online = self.lock()?;
+        Ok(format!(
             "Controller('{}', outputs={:?}, inputs={:?}, steps={})",
-            self.controller_name, self.output_names, self.input_names, self.step
-        )
+            online.name(),
+            online.outputs(),
+            online.inputs(),
+            online.steps()
+        ))
     }
 }
 
