@@ -58,6 +58,15 @@ pub enum CliError {
     /// `reproduce --only` matched no registered experiment.
     #[error("no registered experiment id contains `{only}`; the ids are: {}", ids.join(", "))]
     UnknownExperiment { only: String, ids: Vec<String> },
+    /// `serve` was given settings it cannot use.
+    #[error("serve: {message}")]
+    Serve { message: String },
+    /// `serve` could not listen on its address.
+    #[error("serve: cannot listen on `{address}`: {source}")]
+    Listen {
+        address: String,
+        source: std::io::Error,
+    },
     /// `bench --only` matched no benchmark case.
     #[error("no benchmark case id contains `{only}`; the ids are: {}", ids.join(", "))]
     UnknownBenchCase { only: String, ids: Vec<String> },

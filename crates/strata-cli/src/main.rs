@@ -15,6 +15,7 @@ mod progress;
 mod report_intro;
 mod reproduce;
 mod run;
+mod serve;
 mod sweep;
 
 use std::path::PathBuf;
@@ -52,6 +53,38 @@ enum Command {
         /// size limits stay; memory stays bounded: the run is streamed).
         #[arg(long)]
         allow_large: bool,
+    },
+    /// Run a scenario's controller and estimator on a live plant: answer measurements with
+    /// inputs over a line protocol (newline-delimited JSON over TCP; docs/online.md).
+    Serve {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Address to listen on (port 0: any free port; the address is printed).
+        #[arg(long, default_value = "127.0.0.1:7700")]
+        listen: String,
+        /// Set a scalar key of the scenario file by its dotted path (repeatable), as for
+        /// `run`: --set controller.max_duration=0.05.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Accept an address other than loopback (needs --token-file).
+        #[arg(long)]
+        allow_remote: bool,
+        /// A file holding the token every connection must present (needed with
+        /// --allow-remote).
+        #[arg(long)]
+        token_file: Option<PathBuf>,
+        /// Largest request line, bytes.
+        #[arg(long, default_value_t = 65536)]
+        max_message_bytes: usize,
+        /// Connections served at once; more are refused with an answer.
+        #[arg(long, default_value_t = 16)]
+        max_connections: usize,
+        /// Requests per second per connection.
+        #[arg(long, default_value_t = 1000.0)]
+        max_rate: f64,
+        /// Seconds a connection may stay silent before it is closed.
+        #[arg(long, default_value_t = 300.0)]
+        idle_timeout: f64,
     },
     /// Rerun every published experiment, compare with the papers, write report.md and
     /// checks.json; exit status 1 if any check fails, 2 if `--only` matches no experiment id.
@@ -133,7 +166,7 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
     if args.len() == 3 && args[1] == "help" && (args[2] == "--help" || args[2] == "-h") {
         crate::console::say(
-            "Print the help of strata or of one of its commands.\n\nUsage: strata help [COMMAND]\n\nCommands: run, reproduce, compare, sweep, bench, plants, help",
+            "Print the help of strata or of one of its commands.\n\nUsage: strata help [COMMAND]\n\nCommands: run, serve, reproduce, compare, sweep, bench, plants, help",
         );
         return ExitCode::SUCCESS;
     }
@@ -146,6 +179,31 @@ fn main() -> ExitCode {
             strict,
             allow_large,
         } => run::run(&scenario, &out, &set, strict, allow_large),
+        Command::Serve {
+            scenario,
+            listen,
+            set,
+            allow_remote,
+            token_file,
+            max_message_bytes,
+            max_connections,
+            max_rate,
+            idle_timeout,
+        } => run::parse_settings(&set).and_then(|set| {
+            serve::serve(
+                &scenario,
+                &set,
+                serve::Settings {
+                    listen,
+                    allow_remote,
+                    token_file,
+                    max_message_bytes,
+                    max_connections,
+                    max_rate,
+                    idle_timeout,
+                },
+            )
+        }),
         Command::Reproduce { out, only } => reproduce::reproduce(&out, only.as_deref()),
         Command::Bench { out, quick, only } => bench::bench(&out, quick, only.as_deref()),
         Command::Plants { file } => plants_cmd::plants(file.as_deref()),
