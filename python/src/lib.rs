@@ -605,7 +605,7 @@ impl Controller {
             buffer,
             ..
         } = self;
-        let mut online = online.lock().map_err(|_| {
+        let online = online.get_mut().map_err(|_| {
             StrataError::new_err("the controller failed in an earlier step; reset it")
         })?;
         let value_error = |e: strata::ControlError| PyValueError::new_err(e.to_string());
