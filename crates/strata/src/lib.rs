@@ -51,6 +51,7 @@ pub mod io;
 pub mod model;
 mod number;
 pub mod observation;
+pub mod online;
 pub mod parametrize;
 pub mod plants;
 pub mod predict;
