@@ -47,7 +47,11 @@ fn mutants(check: &Check) -> Vec<(String, f64)> {
     list
 }
 
+/// Runs every experiment, as `strata reproduce` does: minutes in the test profile, so it runs
+/// in release, after the other tests (`.ci/run`:
+/// `cargo test --release -p strata --test check_mutations -- --ignored`).
 #[test]
+#[ignore = "runs every experiment; in release: cargo test --release -p strata --test check_mutations -- --ignored"]
 fn every_check_of_every_experiment_can_fail() {
     let registry = experiments();
     assert!(!registry.is_empty());
