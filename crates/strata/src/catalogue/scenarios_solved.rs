@@ -102,7 +102,7 @@ fn run() -> Result<ExperimentResult, StrataError> {
 }
 
 /// The check of one scenario run: the number of steps that did not end solved or open, at
-/// most 0, or the count [`EXPECTED_UNSOLVED`] lists for it; not measured (NaN) when the run
+/// most 0, or the count `EXPECTED_UNSOLVED` lists for it; not measured (NaN) when the run
 /// stopped early or recorded fewer steps than planned.
 pub fn solved_check(file: &str, built: &BuiltScenario, outcome: &SimOutcome) -> Check {
     let name = format!("scenarios-solved/{file}");

@@ -90,7 +90,7 @@ fn final_error(trajectory: &Trajectory, planned: usize, index: usize) -> (f64, f
 }
 
 /// The requirement on every tracked output of a run of `built`: the mean over the last 10 %
-/// of the planned run within 2 % of the reference step (or the limit [`MISSED`] records). A
+/// of the planned run within 2 % of the reference step (or the limit `MISSED` records). A
 /// run that recorded no sample gives one check, not measured.
 pub fn setpoint_checks(built: &BuiltScenario, outcome: &SimOutcome) -> Vec<Check> {
     let name = &built.name;

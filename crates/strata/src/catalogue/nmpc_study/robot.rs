@@ -91,8 +91,8 @@ const BOTH_CONVERGED_SHARE: f64 = 0.99;
 
 /// The check that two NLP solvers of one robot problem reach the same first move where both
 /// converge: the largest |u_SQP − u_PANOC| relative to the torque ranges over the samples
-/// where both ended `solved`, at most [`FIRST_MOVE_TOLERANCE`]. At least
-/// [`BOTH_CONVERGED_SHARE`] of the samples must be such pairs: runs of different length,
+/// where both ended `solved`, at most `FIRST_MOVE_TOLERANCE`. At least
+/// `BOTH_CONVERGED_SHARE` of the samples must be such pairs: runs of different length,
 /// empty runs or fewer converged pairs leave the comparison partial, and a partial comparison
 /// is not measured (NaN, failing).
 pub fn first_move_check(name: &str, sqp: &Trajectory, panoc: &Trajectory) -> Check {
