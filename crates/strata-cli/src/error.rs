@@ -144,6 +144,23 @@ fn keys_hint(error: &strata::scenario::ScenarioError) -> String {
 }
 
 impl CliError {
+    /// The error of `--set` `settings` on the scenario file `path`.
+    pub fn setting(
+        path: &std::path::Path,
+        settings: &[(String, String)],
+        source: strata::scenario::ScenarioError,
+    ) -> Self {
+        Self::Setting {
+            path: path.to_path_buf(),
+            settings: settings
+                .iter()
+                .map(|(k, v)| format!("{k}={v}"))
+                .collect::<Vec<_>>()
+                .join(" --set "),
+            source: Box::new(source),
+        }
+    }
+
     /// 2 for bad input and I/O (an unknown experiment id included), 3 for a simulation that
     /// stopped early.
     pub fn exit_code(&self) -> u8 {

@@ -105,15 +105,8 @@ pub fn build_scenario(
     if settings.is_empty() {
         return scenario.build().map_err(scenario_error);
     }
-    let setting_error = |source: strata::scenario::ScenarioError| CliError::Setting {
-        path: path.to_path_buf(),
-        settings: settings
-            .iter()
-            .map(|(k, v)| format!("{k}={v}"))
-            .collect::<Vec<_>>()
-            .join(" --set "),
-        source: Box::new(source),
-    };
+    let setting_error =
+        |source: strata::scenario::ScenarioError| CliError::setting(path, settings, source);
     let set_text = strata::sweep::with_keys(&text, settings).map_err(setting_error)?;
     match Scenario::from_toml_str(&set_text, &file).and_then(|s| s.allow_large(allow_large).build())
     {

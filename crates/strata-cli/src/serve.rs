@@ -210,15 +210,8 @@ fn load(path: &Path, settings: &[(String, String)]) -> Result<OnlineController, 
     let text = if settings.is_empty() {
         text
     } else {
-        strata::sweep::with_keys(&text, settings).map_err(|source| CliError::Setting {
-            path: path.to_path_buf(),
-            settings: settings
-                .iter()
-                .map(|(k, v)| format!("{k}={v}"))
-                .collect::<Vec<_>>()
-                .join(" --set "),
-            source: Box::new(source),
-        })?
+        strata::sweep::with_keys(&text, settings)
+            .map_err(|source| CliError::setting(path, settings, source))?
     };
     let scenario = Scenario::from_toml_str(&text, &file).map_err(scenario_error)?;
     OnlineController::from_scenario(scenario).map_err(|e| match e {
