@@ -1,7 +1,8 @@
 //! Every check of every registered experiment can fail: re-evaluated with its measured value
 //! replaced by NaN, by ±∞, or by a value far outside its tolerance (ten times the tolerance
-//! band away), it must not pass. The experiments run once; the mutants go through the same
-//! pass/fail rule as the real values ([`strata::catalogue::passes`]).
+//! band away), it must not pass. The checks come from one run of every experiment (or from the
+//! `checks.json` of `strata reproduce`); the mutants go through the same pass/fail rule as the
+//! real values ([`strata::catalogue::passes`]).
 
 use std::collections::HashSet;
 
@@ -47,15 +48,90 @@ fn mutants(check: &Check) -> Vec<(String, f64)> {
     list
 }
 
-/// Runs every experiment, as `strata reproduce` does: minutes in the test profile, so it runs
-/// in release, after the other tests (`.ci/run`:
-/// `cargo test --release -p strata --test check_mutations -- --ignored`).
-#[test]
-#[ignore = "runs every experiment; in release: cargo test --release -p strata --test check_mutations -- --ignored"]
-fn every_check_of_every_experiment_can_fail() {
+/// The comparison names of [`Check::comparison`], as `'static` strings for checks read back
+/// from a file.
+fn comparison_name(name: &str) -> &'static str {
+    ["abs", "rel", "at_most", "at_least", "holds"]
+        .into_iter()
+        .find(|known| *known == name)
+        .unwrap_or_else(|| panic!("unknown comparison {name:?}"))
+}
+
+fn source_kind(name: &str) -> SourceKind {
+    [
+        SourceKind::Unstated,
+        SourceKind::Published,
+        SourceKind::Derived,
+        SourceKind::Chosen,
+        SourceKind::Fitted,
+    ]
+    .into_iter()
+    .find(|kind| kind.as_str() == name)
+    .unwrap_or_else(|| panic!("unknown source {name:?}"))
+}
+
+/// The checks of a `checks.json` written by `strata reproduce`, by experiment id (a number
+/// written as `null`, non-finite, reads as NaN).
+fn read_checks(path: &str) -> Vec<(String, Check)> {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let rows: Vec<serde_json::Value> =
+        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let text_of = |row: &serde_json::Value, key: &str| -> String {
+        row[key]
+            .as_str()
+            .unwrap_or_else(|| panic!("{path}: a check without {key}: {row}"))
+            .to_string()
+    };
+    let number_of = |row: &serde_json::Value, key: &str| row[key].as_f64().unwrap_or(f64::NAN);
+    rows.iter()
+        .map(|row| {
+            let check = Check {
+                name: text_of(row, "name"),
+                expected: number_of(row, "expected"),
+                measured: number_of(row, "measured"),
+                tolerance: number_of(row, "tolerance"),
+                pass: row["pass"]
+                    .as_bool()
+                    .unwrap_or_else(|| panic!("{path}: a check without pass: {row}")),
+                comparison: comparison_name(&text_of(row, "comparison")),
+                detail: text_of(row, "detail"),
+                source: strata::catalogue::Source {
+                    kind: source_kind(&text_of(row, "source")),
+                    detail: text_of(row, "source_detail"),
+                },
+            };
+            (text_of(row, "experiment"), check)
+        })
+        .collect()
+}
+
+/// Every check of every registered experiment, by experiment id: read from the `checks.json`
+/// named by `STRATA_CHECKS` when it is set (`.ci/run` passes the report `strata reproduce` has
+/// just written, every experiment of which must be in it), else from running every experiment
+/// here (minutes in the test profile, two in release).
+fn every_check() -> Vec<(String, Check)> {
     let registry = experiments();
     assert!(!registry.is_empty());
-    // The experiments are independent; run them on all cores to keep the debug suite short.
+    if let Ok(path) = std::env::var("STRATA_CHECKS") {
+        let checks = read_checks(&path);
+        let ids: HashSet<&str> = checks.iter().map(|(id, _)| id.as_str()).collect();
+        for experiment in &registry {
+            assert!(
+                ids.contains(experiment.id),
+                "{path}: no check of the experiment {}",
+                experiment.id
+            );
+        }
+        let known: HashSet<&str> = registry.iter().map(|e| e.id).collect();
+        for id in &ids {
+            assert!(
+                known.contains(id),
+                "{path}: {id} is not a registered experiment"
+            );
+        }
+        return checks;
+    }
+    // The experiments are independent; run them on all cores.
     let results: Vec<_> = std::thread::scope(|scope| {
         let handles: Vec<_> = registry
             .iter()
@@ -63,56 +139,68 @@ fn every_check_of_every_experiment_can_fail() {
             .collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
-    let mut names = HashSet::new();
-    let mut total = 0;
+    let mut checks = Vec::new();
     for (id, result) in results {
         let result = result.unwrap_or_else(|e| panic!("{id}: {e}"));
         assert!(!result.checks.is_empty(), "{id} produces no check");
-        for check in &result.checks {
-            total += 1;
-            let name = &check.name;
-            assert!(
-                names.insert(name.clone()),
-                "{id}: check name {name} repeated"
-            );
-            assert!(
-                check.source.kind != SourceKind::Unstated && !check.source.detail.is_empty(),
-                "{id}: {name} does not state the source of its expected value"
-            );
-            assert!(
-                check.expected.is_finite() && check.tolerance.is_finite() && check.tolerance >= 0.0,
-                "{id}: {name} has expected {} and tolerance {}",
+        checks.extend(result.checks.into_iter().map(|c| (id.to_string(), c)));
+    }
+    checks
+}
+
+/// Every check of every experiment, as `strata reproduce` reports them (see [`every_check`]:
+/// `.ci/run` runs it on the report just written,
+/// `STRATA_CHECKS=report/checks.json cargo test -p strata --test check_mutations -- --ignored`).
+#[test]
+#[ignore = "needs every experiment's checks: STRATA_CHECKS=report/checks.json after strata reproduce --out report, or runs every experiment (minutes)"]
+fn every_check_of_every_experiment_can_fail() {
+    let checks = every_check();
+    let mut names = HashSet::new();
+    let mut total = 0;
+    for (id, check) in &checks {
+        total += 1;
+        let name = &check.name;
+        assert!(
+            names.insert(name.clone()),
+            "{id}: check name {name} repeated"
+        );
+        assert!(
+            check.source.kind != SourceKind::Unstated && !check.source.detail.is_empty(),
+            "{id}: {name} does not state the source of its expected value"
+        );
+        assert!(
+            check.expected.is_finite() && check.tolerance.is_finite() && check.tolerance >= 0.0,
+            "{id}: {name} has expected {} and tolerance {}",
+            check.expected,
+            check.tolerance
+        );
+        assert_eq!(
+            check.pass,
+            passes(
+                check.comparison,
                 check.expected,
+                check.measured,
                 check.tolerance
+            ),
+            "{id}: {name}: the recorded pass does not follow from its numbers"
+        );
+        assert!(check.pass, "{id}: {name} fails: {check:?}");
+        // A two-sided band that reaches zero cannot tell the expected value from nothing.
+        if matches!(check.comparison, "abs" | "rel") && check.expected.abs() > 0.0 {
+            assert!(
+                band(check) < check.expected.abs(),
+                "{id}: {name}: tolerance band {} reaches zero from {}",
+                band(check),
+                check.expected
             );
-            assert_eq!(
-                check.pass,
-                passes(
-                    check.comparison,
-                    check.expected,
-                    check.measured,
-                    check.tolerance
-                ),
-                "{id}: {name}: the recorded pass does not follow from its numbers"
+        }
+        for (what, value) in mutants(check) {
+            let mutated = check.with_measured(value);
+            assert!(
+                !mutated.pass,
+                "{id}: {name} still passes with measured = {value} ({what}); expected {}, tolerance {}, {}",
+                check.expected, check.tolerance, check.comparison
             );
-            assert!(check.pass, "{id}: {name} fails: {check:?}");
-            // A two-sided band that reaches zero cannot tell the expected value from nothing.
-            if matches!(check.comparison, "abs" | "rel") && check.expected.abs() > 0.0 {
-                assert!(
-                    band(check) < check.expected.abs(),
-                    "{id}: {name}: tolerance band {} reaches zero from {}",
-                    band(check),
-                    check.expected
-                );
-            }
-            for (what, value) in mutants(check) {
-                let mutated = check.with_measured(value);
-                assert!(
-                    !mutated.pass,
-                    "{id}: {name} still passes with measured = {value} ({what}); expected {}, tolerance {}, {}",
-                    check.expected, check.tolerance, check.comparison
-                );
-            }
         }
     }
     assert!(total > 0);
