@@ -49,19 +49,24 @@ pub fn compare(paths: &[PathBuf], out: &Path, settings: &[String]) -> Result<Exi
     }
     let runs = &comparison.runs;
     let output_names = comparison.output_names();
+    let input_names = comparison.input_names();
     let (gamma, lambda) = (&comparison.output_weights, &comparison.move_weights);
     // compare.md
     let mut md = String::new();
     md.push_str("# Comparison\n\n");
     md.push_str(&format!(
-        "Closed-loop cost `Σ_k Σ_i γ_i (w_i − y_i(k+1))² + Σ_k Σ_i λ_i Δu_i(k)²` with the weights of the first scenario (γ = {gamma:?}, λ = {lambda:?}); IAE `Σ_k |w_i − y_i(k)|·Ts`; step times are the controller's wall clock in this run (not a benchmark).\n\n"
+        "Closed-loop cost `Σ_k Σ_i γ_i (w_i − y_i(k+1))² + Σ_k Σ_i λ_i Δu_i(k)²` with the weights of the first scenario (γ = {gamma:?}, λ = {lambda:?}); IAE `Σ_k |w_i − y_i(k)|·Ts`; Σ|Δu| the input's total variation `Σ_k |u_i(k) − u_i(k−1)|` from u(−1); step times are the controller's wall clock in this run (not a benchmark).\n\n"
     ));
     md.push_str("| run | file | cost | ");
     for name in &output_names {
         md.push_str(&format!("IAE {name} | "));
     }
-    md.push_str("violations | statuses | step µs median / p95 / max | time ratio to the first | iterations median / max |\n|");
-    for _ in 0..(8 + output_names.len()) {
+    md.push_str("violations | statuses | step µs median / p95 / max | time ratio to the first | iterations median / max | ");
+    for name in &input_names {
+        md.push_str(&format!("Σ|Δu| {name} | "));
+    }
+    md.push_str("\n|");
+    for _ in 0..(8 + output_names.len() + input_names.len()) {
         md.push_str("---|");
     }
     md.push('\n');
@@ -88,7 +93,7 @@ pub fn compare(paths: &[PathBuf], out: &Path, settings: &[String]) -> Result<Exi
             });
         }
         md.push_str(&format!(
-            "{} | {statuses} | {:.1} / {:.1} / {:.1} | {ratio:.2} | {} / {} |\n",
+            "{} | {statuses} | {:.1} / {:.1} / {:.1} | {ratio:.2} | {} / {} |",
             m.violations,
             m.step_time_us.0,
             m.step_time_us.1,
@@ -96,6 +101,10 @@ pub fn compare(paths: &[PathBuf], out: &Path, settings: &[String]) -> Result<Exi
             m.iterations.0,
             m.iterations.1
         ));
+        for v in &m.input_total_variation {
+            md.push_str(&format!(" {v:.4e} |"));
+        }
+        md.push('\n');
         if let Some(e) = &run.outcome.error {
             md.push_str(&format!("\n> `{}` stopped early: {e}\n\n", run.file));
         }

@@ -81,3 +81,38 @@ fn the_nearest_rank_percentile_is_one_of_the_values() {
     let twenty: Vec<u32> = (1..=20).collect();
     assert_eq!(percentile(&twenty, 0.95), Some(19));
 }
+
+#[test]
+fn summary_json_and_compare_json_give_the_inputs_total_variation_from_the_initial_input() {
+    let built = Scenario::from_toml_str(OPEN_LOOP, "open_loop.toml")
+        .unwrap()
+        .build()
+        .unwrap();
+    let mut comparison =
+        Comparison::run(vec![("open_loop.toml".into(), built)], &mut |_, _, _| {}).unwrap();
+    // Inputs set by hand: u(−1) = 20, then 25, 20, 20, 30, then held at 30: Σ|Δu| = 5 + 5 + 0
+    // + 10 = 20 (a plan flipping between two values shows, a held input adds nothing).
+    let run = &mut comparison.runs[0];
+    run.outcome.trajectory.initial_input = vec![20.0];
+    for (k, step) in run.outcome.trajectory.steps.iter_mut().enumerate() {
+        step.input[0] = [25.0, 20.0, 20.0].get(k).copied().unwrap_or(30.0);
+    }
+    run.measures = RunComparison::of(
+        &run.outcome.trajectory,
+        &run.built.bounds,
+        &comparison.output_weights,
+        &comparison.move_weights,
+    );
+    let compare: Value = serde_json::from_str(&comparison.json()).unwrap();
+    let run = &comparison.runs[0];
+    let summary: Value = serde_json::from_str(&run.built.summary_json(&run.outcome)).unwrap();
+    let name = run.built.simulation.plant().info().inputs[0].name.clone();
+    assert_eq!(
+        number(&compare["runs"][0], &["input_total_variation", &name]).to_bits(),
+        20.0f64.to_bits()
+    );
+    assert_eq!(
+        number(&summary, &["input_total_variation", &name]).to_bits(),
+        20.0f64.to_bits()
+    );
+}

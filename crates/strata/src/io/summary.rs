@@ -51,6 +51,7 @@ fn document(run: &RunSummary<'_>) -> Value {
         "error": error,
         "final_outputs": named(&summary.final_outputs),
         "final_inputs": named(&summary.final_inputs),
+        "input_total_variation": named(&summary.input_total_variation),
         "compute_time_us": {
             "median": finite(summary.compute_time_us.median),
             "p95": finite(summary.compute_time_us.p95),

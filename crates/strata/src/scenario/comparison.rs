@@ -124,9 +124,15 @@ impl Comparison {
         signals(&self.runs[0].built).0
     }
 
+    /// Input names (the first run's).
+    pub fn input_names(&self) -> Vec<String> {
+        signals(&self.runs[0].built).1
+    }
+
     /// The `compare.json` document: the weights and a row per run.
     pub fn json(&self) -> String {
         let names = self.output_names();
+        let input_names = self.input_names();
         let rows: Vec<Value> = self
             .runs
             .iter()
@@ -146,6 +152,7 @@ impl Comparison {
                     "step_time_us": {"median": number(m.step_time_us.0), "p95": number(m.step_time_us.1), "max": number(m.step_time_us.2)},
                     "time_ratio_to_first": number(self.time_ratio(i)),
                     "iterations": {"median": m.iterations.0, "max": m.iterations.1},
+                    "input_total_variation": input_names.iter().zip(&m.input_total_variation).map(|(n, v)| (n.clone(), number(*v))).collect::<serde_json::Map<_, _>>(),
                     "error": run.outcome.error.as_ref().map(|e| e.to_string()),
                 })
             })

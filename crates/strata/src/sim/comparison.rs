@@ -22,6 +22,8 @@ pub struct RunComparison {
     pub step_time_us: (f64, f64, f64),
     /// Controller iterations per step: median (nearest rank), largest.
     pub iterations: (usize, usize),
+    /// `Σ_k |Δu_i(k)|` per input, from `u(−1)` (as [`Summary::input_total_variation`]).
+    pub input_total_variation: Vec<f64>,
 }
 
 /// The weights `γ`, `λ` of a problem's tracking objective (γ = 1, λ = 0 for any other), for
@@ -50,6 +52,7 @@ impl RunComparison {
         let outputs = t.info.output_dim();
         let mut iae = vec![0.0; outputs];
         let mut referenced = vec![false; outputs];
+        let mut total_variation = vec![0.0; t.initial_input.len()];
         for (k, s) in t.steps.iter().enumerate() {
             for i in 0..outputs {
                 let w = s.reference[i];
@@ -70,6 +73,7 @@ impl RunComparison {
             for (l, (u, before)) in s.input.iter().zip(&previous).enumerate() {
                 let du = u - before;
                 cost += lambda.get(l).copied().unwrap_or(0.0) * du * du;
+                total_variation[l] += du.abs();
             }
             previous.clone_from(&s.input);
         }
@@ -100,6 +104,7 @@ impl RunComparison {
                 percentile(&iterations, 0.5).unwrap_or(0),
                 iterations.last().copied().unwrap_or(0),
             ),
+            input_total_variation: total_variation,
         }
     }
 

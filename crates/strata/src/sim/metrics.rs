@@ -52,6 +52,10 @@ pub struct Summary {
     pub iterations: TimingStats,
     /// The steps that did not end `solved` or `open`.
     pub unsolved: UnsolvedSteps,
+    /// Total variation of each applied input, `Σ_k |u_i(k) − u_i(k−1)|` from `u(−1)`, by name:
+    /// how much the controller moved the actuator over the run (a controller that jumps
+    /// between two plans of equal cost shows here, not in the tracking error).
+    pub input_total_variation: Vec<(String, f64)>,
 }
 
 /// The nearest rank (1-based) of quantile `q` in a sample of `n ≥ 1` values.
@@ -141,6 +145,7 @@ pub struct SummaryBuilder {
     inputs: Vec<String>,
     counters: Vec<Counter>,
     previous_input: Vec<f64>,
+    total_variation: Vec<f64>,
     last_outputs: Option<Vec<f64>>,
     last_inputs: Option<Vec<f64>>,
     times: Vec<f64>,
@@ -183,6 +188,7 @@ impl SummaryBuilder {
             inputs: info.inputs.iter().map(|s| s.name.clone()).collect(),
             counters,
             previous_input: initial_input.to_vec(),
+            total_variation: vec![0.0; initial_input.len()],
             last_outputs: None,
             last_inputs: None,
             times: Vec::with_capacity(capacity),
@@ -212,6 +218,14 @@ impl SummaryBuilder {
                 let beyond = if c.low { c.limit - v } else { v - c.limit };
                 c.worst = c.worst.max(beyond);
             }
+        }
+        for ((total, u), before) in self
+            .total_variation
+            .iter_mut()
+            .zip(&step.input)
+            .zip(&self.previous_input)
+        {
+            *total += (u - before).abs();
         }
         self.previous_input.copy_from_slice(&step.input);
         match &mut self.last_outputs {
@@ -259,6 +273,12 @@ impl SummaryBuilder {
             iterations: TimingStats::of_counts(&self.iterations),
             status_counts: self.status_counts,
             unsolved: self.unsolved,
+            input_total_variation: self
+                .inputs
+                .iter()
+                .cloned()
+                .zip(self.total_variation.iter().copied())
+                .collect(),
         }
     }
 }
