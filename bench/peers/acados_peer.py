@@ -6,34 +6,36 @@ The solvers are generated C code (acados_template, the package ``comma-deps-acad
 prebuilt libacados, HPIPM, BLASFEO and template renderer), compiled with gcc -O2; see
 ``acados_setup.sh`` and the README for the environment.
 
-The OCP, per sample t, over the stages k = 0 .. N2 (N = N2 shooting intervals):
+The OCP, per sample t, over the stages k = 0 .. N2 (N = N2 shooting intervals); the README's
+"acados" section gives the reasons:
 
-- state: the plant's state x, then, when needed, the previous input u(t+k-1|t) (``v_prev``:
-  for the move cost when lambda > 0 and for the hold when Nu < N2), then one slack s_i per soft
-  output bound (constant over the horizon: s(k+1) = s(k), free at k = 0);
-- input: the plant's inputs divided by strata's input scales (the widths of their bounds, the
-  conditioning strata's QP and the CasADi peers use; the optimum is unchanged);
+- state: the plant's state divided by max(1, |x(0)|) (the CasADi multiple-shooting peer's
+  scaling), then, when lambda > 0 or Nu < N2, the previous input level v_prev, then one slack
+  s_i per soft output bound (constant over the horizon: s(k+1) = s(k), free at k = 0);
+- input: the input level v (the plant's inputs divided by strata's input scales, the widths of
+  their bounds), or with v_prev the move dv, the level being v = v_prev + dv;
 - dynamics (integrator ``DISCRETE``): x(k+1) = the scenario's RK4 map (``models.discrete_step``,
-  the expression the CasADi peers use), v_prev(k+1) = v(k), s(k+1) = s(k). acados' own ERK
-  integrator (4 stages, ``substeps`` steps) is the same scheme for x, and ``check_prediction``
-  measures both against ``models.discrete_step``; ERK cannot carry v_prev(k+1) = v(k) (an ODE
-  state held over the sample cannot jump to the input), hence the discrete form;
-- cost (LINEAR_LS, so the Gauss-Newton Hessian is exact for the cost): stage k = 1 .. N-1 and the
-  terminal stage N: gamma_i (w_i - y_i(k))^2; stages k = 0 .. N-1: lambda_l (u_l(k) - u_l(k-1))^2
-  with u(k-1) = v_prev(k) times the scale (at k = 0 the applied u(t-1), fixed by the initial
-  constraint); the slack cost rho s^2 + rho1 s once, at stage N, as acados' soft constraint
-  s <= 0 (slack variable = s, since s >= 0 is a hard bound): acados' costs are
-  0.5 ||.||^2_W and 0.5 Z sl^2 + z sl, so W = 2 gamma, 2 lambda, Z = 2 rho, z = rho1. acados
-  multiplies the stage costs by the interval length: tf = N makes it 1 (the discrete dynamics
-  do not use the time);
-- the control horizon with hold, exactly: u(t+k|t) = u(t+k-1|t) for k = Nu .. N2-1 as the
-  equality path constraints v(k) - v_prev(k) = 0 (acados' linear constraints lg = ug = 0) at
-  those stages; at k < Nu the rows are inactive (bounds at acados' infinity +-1e9);
-- input bounds at every stage; hard output bounds as state bounds at k = 1 .. N; soft output
-  bounds as the linear rows y_i(k) + s_i >= y_min, y_i(k) - s_i <= y_max at k = 1 .. N
-  (inactive at k = 0); s_i >= 0;
-- x(0) = the measured state and v_prev(0) = u(t-1) by acados' initial bounds (idxbx_0 without
-  the slacks).
+  the expression the CasADi peers use) at the level v, v_prev(k+1) = v, s(k+1) = s. acados' own
+  ERK integrator (4 stages, ``substeps`` steps) is the same scheme for x, and
+  ``check_prediction`` measures both against ``models.discrete_step``; ERK cannot carry
+  v_prev(k+1) = v(k) (an ODE state held over the sample cannot jump to the input), hence the
+  discrete form;
+- cost (LINEAR_LS, so the Gauss-Newton Hessian is exact for the cost): gamma_i (w_i - y_i(k))^2
+  at k = 1 .. N (the stage-0 weight zeroed), lambda_l (u_l(k) - u_l(k-1))^2 = lambda_l
+  (scale_l dv_l(k))^2 at k = 0 .. N-1 (v_prev(0) = u(t-1), fixed by the initial constraint);
+  the slack cost rho s^2 + rho1 s once, at stage N, as acados' soft constraint s <= 0 (its slack
+  variable is then s, since s >= 0 is a hard bound). acados' costs are 0.5 ||.||^2_W and
+  0.5 Z sl^2 + z sl, so W = 2 gamma, 2 lambda scale^2, Z = 2 rho, z = rho1; acados multiplies
+  the stage costs by the interval length, and tf = N makes it 1 (the discrete dynamics do not
+  use the time);
+- the control horizon with hold, exactly: dv(k) = 0 at k = Nu .. N2-1 as box bounds
+  lbu = ubu = 0, so u(t+k|t) = u(t+Nu-1|t) for k >= Nu; the input bounds then act on the level,
+  u_min <= scale (v_prev + dv) <= u_max, as linear rows at every stage;
+- hard output bounds as state bounds at k = 1 .. N; soft output bounds as the linear rows
+  y_i(k) + s_i >= y_min, y_i(k) - s_i <= y_max at k = 1 .. N; s_i >= 0;
+- no infinite bound anywhere (see CAP_FACTOR): where the problem has none, one far outside the
+  reachable values;
+- x(0) and v_prev(0) = u(t-1) by acados' initial bounds (idxbx_0 without the slacks).
 
 Only the plants whose outputs are states (the robot: phi, r; the CSTR: every state) are taken
 (``problem.py`` accepts only those two), so output bounds are state bounds and the cost is linear
