@@ -55,21 +55,47 @@ enum Command {
         allow_large: bool,
     },
     /// Run a scenario's controller and estimator on a live plant: answer measurements with
-    /// inputs over a line protocol (newline-delimited JSON over TCP; docs/online.md).
+    /// inputs over a line protocol (newline-delimited JSON over TCP) and/or OPC UA
+    /// (docs/online.md).
     Serve {
         /// Scenario file (TOML).
         scenario: PathBuf,
-        /// Address to listen on (port 0: any free port; the address is printed).
-        #[arg(long, default_value = "127.0.0.1:7700")]
-        listen: String,
+        /// Line protocol: address to listen on (port 0: any free port; the address is
+        /// printed). Default 127.0.0.1:7700 when --opcua is not given.
+        #[arg(long)]
+        listen: Option<String>,
+        /// OPC UA: address to listen on, HOST:PORT (port 0: any free port; the endpoint URL
+        /// is printed).
+        #[arg(long, value_name = "ADDR")]
+        opcua: Option<String>,
+        /// OPC UA timing: triggered (the client writes the measurements, then `trigger`) or
+        /// periodic (the server steps at the sample time on its own clock).
+        #[arg(long, value_enum, default_value = "triggered")]
+        opcua_mode: serve::OpcuaMode,
+        /// OPC UA, periodic mode: seconds after each sample's start at which its answer is
+        /// published (default: half the sample time).
+        #[arg(long, value_name = "SECONDS")]
+        opcua_deadline: Option<f64>,
+        /// OPC UA: clients may write the references.
+        #[arg(long)]
+        writable_references: bool,
+        /// OPC UA: a file of USER:PASSWORD lines (needed with --allow-remote).
+        #[arg(long, value_name = "FILE")]
+        opcua_users: Option<PathBuf>,
+        /// OPC UA: the PKI folder (the server's certificate and key, created if missing with
+        /// --allow-remote; trusted/ and rejected/ client certificates). Default: `pki` with
+        /// --allow-remote, a folder in the system's temporary directory otherwise.
+        #[arg(long, value_name = "DIR")]
+        opcua_pki: Option<PathBuf>,
         /// Set a scalar key of the scenario file by its dotted path (repeatable), as for
         /// `run`: --set controller.max_duration=0.05.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
-        /// Accept an address other than loopback (needs --token-file).
+        /// Accept addresses other than loopback (needs --token-file for the line protocol,
+        /// --opcua-users for OPC UA).
         #[arg(long)]
         allow_remote: bool,
-        /// A file holding the token every connection must present (needed with
+        /// A file holding the token every line-protocol connection must present (needed with
         /// --allow-remote).
         #[arg(long)]
         token_file: Option<PathBuf>,
@@ -182,6 +208,12 @@ fn main() -> ExitCode {
         Command::Serve {
             scenario,
             listen,
+            opcua,
+            opcua_mode,
+            opcua_deadline,
+            writable_references,
+            opcua_users,
+            opcua_pki,
             set,
             allow_remote,
             token_file,
@@ -194,13 +226,23 @@ fn main() -> ExitCode {
                 &scenario,
                 &set,
                 serve::Settings {
-                    listen,
+                    line: serve::LineSettings {
+                        listen,
+                        token_file,
+                        max_message_bytes,
+                        max_connections,
+                        max_rate,
+                        idle_timeout,
+                    },
+                    opcua: opcua.map(|address| serve::OpcuaSettings {
+                        address,
+                        mode: opcua_mode,
+                        writable_references,
+                        users_file: opcua_users,
+                        pki_dir: opcua_pki,
+                        deadline: opcua_deadline,
+                    }),
                     allow_remote,
-                    token_file,
-                    max_message_bytes,
-                    max_connections,
-                    max_rate,
-                    idle_timeout,
                 },
             )
         }),

@@ -1,36 +1,31 @@
-//! `strata serve SCENARIO --listen ADDR`: the scenario's controller and estimator on a live
-//! plant, over a line protocol (newline-delimited JSON over TCP; docs/online.md).
+//! The line protocol of `strata serve` (`--listen ADDR`): newline-delimited JSON over TCP
+//! (docs/online.md).
 //!
-//! One controller for one plant, shared by every connection behind a mutex; a thread per
-//! connection, their number bounded. Each request is one line, each answer one line; an error
-//! is answered `{"error": {"code": …, "message": …}}` and the connection kept. A client that
-//! sends garbage, too much, too fast or disconnects mid-message only loses its own answers.
+//! A thread per connection, their number bounded, all stepping the one shared plant. Each
+//! request is one line, each answer one line; an error is answered
+//! `{"error": {"code": …, "message": …}}` and the connection kept. A client that sends
+//! garbage, too much, too fast or disconnects mid-message only loses its own answers.
 
 use std::collections::BTreeMap;
-use std::io::{BufRead, BufReader, ErrorKind, Read, Write};
-use std::net::{SocketAddr, TcpListener, TcpStream, ToSocketAddrs};
+use std::io::{BufRead, BufReader, ErrorKind, Write};
+use std::net::{TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
-use std::process::ExitCode;
+use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::time::{Duration, Instant};
 
 use serde::Deserialize;
 use serde_json::{Map, Value, json};
-use strata::StrataError;
-use strata::control::ControlStatus;
 use strata::online::OnlineController;
-use strata::scenario::Scenario;
 
+use super::{Plant, SharedPlant};
 use crate::error::CliError;
 
-/// The settings of `strata serve`, each with its command-line flag.
+/// The settings of the line protocol, each with its command-line flag.
 #[derive(Debug, Clone)]
 pub struct Settings {
-    /// `--listen`: address to bind.
-    pub listen: String,
-    /// `--allow-remote`: bind to an address other than loopback (needs a token).
-    pub allow_remote: bool,
+    /// `--listen`: address to bind; `None`: no line protocol (only OPC UA).
+    pub listen: Option<String>,
     /// `--token-file`: a file whose text (trimmed) every connection must present.
     pub token_file: Option<PathBuf>,
     /// `--max-message-bytes`: the largest request line, bytes.
@@ -47,7 +42,7 @@ pub struct Settings {
 
 impl Settings {
     /// Checks every setting, naming the flag and what is accepted.
-    fn validate(&self) -> Result<(), CliError> {
+    pub(super) fn validate(&self, allow_remote: bool) -> Result<(), CliError> {
         let bad = |flag: &str, value: String, accepted: &str| CliError::Serve {
             message: format!("{flag} {value} is not accepted; accepted: {accepted}"),
         };
@@ -79,6 +74,11 @@ impl Settings {
                 "a positive number of seconds",
             ));
         }
+        if allow_remote && self.token_file.is_none() {
+            return Err(CliError::Serve {
+                message: "--allow-remote needs --token-file FILE: remote clients of the line protocol must present its token; accepted: --allow-remote --token-file FILE".into(),
+            });
+        }
         Ok(())
     }
 }
@@ -86,167 +86,116 @@ impl Settings {
 /// Largest token file read, bytes.
 const MAX_TOKEN_BYTES: u64 = 4096;
 
-/// The controller of the plant and what the server counts of it.
-struct Plant {
-    online: OnlineController,
-    /// Output buffer of the step, reused.
-    y: Vec<f64>,
-    /// Samples answered with a non-finite or missing measurement.
-    non_finite_samples: u64,
-    /// Samples whose status was neither `solved` nor `open` (as `strata run` counts them).
-    unsolved_samples: u64,
-}
-
 /// What every connection thread shares.
 struct Shared {
-    plant: Mutex<Plant>,
+    plant: SharedPlant,
     token: Option<String>,
     settings: Settings,
     connections: AtomicUsize,
 }
 
-/// Runs the server until the process is stopped.
-pub fn serve(
-    scenario: &Path,
-    settings: &[(String, String)],
-    serve_settings: Settings,
-) -> Result<ExitCode, CliError> {
-    serve_settings.validate()?;
-    let online = load(scenario, settings)?;
-    let address = resolve(&serve_settings.listen)?;
-    if !address.ip().is_loopback() && !serve_settings.allow_remote {
-        return Err(CliError::Serve {
-            message: format!(
-                "--listen {address} is not a loopback address; accepted: a loopback address (127.0.0.1:PORT, [::1]:PORT), or --allow-remote with --token-file to accept remote clients"
-            ),
-        });
-    }
-    if serve_settings.allow_remote && serve_settings.token_file.is_none() {
-        return Err(CliError::Serve {
-            message: "--allow-remote needs --token-file FILE: remote clients must present its token; accepted: --allow-remote --token-file FILE".into(),
-        });
-    }
-    let token = serve_settings
-        .token_file
-        .as_deref()
-        .map(read_token)
-        .transpose()?;
-    let listener = TcpListener::bind(address).map_err(|source| CliError::Listen {
-        address: serve_settings.listen.clone(),
-        source,
-    })?;
-    let local = listener.local_addr().map_err(|source| CliError::Listen {
-        address: serve_settings.listen.clone(),
-        source,
-    })?;
-    crate::console::say(&format!(
-        "listening on {local}: controller {} of `{}`, outputs {}, inputs {}, sample time {} s",
-        online.name(),
-        scenario.display(),
-        online.outputs().join(", "),
-        online.inputs().join(", "),
-        online.sample_time()
-    ));
-    let ny = online.outputs().len();
-    let shared = Arc::new(Shared {
-        plant: Mutex::new(Plant {
-            online,
-            y: vec![f64::NAN; ny],
-            non_finite_samples: 0,
-            unsolved_samples: 0,
-        }),
-        token,
-        settings: serve_settings,
-        connections: AtomicUsize::new(0),
-    });
-    for stream in listener.incoming() {
-        let Ok(mut stream) = stream else {
-            // A connection reset before it was accepted, or out of descriptors: the others
-            // go on; a short pause keeps a descriptor shortage from spinning.
-            std::thread::sleep(Duration::from_millis(5));
-            continue;
-        };
-        let active = shared.connections.fetch_add(1, Ordering::SeqCst);
-        if active >= shared.settings.max_connections {
-            shared.connections.fetch_sub(1, Ordering::SeqCst);
-            let _ = stream.set_write_timeout(Some(Duration::from_millis(100)));
-            let _ = stream.write_all(
-                error_line(
-                    "too_many_connections",
-                    &format!(
-                        "the server serves at most {} connections at once (--max-connections); try again later",
-                        shared.settings.max_connections
-                    ),
-                )
-                .as_bytes(),
-            );
-            continue;
-        }
-        let shared = Arc::clone(&shared);
-        let spawned = std::thread::Builder::new()
-            .name("strata-serve-connection".into())
-            .spawn({
-                let shared = Arc::clone(&shared);
-                move || {
-                    connection(stream, &shared);
-                    shared.connections.fetch_sub(1, Ordering::SeqCst);
-                }
+/// The line protocol bound to its address, not yet serving.
+pub(super) struct Prepared {
+    listener: TcpListener,
+    token: Option<String>,
+    settings: Settings,
+}
+
+impl Prepared {
+    /// Binds the address (loopback only unless `allow_remote`) and prints
+    /// `listening on ADDRESS: …`.
+    pub(super) fn new(
+        settings: &Settings,
+        allow_remote: bool,
+        online: &OnlineController,
+        scenario: &Path,
+    ) -> Result<Self, CliError> {
+        let listen = settings
+            .listen
+            .clone()
+            .unwrap_or_else(|| super::DEFAULT_LISTEN.to_string());
+        let address = super::resolve("--listen", &listen)?;
+        if !address.ip().is_loopback() && !allow_remote {
+            return Err(CliError::Serve {
+                message: format!(
+                    "--listen {address} is not a loopback address; accepted: a loopback address (127.0.0.1:PORT, [::1]:PORT), or --allow-remote with --token-file to accept remote clients"
+                ),
             });
-        if spawned.is_err() {
-            shared.connections.fetch_sub(1, Ordering::SeqCst);
+        }
+        let token = settings.token_file.as_deref().map(read_token).transpose()?;
+        let listener = TcpListener::bind(address).map_err(|source| CliError::Listen {
+            address: listen.clone(),
+            source,
+        })?;
+        let local = listener.local_addr().map_err(|source| CliError::Listen {
+            address: listen.clone(),
+            source,
+        })?;
+        crate::console::say(&format!(
+            "listening on {local}: controller {} of `{}`, outputs {}, inputs {}, sample time {} s",
+            online.name(),
+            scenario.display(),
+            online.outputs().join(", "),
+            online.inputs().join(", "),
+            online.sample_time()
+        ));
+        Ok(Self {
+            listener,
+            token,
+            settings: settings.clone(),
+        })
+    }
+
+    /// Serves until the process is stopped.
+    pub(super) fn run(self, plant: SharedPlant) {
+        let shared = Arc::new(Shared {
+            plant,
+            token: self.token,
+            settings: self.settings,
+            connections: AtomicUsize::new(0),
+        });
+        for stream in self.listener.incoming() {
+            let Ok(mut stream) = stream else {
+                // A connection reset before it was accepted, or out of descriptors: the
+                // others go on; a short pause keeps a descriptor shortage from spinning.
+                std::thread::sleep(Duration::from_millis(5));
+                continue;
+            };
+            let active = shared.connections.fetch_add(1, Ordering::SeqCst);
+            if active >= shared.settings.max_connections {
+                shared.connections.fetch_sub(1, Ordering::SeqCst);
+                let _ = stream.set_write_timeout(Some(Duration::from_millis(100)));
+                let _ = stream.write_all(
+                    error_line(
+                        "too_many_connections",
+                        &format!(
+                            "the server serves at most {} connections at once (--max-connections); try again later",
+                            shared.settings.max_connections
+                        ),
+                    )
+                    .as_bytes(),
+                );
+                continue;
+            }
+            let spawned = std::thread::Builder::new()
+                .name("strata-serve-connection".into())
+                .spawn({
+                    let shared = Arc::clone(&shared);
+                    move || {
+                        connection(stream, &shared);
+                        shared.connections.fetch_sub(1, Ordering::SeqCst);
+                    }
+                });
+            if spawned.is_err() {
+                shared.connections.fetch_sub(1, Ordering::SeqCst);
+            }
         }
     }
-    Ok(ExitCode::SUCCESS)
-}
-
-/// The scenario `path` with the `--set` keys applied, as an online controller.
-fn load(path: &Path, settings: &[(String, String)]) -> Result<OnlineController, CliError> {
-    let text = crate::run::read_scenario(path)?;
-    let file = path.display().to_string();
-    let scenario_error = |source| CliError::Scenario {
-        path: path.to_path_buf(),
-        source,
-    };
-    let text = if settings.is_empty() {
-        text
-    } else {
-        strata::sweep::with_keys(&text, settings)
-            .map_err(|source| CliError::setting(path, settings, source))?
-    };
-    let scenario = Scenario::from_toml_str(&text, &file).map_err(scenario_error)?;
-    OnlineController::from_scenario(scenario).map_err(|e| match e {
-        StrataError::Scenario(source) => scenario_error(source),
-        other => CliError::Serve {
-            message: format!("{file}: {other}"),
-        },
-    })
-}
-
-/// The one address `listen` names.
-fn resolve(listen: &str) -> Result<SocketAddr, CliError> {
-    let bad = |why: String| CliError::Serve {
-        message: format!(
-            "--listen `{listen}`: {why}; accepted: HOST:PORT such as 127.0.0.1:7700 (port 0: any free port)"
-        ),
-    };
-    let mut addresses = listen.to_socket_addrs().map_err(|e| bad(e.to_string()))?;
-    addresses
-        .next()
-        .ok_or_else(|| bad("it names no address".into()))
 }
 
 /// The token of `path`: its text without surrounding white space, not empty.
 fn read_token(path: &Path) -> Result<String, CliError> {
-    let error = |source| CliError::Read {
-        path: path.to_path_buf(),
-        source,
-    };
-    let mut text = String::new();
-    std::fs::File::open(path)
-        .map_err(error)?
-        .take(MAX_TOKEN_BYTES + 1)
-        .read_to_string(&mut text)
-        .map_err(error)?;
+    let text = super::read_small_file(path, MAX_TOKEN_BYTES)?;
     let token = text.trim();
     if token.is_empty() || text.len() as u64 > MAX_TOKEN_BYTES {
         return Err(CliError::Serve {
@@ -549,47 +498,21 @@ fn step(plant: &mut Plant, request: &Request) -> Result<String, Failure> {
             Some(state)
         }
     };
-    let Plant {
-        online,
-        y: buffer,
-        non_finite_samples,
-        unsolved_samples,
-    } = plant;
     for (i, name) in online.outputs().iter().enumerate() {
-        buffer[i] = y.get(name).copied().flatten().unwrap_or(f64::NAN);
+        plant.y[i] = y.get(name).copied().flatten().unwrap_or(f64::NAN);
     }
-    if buffer.iter().any(|v| !v.is_finite()) {
-        *non_finite_samples += 1;
-    }
+    let online = &mut plant.online;
     for (name, value) in request.reference.iter().flatten() {
         let _ = online.set_reference_of(name, value.unwrap_or(f64::NAN));
     }
     for (name, value) in request.measured.iter().flatten() {
         let _ = online.set_measured(name, *value);
     }
-    let sample = online.steps();
-    let time = sample as f64 * online.sample_time();
-    let started = Instant::now();
-    let stepped = online.step(buffer, state.as_deref()).map(|_| ());
-    let compute_us = started.elapsed().as_secs_f64() * 1e6;
-    stepped.map_err(|e| {
-        failure(
-            "controller_error",
-            format!("sample {sample} (t = {time} s): {e}"),
-        )
-    })?;
+    let super::Stepped { sample, compute_us } = plant
+        .step(state.as_deref())
+        .map_err(|message| failure("controller_error", message))?;
+    let online = &plant.online;
     let result = online.last();
-    if !matches!(result.status, ControlStatus::Solved | ControlStatus::Open) {
-        *unsolved_samples += 1;
-        let wall = SystemTime::now()
-            .duration_since(UNIX_EPOCH)
-            .map_or(0.0, |d| d.as_secs_f64());
-        crate::console::warn(&format!(
-            "strata serve: sample {sample} (t = {time} s, unix time {wall:.3}): status {}, {} iterations, {compute_us:.0} µs",
-            result.status.as_str(),
-            result.iterations
-        ));
-    }
     let number = |v: f64| serde_json::Number::from_f64(v).map_or(Value::Null, Value::Number);
     let u: Map<String, Value> = online
         .inputs()
