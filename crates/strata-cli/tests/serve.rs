@@ -339,6 +339,56 @@ fn a_step_past_its_budget_answers_out_of_time_with_a_finite_input() {
     }
 }
 
+/// The CSTR with N2 = 200: an NMPC step takes about 2 to 6 ms here (README, Performance).
+const SLOW: &str = "scenarios/cstr/nmpc_setpoint_n200.toml";
+
+#[test]
+fn a_step_past_its_budget_answers_near_its_deadline_with_out_of_time() {
+    let budget = 0.0005;
+    let server = serve(
+        SLOW,
+        &["--set", &format!("controller.max_duration={budget}")],
+    );
+    let mut client = Client::connect(&server.address);
+    let request = json!({"y": {
+        "c_A": 2.140210530131945, "c_B": 1.0903043613295518,
+        "theta": 114.1910844205971, "theta_K": 112.90659291081488,
+    }});
+    // Past the budget, in ms: the client's round trip and the server's compute time.
+    let (mut round_trip, mut compute) = (Vec::new(), Vec::new());
+    for _ in 0..8 {
+        let started = std::time::Instant::now();
+        let answer = client.send(&request);
+        let elapsed = started.elapsed().as_secs_f64();
+        assert_eq!(answer["status"], "out_of_time", "{answer}");
+        for input in ["dilution", "Q_K"] {
+            assert!(
+                answer["u"][input].as_f64().is_some_and(f64::is_finite),
+                "{answer}"
+            );
+        }
+        round_trip.push((elapsed - budget) * 1e3);
+        compute.push((answer["compute_us"].as_f64().unwrap() * 1e-6 - budget) * 1e3);
+    }
+    round_trip.sort_by(f64::total_cmp);
+    compute.sort_by(f64::total_cmp);
+    eprintln!("past the {budget} s budget, ms: round trip {round_trip:.2?}, compute {compute:.2?}");
+    // The budget is checked between iterations, so an answer comes after the deadline by at
+    // most one iteration, plus the transport and the scheduling of a loaded machine. The
+    // deadline + 1 ms bound is not robust on a shared 2-core machine, nor in the test profile
+    // where an iteration is slower (release, load 8: the server's own time 0.3-0.8 ms past
+    // the deadline, the round trip 0.6-6.4 ms past): the bounds here are 20 ms past the
+    // deadline for the server's time and 100 ms for the round trip.
+    assert!(
+        compute.iter().all(|&t| t <= 20.0),
+        "{compute:?} ms past the deadline"
+    );
+    assert!(
+        round_trip.iter().all(|&t| t <= 100.0),
+        "{round_trip:?} ms past the deadline"
+    );
+}
+
 #[test]
 fn a_client_reconnects_after_a_server_restart() {
     let mut server = serve(ROBOT, &[]);
