@@ -465,3 +465,110 @@ fn remote_opcua_needs_allow_remote_and_a_users_file() {
         "less than the sample time",
     );
 }
+
+#[test]
+fn with_allow_remote_only_sign_and_encrypt_with_a_user_and_a_trusted_certificate_connects() {
+    use opcua::client::Password;
+    let dir = temp_dir("remote");
+    let (server_pki, client_pki, users) =
+        (dir.join("server"), dir.join("client"), dir.join("users"));
+    std::fs::write(&users, "operator:correct horse\n").unwrap();
+    // On a loopback address, --allow-remote gives the remote configuration.
+    let server = serve(
+        ROBOT,
+        &[
+            "--allow-remote",
+            "--opcua-users",
+            users.to_str().unwrap(),
+            "--opcua-pki",
+            server_pki.to_str().unwrap(),
+        ],
+    );
+    assert!(
+        server_pki.join("own/cert.der").exists(),
+        "a self-signed pair is created"
+    );
+    assert!(server_pki.join("private/private.pem").exists());
+    runtime().block_on(async {
+        let build = || {
+            ClientBuilder::new()
+                .application_name("strata test client")
+                .application_uri("urn:strata:test-client")
+                .pki_dir(&client_pki)
+                .create_sample_keypair(true)
+                .trust_server_certs(true)
+                .session_retry_limit(0)
+                .client()
+                .expect("a client")
+        };
+        let (url, namespace) = (server.url.clone(), server.namespace.clone());
+        let url = url.as_str();
+        let none: EndpointDescription = (
+            url,
+            "None",
+            MessageSecurityMode::None,
+            UserTokenPolicy::anonymous(),
+        )
+            .into();
+        assert!(
+            build()
+                .connect_to_matching_endpoint(none, IdentityToken::Anonymous)
+                .await
+                .is_err(),
+            "no None endpoint"
+        );
+        let secure = || -> EndpointDescription {
+            (
+                url,
+                "Basic256Sha256",
+                MessageSecurityMode::SignAndEncrypt,
+                UserTokenPolicy::anonymous(),
+            )
+                .into()
+        };
+        // A refused session ends its event loop or times out; a good one connects in far
+        // less than the 10 s given to it.
+        let attempt = |password: &'static str, wait: u64| {
+            let mut client = build();
+            let endpoint = secure();
+            let namespace = namespace.clone();
+            async move {
+                let (session, event_loop) = client
+                    .connect_to_matching_endpoint(
+                        endpoint,
+                        IdentityToken::UserName("operator".into(), Password::new(password)),
+                    )
+                    .await
+                    .expect("a Sign&Encrypt endpoint");
+                let handle = event_loop.spawn();
+                let connected =
+                    tokio::time::timeout(Duration::from_secs(wait), session.wait_for_connection())
+                        .await
+                        .unwrap_or(false);
+                let namespace = if connected {
+                    session.get_namespace_index(&namespace).await.ok()
+                } else {
+                    None
+                };
+                handle.abort();
+                namespace
+            }
+        };
+        // The client's certificate is not trusted yet: refused, and copied to rejected/.
+        assert_eq!(attempt("correct horse", 3).await, None);
+        let rejected: Vec<_> = std::fs::read_dir(server_pki.join("rejected"))
+            .unwrap()
+            .flatten()
+            .collect();
+        assert_eq!(rejected.len(), 1, "the refused certificate is kept");
+        std::fs::rename(
+            rejected[0].path(),
+            server_pki.join("trusted").join(rejected[0].file_name()),
+        )
+        .unwrap();
+        assert_eq!(attempt("wrong password", 3).await, None);
+        assert!(attempt("correct horse", 10).await.is_some());
+    });
+    drop(server);
+    let _ = std::fs::remove_dir_all(dir);
+}
