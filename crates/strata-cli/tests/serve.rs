@@ -461,3 +461,21 @@ fn remote_addresses_need_allow_remote_and_a_token_file() {
     assert_eq!(output.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&output.stderr).contains("--token-file"));
 }
+
+/// A build without the `opcua` feature refuses `--opcua` before it binds anything, saying how
+/// to get it (exit 2, as any bad setting).
+#[cfg(not(feature = "opcua"))]
+#[test]
+fn without_the_opcua_feature_opcua_is_refused_with_how_to_get_it() {
+    let output = Command::new(env!("CARGO_BIN_EXE_strata"))
+        .args(["serve", &repo_file("scenarios/two_tank/open_loop.toml")])
+        .args(["--opcua", "127.0.0.1:0"])
+        .output()
+        .expect("strata runs");
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("built without OPC UA") && stderr.contains("--features opcua"),
+        "{stderr}"
+    );
+}

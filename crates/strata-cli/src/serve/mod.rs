@@ -8,11 +8,16 @@
 //! `open`) is here, once; the transports only carry values in and out.
 
 mod line;
+#[cfg(feature = "opcua")]
 mod opcua;
+#[cfg(not(feature = "opcua"))]
+#[path = "opcua_absent.rs"]
+mod opcua;
+mod opcua_settings;
 
 use std::path::Path;
 use std::process::ExitCode;
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::{Arc, Mutex};
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
 use strata::StrataError;
@@ -23,7 +28,7 @@ use strata::scenario::Scenario;
 use crate::error::CliError;
 
 pub use self::line::Settings as LineSettings;
-pub use self::opcua::{Mode as OpcuaMode, Settings as OpcuaSettings};
+pub use self::opcua_settings::{Mode as OpcuaMode, Settings as OpcuaSettings};
 
 /// The line protocol's address when no transport is named.
 pub const DEFAULT_LISTEN: &str = "127.0.0.1:7700";
@@ -104,7 +109,8 @@ impl Plant {
 pub(crate) type SharedPlant = Arc<Mutex<Plant>>;
 
 /// The plant behind `shared`, or `None` if a step panicked while holding it (until a reset).
-pub(crate) fn lock(shared: &SharedPlant) -> Option<MutexGuard<'_, Plant>> {
+#[cfg(feature = "opcua")]
+pub(crate) fn lock(shared: &SharedPlant) -> Option<std::sync::MutexGuard<'_, Plant>> {
     shared.lock().ok()
 }
 

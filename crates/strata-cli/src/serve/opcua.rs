@@ -30,37 +30,8 @@ use opcua::types::{DataTypeId, DataValue, NodeId, StatusCode, Variant};
 use strata::online::OnlineController;
 
 use super::SharedPlant;
+use super::opcua_settings::{Mode, Settings};
 use crate::error::CliError;
-
-/// How the server is timed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Mode {
-    /// The client writes the measurements, then `trigger`; the server steps and publishes.
-    Triggered,
-    /// The server steps at the sample time on its own clock with the measurements present.
-    Periodic,
-}
-
-/// The settings of the OPC UA transport, each with its command-line flag.
-#[derive(Debug, Clone)]
-pub struct Settings {
-    /// `--opcua`: address to bind, HOST:PORT (port 0: any free port, printed).
-    pub address: String,
-    /// `--opcua-mode`: triggered (default) or periodic.
-    pub mode: Mode,
-    /// `--writable-references`: the client may write `reference.NAME`.
-    pub writable_references: bool,
-    /// `--opcua-users`: a file of `USER:PASSWORD` lines (needed with `--allow-remote`).
-    pub users_file: Option<PathBuf>,
-    /// `--opcua-pki`: the server's PKI folder (its certificate, its key, trusted and
-    /// rejected client certificates); `None`: `pki` with `--allow-remote`, else a folder in
-    /// the system's temporary directory (a None-security endpoint needs no certificate, but
-    /// the server keeps the folder's layout).
-    pub pki_dir: Option<PathBuf>,
-    /// `--opcua-deadline`: in periodic mode, seconds after each sample's start at which its
-    /// answer is published; `None`: half the sample time.
-    pub deadline: Option<f64>,
-}
 
 /// Largest users file read, bytes.
 const MAX_USERS_BYTES: u64 = 64 * 1024;
