@@ -8,6 +8,7 @@ mod horizon;
 mod objective;
 mod output_limit;
 mod priority;
+mod residual;
 
 pub use crate::bounds::{Bounds, Interval};
 pub use control_problem::ControlProblem;
@@ -18,3 +19,4 @@ pub use output_limit::{DEFAULT_SOFT_LINEAR, DEFAULT_SOFT_QUADRATIC, OutputLimit}
 pub use priority::{
     InLevelRule, Priorities, PriorityLevel, WeightedGoal, combined_fitness, is_met, level_fitness,
 };
+pub use residual::{ResidualBand, ResidualOrder};

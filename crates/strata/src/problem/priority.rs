@@ -15,6 +15,10 @@ pub struct WeightedGoal {
     pub goal: Goal,
     /// Weight `ω_i ≥ 0` inside the level (irrelevant when the level has one goal).
     pub weight: f64,
+    /// A critical goal is a hard constraint for the exact (lexicographic) solvers: its
+    /// residuals must be zero, and a plan that cannot meet it is refused with an infeasible
+    /// status instead of relaxed. A setpoint goal can be critical only with a tolerance > 0.
+    pub critical: bool,
 }
 
 /// One priority level `G_l`.
@@ -153,7 +157,11 @@ impl Priorities {
             levels: goals
                 .into_iter()
                 .map(|goal| PriorityLevel {
-                    goals: vec![WeightedGoal { goal, weight: 1.0 }],
+                    goals: vec![WeightedGoal {
+                        goal,
+                        weight: 1.0,
+                        critical: false,
+                    }],
                 })
                 .collect(),
             rule: InLevelRule::default(),
@@ -166,7 +174,11 @@ impl Priorities {
         self.levels.push(PriorityLevel {
             goals: goals
                 .into_iter()
-                .map(|(goal, weight)| WeightedGoal { goal, weight })
+                .map(|(goal, weight)| WeightedGoal {
+                    goal,
+                    weight,
+                    critical: false,
+                })
                 .collect(),
         });
         self
@@ -218,6 +230,17 @@ impl Priorities {
                 }
                 weight_sum += weighted.weight;
                 resolve_goal(&mut weighted.goal, &field, info, bounds)?;
+                if weighted.critical
+                    && let GoalKind::Setpoint { tolerance: 0.0, .. } = weighted.goal.kind
+                {
+                    return Err(ControlError::invalid(
+                        format!("{field}.critical"),
+                        "true on a setpoint goal without tolerance",
+                        "critical = true on a range or extremum goal, or on a setpoint goal \
+                         with a tolerance > 0 (an exact reference trajectory cannot be held \
+                         as a hard constraint)",
+                    ));
+                }
             }
             if level.goals.len() > 1 && weight_sum <= 0.0 {
                 return Err(ControlError::invalid(

@@ -58,6 +58,8 @@ struct GoalSection {
     threshold: Option<f64>,
     #[serde(default = "one")]
     weight: f64,
+    #[serde(default)]
+    critical: bool,
 }
 
 fn one() -> f64 {
@@ -332,6 +334,7 @@ fn priorities(
             goals.push(WeightedGoal {
                 goal: parsed,
                 weight: s.weight,
+                critical: s.critical,
             });
         }
         out.push(PriorityLevel { goals });

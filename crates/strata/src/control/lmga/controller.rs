@@ -157,6 +157,16 @@ impl<M: DiscreteModel + ?Sized> PredictiveController<GaSolver<M>, M> {
                     });
                 }
                 let resolved = priorities.resolve(&info, &problem.bounds)?;
+                if let Some((l, g)) = resolved.levels.iter().enumerate().find_map(|(l, level)| {
+                    level.goals.iter().position(|g| g.critical).map(|g| (l, g))
+                }) {
+                    return Err(ControlError::invalid(
+                        format!("levels[{l}].goals[{g}].critical"),
+                        "true",
+                        "critical = false for the genetic algorithm (its goals are ranked, not \
+                         held as constraints); critical goals need kind = \"epsac\"",
+                    ));
+                }
                 let name = if resolved.levels.iter().all(|l| l.goals.len() == 1) {
                     "lmga"
                 } else {
