@@ -1,0 +1,308 @@
+//! Goals as residuals and the exact lexicographic solver: at random plans a goal's residuals
+//! add up to its objective (every kind); on random small linearised problems the level-by-level
+//! QPs give a point no grid point beats lexicographically (a lower level never improves at the
+//! cost of a higher one), conflicts make the lower level give way, and critical goals are hard.
+
+#![allow(clippy::needless_range_loop)]
+
+use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use strata::problem::{
+    ExtremumSense, Goal, GoalKind, GoalSignal, HorizonView, ResidualBand, ResidualOrder, Setpoint,
+};
+use strata::solve::qp::{QpBackend, QpSettings, QpSolver};
+use strata::solve::{
+    LexicographicProblem, LexicographicSolver, LexicographicStatus, PriorityTolerance,
+};
+
+/// A random goal of kind `kind` (0 range, 1 setpoint, 2 setpoint with tolerance, 3 minimise,
+/// 4 maximise) on output 0, output 1 or input 0.
+fn random_goal(rng: &mut ChaCha8Rng, kind: usize) -> Goal {
+    let signal = match rng.random_range(0..3) {
+        0 => GoalSignal::Output(0),
+        1 => GoalSignal::Output(1),
+        _ => GoalSignal::Input(0),
+    };
+    let a: f64 = rng.random_range(-5.0..5.0);
+    let b: f64 = a + rng.random_range(0.0..4.0);
+    let alpha = rng.random_range(0.0..0.99);
+    match kind {
+        0 => Goal::range("g", signal, a, b),
+        1 => Goal::setpoint("g", signal, a, alpha),
+        2 => Goal::setpoint("g", signal, a, alpha).with_tolerance(rng.random_range(0.01..2.0)),
+        3 => Goal::extremum("g", signal, ExtremumSense::Minimize, Some(a)),
+        _ => Goal::extremum("g", signal, ExtremumSense::Maximize, Some(a)),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 300,
+        rng_seed: RngSeed::Fixed(0x1e5_2026),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
+
+    #[test]
+    fn residuals_add_up_to_the_goal_objective(
+        seed in 0u64..1_000_000,
+        kind in 0usize..5,
+        p in 1usize..25,
+        nan_reference in proptest::bool::ANY,
+    ) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut goal = random_goal(&mut rng, kind);
+        if nan_reference
+            && let GoalKind::Setpoint { setpoint, .. } = &mut goal.kind
+        {
+            *setpoint = Setpoint::FollowReference;
+        }
+        let outputs: Vec<f64> = (0..2 * p).map(|_| rng.random_range(-8.0..8.0)).collect();
+        let inputs: Vec<f64> = (0..p).map(|_| rng.random_range(-8.0..8.0)).collect();
+        let view = HorizonView { outputs: &outputs, inputs: &inputs, output_dim: 2, input_dim: 1 };
+        let mut reference = vec![0.0; p];
+        // A NaN closed-loop reference (not yet set) gives a NaN trajectory: no terms.
+        goal.reference_trajectory(rng.random_range(-8.0..8.0), f64::NAN, &mut reference);
+        let objective = goal.objective(&view, &reference);
+        let (mut bands, mut residuals) = (Vec::new(), Vec::new());
+        goal.residuals(&view, &reference, &mut bands, &mut residuals);
+        let order = goal.residual_order();
+        prop_assert_eq!(order == ResidualOrder::Linear, kind >= 3);
+        let sum: f64 = residuals.iter().map(|r| order.cost(*r)).sum();
+        prop_assert!(
+            (sum - objective).abs() <= 1e-12 * (1.0 + objective),
+            "Σ r² = {sum}, J = {objective}"
+        );
+    }
+}
+
+/// Levels of a random problem: per level, terms `(constant, gradient, band, order, weight)`.
+type Terms = Vec<(usize, f64, Vec<f64>, ResidualBand, ResidualOrder, f64)>;
+
+fn random_problem(seed: u64, n: usize, levels: usize) -> Terms {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut terms = Vec::new();
+    for level in 0..levels {
+        for _ in 0..rng.random_range(1..4) {
+            let gradient: Vec<f64> = (0..n).map(|_| rng.random_range(-2.0..2.0)).collect();
+            let constant = rng.random_range(-2.0..2.0);
+            let low: f64 = rng.random_range(-2.0..2.0);
+            let (low, high, order) = match rng.random_range(0..4) {
+                0 => (low, low, ResidualOrder::Squared),
+                1 => (
+                    low,
+                    low + rng.random_range(0.0..1.0),
+                    ResidualOrder::Squared,
+                ),
+                2 => (f64::NEG_INFINITY, low, ResidualOrder::Linear),
+                _ => (low, f64::INFINITY, ResidualOrder::Squared),
+            };
+            let weight = rng.random_range(0.5..3.0);
+            terms.push((
+                level,
+                constant,
+                gradient,
+                ResidualBand {
+                    sample: 0,
+                    low,
+                    high,
+                },
+                order,
+                weight,
+            ));
+        }
+    }
+    terms
+}
+
+fn build(n: usize, levels: usize, terms: &Terms, bound: f64) -> LexicographicProblem {
+    let mut p = LexicographicProblem::new(n, levels);
+    for c in 0..n {
+        p.push_hard_row(-bound, bound)[c] = 1.0;
+    }
+    for (level, constant, gradient, band, order, weight) in terms {
+        p.push_term(*level, *constant, *band, *weight, *order, false)
+            .copy_from_slice(gradient);
+    }
+    p
+}
+
+/// `J` of every level at `x`.
+fn objectives(levels: usize, terms: &Terms, x: &[f64]) -> Vec<f64> {
+    let mut j = vec![0.0; levels];
+    for (level, constant, gradient, band, order, weight) in terms {
+        let v = constant + gradient.iter().zip(x).map(|(a, b)| a * b).sum::<f64>();
+        j[*level] += weight * order.cost(band.residual(v));
+    }
+    j
+}
+
+fn qp() -> QpSolver {
+    QpSolver::new(QpSettings::default(), QpBackend::Automatic).expect("default settings")
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 200,
+        rng_seed: RngSeed::Fixed(0x1e5_0001),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
+
+    /// For every level `k`, no grid point that does at least as well as the solution on every
+    /// higher level does better on level `k` (beyond the rounding of the tolerances); in
+    /// particular level 1 is never worse than its grid minimum.
+    #[test]
+    fn no_grid_point_beats_the_solution_lexicographically(
+        seed in 0u64..1_000_000,
+        n in 1usize..3,
+        levels in 1usize..4,
+    ) {
+        let terms = random_problem(seed, n, levels);
+        let bound = 1.0;
+        let problem = build(n, levels, &terms, bound);
+        let tolerance = PriorityTolerance { relative: 0.0, absolute: 1e-9 };
+        let mut solver = LexicographicSolver::new(tolerance);
+        let mut qp = qp();
+        let solution = solver.solve(&problem, &mut qp, None).clone();
+        prop_assert_eq!(solution.status, LexicographicStatus::Solved, "{:?}", solution);
+        let x = &solution.point;
+        prop_assert!(x.iter().all(|v| v.abs() <= bound + 1e-9));
+        let at = objectives(levels, &terms, x);
+        for (l, outcome) in solution.levels.iter().enumerate() {
+            prop_assert!((outcome.violation - at[l]).abs() <= 1e-9 * (1.0 + at[l]));
+        }
+        let steps = if n == 1 { 4000 } else { 200 };
+        let mut grid = vec![0.0; n];
+        let total = (steps + 1usize).pow(n as u32);
+        for index in 0..total {
+            let mut rest = index;
+            for c in 0..n {
+                grid[c] = -bound + 2.0 * bound * (rest % (steps + 1)) as f64 / steps as f64;
+                rest /= steps + 1;
+            }
+            let jg = objectives(levels, &terms, &grid);
+            for k in 0..levels {
+                // Level 1: the μ-regularisation and the QP's feasibility tolerance only. Below
+                // it, a grid point as good on the higher levels is within about √(1e-9) of
+                // their optimal set (a squared level grows quadratically off it), which moves
+                // a lower level's J by far less than 1e-3; an ordering error moves it by O(1).
+                let slack = if k == 0 { 1e-6 } else { 1e-3 } * (1.0 + jg[k]);
+                prop_assert!(
+                    at[k] <= jg[k] + slack,
+                    "level {} J = {} but the grid point {:?} gives {} with higher levels {:?} ≤ {:?}",
+                    k + 1, at[k], grid, jg[k], &jg[..k], &at[..k]
+                );
+                // Only points at least as good on level k can constrain the levels below.
+                if jg[k] > at[k] + 1e-9 * (1.0 + at[k]) {
+                    break;
+                }
+            }
+        }
+    }
+}
+
+/// Two goals the plan cannot meet together: x ≥ 0.5 first, x ≤ 0 second. The higher level is
+/// met, the lower gives way by exactly the conflict, and swapping the order swaps the answer.
+#[test]
+fn in_a_conflict_the_lower_level_gives_way() {
+    let mut qp = qp();
+    let solve = |first: (f64, f64), second: (f64, f64), qp: &mut QpSolver| {
+        let mut p = LexicographicProblem::new(1, 2);
+        p.push_hard_row(-1.0, 1.0)[0] = 1.0;
+        for (level, (low, high)) in [first, second].into_iter().enumerate() {
+            p.push_term(
+                level,
+                0.0,
+                ResidualBand {
+                    sample: 0,
+                    low,
+                    high,
+                },
+                1.0,
+                ResidualOrder::Squared,
+                false,
+            )[0] = 1.0;
+        }
+        let mut s = LexicographicSolver::new(PriorityTolerance::default());
+        s.solve(&p, qp, None).clone()
+    };
+    let a = solve((0.5, f64::INFINITY), (f64::NEG_INFINITY, 0.0), &mut qp);
+    assert_eq!(a.status, LexicographicStatus::Solved);
+    assert!((a.point[0] - 0.5).abs() < 1e-5, "{:?}", a.point);
+    assert!(a.levels[0].met && !a.levels[1].met);
+    assert!((a.levels[1].violation - 0.25).abs() < 1e-5);
+    let b = solve((f64::NEG_INFINITY, 0.0), (0.5, f64::INFINITY), &mut qp);
+    assert!(b.point[0].abs() < 1e-5, "{:?}", b.point);
+    assert!(b.levels[0].met && !b.levels[1].met);
+}
+
+/// A critical goal is a hard constraint: it holds even against a higher level, and when the
+/// hard rows cannot meet it the solve says infeasible instead of relaxing it.
+#[test]
+fn a_critical_goal_is_hard_and_its_infeasibility_a_status() {
+    let mut qp = qp();
+    let mut p = LexicographicProblem::new(1, 2);
+    p.push_hard_row(-1.0, 1.0)[0] = 1.0;
+    p.push_term(
+        0,
+        0.0,
+        ResidualBand {
+            sample: 0,
+            low: 0.8,
+            high: f64::INFINITY,
+        },
+        1.0,
+        ResidualOrder::Squared,
+        false,
+    )[0] = 1.0;
+    p.push_term(
+        1,
+        0.0,
+        ResidualBand {
+            sample: 0,
+            low: f64::NEG_INFINITY,
+            high: 0.3,
+        },
+        1.0,
+        ResidualOrder::Squared,
+        true,
+    )[0] = 1.0;
+    let mut s = LexicographicSolver::new(PriorityTolerance::default());
+    let solution = s.solve(&p, &mut qp, None).clone();
+    assert_eq!(solution.status, LexicographicStatus::Solved);
+    assert!(solution.point[0] <= 0.3 + 1e-9, "{:?}", solution.point);
+    assert!((solution.levels[0].violation - 0.25).abs() < 1e-6);
+    // Now out of reach of the hard rows: x ≥ 2 with |x| ≤ 1.
+    let mut p = LexicographicProblem::new(1, 1);
+    p.push_hard_row(-1.0, 1.0)[0] = 1.0;
+    p.push_term(
+        0,
+        0.0,
+        ResidualBand {
+            sample: 0,
+            low: 2.0,
+            high: f64::INFINITY,
+        },
+        1.0,
+        ResidualOrder::Squared,
+        true,
+    )[0] = 1.0;
+    let solution = s.solve(&p, &mut qp, None).clone();
+    assert_eq!(solution.status, LexicographicStatus::Infeasible);
+}
+
+#[test]
+fn a_negative_or_zero_tolerance_is_refused_naming_the_field() {
+    let bad = PriorityTolerance {
+        relative: -1.0,
+        absolute: 0.0,
+    };
+    let problems = bad.problems("priority_tolerance");
+    let text: Vec<String> = problems.iter().map(ToString::to_string).collect();
+    assert_eq!(problems.len(), 2, "{text:?}");
+    assert!(text[0].contains("priority_tolerance.relative"), "{text:?}");
+    assert!(text[1].contains("priority_tolerance.absolute"), "{text:?}");
+}
