@@ -6,7 +6,7 @@ use crate::error::ControlError;
 use crate::estimate::{DisturbanceFilter, Estimator, OutputDisturbance};
 use crate::parametrize::Parametrization;
 use crate::predict::{MovePlan, PredictionDims};
-use crate::problem::{ControlProblem, Objective, OutputLimit, Tracking};
+use crate::problem::{ControlProblem, Objective, OutputLimit, Priorities, Tracking};
 use crate::solve::TrackingQp;
 use crate::solve::qp::QpSolver;
 
@@ -15,6 +15,9 @@ use super::TrackingQpSettings;
 /// The parts of a tracking problem a tracking controller works with.
 pub(crate) struct TrackingSetup {
     pub tracking: Tracking,
+    /// The prioritised goals, resolved against the bounds (a controller that accepts them;
+    /// `tracking` is then the default and unused).
+    pub priorities: Option<Priorities>,
     pub move_plan: MovePlan,
     pub dims: PredictionDims,
     pub limits: Vec<OutputLimit>,
@@ -26,9 +29,30 @@ pub(crate) fn tracking_setup(
     problem: &ControlProblem,
     controller: &str,
 ) -> Result<TrackingSetup, ControlError> {
+    setup(problem, controller, false)
+}
+
+/// [`tracking_setup`] for a controller that also solves prioritised goals exactly (EPSAC):
+/// those accept the stair-like plan as well.
+pub(crate) fn prioritised_setup(
+    problem: &ControlProblem,
+    controller: &str,
+) -> Result<TrackingSetup, ControlError> {
+    setup(problem, controller, true)
+}
+
+fn setup(
+    problem: &ControlProblem,
+    controller: &str,
+    accepts_priorities: bool,
+) -> Result<TrackingSetup, ControlError> {
     problem.validate()?;
-    let tracking = match &problem.objective {
-        Objective::Tracking(t) => t.clone(),
+    let (tracking, priorities) = match &problem.objective {
+        Objective::Tracking(t) => (t.clone(), None),
+        Objective::Prioritised(p) if accepts_priorities => (
+            Tracking::default(),
+            Some(p.resolve(problem.model.info(), &problem.bounds)?),
+        ),
         Objective::Prioritised(_) => {
             return Err(ControlError::invalid(
                 "objective",
@@ -40,7 +64,7 @@ pub(crate) fn tracking_setup(
             ));
         }
     };
-    if let Parametrization::StairLike(_) = problem.parametrization {
+    if let (Parametrization::StairLike(_), None) = (&problem.parametrization, &priorities) {
         return Err(ControlError::invalid(
             "parametrization",
             "stair_like",
@@ -55,6 +79,7 @@ pub(crate) fn tracking_setup(
         .collect();
     Ok(TrackingSetup {
         tracking,
+        priorities,
         move_plan,
         dims,
         limits,

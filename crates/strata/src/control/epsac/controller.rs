@@ -2,12 +2,13 @@
 //! around [`EpsacSolver`].
 
 use super::info::EpsacInfo;
+use super::levels::EpsacLevels;
 use super::settings::EpsacSettings;
 use super::solver::EpsacSolver;
 use super::workspace::EpsacWorkspace;
 use crate::control::PredictiveController;
 use crate::control::tracking_setup::{
-    TrackingSetup, default_estimator, tracking_qp_solver, tracking_setup,
+    TrackingSetup, default_estimator, prioritised_setup, tracking_qp_solver,
 };
 use crate::error::ControlError;
 use crate::problem::ControlProblem;
@@ -22,8 +23,11 @@ use crate::problem::ControlProblem;
 /// applied. A non-finite measurement gives `NumericalFailure` with the previous input held
 /// (projected onto the bounds). Wrong dimensions and a non-finite previous input are errors.
 ///
-/// The problem must have a tracking objective and a control-horizon parametrisation (with or
-/// without move blocking). The default estimator is
+/// The problem has a tracking objective with a control-horizon parametrisation (with or
+/// without move blocking), or prioritised goals (`[[problem.levels]]`) with a control horizon
+/// or the stair-like plan: then each iteration solves the goals' lexicographic QP
+/// ([`LexicographicSolver`](crate::solve::LexicographicSolver)) instead of the tracking QP,
+/// and the account of each level is written as `diag.level.N.violation` / `.met`. The default estimator is
 /// [`OutputDisturbance`](crate::estimate::OutputDisturbance) (integrating).
 pub type EpsacController = PredictiveController<EpsacSolver>;
 
@@ -38,13 +42,29 @@ impl PredictiveController<EpsacSolver> {
         settings.validate(problem.model.info())?;
         let TrackingSetup {
             tracking,
+            priorities,
             move_plan,
             dims,
             limits,
-        } = tracking_setup(&problem, "EPSAC")?;
+        } = prioritised_setup(&problem, "EPSAC")?;
         let scales = settings.input_scales(&problem.bounds);
         let workspace = EpsacWorkspace::new(&move_plan, dims, scales, &problem.bounds);
-        let qp = tracking_qp_solver(&settings.tracking, dims)?;
+        let mut qp = tracking_qp_solver(&settings.tracking, dims)?;
+        let levels = match &priorities {
+            None => None,
+            Some(priorities) => {
+                let levels = EpsacLevels::new(
+                    priorities,
+                    &limits,
+                    &problem.bounds,
+                    dims,
+                    settings.priority_tolerance,
+                )?;
+                let (variables, rows) = levels.largest(dims, &problem.bounds);
+                qp.reserve(variables, rows);
+                Some(Box::new(levels))
+            }
+        };
         let estimator = default_estimator(&problem, initial_state)?;
         let name = format!("epsac_{}", settings.sensitivity.as_str());
         let solver = EpsacSolver {
@@ -56,6 +76,7 @@ impl PredictiveController<EpsacSolver> {
             qp,
             name,
             info: EpsacInfo::not_solved(),
+            levels,
         };
         Ok(Self::from_parts(problem, solver, estimator))
     }

@@ -9,6 +9,7 @@ use crate::control::settings_data::as_u64;
 use crate::error::ControlError;
 use crate::model::ModelInfo;
 use crate::problem::Bounds;
+use crate::solve::PriorityTolerance;
 
 pub use crate::predict::SensitivityMethod;
 
@@ -30,6 +31,10 @@ pub struct EpsacSettings {
     /// [`SensitivityMethod::LtvDirectional`]: `h = ε·max(s, |u|)` (the one perturbation rule,
     /// [`perturbation_steps`](crate::predict::perturbation_steps)).
     pub perturbation_step: f64,
+    /// With prioritised goals: how much a lower level may cost a higher one's optimum
+    /// (`priority_tolerance = { relative = 1e-6, absolute = 1e-6 }`), see
+    /// [`PriorityTolerance`].
+    pub priority_tolerance: PriorityTolerance,
     /// The tracking QP's regularisation, input scales, backend and time budget (shared with
     /// NMPC).
     #[serde(skip)]
@@ -43,6 +48,7 @@ impl Default for EpsacSettings {
             max_iterations: 10,
             tolerance: 1e-8,
             perturbation_step: 1e-6,
+            priority_tolerance: PriorityTolerance::default(),
             tracking: TrackingQpSettings::default(),
         }
     }
@@ -68,6 +74,7 @@ impl EpsacSettings {
                 problems.push(ControlError::invalid(field, v, "a finite number > 0"));
             }
         }
+        problems.extend(self.priority_tolerance.problems("priority_tolerance"));
         problems.extend(self.tracking.problems(info));
         problems
     }

@@ -7,6 +7,7 @@
 use std::time::Duration;
 
 use super::info::EpsacInfo;
+use super::levels::{EpsacLevels, rebase_stair, step_plan};
 use super::settings::EpsacSettings;
 use super::workspace::EpsacWorkspace;
 use crate::control::ControlStatus;
@@ -15,8 +16,8 @@ use crate::predict::{
     MovePlan, RecedingPlan, SensitivityMethod, output_sensitivities, perturbation_steps, rollout,
 };
 use crate::problem::{OutputLimit, Tracking};
-use crate::solve::QpInputs;
 use crate::solve::qp::{QpRescue, QpSolver, QpStatus};
+use crate::solve::{LexicographicStatus, QpInputs};
 
 /// Nonlinear EPSAC's algorithm: per sample, from the plan the shell shifted, repeat
 /// 1. the base response `y_base` of the nonlinear model driven by `u_base` from the
@@ -37,6 +38,8 @@ pub struct EpsacSolver {
     pub(crate) qp: QpSolver,
     pub(crate) name: String,
     pub(crate) info: EpsacInfo,
+    /// The prioritised objective (none: the tracking objective).
+    pub(crate) levels: Option<Box<EpsacLevels>>,
 }
 
 impl EpsacSolver {
@@ -54,6 +57,11 @@ impl EpsacSolver {
     pub fn info(&self) -> &EpsacInfo {
         &self.info
     }
+
+    /// The prioritised objective and its last account (none for a tracking problem).
+    pub fn levels(&self) -> Option<&EpsacLevels> {
+        self.levels.as_deref()
+    }
 }
 
 impl StepSolver for EpsacSolver {
@@ -67,6 +75,9 @@ impl StepSolver for EpsacSolver {
 
     fn skip(&mut self) {
         self.info = EpsacInfo::not_solved();
+        if let Some(levels) = &mut self.levels {
+            levels.outcomes.clear();
+        }
     }
 
     fn reset(&mut self) {
@@ -75,9 +86,15 @@ impl StepSolver for EpsacSolver {
 
     fn write_info(&self, diagnostics: &mut Vec<(&'static str, f64)>) {
         self.info.write(diagnostics);
+        if let Some(levels) = &self.levels {
+            levels.write(diagnostics);
+        }
     }
 
     fn solve(&mut self, context: &StepContext<'_>, receding: &mut RecedingPlan) -> StepOutcome {
+        if self.levels.is_some() {
+            return self.solve_prioritised(context, receding);
+        }
         let d = self.workspace.dims;
         let cols = d.cols();
         self.info = EpsacInfo::not_solved();
@@ -190,6 +207,137 @@ impl StepSolver for EpsacSolver {
         }
         // The last iterate is applied when the iteration ended normally, at the cap or out of
         // time, after at least one finite step.
+        let usable = matches!(
+            status,
+            ControlStatus::Solved | ControlStatus::MaxIterations | ControlStatus::OutOfTime
+        ) && self.info.iterations > 0
+            && self.info.final_du2.is_finite();
+        StepOutcome {
+            status,
+            iterations: self.info.iterations,
+            usable,
+        }
+    }
+}
+
+impl EpsacSolver {
+    /// One sample on prioritised goals: the iteration of [`solve`](StepSolver::solve) with the
+    /// lexicographic QP of the goals' linearised residuals in place of the tracking QP.
+    fn solve_prioritised(
+        &mut self,
+        context: &StepContext<'_>,
+        receding: &mut RecedingPlan,
+    ) -> StepOutcome {
+        let Some(levels) = self.levels.as_deref_mut() else {
+            return StepOutcome::failed(ControlStatus::NumericalFailure, 0);
+        };
+        let d = self.workspace.dims;
+        self.info = EpsacInfo::not_solved();
+        levels.outcomes.clear();
+        let problem = context.problem;
+        let obs = context.observation;
+        let model = problem.model.as_ref();
+        let x0 = context.state;
+        if let crate::parametrize::Parametrization::StairLike(_) = problem.parametrization {
+            rebase_stair(
+                &mut receding.plan,
+                &self.move_plan,
+                &problem.bounds,
+                obs.previous_input,
+            );
+        }
+        levels.start_sample(obs.outputs, obs.reference, obs.previous_input, d.n2);
+        let termination =
+            context.termination(self.settings.tolerance, self.settings.max_iterations);
+        let mut status = ControlStatus::MaxIterations;
+        for iteration in termination.iterations() {
+            if termination.out_of_time(iteration) {
+                status = ControlStatus::OutOfTime;
+                break;
+            }
+            self.info.iterations = iteration;
+            let ws = &mut self.workspace;
+            if !rollout(model, x0, &receding.plan, &mut ws.states, &mut ws.outputs) {
+                status = ControlStatus::NumericalFailure;
+                break;
+            }
+            let relinearise =
+                !(self.settings.sensitivity == SensitivityMethod::Lti && iteration > 1);
+            if relinearise {
+                if self.settings.sensitivity.uses_differences() {
+                    perturbation_steps(
+                        self.settings.perturbation_step,
+                        &ws.tracking.scales,
+                        &receding.plan[..d.m],
+                        &mut ws.steps,
+                    );
+                }
+                let ok = output_sensitivities(
+                    model,
+                    &self.move_plan,
+                    self.settings.sensitivity,
+                    &ws.states,
+                    &receding.plan,
+                    &ws.outputs,
+                    &ws.steps,
+                    &mut ws.buffers,
+                    &mut ws.g,
+                );
+                if !ok {
+                    status = ControlStatus::NumericalFailure;
+                    break;
+                }
+            }
+            levels.assemble(
+                &self.move_plan,
+                d,
+                &problem.bounds,
+                &ws.tracking.scales,
+                &receding.plan,
+                &ws.outputs,
+                context.offset,
+                &ws.g,
+                obs.previous_input,
+            );
+            let solution = levels
+                .solver
+                .solve(&levels.problem, &mut self.qp, context.deadline);
+            self.info.qp_rescue = self.info.qp_rescue.max(solution.qp_rescue);
+            self.info.qp_iterations += solution.qp_iterations;
+            self.info.qp_status = solution.qp_status;
+            levels.outcomes.clear();
+            levels.outcomes.extend_from_slice(&solution.levels);
+            match solution.status {
+                LexicographicStatus::Solved => {}
+                LexicographicStatus::Infeasible => {
+                    status = ControlStatus::Infeasible;
+                    break;
+                }
+                LexicographicStatus::MaxTime => {
+                    status = ControlStatus::OutOfTime;
+                    break;
+                }
+                LexicographicStatus::Failed(_) => {
+                    status = ControlStatus::NumericalFailure;
+                    break;
+                }
+            }
+            let du2: f64 = solution.point.iter().map(|v| v * v).sum();
+            step_plan(
+                &mut receding.plan,
+                &self.move_plan,
+                &problem.bounds,
+                obs.previous_input,
+                &solution.point,
+                &ws.tracking.scales,
+            );
+            self.info.final_du2 = du2;
+            if termination.converged(du2) {
+                self.info.converged = true;
+                status = ControlStatus::Solved;
+                break;
+            }
+        }
         let usable = matches!(
             status,
             ControlStatus::Solved | ControlStatus::MaxIterations | ControlStatus::OutOfTime

@@ -102,6 +102,7 @@ impl PredictiveController<NmpcSolver> {
             move_plan,
             dims,
             limits,
+            ..
         } = tracking_setup(&problem, "NMPC")?;
         let scales = settings.input_scales(&problem.bounds);
         let estimator = default_estimator(&problem, initial_state)?;

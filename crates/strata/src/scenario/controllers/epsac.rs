@@ -1,5 +1,6 @@
-//! `kind = "epsac"`: the tracking problem of `[problem]` solved by nonlinear EPSAC
-//! (SPEC B.3). Every key is optional; defaults are those of [`EpsacSettings`]:
+//! `kind = "epsac"`: the problem of `[problem]` solved by nonlinear EPSAC (SPEC B.3): its
+//! tracking objective, or its priority levels exactly (the lexicographic QP). Every key is
+//! optional; defaults are those of [`EpsacSettings`]:
 //!
 //! ```toml
 //! [controller]
@@ -12,6 +13,8 @@
 //! input_scaling = { T1 = 40.0 }    # s per input (default: width of the input bounds, else 1)
 //! qp_backend = "automatic"         # automatic | active_set | clarabel
 //! # max_duration = 0.01            # time budget per step, seconds (default: none)
+//! # with [[problem.levels]]: how much a lower level may cost a higher one's optimum
+//! # priority_tolerance = { relative = 1e-6, absolute = 1e-6 }
 //! ```
 
 use super::super::error::Problems;

@@ -313,6 +313,7 @@ pub(crate) fn control_error(error: ControlError) -> ScenarioError {
                 "stair_constant",
                 "objective",
                 "parametrization",
+                "in_level_rule",
             ];
             let qualified = if field.starts_with("bounds.")
                 || field.starts_with("estimator")
