@@ -198,18 +198,21 @@ fn invalid_settings_are_errors_naming_the_field() {
 #[test]
 fn objectives_and_limits_epsac_cannot_use_are_errors() {
     let (model, bounds) = robot();
-    let goals = vec![Goal::range("g", GoalSignal::Output(0), 0.0, 1.0)];
-    let mut problem = ControlProblem::new(
-        model,
-        Objective::Prioritised(Priorities::lexicographic(goals)),
-    );
+    // Priority levels are solved exactly, but only with the weighted objective inside a
+    // level (the weighted mean of fitnesses is no sum of squares).
+    let mut priorities = Priorities::lexicographic(vec![]).then_level(vec![
+        (Goal::range("g", GoalSignal::Output(0), 0.0, 1.0), 1.0),
+        (Goal::range("h", GoalSignal::Output(1), 0.0, 1.0), 1.0),
+    ]);
+    priorities.rule = strata::problem::InLevelRule::WeightedFitness;
+    let mut problem = ControlProblem::new(model, Objective::Prioritised(priorities));
     problem.bounds = bounds.clone();
     let error = field_of(EpsacController::new(
         problem,
         EpsacSettings::default(),
         ROBOT_START.to_vec(),
     ));
-    assert_eq!(error, "objective");
+    assert_eq!(error, "in_level_rule");
     let (model, _) = robot();
     let mut problem = ControlProblem::new(model, Objective::Tracking(Tracking::default()));
     problem.bounds = bounds.clone();

@@ -169,7 +169,9 @@ proptest! {
         let solution = solver.solve(&problem, &mut qp, None).clone();
         prop_assert_eq!(solution.status, LexicographicStatus::Solved, "{:?}", solution);
         let x = &solution.point;
-        prop_assert!(x.iter().all(|v| v.abs() <= bound + 1e-9));
+        // The hard rows hold to the QP backends' feasibility: rounding for the dense solver,
+        // about 1e-8 for the interior-point backend a degenerate level falls back to.
+        prop_assert!(x.iter().all(|v| v.abs() <= bound + 1e-7), "{:?}", x);
         let at = objectives(levels, &terms, x);
         for (l, outcome) in solution.levels.iter().enumerate() {
             prop_assert!((outcome.violation - at[l]).abs() <= 1e-9 * (1.0 + at[l]));
@@ -305,4 +307,73 @@ fn a_negative_or_zero_tolerance_is_refused_naming_the_field() {
     assert_eq!(problems.len(), 2, "{text:?}");
     assert!(text[0].contains("priority_tolerance.relative"), "{text:?}");
     assert!(text[1].contains("priority_tolerance.absolute"), "{text:?}");
+}
+
+const FIG06: &str = include_str!("../../../scenarios/two_tank/fig06.toml");
+
+/// Fig. 6 with its `[controller]` replaced by `controller` and the GA's estimator.
+fn fig06_with(controller: &str) -> String {
+    let head = FIG06.split("[controller]").next().expect("a [controller]");
+    format!("{head}[controller]\n{controller}\n\n[estimator]\nkind = \"one_step_compensation\"\n")
+}
+
+/// Lexicographic EPSAC on the chapter's Fig. 6 problem (stair-like plan, p = 20): every step
+/// solved, the steady state of the GA (52.0 / 29.9 %, the chapter's y1 = 51.99 % once g3 is
+/// approached), and the account: levels 1 and 2 met at the end, level 3 (an exact setpoint)
+/// not.
+#[test]
+fn epsac_solves_the_fig06_levels_exactly() {
+    let text = fig06_with("kind = \"epsac\"");
+    let scenario = strata::scenario::Scenario::from_toml_str(&text, "fig06_epsac.toml")
+        .expect("the scenario parses");
+    let mut built = scenario.build().expect("it builds");
+    let outcome = built.run(&mut |_, _| {});
+    assert!(outcome.error.is_none(), "{:?}", outcome.error);
+    let t = &outcome.trajectory;
+    let y1 = t.output_mean("y1", 100.0, 150.0).expect("y1");
+    let y2 = t.output_mean("y2", 100.0, 150.0).expect("y2");
+    assert!(
+        (y1 - 52.0).abs() < 0.1 && (y2 - 29.95).abs() < 0.1,
+        "{y1} {y2}"
+    );
+    let last = |name: &str| *t.diagnostic(name).expect(name).last().expect("a sample");
+    assert_eq!(last("level.1.met").to_bits(), 1.0f64.to_bits());
+    assert_eq!(last("level.2.met").to_bits(), 1.0f64.to_bits());
+    assert_eq!(last("level.3.met").to_bits(), 0.0f64.to_bits());
+    assert!(last("level.3.violation") > 0.0);
+    assert!(t.diagnostic("level.4.met").is_none());
+}
+
+/// Bad input names the field and what is accepted.
+#[test]
+fn bad_priority_settings_are_refused_naming_the_field() {
+    let cases = [
+        (
+            fig06_with("kind = \"epsac\"\npriority_tolerance = { relative = -1.0 }"),
+            "controller.priority_tolerance.relative",
+        ),
+        (
+            fig06_with("kind = \"epsac\"\npriority_tolerance = { absolut = 1.0 }"),
+            "absolut",
+        ),
+        (
+            fig06_with("kind = \"epsac\"")
+                .replace("smoothing = 0.95 }", "smoothing = 0.95, critical = true }"),
+            "problem.levels[2].goals[0].critical",
+        ),
+        (
+            FIG06.replace(
+                "range = [40.0, 60.0] }",
+                "range = [40.0, 60.0], critical = true }",
+            ),
+            "problem.levels[0].goals[0].critical",
+        ),
+    ];
+    for (text, field) in cases {
+        let error = strata::scenario::Scenario::from_toml_str(&text, "f.toml")
+            .and_then(|s| s.build().map(|_| ()))
+            .expect_err(field)
+            .to_string();
+        assert!(error.contains(field), "{field}: {error}");
+    }
 }

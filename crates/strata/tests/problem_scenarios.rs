@@ -203,10 +203,9 @@ fn an_objective_the_controller_cannot_solve_is_an_error() {
         levels,
     );
     assert_ne!(text, ROBOT, "the tracking section was replaced");
-    // … and EPSAC with priority levels is refused, naming the objective.
-    let error = build_error(&text);
-    assert_eq!(field_of(&error), "problem.objective");
-    assert!(error.to_string().contains("lmga"), "{error}");
+    // … while EPSAC solves priority levels exactly (docs/goals-and-priorities.md).
+    let built = Scenario::from_toml_str(&text, "test.toml").and_then(|s| s.build());
+    assert!(built.is_ok(), "{:?}", built.err());
     let stair = replaced(CSTR, "control_horizon = 1 ", "stair_constant = 0.85 ");
     assert_eq!(field_of(&build_error(&stair)), "problem.parametrization");
     let none = replaced(FIG06, "[[problem.levels]]", "[[problem.nothing]]");

@@ -424,6 +424,12 @@ impl LexicographicSolver {
                             solution.status = LexicographicStatus::Infeasible
                         }
                         QpStatus::MaxTime => solution.status = LexicographicStatus::MaxTime,
+                        // Below a solved level the current point meets every constraint, so
+                        // a failure here is numerical: the level gives way (it keeps the point
+                        // of the levels above) and the rescue code says so.
+                        _ if feasible => {
+                            solution.qp_rescue = solution.qp_rescue.max(QpRescue::Failed.code())
+                        }
                         status => solution.status = LexicographicStatus::Failed(status),
                     }
                 }
