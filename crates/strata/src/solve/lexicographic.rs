@@ -11,7 +11,8 @@
 //!
 //! Level `k` is one QP in `x`, one slack `s ≥ |r|` per squared term of the level
 //! (`v − s ≤ high`, `v + s ≥ low`, `s ≥ 0`) and one slack `t ≥ |r|` per linear term of the
-//! levels `≤ k`:
+//! levels `≤ k` (a squared term of the level with a zero-width band, an exact setpoint, enters
+//! the objective directly as `ω·(v − b)²`, without a slack):
 //!
 //! ```text
 //! min  Σ ω·s² + Σ ω·t + μ·(‖x‖² + ‖t‖²)
@@ -496,6 +497,8 @@ impl LexicographicSolver {
             if term.critical || (term.level < level && term.order == ResidualOrder::Squared) {
                 // A hard band row.
                 rows += 1;
+            } else if term.level == level && is_equality(term) {
+                // An exact setpoint: its squared residual is quadratic in x, no slack.
             } else if term.level <= level {
                 // A slack of this level, or a linear slack of a higher level: two band rows
                 // and its sign row.
@@ -538,6 +541,16 @@ impl LexicographicSolver {
             }
             let s = self.slack[t];
             if s == NONE {
+                if term.level == level && is_equality(term) {
+                    // ω·(v̄ + g·x − b)²: H += 2ω·g·gᵀ, f += 2ω·(v̄ − b)·g.
+                    let e = c - term.low;
+                    for a in 0..n {
+                        qp.linear[a] += 2.0 * term.weight * e * g[a];
+                        for b in 0..n {
+                            qp.hessian[a * nv + b] += 2.0 * term.weight * g[a] * g[b];
+                        }
+                    }
+                }
                 continue;
             }
             // v − s ≤ high and v + s ≥ low as one row each side; s ≥ 0.
@@ -590,6 +603,16 @@ impl LexicographicSolver {
 
 /// Feasibility of the hard rows and critical terms at the starting point (in their units).
 const FEASIBILITY: f64 = 1e-9;
+
+/// A squared term with a zero-width band (a setpoint without tolerance), whose residual is
+/// affine in the decisions.
+#[inline]
+fn is_equality(term: &Term) -> bool {
+    term.order == ResidualOrder::Squared
+        && !term.critical
+        && term.low.is_finite()
+        && term.low.to_bits() == term.high.to_bits()
+}
 
 /// One QP through the rescue; the point is copied into `solution` when solved.
 fn attempt(
