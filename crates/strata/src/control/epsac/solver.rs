@@ -12,6 +12,7 @@ use super::settings::EpsacSettings;
 use super::workspace::EpsacWorkspace;
 use crate::control::ControlStatus;
 use crate::control::step_solver::{StepContext, StepOutcome, StepSolver};
+use crate::model::DiscreteModel;
 use crate::predict::{
     MovePlan, RecedingPlan, SensitivityMethod, output_sensitivities, perturbation_steps, rollout,
 };
@@ -111,39 +112,19 @@ impl StepSolver for EpsacSolver {
                 break;
             }
             self.info.iterations = iteration;
-            let ws = &mut self.workspace;
-            if !rollout(model, x0, &receding.plan, &mut ws.states, &mut ws.outputs) {
+            if !linearise(
+                model,
+                x0,
+                &receding.plan,
+                &self.settings,
+                &self.move_plan,
+                &mut self.workspace,
+                iteration,
+            ) {
                 status = ControlStatus::NumericalFailure;
                 break;
             }
-            // LTI: linearised once per sample, at the first iteration.
-            let relinearise =
-                !(self.settings.sensitivity == SensitivityMethod::Lti && iteration > 1);
-            if relinearise {
-                if self.settings.sensitivity.uses_differences() {
-                    perturbation_steps(
-                        self.settings.perturbation_step,
-                        &ws.tracking.scales,
-                        &receding.plan[..d.m],
-                        &mut ws.steps,
-                    );
-                }
-                let ok = output_sensitivities(
-                    model,
-                    &self.move_plan,
-                    self.settings.sensitivity,
-                    &ws.states,
-                    &receding.plan,
-                    &ws.outputs,
-                    &ws.steps,
-                    &mut ws.buffers,
-                    &mut ws.g,
-                );
-                if !ok {
-                    status = ControlStatus::NumericalFailure;
-                    break;
-                }
-            }
+            let ws = &mut self.workspace;
             ws.tracking.assemble(&QpInputs {
                 tracking: &self.tracking,
                 bounds: &problem.bounds,
@@ -256,38 +237,19 @@ impl EpsacSolver {
                 break;
             }
             self.info.iterations = iteration;
-            let ws = &mut self.workspace;
-            if !rollout(model, x0, &receding.plan, &mut ws.states, &mut ws.outputs) {
+            if !linearise(
+                model,
+                x0,
+                &receding.plan,
+                &self.settings,
+                &self.move_plan,
+                &mut self.workspace,
+                iteration,
+            ) {
                 status = ControlStatus::NumericalFailure;
                 break;
             }
-            let relinearise =
-                !(self.settings.sensitivity == SensitivityMethod::Lti && iteration > 1);
-            if relinearise {
-                if self.settings.sensitivity.uses_differences() {
-                    perturbation_steps(
-                        self.settings.perturbation_step,
-                        &ws.tracking.scales,
-                        &receding.plan[..d.m],
-                        &mut ws.steps,
-                    );
-                }
-                let ok = output_sensitivities(
-                    model,
-                    &self.move_plan,
-                    self.settings.sensitivity,
-                    &ws.states,
-                    &receding.plan,
-                    &ws.outputs,
-                    &ws.steps,
-                    &mut ws.buffers,
-                    &mut ws.g,
-                );
-                if !ok {
-                    status = ControlStatus::NumericalFailure;
-                    break;
-                }
-            }
+            let ws = &mut self.workspace;
             levels.assemble(
                 &self.move_plan,
                 d,
@@ -349,4 +311,44 @@ impl EpsacSolver {
             usable,
         }
     }
+}
+
+/// Steps 1 and 2 of an iteration, shared by the tracking and the prioritised objective: the
+/// base response of `plan` from `x0` (into the workspace's states and outputs), then `G` —
+/// at every iteration, or once per sample at the first for the LTI sensitivities. False on a
+/// numerical failure of either.
+fn linearise(
+    model: &dyn DiscreteModel,
+    x0: &[f64],
+    plan: &[f64],
+    settings: &EpsacSettings,
+    move_plan: &MovePlan,
+    ws: &mut EpsacWorkspace,
+    iteration: usize,
+) -> bool {
+    if !rollout(model, x0, plan, &mut ws.states, &mut ws.outputs) {
+        return false;
+    }
+    if settings.sensitivity == SensitivityMethod::Lti && iteration > 1 {
+        return true;
+    }
+    if settings.sensitivity.uses_differences() {
+        perturbation_steps(
+            settings.perturbation_step,
+            &ws.tracking.scales,
+            &plan[..ws.dims.m],
+            &mut ws.steps,
+        );
+    }
+    output_sensitivities(
+        model,
+        move_plan,
+        settings.sensitivity,
+        &ws.states,
+        plan,
+        &ws.outputs,
+        &ws.steps,
+        &mut ws.buffers,
+        &mut ws.g,
+    )
 }
