@@ -308,9 +308,13 @@ fn problem_estimator_and_controller_errors_name_the_section() {
     );
     let levels =
         "[[problem.levels]]\ngoals = [{ name = \"g\", output = \"y1\", range = [40.0, 60.0] }]\n";
+    // NMPC does not solve priority levels (EPSAC and the GA do): the error names the section
+    // and what solves them.
     assert_bad_input(
         "objective",
-        &epsac.replace("[problem.tracking]\n", levels),
+        &epsac
+            .replace("[problem.tracking]\n", levels)
+            .replace("kind = \"epsac\"", "kind = \"nmpc\""),
         &["problem.objective", "lmga"],
     );
     assert_bad_input(

@@ -58,8 +58,8 @@ fn setup(
                 "objective",
                 "prioritised goals",
                 format!(
-                    "a tracking objective ({controller} solves tracking objectives; use lmga or \
-                     psmga for priority levels)"
+                    "a tracking objective ({controller} solves tracking objectives; priority \
+                     levels are solved by epsac, exactly, or by lmga or psmga)"
                 ),
             ));
         }
