@@ -308,14 +308,15 @@ fn problem_estimator_and_controller_errors_name_the_section() {
     );
     let levels =
         "[[problem.levels]]\ngoals = [{ name = \"g\", output = \"y1\", range = [40.0, 60.0] }]\n";
-    // NMPC does not solve priority levels (EPSAC and the GA do): the error names the section
+    // NMPC solves priority levels with its SQP, not with PANOC: the error names the setting
     // and what solves them.
     assert_bad_input(
-        "objective",
-        &epsac
-            .replace("[problem.tracking]\n", levels)
-            .replace("kind = \"epsac\"", "kind = \"nmpc\""),
-        &["problem.objective", "lmga"],
+        "levels-panoc",
+        &epsac.replace("[problem.tracking]\n", levels).replace(
+            "kind = \"epsac\"",
+            "kind = \"nmpc\"\nnlp_solver = \"panoc\"",
+        ),
+        &["controller.nlp_solver", "sqp with priority levels"],
     );
     assert_bad_input(
         "no-problem",

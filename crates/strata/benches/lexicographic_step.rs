@@ -3,10 +3,17 @@
 //!
 //! - `lmga/fig06`: the LMGA of `scenarios/two_tank/fig06.toml` (M = 10, 20 generations);
 //! - `epsac/fig06`: lexicographic EPSAC on the same problem and predictions (the GA's
-//!   one-step compensation), the lexicographic QP of the goals' residuals in each iteration.
+//!   one-step compensation), the lexicographic QP of the goals' residuals in each iteration;
+//! - `nmpc/fig06`: lexicographic NMPC (hierarchical Gauss–Newton steps, lexicographic line
+//!   search) on the same problem;
 //!
-//! `cargo bench -p strata --bench lexicographic_step`; the ratio EPSAC / LMGA per step is
-//! printed at the end from the medians of criterion's estimates (target chosen here: ≤ 0.1).
+//! and the CSTR's three levels over two inputs (`scenarios/cstr/lmga_two_inputs_prioritised.toml`,
+//! 90 samples) by the LMGA as shipped and by lexicographic NMPC over the same stair-like plan
+//! (`nmpc_cstr`) and over a control horizon of 3 (`nmpc_cstr_nu3`).
+//!
+//! `cargo bench -p strata --bench lexicographic_step`; the per-step medians and the ratios to
+//! the LMGA are printed at the end from criterion's estimates (targets: EPSAC on Fig. 6 ≤ 0.1
+//! of the LMGA's step, NMPC on the CSTR ≤ 2 ms per step).
 
 use std::hint::black_box;
 
@@ -14,27 +21,54 @@ use criterion::{BatchSize, Criterion, Throughput};
 use strata::scenario::Scenario;
 
 const FIG06: &str = include_str!("../../../scenarios/two_tank/fig06.toml");
-const STEPS: usize = 150;
+const CSTR: &str = include_str!("../../../scenarios/cstr/lmga_two_inputs_prioritised.toml");
 
-/// Fig. 6 with its `[controller]` replaced by lexicographic EPSAC.
-fn epsac_text() -> String {
-    let head = FIG06
-        .split("[controller]")
-        .next()
-        .expect("fig06 has a [controller]");
-    format!(
-        "{head}[controller]\nkind = \"epsac\"\n\n[estimator]\nkind = \"one_step_compensation\"\n"
-    )
+/// `text` with its `[controller]` replaced by `controller` (and `estimator` appended).
+fn with_controller(text: &str, controller: &str, estimator: &str) -> String {
+    let head = text.split("[controller]").next().expect("a [controller]");
+    format!("{head}[controller]\n{controller}\n{estimator}")
+}
+
+/// The cases: name, scenario text, closed-loop steps.
+fn cases() -> Vec<(&'static str, String, usize)> {
+    let ga_estimator = "\n[estimator]\nkind = \"one_step_compensation\"\n";
+    let nu3 = CSTR.replace(
+        "stair_constant = 0.85            # beta for both inputs",
+        "control_horizon = 3",
+    );
+    vec![
+        ("lmga_fig06", FIG06.to_string(), 150),
+        (
+            "epsac_fig06",
+            with_controller(FIG06, "kind = \"epsac\"", ga_estimator),
+            150,
+        ),
+        (
+            "nmpc_fig06",
+            with_controller(FIG06, "kind = \"nmpc\"", ga_estimator),
+            150,
+        ),
+        ("lmga_cstr", CSTR.to_string(), 90),
+        (
+            "nmpc_cstr",
+            with_controller(CSTR, "kind = \"nmpc\"", ""),
+            90,
+        ),
+        (
+            "nmpc_cstr_nu3",
+            with_controller(&nu3, "kind = \"nmpc\"", ""),
+            90,
+        ),
+    ]
 }
 
 fn closed_loops(c: &mut Criterion) {
-    let epsac = epsac_text();
     let mut group = c.benchmark_group("lexicographic-loop");
     group.sample_size(20);
-    group.throughput(Throughput::Elements(STEPS as u64));
-    for (name, text) in [("lmga_fig06", FIG06), ("epsac_fig06", epsac.as_str())] {
-        let scenario = Scenario::from_toml_str(text, "fig06.toml").expect("fig06");
-        assert_eq!(scenario.build().expect("builds").simulation.steps(), STEPS);
+    for (name, text, steps) in cases() {
+        group.throughput(Throughput::Elements(steps as u64));
+        let scenario = Scenario::from_toml_str(&text, "case.toml").expect(name);
+        assert_eq!(scenario.build().expect("builds").simulation.steps(), steps);
         group.bench_function(name, |b| {
             b.iter_batched(
                 || scenario.build().expect("builds"),
@@ -67,13 +101,18 @@ fn main() {
     let mut criterion = Criterion::default().configure_from_args();
     closed_loops(&mut criterion);
     criterion.final_summary();
-    if let (Some(lmga), Some(epsac)) = (median_ns("lmga_fig06"), median_ns("epsac_fig06")) {
-        let (lmga, epsac) = (lmga / STEPS as f64, epsac / STEPS as f64);
-        println!(
-            "Fig. 6 per step (median): lmga {:.1} µs, lexicographic epsac {:.1} µs, ratio {:.3}",
-            lmga / 1e3,
-            epsac / 1e3,
-            epsac / lmga
-        );
+    let per_step = |name: &str, steps: usize| median_ns(name).map(|ns| ns / steps as f64 / 1e3);
+    for (name, _, steps) in cases() {
+        let reference = if name.ends_with("fig06") {
+            "lmga_fig06"
+        } else {
+            "lmga_cstr"
+        };
+        if let (Some(us), Some(lmga)) = (per_step(name, steps), per_step(reference, steps)) {
+            println!(
+                "{name} per step (median): {us:.1} µs, ratio to {reference} {:.3}",
+                us / lmga
+            );
+        }
     }
 }

@@ -9,6 +9,7 @@ use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use strata::control::ControlStatus;
 use strata::problem::{
     ExtremumSense, Goal, GoalKind, GoalSignal, HorizonView, ResidualBand, ResidualOrder, Setpoint,
 };
@@ -343,6 +344,95 @@ fn epsac_solves_the_fig06_levels_exactly() {
     assert!(last("level.3.violation") > 0.0);
     assert!(t.diagnostic("level.4.met").is_none());
 }
+
+/// Lexicographic NMPC (hierarchical Gauss–Newton steps with the lexicographic line search) on
+/// the same Fig. 6 problem: every step solved, the same steady state and account as EPSAC, and
+/// the two exact controllers' outputs agree along the run.
+#[test]
+fn nmpc_solves_the_fig06_levels_exactly_as_epsac_does() {
+    let run = |controller: &str| {
+        let text = fig06_with(controller);
+        let scenario = strata::scenario::Scenario::from_toml_str(&text, "fig06.toml")
+            .expect("the scenario parses");
+        let mut built = scenario.build().expect("it builds");
+        let outcome = built.run(&mut |_, _| {});
+        assert!(outcome.error.is_none(), "{:?}", outcome.error);
+        outcome.trajectory
+    };
+    let nmpc = run("kind = \"nmpc\"");
+    let epsac = run("kind = \"epsac\"");
+    let unsolved: Vec<_> = nmpc
+        .steps
+        .iter()
+        .filter(|s| s.status != ControlStatus::Solved)
+        .map(|s| (s.time, s.status))
+        .collect();
+    assert!(unsolved.is_empty(), "{unsolved:?}");
+    for name in ["y1", "y2"] {
+        let a = nmpc.output_mean(name, 100.0, 150.0).expect(name);
+        let b = epsac.output_mean(name, 100.0, 150.0).expect(name);
+        assert!((a - b).abs() < 0.01, "{name}: nmpc {a} epsac {b}");
+    }
+    let last = |name: &str| *nmpc.diagnostic(name).expect(name).last().expect("a sample");
+    assert_eq!(last("level.1.met").to_bits(), 1.0f64.to_bits());
+    assert_eq!(last("level.2.met").to_bits(), 1.0f64.to_bits());
+    assert_eq!(last("level.3.met").to_bits(), 0.0f64.to_bits());
+}
+
+/// The CSTR's three levels (θ in its safe band, c_B in a band, c_B on its setpoint) over two
+/// inputs, by NMPC on a control horizon of 3: every step solved, θ kept in its band, c_B
+/// brought into its band and onto the setpoint.
+#[test]
+fn nmpc_solves_the_cstr_two_input_levels() {
+    let text = CSTR_PRIORITISED
+        .split("[controller]")
+        .next()
+        .expect("a [controller]")
+        .replace(
+            "stair_constant = 0.85            # beta for both inputs",
+            "control_horizon = 3",
+        )
+        + "[controller]\nkind = \"nmpc\"\n";
+    let scenario = strata::scenario::Scenario::from_toml_str(&text, "cstr_levels.toml")
+        .expect("the scenario parses");
+    let mut built = scenario.build().expect("it builds");
+    let outcome = built.run(&mut |_, _| {});
+    assert!(outcome.error.is_none(), "{:?}", outcome.error);
+    let t = &outcome.trajectory;
+    let unsolved: Vec<_> = t
+        .steps
+        .iter()
+        .filter(|s| s.status != ControlStatus::Solved)
+        .map(|s| (s.time, s.status))
+        .collect();
+    assert!(unsolved.is_empty(), "{unsolved:?}");
+    let c_b = t.output_mean("c_B", 1200.0, 1800.0).expect("c_B");
+    assert!((c_b - 1.0).abs() < 0.01, "c_B {c_b}");
+    let last = |name: &str| *t.diagnostic(name).expect(name).last().expect("a sample");
+    assert_eq!(last("level.1.met").to_bits(), 1.0f64.to_bits());
+    assert_eq!(last("level.2.met").to_bits(), 1.0f64.to_bits());
+}
+
+/// NMPC solves levels with its SQP and Gauss–Newton steps only: PANOC and BFGS are refused
+/// naming the field and what is accepted.
+#[test]
+fn nmpc_with_levels_refuses_panoc_and_bfgs_naming_the_field() {
+    for (setting, field) in [
+        ("nlp_solver = \"panoc\"", "nlp_solver"),
+        ("hessian = \"bfgs\"", "hessian"),
+    ] {
+        let text = fig06_with(&format!("kind = \"nmpc\"\n{setting}"));
+        let error = strata::scenario::Scenario::from_toml_str(&text, "f.toml")
+            .and_then(|s| s.build().map(|_| ()))
+            .expect_err(field)
+            .to_string();
+        assert!(error.contains(field), "{field}: {error}");
+        assert!(error.contains("with priority levels"), "{field}: {error}");
+    }
+}
+
+const CSTR_PRIORITISED: &str =
+    include_str!("../../../scenarios/cstr/lmga_two_inputs_prioritised.toml");
 
 /// Bad input names the field and what is accepted.
 #[test]

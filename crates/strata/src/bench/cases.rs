@@ -7,6 +7,15 @@ const ROBOT_EPSAC: &str = include_str!("../../../../scenarios/robot/epsac_setpoi
 const ROBOT_NMPC: &str = include_str!("../../../../scenarios/robot/nmpc_setpoint.toml");
 const CSTR_N20: &str = include_str!("../../../../scenarios/cstr/nmpc_setpoint_n20.toml");
 const CSTR_N200: &str = include_str!("../../../../scenarios/cstr/nmpc_setpoint_n200.toml");
+const CSTR_LEVELS: &str =
+    include_str!("../../../../scenarios/cstr/lmga_two_inputs_prioritised.toml");
+
+/// `text` (a file with a GA `[controller]` last but for its estimator) with that controller
+/// replaced by the exact `kind` over the same plan; `estimator` is appended.
+fn exact_levels(text: &str, kind: &str, estimator: &str) -> String {
+    let head = text.split("[controller]").next().unwrap_or(text);
+    format!("{head}[controller]\nkind = \"{kind}\"\n{estimator}")
+}
 
 /// One controller on one problem.
 #[derive(Debug, Clone)]
@@ -79,8 +88,13 @@ fn case(
 /// and NMPC (N2 = 10, Nu = 2, λ = 0.01); the CSTR setpoint change 1.09 → 0.8 with
 /// (a) N2 = 20, Nu = 20 and (b) N2 = 200, Nu = 3, by EPSAC (LTV, iterated), NMPC (SQP, adjoint
 /// and forward gradients) and NMPC with the PANOC backend. `quick` leaves out the PANOC run of
-/// (b), the slowest case (about 8 s a closed loop).
+/// (b), the slowest case (about 8 s a closed loop). Priority levels solved exactly: Fig. 6 by
+/// lexicographic EPSAC and NMPC over the GA's stair-like plan and predictions (the GA's
+/// estimator), and the CSTR's three levels over two inputs by the LMGA as shipped and by
+/// lexicographic NMPC over the same stair-like plan.
 pub fn cases(quick: bool) -> Vec<BenchCase> {
+    let ga_estimator = "\n[estimator]\nkind = \"one_step_compensation\"\n";
+    let cstr_levels = "scenarios/cstr/lmga_two_inputs_prioritised.toml";
     let mut list = vec![
         case(
             "two_tank",
@@ -95,6 +109,34 @@ pub fn cases(quick: bool) -> Vec<BenchCase> {
             "two-tank Fig. 15, PSMGA, M = 10, 20 generations, stair-like",
             "scenarios/two_tank/fig15.toml",
             FIG15.into(),
+        ),
+        case(
+            "two_tank",
+            "epsac_levels",
+            "two-tank Fig. 6, levels solved exactly by EPSAC, stair-like",
+            "scenarios/two_tank/fig06.toml, kind = \"epsac\"",
+            exact_levels(FIG06, "epsac", ga_estimator),
+        ),
+        case(
+            "two_tank",
+            "nmpc_levels",
+            "two-tank Fig. 6, levels solved exactly by NMPC, stair-like",
+            "scenarios/two_tank/fig06.toml, kind = \"nmpc\"",
+            exact_levels(FIG06, "nmpc", ga_estimator),
+        ),
+        case(
+            "cstr_levels",
+            "lmga",
+            "CSTR, 3 levels (θ band, c_B band, c_B setpoint), 2 inputs, LMGA by input, stair-like",
+            cstr_levels,
+            CSTR_LEVELS.into(),
+        ),
+        case(
+            "cstr_levels",
+            "nmpc_levels",
+            "CSTR, 3 levels (θ band, c_B band, c_B setpoint), 2 inputs, exact NMPC, stair-like",
+            &format!("{cstr_levels}, kind = \"nmpc\""),
+            exact_levels(CSTR_LEVELS, "nmpc", ""),
         ),
         case(
             "robot",
@@ -192,7 +234,8 @@ mod tests {
             let controller = built.controller.name().to_string();
             let kind = c.id.split('/').nth(1).unwrap_or_default();
             let expected = match kind {
-                "nmpc" | "nmpc_forward" => "nmpc_sqp",
+                "nmpc" | "nmpc_forward" | "nmpc_levels" => "nmpc_sqp",
+                "epsac_levels" => "epsac",
                 "nmpc_panoc" => "nmpc_panoc",
                 other => other,
             };

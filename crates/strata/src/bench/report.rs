@@ -62,9 +62,30 @@ impl BenchReport {
     /// The targets the measured cases can be held to: EPSAC at least 5× faster than NMPC per
     /// step on the robot (the study: 18.7×); the SQP at least as fast as the PANOC backend at
     /// the same tolerance on the CSTR; the GA's step within 1.5× of its bare cost
-    /// (its `M × generations` rollouts back to back).
+    /// (its `M × generations` rollouts back to back); priority levels solved exactly: EPSAC on
+    /// Fig. 6 at most 1/10 of the LMGA's step, NMPC on the CSTR's two-input levels at most 2 ms
+    /// per step.
     pub fn targets(&self) -> Vec<Target> {
         let mut list = Vec::new();
+        for exact in ["two_tank/epsac_levels", "two_tank/nmpc_levels"] {
+            if let Some(r) = self.median_ratio(exact, "two_tank/lmga") {
+                list.push(Target {
+                    name: format!("{exact}: the exact levels against the LMGA per step"),
+                    required: "exact / LMGA ≤ 0.1".into(),
+                    measured: r,
+                    met: r <= 0.1,
+                });
+            }
+        }
+        if let Some(c) = self.case("cstr_levels/nmpc_levels") {
+            let ms = c.step_time_us.median / 1e3;
+            list.push(Target {
+                name: "cstr_levels/nmpc_levels: exact NMPC per step".into(),
+                required: "median ≤ 2 ms".into(),
+                measured: ms,
+                met: ms <= 2.0,
+            });
+        }
         if let Some(r) = self.median_ratio("robot/nmpc", "robot/epsac") {
             list.push(Target {
                 name: "robot: EPSAC faster than NMPC per step".into(),

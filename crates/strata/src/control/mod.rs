@@ -5,6 +5,7 @@
 pub(crate) mod controller;
 pub mod epsac;
 mod hold;
+mod levels;
 pub mod lmga;
 pub mod nmpc;
 mod predictive;
@@ -17,6 +18,7 @@ mod tracking_setup;
 pub use controller::{ControlOutput, ControlStatus, Controller, Observation};
 pub use epsac::{EpsacController, EpsacInfo, EpsacSettings, EpsacSolver, SensitivityMethod};
 pub use hold::HoldController;
+pub use levels::{PriorityLevels, REPORTED_LEVELS};
 pub use lmga::{LmgaController, LmgaSettings};
 pub use nmpc::{HessianApproximation, NmpcController, NmpcSettings};
 pub use predictive::PredictiveController;

@@ -23,53 +23,30 @@ pub(crate) struct TrackingSetup {
     pub limits: Vec<OutputLimit>,
 }
 
-/// Checks that `problem` is one `controller` (for messages: "EPSAC", "NMPC") can solve — a
-/// tracking objective, a control-horizon plan — and splits it.
+/// Checks that `problem` is one a tracking controller (EPSAC, NMPC; `controller` names it in
+/// messages) can solve — a tracking objective with a control-horizon plan, or prioritised
+/// goals with a control horizon or the stair-like plan — and splits it.
 pub(crate) fn tracking_setup(
     problem: &ControlProblem,
     controller: &str,
 ) -> Result<TrackingSetup, ControlError> {
-    setup(problem, controller, false)
-}
-
-/// [`tracking_setup`] for a controller that also solves prioritised goals exactly (EPSAC):
-/// those accept the stair-like plan as well.
-pub(crate) fn prioritised_setup(
-    problem: &ControlProblem,
-    controller: &str,
-) -> Result<TrackingSetup, ControlError> {
-    setup(problem, controller, true)
-}
-
-fn setup(
-    problem: &ControlProblem,
-    controller: &str,
-    accepts_priorities: bool,
-) -> Result<TrackingSetup, ControlError> {
     problem.validate()?;
     let (tracking, priorities) = match &problem.objective {
         Objective::Tracking(t) => (t.clone(), None),
-        Objective::Prioritised(p) if accepts_priorities => (
+        Objective::Prioritised(p) => (
             Tracking::default(),
             Some(p.resolve(problem.model.info(), &problem.bounds)?),
         ),
-        Objective::Prioritised(_) => {
-            return Err(ControlError::invalid(
-                "objective",
-                "prioritised goals",
-                format!(
-                    "a tracking objective ({controller} solves tracking objectives; priority \
-                     levels are solved by epsac, exactly, or by lmga or psmga)"
-                ),
-            ));
-        }
     };
     if let (Parametrization::StairLike(_), None) = (&problem.parametrization, &priorities) {
         return Err(ControlError::invalid(
             "parametrization",
             "stair_like",
-            "control_horizon (with or without move blocking); the stair-like plan is the GA's \
-             (lmga, psmga)",
+            format!(
+                "control_horizon (with or without move blocking) for {controller} on a \
+                 tracking objective; the stair-like plan is for priority levels (epsac, nmpc, \
+                 lmga, psmga)"
+            ),
         ));
     }
     let move_plan = MovePlan::for_problem(problem);

@@ -98,6 +98,16 @@ impl PriorityTolerance {
         self.absolute * (1.0 + 1e-3) + 1e-9
     }
 
+    /// The change of a level's cost `J` that a comparison of two plans treats as no change:
+    /// the growth of one residual of size `√J` by the tolerance, `(√J·(1 + relative) +
+    /// absolute)² − J` (NMPC's lexicographic line search).
+    #[inline]
+    pub fn cost_allowance(&self, cost: f64) -> f64 {
+        let root = cost.max(0.0).sqrt();
+        let widened = root * (1.0 + self.relative) + self.absolute;
+        widened * widened - cost.max(0.0)
+    }
+
     /// The widening of a fixed residual `r*`.
     #[inline]
     fn allowance(&self, optimal: f64) -> f64 {

@@ -2,13 +2,13 @@
 //! around [`EpsacSolver`].
 
 use super::info::EpsacInfo;
-use super::levels::EpsacLevels;
 use super::settings::EpsacSettings;
 use super::solver::EpsacSolver;
 use super::workspace::EpsacWorkspace;
 use crate::control::PredictiveController;
+use crate::control::levels::PriorityLevels;
 use crate::control::tracking_setup::{
-    TrackingSetup, default_estimator, prioritised_setup, tracking_qp_solver,
+    TrackingSetup, default_estimator, tracking_qp_solver, tracking_setup,
 };
 use crate::error::ControlError;
 use crate::problem::ControlProblem;
@@ -46,14 +46,14 @@ impl PredictiveController<EpsacSolver> {
             move_plan,
             dims,
             limits,
-        } = prioritised_setup(&problem, "EPSAC")?;
+        } = tracking_setup(&problem, "EPSAC")?;
         let scales = settings.input_scales(&problem.bounds);
         let workspace = EpsacWorkspace::new(&move_plan, dims, scales, &problem.bounds);
         let mut qp = tracking_qp_solver(&settings.tracking, dims)?;
         let levels = match &priorities {
             None => None,
             Some(priorities) => {
-                let levels = EpsacLevels::new(
+                let levels = PriorityLevels::new(
                     priorities,
                     &limits,
                     &problem.bounds,

@@ -4,7 +4,6 @@
 
 mod controller;
 mod info;
-mod levels;
 mod settings;
 mod solver;
 mod workspace;
@@ -12,7 +11,6 @@ mod workspace;
 pub use crate::predict::prediction_matrix;
 pub use controller::EpsacController;
 pub use info::EpsacInfo;
-pub use levels::{EpsacLevels, REPORTED_LEVELS};
 pub use settings::{EpsacSettings, SensitivityMethod};
 pub use solver::EpsacSolver;
 pub use workspace::EpsacWorkspace;

@@ -7,10 +7,10 @@
 use std::time::Duration;
 
 use super::info::EpsacInfo;
-use super::levels::{EpsacLevels, rebase_stair, step_plan};
 use super::settings::EpsacSettings;
 use super::workspace::EpsacWorkspace;
 use crate::control::ControlStatus;
+use crate::control::levels::{PriorityLevels, rebase_stair, step_plan};
 use crate::control::step_solver::{StepContext, StepOutcome, StepSolver};
 use crate::model::DiscreteModel;
 use crate::predict::{
@@ -40,7 +40,7 @@ pub struct EpsacSolver {
     pub(crate) name: String,
     pub(crate) info: EpsacInfo,
     /// The prioritised objective (none: the tracking objective).
-    pub(crate) levels: Option<Box<EpsacLevels>>,
+    pub(crate) levels: Option<Box<PriorityLevels>>,
 }
 
 impl EpsacSolver {
@@ -60,7 +60,7 @@ impl EpsacSolver {
     }
 
     /// The prioritised objective and its last account (none for a tracking problem).
-    pub fn levels(&self) -> Option<&EpsacLevels> {
+    pub fn levels(&self) -> Option<&PriorityLevels> {
         self.levels.as_deref()
     }
 }

@@ -5,9 +5,10 @@ use std::time::Duration;
 
 use super::info::NmpcInfo;
 use super::panoc_solver::PanocSolver;
-use super::settings::{NlpSolver, NmpcSettings};
+use super::settings::{HessianApproximation, NlpSolver, NmpcSettings};
 use super::sqp::SqpSolver;
 use crate::control::PredictiveController;
+use crate::control::levels::PriorityLevels;
 use crate::control::step_solver::{StepContext, StepOutcome, StepSolver};
 use crate::control::tracking_setup::{
     TrackingSetup, default_estimator, tracking_qp_solver, tracking_setup,
@@ -88,9 +89,10 @@ impl StepSolver for NmpcSolver {
 }
 
 impl PredictiveController<NmpcSolver> {
-    /// An NMPC controller for `problem` (a tracking objective, a control-horizon plan with or
-    /// without move blocking); the model in parallel of the default estimator starts at
-    /// `initial_state`.
+    /// An NMPC controller for `problem` (a tracking objective with a control-horizon plan, with
+    /// or without move blocking; or prioritised goals with a control horizon or the stair-like
+    /// plan, solved by the SQP's hierarchical Gauss–Newton steps); the model in parallel of the
+    /// default estimator starts at `initial_state`.
     pub fn new(
         problem: ControlProblem,
         settings: NmpcSettings,
@@ -99,17 +101,50 @@ impl PredictiveController<NmpcSolver> {
         settings.validate(problem.model.info())?;
         let TrackingSetup {
             tracking,
+            priorities,
             move_plan,
             dims,
             limits,
-            ..
         } = tracking_setup(&problem, "NMPC")?;
+        if priorities.is_some() {
+            if settings.nlp_solver != NlpSolver::Sqp {
+                return Err(ControlError::invalid(
+                    "nlp_solver",
+                    settings.nlp_solver.as_str(),
+                    "sqp with priority levels (the SQP solves them exactly by hierarchical \
+                     Gauss-Newton steps; PANOC has no lexicographic form)",
+                ));
+            }
+            if settings.hessian != HessianApproximation::GaussNewton {
+                return Err(ControlError::invalid(
+                    "hessian",
+                    settings.hessian.as_str(),
+                    "gauss_newton with priority levels (each level's QP is the Gauss-Newton \
+                     model of its residuals)",
+                ));
+            }
+        }
         let scales = settings.input_scales(&problem.bounds);
         let estimator = default_estimator(&problem, initial_state)?;
         let solver = match settings.nlp_solver {
             NlpSolver::Sqp => {
                 let tracking_qp = TrackingQp::new(&move_plan, dims, scales, &problem.bounds);
-                let qp = tracking_qp_solver(&settings.tracking, dims)?;
+                let mut qp = tracking_qp_solver(&settings.tracking, dims)?;
+                let levels = match &priorities {
+                    None => None,
+                    Some(priorities) => {
+                        let levels = PriorityLevels::new(
+                            priorities,
+                            &limits,
+                            &problem.bounds,
+                            dims,
+                            settings.priority_tolerance,
+                        )?;
+                        let (variables, rows) = levels.largest(dims, &problem.bounds);
+                        qp.reserve(variables, rows);
+                        Some(Box::new(levels))
+                    }
+                };
                 NmpcSolver::Sqp(SqpSolver::new(
                     tracking,
                     limits,
@@ -118,6 +153,7 @@ impl PredictiveController<NmpcSolver> {
                     dims,
                     tracking_qp,
                     qp,
+                    levels,
                 ))
             }
             NlpSolver::Panoc => NmpcSolver::Panoc(PanocSolver::new(

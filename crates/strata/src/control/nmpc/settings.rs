@@ -2,6 +2,8 @@
 
 use serde::Deserialize;
 
+use crate::solve::PriorityTolerance;
+
 use crate::control::TrackingQpSettings;
 use crate::control::settings_data::as_u64;
 use crate::error::ControlError;
@@ -97,6 +99,11 @@ pub struct NmpcSettings {
     /// With rate or output bounds: cap on the ALM's outer iterations (penalty and multiplier
     /// updates) per sample.
     pub panoc_max_outer_iterations: usize,
+    /// With prioritised goals: how much a lower level may cost a higher one's optimum in each
+    /// hierarchical Gauss–Newton step, and what the lexicographic line search treats as no
+    /// change (`priority_tolerance = { relative = 1e-6, absolute = 1e-6 }`), see
+    /// [`PriorityTolerance`].
+    pub priority_tolerance: PriorityTolerance,
     /// The tracking QP's regularisation, input scales, backend and time budget (shared with
     /// EPSAC; the QP is the SQP's subproblem).
     #[serde(skip)]
@@ -116,6 +123,7 @@ impl Default for NmpcSettings {
             panoc_max_iterations: 2000,
             panoc_constraint_tolerance: 1e-6,
             panoc_max_outer_iterations: 20,
+            priority_tolerance: PriorityTolerance::default(),
             tracking: TrackingQpSettings::default(),
         }
     }
@@ -169,6 +177,7 @@ impl NmpcSettings {
                 "a number in (0, 1)",
             ));
         }
+        problems.extend(self.priority_tolerance.problems("priority_tolerance"));
         problems.extend(self.tracking.problems(info));
         problems
     }

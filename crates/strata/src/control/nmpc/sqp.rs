@@ -3,11 +3,15 @@
 
 use std::time::Duration;
 
+#[path = "hierarchical.rs"]
+mod hierarchical;
+
 use super::bfgs::Bfgs;
 use super::info::NmpcInfo;
 use super::merit::{MeritTerms, merit};
 use super::settings::{HessianApproximation, NmpcSettings};
 use crate::control::ControlStatus;
+use crate::control::levels::PriorityLevels;
 use crate::control::step_solver::{StepContext, StepOutcome, StepSolver};
 use crate::predict::{
     GradientBuffers, GradientMethod, MovePlan, PredictionDims, RecedingPlan, SensitivityBuffers,
@@ -61,6 +65,15 @@ pub struct SqpSolver {
     penalty: f64,
     info: NmpcInfo,
     name: String,
+    /// The prioritised goals, when the problem has levels (then the tracking objective is
+    /// unused and each iteration is a hierarchical Gauss–Newton step).
+    levels: Option<Box<PriorityLevels>>,
+    /// The lexicographic merit of the iterate and of the trial (what must hold, then per
+    /// level).
+    costs: Vec<f64>,
+    trial_costs: Vec<f64>,
+    /// The hierarchical Gauss–Newton step in the scaled decisions.
+    direction: Vec<f64>,
 }
 
 impl SqpSolver {
@@ -73,9 +86,11 @@ impl SqpSolver {
         dims: PredictionDims,
         tracking_qp: TrackingQp,
         qp: QpSolver,
+        levels: Option<Box<PriorityLevels>>,
     ) -> Self {
         let d = dims;
         let cols = d.cols();
+        let merit_entries = levels.as_ref().map_or(0, |l| l.levels() + 1);
         let name = match settings.hessian {
             HessianApproximation::GaussNewton => "nmpc_sqp",
             HessianApproximation::Bfgs => "nmpc_sqp_bfgs",
@@ -107,6 +122,10 @@ impl SqpSolver {
             penalty: 1.0,
             info: NmpcInfo::not_solved(),
             name,
+            levels,
+            costs: vec![0.0; merit_entries],
+            trial_costs: vec![0.0; merit_entries],
+            direction: vec![0.0; if merit_entries > 0 { cols } else { 0 }],
         }
     }
 
@@ -118,6 +137,12 @@ impl SqpSolver {
     /// The info of the last sample.
     pub fn info(&self) -> &NmpcInfo {
         &self.info
+    }
+
+    /// The prioritised goals and their account of the last sample (none: a tracking
+    /// objective).
+    pub fn levels(&self) -> Option<&PriorityLevels> {
+        self.levels.as_deref()
     }
 
     /// A failure at `iteration`: the plan holds an accepted iterate from the second on.
@@ -141,6 +166,9 @@ impl StepSolver for SqpSolver {
 
     fn skip(&mut self) {
         self.info = NmpcInfo::not_solved();
+        if let Some(levels) = &mut self.levels {
+            levels.outcomes.clear();
+        }
     }
 
     fn reset(&mut self) {
@@ -149,9 +177,15 @@ impl StepSolver for SqpSolver {
 
     fn write_info(&self, diagnostics: &mut Vec<(&'static str, f64)>) {
         self.info.write(diagnostics);
+        if let Some(levels) = &self.levels {
+            levels.write(diagnostics);
+        }
     }
 
     fn solve(&mut self, context: &StepContext<'_>, receding: &mut RecedingPlan) -> StepOutcome {
+        if self.levels.is_some() {
+            return self.solve_prioritised(context, receding);
+        }
         let d = self.dims;
         let cols = d.cols();
         self.info = NmpcInfo::started();

@@ -1,5 +1,7 @@
-//! `kind = "nmpc"`: the tracking problem of `[problem]` solved by single-shooting NMPC with an
-//! SQP solver (SPEC B.2). Every key is optional; defaults are those of [`NmpcSettings`]:
+//! `kind = "nmpc"`: the problem of `[problem]` solved by single-shooting NMPC with an SQP
+//! solver (SPEC B.2): its tracking objective, or its priority levels exactly (hierarchical
+//! Gauss–Newton steps, the SQP only). Every key is optional; defaults are those of
+//! [`NmpcSettings`]:
 //!
 //! ```toml
 //! [controller]
@@ -18,6 +20,8 @@
 //! panoc_constraint_tolerance = 1e-6  # ALM: scaled rate and output rows met to this
 //! panoc_max_outer_iterations = 20  # ALM: penalty and multiplier updates per sample
 //! # max_duration = 0.01            # time budget per step, seconds (default: none)
+//! # with [[problem.levels]]: how much a lower level may cost a higher one's optimum
+//! # priority_tolerance = { relative = 1e-6, absolute = 1e-6 }
 //! ```
 
 use super::super::error::Problems;

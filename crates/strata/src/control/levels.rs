@@ -1,7 +1,9 @@
-//! EPSAC on prioritised goals: in each EPSAC iteration the goals' residuals are linearised
-//! through the prediction layer (`Y = Ȳ + G·U` for outputs, the move plan's level weights for
-//! inputs) and the lexicographic QP of [`LexicographicSolver`] replaces the tracking QP. The
-//! plan may be a control horizon or the GA's stair-like plan (one move per input, eq. (9)).
+//! Prioritised goals for the gradient controllers (EPSAC and NMPC): in each iteration the
+//! goals' residuals are linearised through the prediction layer (`Y = Ȳ + G·U` for outputs,
+//! the move plan's level weights for inputs) and the lexicographic QP of
+//! [`LexicographicSolver`] replaces the tracking QP; the goals' nonlinear level costs give the
+//! line search of NMPC its lexicographic merit. The plan may be a control horizon or the GA's
+//! stair-like plan (one move per input, eq. (9)).
 
 // Dense linear algebra with index arithmetic across several arrays reads clearer as loops.
 #![allow(clippy::needless_range_loop)]
@@ -33,7 +35,7 @@ const LEVEL_COLUMNS: [(&str, &str); REPORTED_LEVELS] = [
     ("level.12.violation", "level.12.met"),
 ];
 
-/// One goal as EPSAC uses it.
+/// One goal as the gradient controllers use it.
 #[derive(Debug, Clone)]
 struct LevelGoal {
     goal: Goal,
@@ -42,9 +44,9 @@ struct LevelGoal {
     critical: bool,
 }
 
-/// The prioritised objective of an EPSAC controller and its buffers.
+/// The prioritised objective of a gradient controller (EPSAC, NMPC) and its buffers.
 #[derive(Debug, Clone)]
-pub struct EpsacLevels {
+pub struct PriorityLevels {
     goals: Vec<LevelGoal>,
     levels: usize,
     /// Outputs with a hard limit and a finite bound (hard rows of every level).
@@ -58,7 +60,7 @@ pub struct EpsacLevels {
     pub(crate) outcomes: Vec<LevelOutcome>,
 }
 
-impl EpsacLevels {
+impl PriorityLevels {
     /// The prioritised objective of `priorities` (resolved against the bounds) for a plan of
     /// `dims`. The PSMGA's in-level rule must be the weighted objective (`Σ ω^γ·J_i` is a sum
     /// of squares; the weighted mean of fitnesses is not).
@@ -279,6 +281,45 @@ impl EpsacLevels {
                         }
                     }
                 }
+            }
+        }
+    }
+
+    /// The nonlinear costs of a plan, for a lexicographic comparison of two plans: `costs[0]`
+    /// the violation of what must hold (the critical goals' costs and the squared excess of
+    /// the hard output limits), `costs[1 + l]` the objective `J` of level `l` (`Σ ω·cost(r)`
+    /// over its goals, as the level QP weighs them), from the rollout's `outputs` (plus the
+    /// estimator's `offset`) and the `plan`. `costs` has [`levels`](Self::levels)` + 1`
+    /// entries.
+    pub(crate) fn costs(
+        &self,
+        dims: PredictionDims,
+        bounds: &Bounds,
+        outputs: &[f64],
+        offset: &[f64],
+        plan: &[f64],
+        costs: &mut [f64],
+    ) {
+        let (m, p) = (dims.m, dims.p);
+        costs.fill(0.0);
+        for &i in &self.hard_outputs {
+            let b = bounds.output[i];
+            for k in 0..dims.n2 {
+                let v = outputs[k * p + i] + offset[i];
+                let excess = (v - b.high).max(0.0) + (b.low - v).max(0.0);
+                costs[0] += excess * excess;
+            }
+        }
+        for (gi, lg) in self.goals.iter().enumerate() {
+            let order = lg.goal.residual_order();
+            let slot = if lg.critical { 0 } else { 1 + lg.level };
+            for band in &self.bands[gi] {
+                let j = band.sample;
+                let value = match lg.goal.signal {
+                    GoalSignal::Output(i) => outputs[j * p + i] + offset[i],
+                    GoalSignal::Input(i) => plan[j * m + i],
+                };
+                costs[slot] += lg.weight * order.cost(band.residual(value));
             }
         }
     }
