@@ -64,7 +64,8 @@ class Result:
     """A run of a scenario: what ``strata run`` writes, as Python objects.
 
     ``trajectory``: the columns of ``trajectory.csv`` by name (NumPy arrays; ``status`` a list
-    of str). ``summary``: the ``summary.json`` document as a dict.
+    of str). ``summary``: the ``summary.json`` document as a dict. ``levels``: the account of
+    the priority levels (``summary["levels"]``), one dict per level, highest first.
     """
 
     def __init__(self, output: "_strata.RunOutput") -> None:
@@ -75,6 +76,14 @@ class Result:
     @property
     def name(self) -> str:
         return self._output.name
+
+    @property
+    def levels(self) -> List[Dict[str, Any]]:
+        """Per priority level, highest first: ``level``, ``samples`` (with an account), ``met``
+        and ``met_fraction``, ``gave_way`` (samples not met while every level above was),
+        ``worst_violation`` and ``worst_time_s``. Empty for a controller without the account
+        (the exact EPSAC and NMPC give it; the GA does not)."""
+        return list(self.summary.get("levels", []))
 
     @property
     def controller(self) -> str:

@@ -134,3 +134,19 @@ def test_reproduce_returns_the_checks():
         assert c["pass"] is True
     with pytest.raises(ValueError, match="no experiment id contains"):
         strata.reproduce(only="no-such-experiment")
+
+
+def test_the_account_of_the_priority_levels_is_in_the_result():
+    text = (SCENARIOS / "two_tank" / "fig09.toml").read_text(encoding="utf-8")
+    head = text.split("[controller]")[0]
+    exact = head + '[controller]\nkind = "nmpc"\n\n[estimator]\nkind = "one_step_compensation"\n'
+    result = strata.run(exact)
+    levels = result.levels
+    assert [a["level"] for a in levels] == [1, 2, 3]
+    assert levels[0]["met_fraction"] == 1.0 and levels[0]["gave_way"] == 0
+    assert 0.5 < levels[1]["met_fraction"] < 1.0
+    assert levels[2]["met"] == 0 and levels[2]["gave_way"] > 0
+    met3 = result.trajectory["diag.level.3.met"]
+    assert int((met3 == 1.0).sum()) == levels[2]["met"]
+    # The GA gives no per-level account.
+    assert strata.run(SCENARIOS / "two_tank" / "fig09.toml").levels == []

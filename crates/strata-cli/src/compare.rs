@@ -55,7 +55,7 @@ pub fn compare(paths: &[PathBuf], out: &Path, settings: &[String]) -> Result<Exi
     let mut md = String::new();
     md.push_str("# Comparison\n\n");
     md.push_str(&format!(
-        "Closed-loop cost `Σ_k Σ_i γ_i (w_i − y_i(k+1))² + Σ_k Σ_i λ_i Δu_i(k)²` with the weights of the first scenario (γ = {gamma:?}, λ = {lambda:?}); IAE `Σ_k |w_i − y_i(k)|·Ts`; Σ|Δu| the input's total variation `Σ_k |u_i(k) − u_i(k−1)|` from u(−1); step times are the controller's wall clock in this run (not a benchmark).\n\n"
+        "Closed-loop cost `Σ_k Σ_i γ_i (w_i − y_i(k+1))² + Σ_k Σ_i λ_i Δu_i(k)²` with the weights of the first scenario (γ = {gamma:?}, λ = {lambda:?}); IAE `Σ_k |w_i − y_i(k)|·Ts`; Σ|Δu| the input's total variation `Σ_k |u_i(k) − u_i(k−1)|` from u(−1); levels met: per priority level, the % of samples at which every goal of the level was met; step times are the controller's wall clock in this run (not a benchmark).\n\n"
     ));
     md.push_str("| run | file | cost | ");
     for name in &output_names {
@@ -65,8 +65,13 @@ pub fn compare(paths: &[PathBuf], out: &Path, settings: &[String]) -> Result<Exi
     for name in &input_names {
         md.push_str(&format!("Σ|Δu| {name} | "));
     }
+    // The priority levels' account, when a run has levels: % of samples met, level 1 first.
+    let with_levels = runs.iter().any(|r| !r.measures.levels_met.is_empty());
+    if with_levels {
+        md.push_str("levels met % (1 / 2 / …) | ");
+    }
     md.push_str("\n|");
-    for _ in 0..(8 + output_names.len() + input_names.len()) {
+    for _ in 0..(8 + output_names.len() + input_names.len() + usize::from(with_levels)) {
         md.push_str("---|");
     }
     md.push('\n');
@@ -103,6 +108,18 @@ pub fn compare(paths: &[PathBuf], out: &Path, settings: &[String]) -> Result<Exi
         ));
         for v in &m.input_total_variation {
             md.push_str(&format!(" {v:.4e} |"));
+        }
+        if with_levels {
+            let met = m
+                .levels_met
+                .iter()
+                .map(|v| format!("{:.0}", 100.0 * v))
+                .collect::<Vec<_>>()
+                .join(" / ");
+            md.push_str(&format!(
+                " {} |",
+                if met.is_empty() { "–".into() } else { met }
+            ));
         }
         md.push('\n');
         if let Some(e) = &run.outcome.error {

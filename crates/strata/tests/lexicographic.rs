@@ -431,6 +431,45 @@ fn nmpc_with_levels_refuses_panoc_and_bfgs_naming_the_field() {
     }
 }
 
+/// The run's account of the levels (`summary.json`'s `levels`) on Fig. 9's conflict, by NMPC:
+/// level 1 (y1 in [60, 80] %) met at every sample, level 3 (y2 = 30 %, out of reach) never,
+/// and level 3 gave way exactly where the two levels above it were met; the counts agree with
+/// the per-sample columns.
+#[test]
+fn the_summary_accounts_for_each_level_and_where_it_gave_way() {
+    let text = FIG09
+        .split("[controller]")
+        .next()
+        .expect("a [controller]")
+        .to_string()
+        + "[controller]\nkind = \"nmpc\"\n\n[estimator]\nkind = \"one_step_compensation\"\n";
+    let scenario = strata::scenario::Scenario::from_toml_str(&text, "fig09.toml").expect("parses");
+    let mut built = scenario.build().expect("it builds");
+    let bounds = built.problem.as_ref().expect("a problem").bounds.clone();
+    let outcome = built.run(&mut |_, _| {});
+    let t = &outcome.trajectory;
+    let summary = strata::sim::Summary::of(t, &bounds);
+    assert_eq!(summary.levels.len(), 3);
+    let met = |l: usize| t.diagnostic(&format!("level.{l}.met")).expect("met");
+    let (m1, m2, m3) = (met(1), met(2), met(3));
+    let count = |v: &[f64]| v.iter().filter(|x| **x == 1.0).count();
+    let [a1, a2, a3] = [&summary.levels[0], &summary.levels[1], &summary.levels[2]];
+    assert_eq!((a1.samples, a1.met, a1.gave_way), (150, 150, 0));
+    assert_eq!(a2.met, count(&m2));
+    assert!(a2.met > 100 && a2.met < 150, "{a2:?}");
+    assert_eq!(a3.met, 0);
+    let both_above = (0..150).filter(|&k| m1[k] == 1.0 && m2[k] == 1.0).count();
+    assert_eq!(a3.gave_way, both_above);
+    assert_eq!(count(&m3), 0);
+    let v3 = t.diagnostic("level.3.violation").expect("violation");
+    let worst = v3.iter().copied().fold(f64::MIN, f64::max);
+    assert_eq!(a3.worst_violation.to_bits(), worst.to_bits());
+    let at = v3.iter().position(|v| *v == worst).expect("worst");
+    assert_eq!(a3.worst_time, t.steps[at].time);
+}
+
+const FIG09: &str = include_str!("../../../scenarios/two_tank/fig09.toml");
+
 const CSTR_PRIORITISED: &str =
     include_str!("../../../scenarios/cstr/lmga_two_inputs_prioritised.toml");
 

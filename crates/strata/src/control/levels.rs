@@ -20,7 +20,7 @@ use crate::solve::{LevelOutcome, LexicographicProblem, LexicographicSolver, Prio
 pub const REPORTED_LEVELS: usize = 12;
 
 /// The `(violation, met)` column names of levels 1..=[`REPORTED_LEVELS`].
-const LEVEL_COLUMNS: [(&str, &str); REPORTED_LEVELS] = [
+pub(crate) const LEVEL_COLUMNS: [(&str, &str); REPORTED_LEVELS] = [
     ("level.1.violation", "level.1.met"),
     ("level.2.violation", "level.2.met"),
     ("level.3.violation", "level.3.met"),

@@ -18,6 +18,7 @@ mod tracking_setup;
 pub use controller::{ControlOutput, ControlStatus, Controller, Observation};
 pub use epsac::{EpsacController, EpsacInfo, EpsacSettings, EpsacSolver, SensitivityMethod};
 pub use hold::HoldController;
+pub(crate) use levels::LEVEL_COLUMNS;
 pub use levels::{PriorityLevels, REPORTED_LEVELS};
 pub use lmga::{LmgaController, LmgaSettings};
 pub use nmpc::{HessianApproximation, NmpcController, NmpcSettings};

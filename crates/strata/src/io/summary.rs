@@ -67,13 +67,24 @@ fn document(run: &RunSummary<'_>) -> Value {
         "status_counts": summary.status_counts,
         "unsolved_steps": unsolved.total(),
         "first_unsolved_step": unsolved.first,
+        "levels": summary.levels.iter().map(|a| json!({
+            "level": a.level,
+            "samples": a.samples,
+            "met": a.met,
+            "met_fraction": finite(a.met as f64 / a.samples as f64),
+            "gave_way": a.gave_way,
+            "worst_violation": finite(a.worst_violation),
+            "worst_time_s": finite(a.worst_time),
+        })).collect::<Vec<_>>(),
     })
 }
 
 /// The summary document of a run as pretty-printed JSON: scenario, plant, controller, steps,
 /// final outputs and inputs, computation time and iteration statistics, violation counts and
 /// the largest distance beyond each bound (`max_violation`), status counts, `completed` and `error`, and the steps that did not end solved or open
-/// (`unsolved_steps`, `first_unsolved_step`).
+/// (`unsolved_steps`, `first_unsolved_step`), and per priority level of an exact controller
+/// (`levels`: samples with an account, samples met and their fraction, samples where it gave
+/// way to a higher level, the worst violation and its time; empty without levels).
 pub fn summary_json(run: &RunSummary<'_>) -> String {
     serde_json::to_string_pretty(&document(run)).unwrap_or_else(|_| "{}".into())
 }

@@ -78,7 +78,9 @@ impl BuiltScenario {
         })
     }
 
-    /// The standard figure of a run of this scenario.
+    /// The standard figure of a run of this scenario; with the account of priority levels, a
+    /// panel per level with its violation (the level's `J`; 0 where it was met, above 0 where
+    /// it gave way).
     pub fn figure(&self, name: &str, outcome: &SimOutcome) -> Figure {
         let subtitle = if self.description.is_empty() {
             format!("controller {}", self.controller.name())
@@ -89,7 +91,7 @@ impl BuiltScenario {
                 self.controller.name()
             )
         };
-        Figure::standard(
+        let figure = Figure::standard(
             name,
             &self.name,
             outcome.trajectory.clone(),
@@ -97,7 +99,15 @@ impl BuiltScenario {
             &self.annotations,
         )
         .with_subtitle(subtitle)
-        .with_events(self.event_markers())
+        .with_events(self.event_markers());
+        let mut figure = figure;
+        for (violation, _) in crate::control::LEVEL_COLUMNS {
+            if outcome.trajectory.diagnostic(violation).is_none() {
+                break;
+            }
+            figure = figure.with_diagnostic_panel(violation);
+        }
+        figure
     }
 
     /// One marker per event time after 0, its changes joined (`c_B → 0.8`; more than two

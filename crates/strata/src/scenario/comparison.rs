@@ -153,6 +153,7 @@ impl Comparison {
                     "time_ratio_to_first": number(self.time_ratio(i)),
                     "iterations": {"median": m.iterations.0, "max": m.iterations.1},
                     "input_total_variation": input_names.iter().zip(&m.input_total_variation).map(|(n, v)| (n.clone(), number(*v))).collect::<serde_json::Map<_, _>>(),
+                    "levels_met": m.levels_met.iter().map(|v| number(*v)).collect::<Vec<_>>(),
                     "error": run.outcome.error.as_ref().map(|e| e.to_string()),
                 })
             })

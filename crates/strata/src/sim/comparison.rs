@@ -24,6 +24,9 @@ pub struct RunComparison {
     pub iterations: (usize, usize),
     /// `Σ_k |Δu_i(k)|` per input, from `u(−1)` (as [`Summary::input_total_variation`]).
     pub input_total_variation: Vec<f64>,
+    /// Per priority level, highest first, the fraction of the samples with an account at
+    /// which it was met (as [`Summary::levels`]; empty without levels).
+    pub levels_met: Vec<f64>,
 }
 
 /// The weights `γ`, `λ` of a problem's tracking objective (γ = 1, λ = 0 for any other), for
@@ -94,10 +97,11 @@ impl RunComparison {
         let times = TimingStats::of(&times);
         let mut iterations: Vec<usize> = t.steps.iter().map(|s| s.iterations).collect();
         iterations.sort_unstable();
+        let summary = Summary::of(t, bounds);
         Self {
             cost,
             iae,
-            violations: Summary::of(t, bounds).total_violations(),
+            violations: summary.total_violations(),
             statuses,
             step_time_us: (times.median, times.p95, times.max),
             iterations: (
@@ -105,6 +109,11 @@ impl RunComparison {
                 iterations.last().copied().unwrap_or(0),
             ),
             input_total_variation: total_variation,
+            levels_met: summary
+                .levels
+                .iter()
+                .map(|a| a.met as f64 / a.samples as f64)
+                .collect(),
         }
     }
 

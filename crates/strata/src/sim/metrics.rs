@@ -3,6 +3,7 @@
 use std::collections::BTreeMap;
 
 use super::{StepRecord, Trajectory, UnsolvedSteps};
+use crate::control::LEVEL_COLUMNS;
 use crate::model::ModelInfo;
 use crate::problem::{Bounds, Interval};
 
@@ -33,6 +34,25 @@ pub struct Violation {
     pub max_violation: f64,
 }
 
+/// What one priority level got over a run, from the per-sample account of the exact
+/// controllers (`diag.level.N.violation` / `.met`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LevelAccount {
+    /// The level, 1 = highest.
+    pub level: usize,
+    /// Samples with an account (a sample that was not solved has none).
+    pub samples: usize,
+    /// Samples at which the level was met.
+    pub met: usize,
+    /// Samples at which the level was not met while every level above it was: the samples
+    /// where it gave way to a higher level.
+    pub gave_way: usize,
+    /// The largest violation (the level's `J`), NaN when no sample has an account.
+    pub worst_violation: f64,
+    /// The time of the largest violation, seconds (NaN: none).
+    pub worst_time: f64,
+}
+
 /// Summary of a run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Summary {
@@ -56,6 +76,8 @@ pub struct Summary {
     /// how much the controller moved the actuator over the run (a controller that jumps
     /// between two plans of equal cost shows here, not in the tracking error).
     pub input_total_variation: Vec<(String, f64)>,
+    /// Per priority level, highest first (empty for a controller without the account).
+    pub levels: Vec<LevelAccount>,
 }
 
 /// The nearest rank (1-based) of quantile `q` in a sample of `n ≥ 1` values.
@@ -153,6 +175,7 @@ pub struct SummaryBuilder {
     status_counts: BTreeMap<&'static str, usize>,
     unsolved: UnsolvedSteps,
     steps: usize,
+    levels: Vec<LevelAccount>,
 }
 
 impl SummaryBuilder {
@@ -196,6 +219,7 @@ impl SummaryBuilder {
             status_counts: BTreeMap::new(),
             unsolved: UnsolvedSteps::default(),
             steps: 0,
+            levels: Vec::new(),
         }
     }
 
@@ -240,7 +264,50 @@ impl SummaryBuilder {
         *self.iterations.entry(step.iterations).or_default() += 1;
         *self.status_counts.entry(step.status.as_str()).or_default() += 1;
         self.unsolved.push(self.steps, step.status);
+        self.push_levels(step);
         self.steps += 1;
+    }
+
+    /// The account of the priority levels at `step`: the `level.N.*` diagnostics, levels
+    /// 1, 2, … while present.
+    fn push_levels(&mut self, step: &StepRecord) {
+        let value = |name: &str| {
+            step.diagnostics
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map(|(_, v)| *v)
+        };
+        let mut higher_met = true;
+        for (l, (violation, met)) in LEVEL_COLUMNS.iter().enumerate() {
+            let (Some(violation), Some(met)) = (value(violation), value(met)) else {
+                break;
+            };
+            if self.levels.len() <= l {
+                self.levels.push(LevelAccount {
+                    level: l + 1,
+                    samples: 0,
+                    met: 0,
+                    gave_way: 0,
+                    worst_violation: f64::NAN,
+                    worst_time: f64::NAN,
+                });
+            }
+            if violation.is_nan() {
+                // Not solved at this sample: no account.
+                higher_met = false;
+                continue;
+            }
+            let account = &mut self.levels[l];
+            account.samples += 1;
+            let is_met = met == 1.0;
+            account.met += usize::from(is_met);
+            account.gave_way += usize::from(!is_met && higher_met);
+            if !(violation <= account.worst_violation) {
+                account.worst_violation = violation;
+                account.worst_time = step.time;
+            }
+            higher_met &= is_met;
+        }
     }
 
     /// The summary of the steps pushed (the step times are sorted in place: no copy of
@@ -279,6 +346,7 @@ impl SummaryBuilder {
                 .cloned()
                 .zip(self.total_variation.iter().copied())
                 .collect(),
+            levels: self.levels,
         }
     }
 }

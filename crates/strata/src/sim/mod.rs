@@ -11,7 +11,7 @@ mod unsolved;
 
 pub use comparison::{RunComparison, comparison_weights};
 pub use event::{Event, EventAction};
-pub use metrics::{Summary, SummaryBuilder, TimingStats, Violation, percentile};
+pub use metrics::{LevelAccount, Summary, SummaryBuilder, TimingStats, Violation, percentile};
 pub use noise::MeasurementNoise;
 pub use reduced::{KEPT_WHOLE, ReducedTrajectory};
 pub use runner::{SimOutcome, Simulation, StepSink, StreamedRun};
