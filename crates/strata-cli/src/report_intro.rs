@@ -15,7 +15,7 @@ pub struct ExperimentGuide {
 }
 
 /// One guide per registered experiment id.
-pub const GUIDES: [ExperimentGuide; 21] = [
+pub const GUIDES: [ExperimentGuide; 22] = [
     ExperimentGuide {
         id: "cstr-model",
         description: "Solves the van de Vusse CSTR's steady states by Newton's method and compares them, its linearisation and its step responses with the study's test vectors. Checks the plant model before any controller uses it.",
@@ -63,6 +63,12 @@ pub const GUIDES: [ExperimentGuide; 21] = [
         description: "Solves every step of the p = 20 runs once by the GA and once by an exact grid over Δu(k). Measures how far the GA's answer is from the optimum.",
         plant: "two-tank level process",
         controller: "LMGA, GA against grid search",
+    },
+    ExperimentGuide {
+        id: "lexicographic-exact",
+        description: "Runs the chapter's figures with priority levels by the GA and by lexicographic EPSAC and NMPC, which solve each step's levels exactly. Measures how far the GA's steady state is from the lexicographic optimum, and checks that the two exact solvers agree.",
+        plant: "two-tank level process",
+        controller: "LMGA/PSMGA, lexicographic EPSAC and NMPC",
     },
     ExperimentGuide {
         id: "lexicographic-two-inputs",

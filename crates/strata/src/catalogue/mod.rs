@@ -55,6 +55,7 @@ pub fn experiments() -> Vec<Experiment> {
         lexicographic::UNMEETABLE,
         lexicographic::SETPOINTS,
         lexicographic::GA_VERSUS_GRID,
+        lexicographic::EXACT_LEVELS,
         lexicographic::TWO_INPUTS,
         epsac_g_vectors::PREDICTION_MATRIX,
         epsac_study::ROBOT,

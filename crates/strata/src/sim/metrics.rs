@@ -268,46 +268,9 @@ impl SummaryBuilder {
         self.steps += 1;
     }
 
-    /// The account of the priority levels at `step`: the `level.N.*` diagnostics, levels
-    /// 1, 2, … while present.
+    /// The account of the priority levels at `step`.
     fn push_levels(&mut self, step: &StepRecord) {
-        let value = |name: &str| {
-            step.diagnostics
-                .iter()
-                .find(|(n, _)| *n == name)
-                .map(|(_, v)| *v)
-        };
-        let mut higher_met = true;
-        for (l, (violation, met)) in LEVEL_COLUMNS.iter().enumerate() {
-            let (Some(violation), Some(met)) = (value(violation), value(met)) else {
-                break;
-            };
-            if self.levels.len() <= l {
-                self.levels.push(LevelAccount {
-                    level: l + 1,
-                    samples: 0,
-                    met: 0,
-                    gave_way: 0,
-                    worst_violation: f64::NAN,
-                    worst_time: f64::NAN,
-                });
-            }
-            if violation.is_nan() {
-                // Not solved at this sample: no account.
-                higher_met = false;
-                continue;
-            }
-            let account = &mut self.levels[l];
-            account.samples += 1;
-            let is_met = met == 1.0;
-            account.met += usize::from(is_met);
-            account.gave_way += usize::from(!is_met && higher_met);
-            if !(violation <= account.worst_violation) {
-                account.worst_violation = violation;
-                account.worst_time = step.time;
-            }
-            higher_met &= is_met;
-        }
+        push_level_account(&mut self.levels, step);
     }
 
     /// The summary of the steps pushed (the step times are sorted in place: no copy of
@@ -351,7 +314,58 @@ impl SummaryBuilder {
     }
 }
 
+/// Adds `step` to the account of the priority levels: its `level.N.*` diagnostics, levels 1,
+/// 2, … while present.
+fn push_level_account(levels: &mut Vec<LevelAccount>, step: &StepRecord) {
+    let value = |name: &str| {
+        step.diagnostics
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, v)| *v)
+    };
+    let mut higher_met = true;
+    for (l, (violation, met)) in LEVEL_COLUMNS.iter().enumerate() {
+        let (Some(violation), Some(met)) = (value(violation), value(met)) else {
+            break;
+        };
+        if levels.len() <= l {
+            levels.push(LevelAccount {
+                level: l + 1,
+                samples: 0,
+                met: 0,
+                gave_way: 0,
+                worst_violation: f64::NAN,
+                worst_time: f64::NAN,
+            });
+        }
+        if violation.is_nan() {
+            // Not solved at this sample: no account.
+            higher_met = false;
+            continue;
+        }
+        let account = &mut levels[l];
+        account.samples += 1;
+        let is_met = met == 1.0;
+        account.met += usize::from(is_met);
+        account.gave_way += usize::from(!is_met && higher_met);
+        if !(violation <= account.worst_violation) {
+            account.worst_violation = violation;
+            account.worst_time = step.time;
+        }
+        higher_met &= is_met;
+    }
+}
+
 impl Summary {
+    /// The account of the priority levels of `trajectory` alone (as [`Summary::levels`]).
+    pub fn levels_of(trajectory: &Trajectory) -> Vec<LevelAccount> {
+        let mut levels = Vec::new();
+        for step in &trajectory.steps {
+            push_level_account(&mut levels, step);
+        }
+        levels
+    }
+
     /// Summarises `trajectory` against `bounds`.
     pub fn of(trajectory: &Trajectory, bounds: &Bounds) -> Self {
         let mut builder = SummaryBuilder::new(

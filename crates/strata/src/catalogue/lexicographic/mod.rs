@@ -3,6 +3,7 @@
 //! `scenarios/`.
 
 mod common;
+mod exact;
 mod grid;
 mod horizon_one;
 mod orders;
@@ -52,4 +53,11 @@ pub const TWO_INPUTS: Experiment = Experiment {
     id: "lexicographic-two-inputs",
     title: "LMGA with two inputs on the CSTR: one vector individual, and input by input",
     run: two_inputs::run,
+};
+
+/// The figures with priority levels by the GA and by the exact EPSAC and NMPC.
+pub const EXACT_LEVELS: Experiment = Experiment {
+    id: "lexicographic-exact",
+    title: "The GA against the exact lexicographic optimum: Figs 5, 6, 8, 9, 15 by LMGA/PSMGA, lexicographic EPSAC and lexicographic NMPC",
+    run: exact::run,
 };
