@@ -452,20 +452,24 @@ fn the_summary_accounts_for_each_level_and_where_it_gave_way() {
     assert_eq!(summary.levels.len(), 3);
     let met = |l: usize| t.diagnostic(&format!("level.{l}.met")).expect("met");
     let (m1, m2, m3) = (met(1), met(2), met(3));
-    let count = |v: &[f64]| v.iter().filter(|x| **x == 1.0).count();
+    let is_met = |x: f64| x.to_bits() == 1.0f64.to_bits();
+    let count = |v: &[f64]| v.iter().filter(|x| is_met(**x)).count();
     let [a1, a2, a3] = [&summary.levels[0], &summary.levels[1], &summary.levels[2]];
     assert_eq!((a1.samples, a1.met, a1.gave_way), (150, 150, 0));
     assert_eq!(a2.met, count(&m2));
     assert!(a2.met > 100 && a2.met < 150, "{a2:?}");
     assert_eq!(a3.met, 0);
-    let both_above = (0..150).filter(|&k| m1[k] == 1.0 && m2[k] == 1.0).count();
+    let both_above = (0..150).filter(|&k| is_met(m1[k]) && is_met(m2[k])).count();
     assert_eq!(a3.gave_way, both_above);
     assert_eq!(count(&m3), 0);
     let v3 = t.diagnostic("level.3.violation").expect("violation");
     let worst = v3.iter().copied().fold(f64::MIN, f64::max);
     assert_eq!(a3.worst_violation.to_bits(), worst.to_bits());
-    let at = v3.iter().position(|v| *v == worst).expect("worst");
-    assert_eq!(a3.worst_time, t.steps[at].time);
+    let at = v3
+        .iter()
+        .position(|v| v.to_bits() == worst.to_bits())
+        .expect("worst");
+    assert_eq!(a3.worst_time.to_bits(), t.steps[at].time.to_bits());
 }
 
 const FIG09: &str = include_str!("../../../scenarios/two_tank/fig09.toml");

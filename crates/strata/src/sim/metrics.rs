@@ -345,10 +345,11 @@ fn push_level_account(levels: &mut Vec<LevelAccount>, step: &StepRecord) {
         }
         let account = &mut levels[l];
         account.samples += 1;
-        let is_met = met == 1.0;
+        // The column is 0 or 1 exactly.
+        let is_met = met > 0.5;
         account.met += usize::from(is_met);
         account.gave_way += usize::from(!is_met && higher_met);
-        if !(violation <= account.worst_violation) {
+        if account.worst_violation.is_nan() || violation > account.worst_violation {
             account.worst_violation = violation;
             account.worst_time = step.time;
         }

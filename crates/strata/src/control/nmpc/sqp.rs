@@ -78,6 +78,7 @@ pub struct SqpSolver {
 
 impl SqpSolver {
     /// The SQP's buffers for a problem of these parts, sized once.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn new(
         tracking: Tracking,
         limits: Vec<OutputLimit>,
