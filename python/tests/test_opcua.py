@@ -5,6 +5,7 @@ client that disconnects (cleanly, then abruptly) and reconnects mid-run."""
 import asyncio
 import csv
 import math
+import os
 import struct
 import subprocess
 from pathlib import Path
@@ -16,14 +17,14 @@ from conftest import ROOT, SCENARIOS
 asyncua = pytest.importorskip("asyncua", reason="the OPC UA tests need `pip install asyncua`")
 ua = asyncua.ua
 
-BINARY = ROOT / "target" / "release" / "strata"
+BINARY = Path(os.environ.get("STRATA_BINARY", ROOT / "target" / "release" / "strata"))
 SCENARIO = SCENARIOS / "robot" / "epsac_setpoint.toml"
 
 
 @pytest.fixture(scope="module")
 def binary() -> Path:
     if not BINARY.exists():
-        pytest.skip(f"{BINARY} is absent: build it with `cargo build --release -p strata-cli`")
+        pytest.skip(f"{BINARY} is absent: build it with `cargo build --release -p strata-cli --features opcua` (or set STRATA_BINARY)")
     return BINARY
 
 
