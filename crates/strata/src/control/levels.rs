@@ -8,11 +8,14 @@
 // Dense linear algebra with index arithmetic across several arrays reads clearer as loops.
 #![allow(clippy::needless_range_loop)]
 
+use crate::control::Observation;
 use crate::error::ControlError;
+use crate::parametrize::Parametrization;
 use crate::predict::{MovePlan, PredictionDims};
 use crate::problem::{
-    Bounds, Goal, GoalSignal, InLevelRule, OutputLimit, Priorities, ResidualBand,
+    Bounds, ControlProblem, Goal, GoalSignal, InLevelRule, OutputLimit, Priorities, ResidualBand,
 };
+use crate::solve::qp::QpSolver;
 use crate::solve::{LevelOutcome, LexicographicProblem, LexicographicSolver, PriorityTolerance};
 
 /// Levels reported as `diag.level.N.violation` / `diag.level.N.met` columns (the first ones;
@@ -148,6 +151,48 @@ impl PriorityLevels {
     /// The account of the last sample, per level (empty before the first solve).
     pub fn outcomes(&self) -> &[LevelOutcome] {
         &self.outcomes
+    }
+
+    /// The prioritised objective of `priorities` as a controller holds it, with `qp`'s buffers
+    /// reserved for its largest level QP (none without priorities).
+    pub(crate) fn boxed(
+        priorities: Option<&Priorities>,
+        limits: &[OutputLimit],
+        bounds: &Bounds,
+        dims: PredictionDims,
+        tolerance: PriorityTolerance,
+        qp: &mut QpSolver,
+    ) -> Result<Option<Box<Self>>, ControlError> {
+        let Some(priorities) = priorities else {
+            return Ok(None);
+        };
+        let levels = Self::new(priorities, limits, bounds, dims, tolerance)?;
+        let (variables, rows) = levels.largest(dims, bounds);
+        qp.reserve(variables, rows);
+        Ok(Some(Box::new(levels)))
+    }
+
+    /// The start of a sample: the account cleared, a shifted stair-like `plan` put back into
+    /// the GA's decision space ([`rebase_stair`]), and the goals' reference trajectories and
+    /// bands of the sample ([`start_sample`](Self::start_sample)).
+    pub(crate) fn begin_sample(
+        &mut self,
+        problem: &ControlProblem,
+        move_plan: &MovePlan,
+        observation: &Observation<'_>,
+        plan: &mut [f64],
+    ) {
+        self.outcomes.clear();
+        if let Parametrization::StairLike(_) = problem.parametrization {
+            rebase_stair(plan, move_plan, &problem.bounds, observation.previous_input);
+        }
+        let n2 = plan.len() / observation.previous_input.len().max(1);
+        self.start_sample(
+            observation.outputs,
+            observation.reference,
+            observation.previous_input,
+            n2,
+        );
     }
 
     /// The goals' reference trajectories and bands of the sample: `w(k) = y(k)` (or `u(k−1)`

@@ -50,21 +50,14 @@ impl PredictiveController<EpsacSolver> {
         let scales = settings.input_scales(&problem.bounds);
         let workspace = EpsacWorkspace::new(&move_plan, dims, scales, &problem.bounds);
         let mut qp = tracking_qp_solver(&settings.tracking, dims)?;
-        let levels = match &priorities {
-            None => None,
-            Some(priorities) => {
-                let levels = PriorityLevels::new(
-                    priorities,
-                    &limits,
-                    &problem.bounds,
-                    dims,
-                    settings.priority_tolerance,
-                )?;
-                let (variables, rows) = levels.largest(dims, &problem.bounds);
-                qp.reserve(variables, rows);
-                Some(Box::new(levels))
-            }
-        };
+        let levels = PriorityLevels::boxed(
+            priorities.as_ref(),
+            &limits,
+            &problem.bounds,
+            dims,
+            settings.priority_tolerance,
+            &mut qp,
+        )?;
         let estimator = default_estimator(&problem, initial_state)?;
         let name = format!("epsac_{}", settings.sensitivity.as_str());
         let solver = EpsacSolver {

@@ -10,7 +10,7 @@ use super::info::EpsacInfo;
 use super::settings::EpsacSettings;
 use super::workspace::EpsacWorkspace;
 use crate::control::ControlStatus;
-use crate::control::levels::{PriorityLevels, rebase_stair, step_plan};
+use crate::control::levels::{PriorityLevels, step_plan};
 use crate::control::step_solver::{StepContext, StepOutcome, StepSolver};
 use crate::model::DiscreteModel;
 use crate::predict::{
@@ -214,20 +214,11 @@ impl EpsacSolver {
         };
         let d = self.workspace.dims;
         self.info = EpsacInfo::not_solved();
-        levels.outcomes.clear();
         let problem = context.problem;
         let obs = context.observation;
         let model = problem.model.as_ref();
         let x0 = context.state;
-        if let crate::parametrize::Parametrization::StairLike(_) = problem.parametrization {
-            rebase_stair(
-                &mut receding.plan,
-                &self.move_plan,
-                &problem.bounds,
-                obs.previous_input,
-            );
-        }
-        levels.start_sample(obs.outputs, obs.reference, obs.previous_input, d.n2);
+        levels.begin_sample(problem, &self.move_plan, obs, &mut receding.plan);
         let termination =
             context.termination(self.settings.tolerance, self.settings.max_iterations);
         let mut status = ControlStatus::MaxIterations;

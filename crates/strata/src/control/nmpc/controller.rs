@@ -130,21 +130,14 @@ impl PredictiveController<NmpcSolver> {
             NlpSolver::Sqp => {
                 let tracking_qp = TrackingQp::new(&move_plan, dims, scales, &problem.bounds);
                 let mut qp = tracking_qp_solver(&settings.tracking, dims)?;
-                let levels = match &priorities {
-                    None => None,
-                    Some(priorities) => {
-                        let levels = PriorityLevels::new(
-                            priorities,
-                            &limits,
-                            &problem.bounds,
-                            dims,
-                            settings.priority_tolerance,
-                        )?;
-                        let (variables, rows) = levels.largest(dims, &problem.bounds);
-                        qp.reserve(variables, rows);
-                        Some(Box::new(levels))
-                    }
-                };
+                let levels = PriorityLevels::boxed(
+                    priorities.as_ref(),
+                    &limits,
+                    &problem.bounds,
+                    dims,
+                    settings.priority_tolerance,
+                    &mut qp,
+                )?;
                 NmpcSolver::Sqp(SqpSolver::new(
                     tracking,
                     limits,

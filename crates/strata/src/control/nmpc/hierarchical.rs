@@ -22,9 +22,8 @@
 
 use super::SqpSolver;
 use crate::control::ControlStatus;
-use crate::control::levels::{rebase_stair, step_plan};
+use crate::control::levels::step_plan;
 use crate::control::step_solver::{StepContext, StepOutcome};
-use crate::parametrize::Parametrization;
 use crate::predict::{RecedingPlan, SensitivityMethod, output_sensitivities, rollout};
 use crate::solve::{LexicographicStatus, PriorityTolerance};
 
@@ -40,22 +39,13 @@ impl SqpSolver {
         };
         let d = self.dims;
         self.info = super::NmpcInfo::started();
-        levels.outcomes.clear();
         let problem = context.problem;
         let obs = context.observation;
         let model = problem.model.as_ref();
         let x0 = context.state;
         let offset = context.offset;
         let tolerance = levels.solver.tolerance();
-        if let Parametrization::StairLike(_) = problem.parametrization {
-            rebase_stair(
-                &mut receding.plan,
-                &self.move_plan,
-                &problem.bounds,
-                obs.previous_input,
-            );
-        }
-        levels.start_sample(obs.outputs, obs.reference, obs.previous_input, d.n2);
+        levels.begin_sample(problem, &self.move_plan, obs, &mut receding.plan);
         let termination =
             context.termination(self.settings.tolerance, self.settings.max_iterations);
         if !rollout(
