@@ -490,6 +490,10 @@ fn bad_priority_settings_are_refused_naming_the_field() {
             "absolut",
         ),
         (
+            fig06_with("kind = \"nmpc\"\npriority_tolerance = { absolute = -1.0 }"),
+            "controller.priority_tolerance.absolute",
+        ),
+        (
             fig06_with("kind = \"epsac\"")
                 .replace("smoothing = 0.95 }", "smoothing = 0.95, critical = true }"),
             "problem.levels[2].goals[0].critical",
