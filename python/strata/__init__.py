@@ -82,7 +82,8 @@ class Result:
         """Per priority level, highest first: ``level``, ``samples`` (with an account), ``met``
         and ``met_fraction``, ``gave_way`` (samples not met while every level above was),
         ``worst_violation`` and ``worst_time_s``. Empty for a controller without the account
-        (the exact EPSAC and NMPC give it; the GA does not)."""
+        (the exact EPSAC and NMPC give it, and the GA for the levels its combined fitness
+        looked at)."""
         return list(self.summary.get("levels", []))
 
     @property

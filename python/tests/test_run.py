@@ -148,5 +148,9 @@ def test_the_account_of_the_priority_levels_is_in_the_result():
     assert levels[2]["met"] == 0 and levels[2]["gave_way"] > 0
     met3 = result.trajectory["diag.level.3.met"]
     assert int((met3 == 1.0).sum()) == levels[2]["met"]
-    # The GA gives no per-level account.
-    assert strata.run(SCENARIOS / "two_tank" / "fig09.toml").levels == []
+    # The GA's account, from its combined fitness: the same levels met at the same samples
+    # here, the levels below the first unmet one not looked at.
+    ga = strata.run(SCENARIOS / "two_tank" / "fig09.toml").levels
+    assert [a["level"] for a in ga] == [1, 2, 3]
+    assert ga[0]["met"] == levels[0]["met"] == 150
+    assert ga[2]["met"] == 0 and ga[2]["samples"] <= ga[1]["samples"]

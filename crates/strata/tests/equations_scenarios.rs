@@ -104,26 +104,9 @@ fn lmga_and_psmga_drive_an_equation_plant() {
         assert!(first.error.is_none(), "{kind}");
         // Seeded: the same run twice gives the same trajectory.
         let second = run(&text);
-        assert_eq!(
-            first.trajectory,
-            second.trajectory.clone().with_times_of(&first)
-        );
+        assert!(first.trajectory.same_run(&second.trajectory), "{kind}");
         let y1 = last_output(&first, "y1");
         assert!((6.4..=7.6).contains(&y1), "{kind}: y1 = {y1}");
-    }
-}
-
-/// Compute times differ between runs; everything else must not.
-trait SameClock {
-    fn with_times_of(self, other: &SimOutcome) -> Self;
-}
-
-impl SameClock for strata::sim::Trajectory {
-    fn with_times_of(mut self, other: &SimOutcome) -> Self {
-        for (s, o) in self.steps.iter_mut().zip(&other.trajectory.steps) {
-            s.compute_time_us = o.compute_time_us;
-        }
-        self
     }
 }
 

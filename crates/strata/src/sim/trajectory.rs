@@ -136,6 +136,21 @@ impl Trajectory {
                     && a.status == b.status
             })
     }
+
+    /// Whether two trajectories are bit-identical in everything but the timings: the signals
+    /// of [`same_signals`](Self::same_signals), the iterations and every diagnostic by name
+    /// and bits (a NaN diagnostic equals the same NaN, which `==` would not say).
+    pub fn same_run(&self, other: &Trajectory) -> bool {
+        self.same_signals(other)
+            && self.steps.iter().zip(&other.steps).all(|(a, b)| {
+                a.iterations == b.iterations
+                    && a.diagnostics.len() == b.diagnostics.len()
+                    && a.diagnostics
+                        .iter()
+                        .zip(&b.diagnostics)
+                        .all(|((n, x), (m, y))| n == m && x.to_bits() == y.to_bits())
+            })
+    }
 }
 
 fn mean(values: impl Iterator<Item = f64>) -> Option<f64> {

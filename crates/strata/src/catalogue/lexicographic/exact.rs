@@ -143,20 +143,17 @@ pub(super) fn run() -> Result<ExperimentResult, StrataError> {
                 ),
             );
         }
-        let account = Summary::levels_of(&nmpc.trajectory);
-        let met: Vec<String> = account
-            .iter()
-            .map(|a| {
-                format!(
-                    "level {} {:.0} %",
-                    a.level,
-                    100.0 * a.met as f64 / a.samples.max(1) as f64
-                )
-            })
-            .collect();
+        let met_of = |t: &Trajectory| {
+            Summary::levels_of(t)
+                .iter()
+                .map(|a| format!("{}/{}", a.met, a.samples))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
         result.notes.push(format!(
             "{fig}: y1 / y2 / u over 100-150 s — GA {}, exact EPSAC {}, exact NMPC {}; \
-             largest GA − exact gap {gap:.3} %{}; levels met by the exact solution: {}.",
+             largest GA − exact gap {gap:.3} %{}; samples met / with an account, level 1 \
+             first: exact NMPC {}, GA {}.",
             triple(s_ga),
             triple(s_epsac),
             triple(s_nmpc),
@@ -167,7 +164,8 @@ pub(super) fn run() -> Result<ExperimentResult, StrataError> {
                  the plan, and the GA and the exact solver pick different points of one \
                  optimal set)"
             },
-            met.join(", ")
+            met_of(&nmpc.trajectory),
+            met_of(&ga.trajectory)
         ));
         result.figures.push(nmpc.figure);
     }

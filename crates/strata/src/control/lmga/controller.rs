@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use super::evaluator::{CompiledPriorities, Scoring, StageProblem, Workspace, write_references};
 use super::{InputPriority, LmgaSettings, Optimiser};
 use crate::control::step_solver::{Fallback, StepContext, StepOutcome, StepSolver};
-use crate::control::{ControlStatus, PredictiveController};
+use crate::control::{ControlStatus, LEVEL_COLUMNS, PredictiveController};
 use crate::error::ControlError;
 use crate::estimate::{Estimator, OneStepCompensation, StateSource};
 use crate::ga::{GaProblem, GeneticOptimiser};
@@ -541,6 +541,9 @@ impl<M: DiscreteModel + ?Sized> StepSolver<M> for GaSolver<M> {
         if let Some(f) = self.info.grid_fitness {
             diagnostics.push(("grid_fitness", f));
         }
+        if let Scoring::Prioritised(priorities) = &self.scoring {
+            write_level_account(self.info.fitness, priorities.levels.len(), diagnostics);
+        }
     }
 
     fn solve(&mut self, context: &StepContext<'_, M>, receding: &mut RecedingPlan) -> StepOutcome {
@@ -577,5 +580,30 @@ impl<M: DiscreteModel + ?Sized> StepSolver<M> for GaSolver<M> {
             iterations: solution.generations,
             usable: solution.feasible,
         }
+    }
+}
+
+/// The account of the priority levels as the GA sees them, from the best combined fitness
+/// `F = q + F_{q+1}` (the first `q` levels met): levels `1..=q` met with violation 0, level
+/// `q + 1` not met with violation `1/F_{q+1} − 1` (its `J_G` under the weighted-objective
+/// rule), and the levels below it not looked at (violation NaN: no account), as the
+/// `diag.level.N.violation` / `.met` columns of the exact controllers. Nothing is known of a
+/// step without a feasible candidate (all NaN).
+fn write_level_account(fitness: f64, levels: usize, diagnostics: &mut Vec<(&'static str, f64)>) {
+    let known = fitness.is_finite() && fitness >= 0.0;
+    // The whole part of F counts the met levels (F is at most the number of levels).
+    let met_levels = if known { fitness.floor() as usize } else { 0 };
+    for (l, &(violation, met)) in LEVEL_COLUMNS.iter().enumerate().take(levels) {
+        let (v, m) = if !known {
+            (f64::NAN, 0.0)
+        } else if l < met_levels {
+            (0.0, 1.0)
+        } else if l == met_levels {
+            (1.0 / (fitness - met_levels as f64) - 1.0, 0.0)
+        } else {
+            (f64::NAN, 0.0)
+        };
+        diagnostics.push((violation, v));
+        diagnostics.push((met, m));
     }
 }
