@@ -328,13 +328,19 @@ pub struct LexicographicSolver {
     linear_total: Vec<f64>,
     /// Slack column of each term in the current QP (`usize::MAX`: none).
     slack: Vec<usize>,
+    /// Per decision: the merged interval of its single-decision rows and their count.
+    intervals: Vec<(f64, f64, usize)>,
+    /// Per QP row: the decision of its one nonzero, [`NONE`] or [`VACUOUS`].
+    columns: Vec<usize>,
     solution: Option<LexicographicSolution>,
     /// The interior-point solver a level falls back to (built on first use).
     clarabel: Option<QpSolver>,
 }
 
-/// No slack column.
+/// No slack column; a row on more than one column.
 const NONE: usize = usize::MAX;
+/// A row that bounds nothing.
+const VACUOUS: usize = usize::MAX - 1;
 
 impl LexicographicSolver {
     /// A solver with `tolerance` (validate it first) and [`LEXICOGRAPHIC_REGULARISATION`].
@@ -346,6 +352,8 @@ impl LexicographicSolver {
             fixed: Vec::new(),
             linear_total: Vec::new(),
             slack: Vec::new(),
+            intervals: Vec::new(),
+            columns: Vec::new(),
             solution: None,
             clarabel: None,
         }
@@ -510,11 +518,12 @@ impl LexicographicSolver {
             } else if term.level == level && is_equality(term) {
                 // An exact setpoint: its squared residual is quadratic in x, no slack.
             } else if term.level <= level {
-                // A slack of this level, or a linear slack of a higher level: two band rows
-                // and its sign row.
+                // A slack of this level, or a linear slack of a higher level: two band rows,
+                // and the sign row of a linear slack (a squared slack needs none: the least
+                // s² above max(v − high, low − v) is never negative).
                 self.slack[t] = nv;
                 nv += 1;
-                rows += 3;
+                rows += 2 + usize::from(term.order == ResidualOrder::Linear);
             }
         }
         rows += (0..level)
@@ -601,18 +610,97 @@ impl LexicographicSolver {
         }
         for t in 0..terms.len() {
             let s = self.slack[t];
-            if s != NONE {
+            if s != NONE && terms[t].order == ResidualOrder::Linear {
                 qp.constraints[row * nv + s] = 1.0;
                 qp.lower[row] = 0.0;
                 row += 1;
             }
         }
         debug_assert_eq!(row, qp.rows);
+        merge_bound_rows(qp, n, &mut self.intervals, &mut self.columns);
     }
 }
 
 /// Feasibility of the hard rows and critical terms at the starting point (in their units).
 const FEASIBILITY: f64 = 1e-9;
+
+/// The same feasible set in fewer rows for the dense active set: rows that bound nothing
+/// (both ends infinite, such as the missing side of a one-sided band) are dropped, and rows
+/// with a single nonzero on a decision `x_j` — the `u` and `Δu` bounds through the plan's
+/// level weights, and every row of a one-decision plan (the stair-like plan of one input) —
+/// become one interval row per decision. A decision whose intervals do not intersect keeps
+/// its rows, so that the QP itself reports the infeasibility. `intervals` and `columns` are
+/// buffers.
+fn merge_bound_rows(
+    qp: &mut QpProblem,
+    decisions: usize,
+    intervals: &mut Vec<(f64, f64, usize)>,
+    columns: &mut Vec<usize>,
+) {
+    let nv = qp.variables;
+    intervals.clear();
+    intervals.resize(decisions, (f64::NEG_INFINITY, f64::INFINITY, 0));
+    // Per row: the decision of its one nonzero (NONE: other rows; VACUOUS: no bound).
+    columns.clear();
+    for r in 0..qp.rows {
+        let (l, u) = (qp.lower[r], qp.upper[r]);
+        if l == f64::NEG_INFINITY && u == f64::INFINITY {
+            columns.push(VACUOUS);
+            continue;
+        }
+        let row = &qp.constraints[r * nv..(r + 1) * nv];
+        let mut found = NONE;
+        let mut coefficient = 0.0;
+        for (c, a) in row.iter().enumerate() {
+            if *a != 0.0 {
+                if found != NONE || c >= decisions {
+                    found = NONE;
+                    break;
+                }
+                found = c;
+                coefficient = *a;
+            }
+        }
+        if found != NONE {
+            let (l, u) = (l / coefficient, u / coefficient);
+            let (l, u) = if coefficient > 0.0 { (l, u) } else { (u, l) };
+            let entry = &mut intervals[found];
+            entry.0 = entry.0.max(l);
+            entry.1 = entry.1.min(u);
+            entry.2 += 1;
+        }
+        columns.push(found);
+    }
+    let merged = |entry: &(f64, f64, usize)| entry.2 >= 2 && entry.0 <= entry.1;
+    let mut kept = 0;
+    for r in 0..qp.rows {
+        let c = columns[r];
+        if c == VACUOUS || (c != NONE && merged(&intervals[c])) {
+            continue;
+        }
+        if kept != r {
+            qp.constraints.copy_within(r * nv..(r + 1) * nv, kept * nv);
+            qp.lower[kept] = qp.lower[r];
+            qp.upper[kept] = qp.upper[r];
+        }
+        kept += 1;
+    }
+    for (c, entry) in intervals.iter().enumerate() {
+        if merged(entry) {
+            // At least two rows went for this one: there is room.
+            let row = &mut qp.constraints[kept * nv..(kept + 1) * nv];
+            row.fill(0.0);
+            row[c] = 1.0;
+            qp.lower[kept] = entry.0;
+            qp.upper[kept] = entry.1;
+            kept += 1;
+        }
+    }
+    qp.rows = kept;
+    qp.constraints.truncate(kept * nv);
+    qp.lower.truncate(kept);
+    qp.upper.truncate(kept);
+}
 
 /// A squared term with a zero-width band (a setpoint without tolerance), whose residual is
 /// affine in the decisions.
