@@ -514,3 +514,72 @@ fn bad_priority_settings_are_refused_naming_the_field() {
         assert!(error.contains(field), "{field}: {error}");
     }
 }
+
+/// `text` with its `[controller]` table (and its sub-tables) replaced by `kind = KIND`; the
+/// tables after it (an estimator, events) are kept.
+fn with_exact_controller(text: &str, kind: &str) -> String {
+    let Some((head, tail)) = text.split_once("[controller]") else {
+        return text.to_string();
+    };
+    let mut rest = String::new();
+    let mut keep = false;
+    for line in tail.lines() {
+        let table = line.trim_start();
+        if table.starts_with('[') {
+            keep = !(table.starts_with("[controller") || table.starts_with("[[controller"));
+        }
+        if keep {
+            rest.push_str(line);
+            rest.push('\n');
+        }
+    }
+    format!("{head}[controller]\nkind = \"{kind}\"\n\n{rest}")
+}
+
+/// Every shipped scenario with priority levels runs with `kind = "epsac"` and `kind = "nmpc"`
+/// in place of its GA, every step solved.
+#[test]
+fn every_shipped_scenario_with_levels_runs_with_epsac_and_nmpc() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let mut files = Vec::new();
+    let mut folders = vec![root];
+    while let Some(folder) = folders.pop() {
+        for entry in std::fs::read_dir(&folder).expect("the scenarios folder") {
+            let path = entry.expect("an entry").path();
+            if path.is_dir() {
+                folders.push(path);
+            } else if path.extension().is_some_and(|e| e == "toml") {
+                files.push(path);
+            }
+        }
+    }
+    files.sort();
+    let mut ran = 0;
+    for file in files {
+        let text = std::fs::read_to_string(&file).expect("readable");
+        if !text.contains("[[problem.levels]]") {
+            continue;
+        }
+        for kind in ["epsac", "nmpc"] {
+            let name = format!("{} ({kind})", file.display());
+            let exact = with_exact_controller(&text, kind);
+            let scenario = strata::scenario::Scenario::from_toml_str(&exact, &name)
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            let mut built = scenario.build().unwrap_or_else(|e| panic!("{name}: {e}"));
+            let outcome = built.run(&mut |_, _| {});
+            assert!(outcome.error.is_none(), "{name}: {:?}", outcome.error);
+            let unsolved = outcome
+                .trajectory
+                .steps
+                .iter()
+                .filter(|s| s.status != ControlStatus::Solved)
+                .count();
+            assert_eq!(unsolved, 0, "{name}");
+            ran += 1;
+        }
+    }
+    assert!(
+        ran >= 2 * 18,
+        "only {ran} runs: the scenarios folder moved?"
+    );
+}
