@@ -19,7 +19,7 @@ use strata::solve::{
 };
 
 /// A random goal of kind `kind` (0 range, 1 setpoint, 2 setpoint with tolerance, 3 minimise,
-/// 4 maximise) on output 0, output 1 or input 0.
+/// 4 maximise, 5-7 kinds 0-2 in the ℓ1 form, `order = 1`) on output 0, output 1 or input 0.
 fn random_goal(rng: &mut ChaCha8Rng, kind: usize) -> Goal {
     let signal = match rng.random_range(0..3) {
         0 => GoalSignal::Output(0),
@@ -34,7 +34,8 @@ fn random_goal(rng: &mut ChaCha8Rng, kind: usize) -> Goal {
         1 => Goal::setpoint("g", signal, a, alpha),
         2 => Goal::setpoint("g", signal, a, alpha).with_tolerance(rng.random_range(0.01..2.0)),
         3 => Goal::extremum("g", signal, ExtremumSense::Minimize, Some(a)),
-        _ => Goal::extremum("g", signal, ExtremumSense::Maximize, Some(a)),
+        4 => Goal::extremum("g", signal, ExtremumSense::Maximize, Some(a)),
+        _ => random_goal(rng, kind - 5).with_order(ResidualOrder::Linear),
     }
 }
 
@@ -49,7 +50,7 @@ proptest! {
     #[test]
     fn residuals_add_up_to_the_goal_objective(
         seed in 0u64..1_000_000,
-        kind in 0usize..5,
+        kind in 0usize..8,
         p in 1usize..25,
         nan_reference in proptest::bool::ANY,
     ) {
@@ -494,6 +495,13 @@ fn bad_priority_settings_are_refused_naming_the_field() {
             "controller.priority_tolerance.absolute",
         ),
         (
+            FIG06.replace(
+                "range = [40.0, 60.0] }",
+                "range = [40.0, 60.0], order = 3 }",
+            ),
+            "problem.levels[0].goals[0].order",
+        ),
+        (
             fig06_with("kind = \"epsac\"")
                 .replace("smoothing = 0.95 }", "smoothing = 0.95, critical = true }"),
             "problem.levels[2].goals[0].critical",
@@ -581,5 +589,50 @@ fn every_shipped_scenario_with_levels_runs_with_epsac_and_nmpc() {
     assert!(
         ran >= 2 * 18,
         "only {ran} runs: the scenarios folder moved?"
+    );
+}
+
+/// The ℓ1 form of a goal (`order = 1`): the GA and the exact solvers score `Σ |r|`. On Fig. 6
+/// with g3 (y2 = 30 %) in the ℓ1 form, EPSAC and NMPC solve every step and reach the same
+/// steady state as each other and as the GA (which scores the same `Σ |r|`: the property test
+/// above), and an extremum goal with `order = 2` is refused naming the field.
+#[test]
+fn the_l1_form_of_a_goal_is_solved_exactly() {
+    let l1 = |text: &str| text.replace("smoothing = 0.95 }", "smoothing = 0.95, order = 1 }");
+    assert_ne!(l1(FIG06), FIG06, "g3 is in the file");
+    let run = |controller: &str| {
+        let text = l1(&fig06_with(controller));
+        let scenario = strata::scenario::Scenario::from_toml_str(&text, "fig06_l1.toml")
+            .expect("the scenario parses");
+        let mut built = scenario.build().expect("it builds");
+        let outcome = built.run(&mut |_, _| {});
+        assert!(outcome.error.is_none(), "{:?}", outcome.error);
+        outcome.trajectory
+    };
+    let (epsac, nmpc) = (run("kind = \"epsac\""), run("kind = \"nmpc\""));
+    for t in [&epsac, &nmpc] {
+        assert!(t.steps.iter().all(|s| s.status == ControlStatus::Solved));
+    }
+    let (a, b) = (
+        epsac.output_mean("y2", 100.0, 150.0).expect("y2"),
+        nmpc.output_mean("y2", 100.0, 150.0).expect("y2"),
+    );
+    assert!((a - b).abs() < 0.01, "epsac {a}, nmpc {b}");
+    let ga = run(
+        "kind = \"lmga\"\npopulation = 10\ngenerations = 20\ncrossover = 0.9\nmutation_variance = 5.0\nseed = 1",
+    );
+    let y2 = ga.output_mean("y2", 100.0, 150.0).expect("y2");
+    assert!((y2 - a).abs() < 0.1, "GA {y2}, exact {a}");
+    let extremum = FIG06.replace(
+        "range = [40.0, 60.0] }",
+        "extremum = \"minimize\", threshold = 50.0, order = 2 }",
+    );
+    let error = strata::scenario::Scenario::from_toml_str(&extremum, "f.toml")
+        .and_then(|s| s.build().map(|_| ()))
+        .expect_err("refused")
+        .to_string();
+    assert!(
+        error.contains("problem.levels[0].goals[0].order"),
+        "{error}"
     );
 }

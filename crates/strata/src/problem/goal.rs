@@ -6,7 +6,7 @@
 //! Goals are independent of the optimiser: they read a predicted horizon
 //! ([`HorizonView`]) and nothing else.
 
-use super::Interval;
+use super::{Interval, ResidualOrder};
 
 /// The signal a goal is about.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -80,6 +80,11 @@ pub struct Goal {
     pub signal: GoalSignal,
     /// The requirement.
     pub kind: GoalKind,
+    /// How a range or setpoint goal's residuals add up to `J`: `Σ r²` (the chapter's,
+    /// [`ResidualOrder::Squared`], the default) or `Σ |r|` (`order = 1`,
+    /// [`ResidualOrder::Linear`], the ℓ1 form of goal programming: a violation costs in
+    /// proportion to its size). Extremum goals are always linear.
+    pub order: ResidualOrder,
 }
 
 /// A predicted horizon as goals read it: outputs `ŷ(k+1..k+p|k)` (already feedback
@@ -154,6 +159,7 @@ impl Goal {
             name: name.to_string(),
             signal,
             kind: GoalKind::Range(Interval { low, high }),
+            order: ResidualOrder::Squared,
         }
     }
 
@@ -167,6 +173,7 @@ impl Goal {
                 smoothing,
                 tolerance: 0.0,
             },
+            order: ResidualOrder::Squared,
         }
     }
 
@@ -190,7 +197,17 @@ impl Goal {
             name: name.to_string(),
             signal,
             kind: GoalKind::Extremum { sense, threshold },
+            order: ResidualOrder::Linear,
         }
+    }
+
+    /// The same goal with its residuals summed as `order` (range and setpoint goals; an
+    /// extremum goal stays linear).
+    pub fn with_order(mut self, order: ResidualOrder) -> Self {
+        if !matches!(self.kind, GoalKind::Extremum { .. }) {
+            self.order = order;
+        }
+        self
     }
 
     /// Whether the goal needs a reference trajectory (setpoint goals).
@@ -231,11 +248,12 @@ impl Goal {
         };
         let n = data.len() / stride;
         let value = |j: usize| data[j * stride + index];
+        let order = self.order;
         match self.kind {
             GoalKind::Range(band) => sum_terms(n, |j| {
                 let v = value(j);
                 let e = pos(v - band.high) + neg(v - band.low);
-                e * e
+                order.cost(e)
             }),
             GoalKind::Setpoint {
                 tolerance,
@@ -250,7 +268,7 @@ impl Goal {
                     // setpoint stays inside: |y − w(k+j)| = (1 − α^j)·|set − y|.
                     let band = tolerance * (1.0 - smoothing.powi(j as i32 + 1));
                     let e = pos((value(j) - w).abs() - band);
-                    e * e
+                    order.cost(e)
                 }
             }),
             GoalKind::Setpoint { .. } => sum_terms(n.min(reference.len()), |j| {
@@ -259,7 +277,7 @@ impl Goal {
                     0.0
                 } else {
                     let e = value(j) - w;
-                    e * e
+                    order.cost(e)
                 }
             }),
             GoalKind::Extremum { sense, threshold } => {

@@ -13,7 +13,8 @@
 //!
 //! The goal's objective [`Goal::objective`] is then exactly `J = Σ_j r_j²` for range and
 //! setpoint goals ([`ResidualOrder::Squared`]) and `J = Σ_j |r_j|` for extremum goals, whose
-//! cost is linear ([`ResidualOrder::Linear`], the ℓ1 form). The bands do not depend on the
+//! cost is linear, and for range and setpoint goals with `order = 1` ([`ResidualOrder::Linear`],
+//! the ℓ1 form). The bands do not depend on the
 //! plan, so a linearisation of the signal, `v_j ≈ v̄_j + ∇v_j·U`, makes every residual a hinge
 //! of an affine function of the decisions.
 
@@ -63,7 +64,7 @@ impl Goal {
     pub fn residual_order(&self) -> ResidualOrder {
         match self.kind {
             GoalKind::Extremum { .. } => ResidualOrder::Linear,
-            _ => ResidualOrder::Squared,
+            _ => self.order,
         }
     }
 

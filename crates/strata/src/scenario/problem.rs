@@ -31,7 +31,7 @@ use crate::model::{ModelInfo, Signal};
 use crate::parametrize::{ControlHorizon, Parametrization, StairLike};
 use crate::problem::{
     ExtremumSense, Goal, GoalKind, GoalSignal, Horizon, InLevelRule, Interval, Objective,
-    Priorities, PriorityLevel, Setpoint, Tracking, WeightedGoal,
+    Priorities, PriorityLevel, ResidualOrder, Setpoint, Tracking, WeightedGoal,
 };
 
 /// Default smoothing α of setpoint goals (SPEC A.4).
@@ -60,6 +60,7 @@ struct GoalSection {
     weight: f64,
     #[serde(default)]
     critical: bool,
+    order: Option<i64>,
 }
 
 fn one() -> f64 {
@@ -452,9 +453,26 @@ fn goal(section: &GoalSection, field: &str, info: &ModelInfo) -> Result<Goal, Sc
             threshold: section.threshold,
         }
     };
+    let extremum = matches!(kind, GoalKind::Extremum { .. });
+    let order = match section.order {
+        None | Some(2) if !extremum => ResidualOrder::Squared,
+        None | Some(1) => ResidualOrder::Linear,
+        Some(other) => {
+            return Err(ScenarioError::invalid(
+                format!("{field}.order"),
+                other.to_string(),
+                if extremum {
+                    "1 (an extremum goal's cost is linear)"
+                } else {
+                    "2 (J = Σ r², the default) or 1 (J = Σ |r|, the ℓ1 form)"
+                },
+            ));
+        }
+    };
     Ok(Goal {
         name: section.name.clone().unwrap_or_else(|| field.to_string()),
         signal,
         kind,
+        order,
     })
 }
