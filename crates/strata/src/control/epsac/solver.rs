@@ -93,16 +93,12 @@ impl StepSolver for EpsacSolver {
     }
 
     fn solve(&mut self, context: &StepContext<'_>, receding: &mut RecedingPlan) -> StepOutcome {
-        if self.levels.is_some() {
-            return self.solve_prioritised(context, receding);
-        }
-        let d = self.workspace.dims;
-        let cols = d.cols();
         self.info = EpsacInfo::not_solved();
         let problem = context.problem;
         let obs = context.observation;
-        let model = problem.model.as_ref();
-        let x0 = context.state;
+        if let Some(levels) = self.levels.as_deref_mut() {
+            levels.begin_sample(problem, &self.move_plan, obs, &mut receding.plan);
+        }
         let termination =
             context.termination(self.settings.tolerance, self.settings.max_iterations);
         let mut status = ControlStatus::MaxIterations;
@@ -113,8 +109,8 @@ impl StepSolver for EpsacSolver {
             }
             self.info.iterations = iteration;
             if !linearise(
-                model,
-                x0,
+                problem.model.as_ref(),
+                context.state,
                 &receding.plan,
                 &self.settings,
                 &self.move_plan,
@@ -124,66 +120,24 @@ impl StepSolver for EpsacSolver {
                 status = ControlStatus::NumericalFailure;
                 break;
             }
-            let ws = &mut self.workspace;
-            ws.tracking.assemble(&QpInputs {
-                tracking: &self.tracking,
-                bounds: &problem.bounds,
-                limits: &self.limits,
-                reference: obs.reference,
-                disturbance: context.offset,
-                previous_input: obs.previous_input,
-                regularisation: self.settings.tracking.hessian_regularisation,
-                plan: &receding.plan,
-                outputs: &ws.outputs,
-                g: &ws.g,
-            });
-            let (solution, rescue) =
-                match self.qp.solve_with_rescue(&ws.tracking.qp, context.deadline) {
-                    Ok(solved) => solved,
-                    Err(_) => {
-                        status = ControlStatus::NumericalFailure;
+            let step = if self.levels.is_some() {
+                self.prioritised_step(context, receding)
+            } else {
+                self.tracking_step(context, receding)
+            };
+            match step {
+                Ok(du2) => {
+                    self.info.final_du2 = du2;
+                    if termination.converged(du2) {
+                        self.info.converged = true;
+                        status = ControlStatus::Solved;
                         break;
                     }
-                };
-            self.info.qp_rescue = self.info.qp_rescue.max(rescue.code());
-            if rescue == QpRescue::Failed {
-                self.info.qp_status = solution.status.code();
-                status = ControlStatus::NumericalFailure;
-                break;
-            }
-            self.info.qp_iterations += solution.iterations;
-            self.info.qp_status = solution.status.code();
-            match solution.status {
-                QpStatus::Solved => {}
-                QpStatus::Infeasible => {
-                    status = ControlStatus::Infeasible;
+                }
+                Err(failed) => {
+                    status = failed;
                     break;
                 }
-                QpStatus::MaxTime => {
-                    status = ControlStatus::OutOfTime;
-                    break;
-                }
-                _ => {
-                    status = ControlStatus::NumericalFailure;
-                    break;
-                }
-            }
-            let scaled = &solution.point[..cols];
-            self.info.output_slack = solution.point[cols..].iter().copied().fold(0.0, f64::max);
-            let du2: f64 = scaled.iter().map(|v| v * v).sum();
-            receding.step(
-                &self.move_plan,
-                &problem.bounds,
-                obs.previous_input,
-                scaled,
-                &ws.tracking.scales,
-                1.0,
-            );
-            self.info.final_du2 = du2;
-            if termination.converged(du2) {
-                self.info.converged = true;
-                status = ControlStatus::Solved;
-                break;
             }
         }
         // The last iterate is applied when the iteration ended normally, at the cap or out of
@@ -202,105 +156,109 @@ impl StepSolver for EpsacSolver {
 }
 
 impl EpsacSolver {
-    /// One sample on prioritised goals: the iteration of [`solve`](StepSolver::solve) with the
-    /// lexicographic QP of the goals' linearised residuals in place of the tracking QP.
-    fn solve_prioritised(
+    /// Step 3 of an iteration on the tracking objective: the tracking QP about the base
+    /// response, its step applied to the plan; `Σ(δu/s)²`, or the status that ends the sample.
+    fn tracking_step(
         &mut self,
         context: &StepContext<'_>,
         receding: &mut RecedingPlan,
-    ) -> StepOutcome {
-        let Some(levels) = self.levels.as_deref_mut() else {
-            return StepOutcome::failed(ControlStatus::NumericalFailure, 0);
-        };
-        let d = self.workspace.dims;
-        self.info = EpsacInfo::not_solved();
+    ) -> Result<f64, ControlStatus> {
+        let cols = self.workspace.dims.cols();
         let problem = context.problem;
         let obs = context.observation;
-        let model = problem.model.as_ref();
-        let x0 = context.state;
-        levels.begin_sample(problem, &self.move_plan, obs, &mut receding.plan);
-        let termination =
-            context.termination(self.settings.tolerance, self.settings.max_iterations);
-        let mut status = ControlStatus::MaxIterations;
-        for iteration in termination.iterations() {
-            if termination.out_of_time(iteration) {
-                status = ControlStatus::OutOfTime;
-                break;
-            }
-            self.info.iterations = iteration;
-            if !linearise(
-                model,
-                x0,
-                &receding.plan,
-                &self.settings,
-                &self.move_plan,
-                &mut self.workspace,
-                iteration,
-            ) {
-                status = ControlStatus::NumericalFailure;
-                break;
-            }
-            let ws = &mut self.workspace;
-            levels.assemble(
-                &self.move_plan,
-                d,
-                &problem.bounds,
-                &ws.tracking.scales,
-                &receding.plan,
-                &ws.outputs,
-                context.offset,
-                &ws.g,
-                obs.previous_input,
-            );
-            let solution = levels
-                .solver
-                .solve(&levels.problem, &mut self.qp, context.deadline);
-            self.info.qp_rescue = self.info.qp_rescue.max(solution.qp_rescue);
-            self.info.qp_iterations += solution.qp_iterations;
-            self.info.qp_status = solution.qp_status;
-            levels.outcomes.clear();
-            levels.outcomes.extend_from_slice(&solution.levels);
-            match solution.status {
-                LexicographicStatus::Solved => {}
-                LexicographicStatus::Infeasible => {
-                    status = ControlStatus::Infeasible;
-                    break;
-                }
-                LexicographicStatus::MaxTime => {
-                    status = ControlStatus::OutOfTime;
-                    break;
-                }
-                LexicographicStatus::Failed(_) => {
-                    status = ControlStatus::NumericalFailure;
-                    break;
-                }
-            }
-            let du2: f64 = solution.point.iter().map(|v| v * v).sum();
-            step_plan(
-                &mut receding.plan,
-                &self.move_plan,
-                &problem.bounds,
-                obs.previous_input,
-                &solution.point,
-                &ws.tracking.scales,
-            );
-            self.info.final_du2 = du2;
-            if termination.converged(du2) {
-                self.info.converged = true;
-                status = ControlStatus::Solved;
-                break;
-            }
+        let ws = &mut self.workspace;
+        ws.tracking.assemble(&QpInputs {
+            tracking: &self.tracking,
+            bounds: &problem.bounds,
+            limits: &self.limits,
+            reference: obs.reference,
+            disturbance: context.offset,
+            previous_input: obs.previous_input,
+            regularisation: self.settings.tracking.hessian_regularisation,
+            plan: &receding.plan,
+            outputs: &ws.outputs,
+            g: &ws.g,
+        });
+        let (solution, rescue) = self
+            .qp
+            .solve_with_rescue(&ws.tracking.qp, context.deadline)
+            .map_err(|_| ControlStatus::NumericalFailure)?;
+        self.info.qp_rescue = self.info.qp_rescue.max(rescue.code());
+        if rescue == QpRescue::Failed {
+            self.info.qp_status = solution.status.code();
+            return Err(ControlStatus::NumericalFailure);
         }
-        let usable = matches!(
-            status,
-            ControlStatus::Solved | ControlStatus::MaxIterations | ControlStatus::OutOfTime
-        ) && self.info.iterations > 0
-            && self.info.final_du2.is_finite();
-        StepOutcome {
-            status,
-            iterations: self.info.iterations,
-            usable,
+        self.info.qp_iterations += solution.iterations;
+        self.info.qp_status = solution.status.code();
+        match solution.status {
+            QpStatus::Solved => {}
+            QpStatus::Infeasible => return Err(ControlStatus::Infeasible),
+            QpStatus::MaxTime => return Err(ControlStatus::OutOfTime),
+            _ => return Err(ControlStatus::NumericalFailure),
         }
+        let scaled = &solution.point[..cols];
+        self.info.output_slack = solution.point[cols..].iter().copied().fold(0.0, f64::max);
+        let du2: f64 = scaled.iter().map(|v| v * v).sum();
+        receding.step(
+            &self.move_plan,
+            &problem.bounds,
+            obs.previous_input,
+            scaled,
+            &ws.tracking.scales,
+            1.0,
+        );
+        Ok(du2)
+    }
+
+    /// Step 3 of an iteration on prioritised goals: the lexicographic QP of the goals'
+    /// residuals linearised about the base response in place of the tracking QP, its step
+    /// applied to the plan in level form; `Σ(δu/s)²`, or the status that ends the sample.
+    fn prioritised_step(
+        &mut self,
+        context: &StepContext<'_>,
+        receding: &mut RecedingPlan,
+    ) -> Result<f64, ControlStatus> {
+        let Some(levels) = self.levels.as_deref_mut() else {
+            return Err(ControlStatus::NumericalFailure);
+        };
+        let problem = context.problem;
+        let obs = context.observation;
+        let ws = &mut self.workspace;
+        levels.assemble(
+            &self.move_plan,
+            ws.dims,
+            &problem.bounds,
+            &ws.tracking.scales,
+            &receding.plan,
+            &ws.outputs,
+            context.offset,
+            &ws.g,
+            obs.previous_input,
+        );
+        let solution = levels
+            .solver
+            .solve(&levels.problem, &mut self.qp, context.deadline);
+        self.info.qp_rescue = self.info.qp_rescue.max(solution.qp_rescue);
+        self.info.qp_iterations += solution.qp_iterations;
+        self.info.qp_status = solution.qp_status;
+        levels.outcomes.clear();
+        levels.outcomes.extend_from_slice(&solution.levels);
+        match solution.status {
+            LexicographicStatus::Solved => {}
+            LexicographicStatus::Infeasible => return Err(ControlStatus::Infeasible),
+            LexicographicStatus::MaxTime => return Err(ControlStatus::OutOfTime),
+            LexicographicStatus::Failed(_) => return Err(ControlStatus::NumericalFailure),
+        }
+        let du2: f64 = solution.point.iter().map(|v| v * v).sum();
+        step_plan(
+            &mut receding.plan,
+            &self.move_plan,
+            &problem.bounds,
+            obs.previous_input,
+            &solution.point,
+            &ws.tracking.scales,
+        );
+        Ok(du2)
     }
 }
 
