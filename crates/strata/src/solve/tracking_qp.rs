@@ -237,10 +237,18 @@ impl TrackingQp {
                 let row = (k - d.n1) * p + i;
                 let error = w - (outputs[(k - 1) * p + i] + disturbance[i]);
                 let gr = &g[row * cols..(row + 1) * cols];
+                // Row by row of H, over slices (vectorised); G is block lower triangular (a
+                // move acts only on later outputs), so about half its entries are zero and
+                // add nothing.
                 for a in 0..cols {
-                    qp.linear[a] -= 2.0 * gamma * gr[a] * error;
-                    for b in 0..cols {
-                        qp.hessian[a * nv + b] += 2.0 * gamma * gr[a] * gr[b];
+                    let ga = 2.0 * gamma * gr[a];
+                    qp.linear[a] -= ga * error;
+                    if ga == 0.0 {
+                        continue;
+                    }
+                    let h = &mut qp.hessian[a * nv..a * nv + cols];
+                    for (hb, gb) in h.iter_mut().zip(gr) {
+                        *hb += ga * gb;
                     }
                 }
             }
