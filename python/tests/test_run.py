@@ -11,7 +11,7 @@ import pytest
 import strata
 from conftest import SCENARIOS
 
-TIMING_FIELDS = ("compute_time_us",)
+TIMING_FIELDS = ("compute_time_us", "feedback_time_us", "preparation_time_us")
 
 
 def cli_run(cli, scenario, out):
@@ -22,8 +22,9 @@ def cli_run(cli, scenario, out):
 
 def without_compute_times(csv_text):
     lines = [line.split(",") for line in csv_text.splitlines()]
-    column = lines[0].index("compute_us")
-    return [cells[:column] + cells[column + 1:] for cells in lines]
+    times = {i for i, name in enumerate(lines[0])
+             if name in ("compute_us", "feedback_us", "preparation_us")}
+    return [[c for i, c in enumerate(cells) if i not in times] for cells in lines]
 
 
 @pytest.mark.parametrize(

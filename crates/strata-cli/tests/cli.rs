@@ -97,7 +97,7 @@ fn run_writes_the_three_outputs() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "t,x.y1,x.y2,y.y1,y.y2,u.u,ref.y1,ref.y2,status,iterations,compute_us"
+        "t,x.y1,x.y2,y.y1,y.y2,u.u,ref.y1,ref.y2,status,iterations,compute_us,feedback_us,preparation_us"
     );
     assert_eq!(lines.count(), 20);
     let summary: serde_json::Value =
@@ -1096,18 +1096,25 @@ fn bench_writes_its_table_and_json_and_refuses_an_unknown_case() {
     assert!(!none.exists());
 }
 
-/// The CSV without its `compute_us` column (wall-clock times differ between two runs).
+/// The CSV without its time columns (`*_us`: wall-clock times differ between two runs).
 fn without_times(csv: &str) -> Vec<String> {
-    let column = csv
+    let columns: Vec<usize> = csv
         .lines()
         .next()
-        .and_then(|h| h.split(',').position(|c| c == "compute_us"))
-        .expect("a compute_us column");
+        .map(|h| {
+            h.split(',')
+                .enumerate()
+                .filter(|(_, c)| c.ends_with("_us") && !c.starts_with("diag."))
+                .map(|(i, _)| i)
+                .collect()
+        })
+        .unwrap_or_default();
+    assert!(!columns.is_empty(), "a compute_us column");
     csv.lines()
         .map(|line| {
             line.split(',')
                 .enumerate()
-                .filter(|(i, _)| *i != column)
+                .filter(|(i, _)| !columns.contains(i))
                 .map(|(_, c)| c)
                 .collect::<Vec<_>>()
                 .join(",")
@@ -1132,7 +1139,9 @@ fn run_streams_the_same_outputs_as_the_recorded_run_and_leaves_no_temporary_file
     assert_eq!(without_times(&streamed), without_times(&recorded));
     let json = |s: &str| {
         let mut v: serde_json::Value = serde_json::from_str(s).unwrap();
-        v.as_object_mut().unwrap().remove("compute_time_us");
+        for key in ["compute_time_us", "feedback_time_us", "preparation_time_us"] {
+            v.as_object_mut().unwrap().remove(key);
+        }
         v
     };
     assert_eq!(

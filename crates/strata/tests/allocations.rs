@@ -1,6 +1,6 @@
 //! No heap allocation inside a control step after the first, for the optimising controllers:
 //! a counting global allocator (`allocation-counter`, counting the calling thread only) counts
-//! the allocations made while `compute_into` runs, over closed loops of the shipped scenarios:
+//! the allocations made while `compute_into` and `prepare` run, over closed loops of the shipped scenarios:
 //! every controller kind (LMGA, PSMGA, EPSAC, NMPC with each gradient and Hessian) and the
 //! estimators in front of them. PANOC, the cross-check backend, is covered on its plain path
 //! (no rate or output bounds), which allocates exactly once per step inside Optimization
@@ -43,8 +43,17 @@ fn allocations_per_step(text: &str, steps: usize) -> Vec<usize> {
             result = controller.compute_into(&observation, &mut output);
         });
         result.expect("step");
-        counts.push(usize::try_from(info.count_total).unwrap_or(usize::MAX));
         plant.step(&x, &output.input, &mut x_next);
+        // The preparation of the next sample (a real-time iteration's first phase; nothing
+        // for the other controllers) belongs to the step.
+        let mut prepared = Ok(false);
+        let preparation = allocation_counter::measure(|| {
+            prepared = controller.prepare();
+        });
+        prepared.expect("prepare");
+        counts.push(
+            usize::try_from(info.count_total + preparation.count_total).unwrap_or(usize::MAX),
+        );
         std::mem::swap(&mut x, &mut x_next);
         u.copy_from_slice(&output.input);
     }
@@ -135,6 +144,19 @@ fn optimising_controllers_do_not_allocate_after_the_first_step() {
             "nmpc cstr N2 = 20, bfgs",
             with_nmpc_setting(n20, "hessian = \"bfgs\""),
             15,
+        ),
+        (
+            "nmpc cstr N2 = 20, rti",
+            with_nmpc_setting(n20, "nlp_solver = \"rti\""),
+            15,
+        ),
+        (
+            "nmpc cstr ekf, rti",
+            format!(
+                "{}\n[controller.nmpc]\nnlp_solver = \"rti\"\n",
+                include_str!("../../../scenarios/cstr/nmpc_ekf_fig2.toml")
+            ),
+            40,
         ),
         (
             "nmpc cstr N2 = 20, forward gradient",

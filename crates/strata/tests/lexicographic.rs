@@ -420,6 +420,7 @@ fn nmpc_solves_the_cstr_two_input_levels() {
 fn nmpc_with_levels_refuses_panoc_and_bfgs_naming_the_field() {
     for (setting, field) in [
         ("nlp_solver = \"panoc\"", "nlp_solver"),
+        ("nlp_solver = \"rti\"", "nlp_solver"),
         ("hessian = \"bfgs\"", "hessian"),
     ] {
         let text = fig06_with(&format!("kind = \"nmpc\"\n{setting}"));

@@ -129,6 +129,14 @@ pub trait Controller: Send {
         observation: &Observation<'_>,
         output: &mut ControlOutput,
     ) -> Result<(), ControlError>;
+    /// Prepares the next sample after `u(k)` was applied, before the next measurement
+    /// arrives (the preparation phase of a real-time iteration: `compute_into` is then its
+    /// feedback phase). Returns whether the controller prepared anything; the default, for
+    /// controllers with nothing to prepare, does nothing. Calling it is optional: without it
+    /// the next `compute_into` prepares too, and gives the same input.
+    fn prepare(&mut self) -> Result<bool, ControlError> {
+        Ok(false)
+    }
     /// Computes `u(k)` into a new [`ControlOutput`].
     fn compute(&mut self, observation: &Observation<'_>) -> Result<ControlOutput, ControlError> {
         let mut output = ControlOutput::default();

@@ -24,5 +24,5 @@ pub use lmga::{LmgaController, LmgaSettings};
 pub use nmpc::{HessianApproximation, NmpcController, NmpcSettings};
 pub use predictive::PredictiveController;
 pub use schedule::ScheduleController;
-pub use step_solver::{Fallback, StepContext, StepOutcome, StepSolver};
+pub use step_solver::{Fallback, PrepareContext, StepContext, StepOutcome, StepSolver};
 pub use tracking_settings::TrackingQpSettings;

@@ -12,7 +12,7 @@
 use std::time::Instant;
 
 use super::controller::check_observation;
-use super::step_solver::{Fallback, StepContext, StepOutcome, StepSolver};
+use super::step_solver::{Fallback, PrepareContext, StepContext, StepOutcome, StepSolver};
 use super::{ControlOutput, ControlStatus, Controller};
 use crate::error::ControlError;
 use crate::estimate::{EstimateStatus, Estimator, MeasuredDisturbances};
@@ -35,6 +35,8 @@ pub struct PredictiveController<S, M: DiscreteModel + ?Sized = dyn DiscreteModel
     estimator: Box<dyn Estimator>,
     /// The measured disturbances and estimated parameters already written into the model.
     runtime: MeasuredDisturbances,
+    /// Counts the samples at which the runtime parameters changed the model.
+    revision: u64,
     receding: RecedingPlan,
 }
 
@@ -49,6 +51,7 @@ where
             solver: self.solver.clone(),
             estimator: self.estimator.clone(),
             runtime: self.runtime.clone(),
+            revision: self.revision,
             receding: self.receding.clone(),
         }
     }
@@ -83,6 +86,7 @@ impl<S: StepSolver<M>, M: DiscreteModel + ?Sized> PredictiveController<S, M> {
             solver,
             estimator,
             runtime: MeasuredDisturbances::default(),
+            revision: 0,
             receding,
         }
     }
@@ -134,11 +138,13 @@ impl<S: StepSolver<M>, M: DiscreteModel + ?Sized> PredictiveController<S, M> {
         let info = self.problem.model.info();
         check_observation(observation, info.output_dim(), info.input_dim())?;
         let estimate = self.estimator.estimate(observation)?;
-        self.runtime.apply_with_estimate(
+        if self.runtime.apply_with_estimate(
             &mut *self.problem.model,
             observation.measured_disturbances,
             self.estimator.as_ref(),
-        );
+        ) {
+            self.revision += 1;
+        }
         Ok(estimate)
     }
 
@@ -148,6 +154,7 @@ impl<S: StepSolver<M>, M: DiscreteModel + ?Sized> PredictiveController<S, M> {
         estimator: &'a dyn Estimator,
         observation: &'a Observation<'a>,
         deadline: Option<Instant>,
+        revision: u64,
     ) -> StepContext<'a, M> {
         StepContext {
             problem,
@@ -155,7 +162,30 @@ impl<S: StepSolver<M>, M: DiscreteModel + ?Sized> PredictiveController<S, M> {
             offset: estimator.output_offset(),
             observation,
             deadline,
+            revision,
         }
+    }
+
+    /// The count of runtime-parameter changes of the model (see [`StepContext::revision`]).
+    pub(crate) fn revision(&self) -> u64 {
+        self.revision
+    }
+
+    /// Prepares the next sample (see [`Controller::prepare`]): the solver's preparation from
+    /// the estimate, the applied input and the plan it came from.
+    pub fn prepare_next(&mut self) -> bool {
+        if !self.receding.is_started() {
+            return false;
+        }
+        let context = PrepareContext {
+            problem: &self.problem,
+            state: self.estimator.state(),
+            offset: self.estimator.output_offset(),
+            applied: &self.receding.input,
+            plan: &self.receding,
+            revision: self.revision,
+        };
+        self.solver.prepare(&context)
     }
 
     /// Runs the solver on the estimate of [`observe`](Self::observe); the plan is shifted
@@ -184,6 +214,7 @@ impl<S: StepSolver<M>, M: DiscreteModel + ?Sized> PredictiveController<S, M> {
                 self.estimator.as_ref(),
                 observation,
                 deadline,
+                self.revision,
             );
             self.solver.solve(&context, &mut self.receding)
         };
@@ -203,6 +234,10 @@ impl<S: StepSolver<M>, M: DiscreteModel + ?Sized> PredictiveController<S, M> {
 impl<S: StepSolver<M>, M: DiscreteModel + ?Sized> Controller for PredictiveController<S, M> {
     fn name(&self) -> &str {
         self.solver.name()
+    }
+
+    fn prepare(&mut self) -> Result<bool, ControlError> {
+        Ok(self.prepare_next())
     }
 
     fn compute_into(

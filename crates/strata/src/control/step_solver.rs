@@ -27,6 +27,29 @@ pub struct StepContext<'a, M: DiscreteModel + ?Sized = dyn DiscreteModel> {
     pub observation: &'a Observation<'a>,
     /// The end of the sample's time budget.
     pub deadline: Option<Instant>,
+    /// Counts the changes of the prediction model's runtime parameters (measured
+    /// disturbances, estimated parameters) since the controller was built: a solver that
+    /// prepared a linearisation knows from it whether the model is still the one it used.
+    pub revision: u64,
+}
+
+/// What a step solver sees when it prepares the next sample (real-time iteration), right
+/// after this sample's input was applied and before the next measurement arrives.
+#[derive(Debug)]
+pub struct PrepareContext<'a, M: DiscreteModel + ?Sized = dyn DiscreteModel> {
+    /// The problem, its model holding this sample's runtime parameters.
+    pub problem: &'a ControlProblem<M>,
+    /// This sample's estimate `x̂(k)`.
+    pub state: &'a [f64],
+    /// This sample's output offset.
+    pub offset: &'a [f64],
+    /// The input just applied, `u(k)`.
+    pub applied: &'a [f64],
+    /// The plan the applied input came from (not yet shifted:
+    /// [`RecedingPlan::shifted_into`] gives the next sample's start).
+    pub plan: &'a RecedingPlan,
+    /// The model's [`revision`](StepContext::revision) now.
+    pub revision: u64,
 }
 
 impl<M: DiscreteModel + ?Sized> StepContext<'_, M> {
@@ -91,6 +114,14 @@ pub trait StepSolver<M: DiscreteModel + ?Sized = dyn DiscreteModel>: Send {
     /// to the input bounds) and writing the improved plan into it. A solver that plans only
     /// the first input writes `plan[..m]`.
     fn solve(&mut self, context: &StepContext<'_, M>, plan: &mut RecedingPlan) -> StepOutcome;
+    /// Prepares the next sample's solve (real-time iteration: shift, simulate, linearise and
+    /// condense before the measurement arrives); the default prepares nothing. Returns
+    /// whether something was prepared. The next [`solve`](Self::solve) must give the same
+    /// answer whether or not this was called: a solver checks there that the preparation
+    /// still holds (the same shifted plan, the same model) and prepares again otherwise.
+    fn prepare(&mut self, _context: &PrepareContext<'_, M>) -> bool {
+        false
+    }
     /// Marks the sample as not solved (the estimate could not be used): the info of
     /// [`write_info`](Self::write_info) says so.
     fn skip(&mut self);

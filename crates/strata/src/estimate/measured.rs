@@ -13,33 +13,40 @@ pub struct MeasuredDisturbances {
 }
 
 impl MeasuredDisturbances {
-    /// Writes the values of `measured` that changed into `model`.
-    pub fn apply<M: DiscreteModel + ?Sized>(&mut self, model: &mut M, measured: &[(String, f64)]) {
+    /// Writes the values of `measured` that changed into `model`; returns whether any did.
+    pub fn apply<M: DiscreteModel + ?Sized>(
+        &mut self,
+        model: &mut M,
+        measured: &[(String, f64)],
+    ) -> bool {
+        let mut changed = false;
         for (name, value) in measured {
             match self.applied.iter_mut().find(|(n, _)| n == name) {
                 Some(entry) if entry.1.to_bits() == value.to_bits() => {}
                 Some(entry) => {
                     entry.1 = *value;
-                    let _ignored_if_unknown = model.set_parameter(name, *value);
+                    changed |= model.set_parameter(name, *value).is_ok();
                 }
                 None => {
                     self.applied.push((name.clone(), *value));
-                    let _ignored_if_unknown = model.set_parameter(name, *value);
+                    changed |= model.set_parameter(name, *value).is_ok();
                 }
             }
         }
+        changed
     }
 
     /// Writes this sample's measured disturbances and the parameters `estimator` estimates
     /// alongside the state (the EKF's augmented states) into `model`, the controller's
-    /// prediction model.
+    /// prediction model; returns whether the model changed.
     pub fn apply_with_estimate<M: DiscreteModel + ?Sized>(
         &mut self,
         model: &mut M,
         measured: &[(String, f64)],
         estimator: &dyn Estimator,
-    ) {
-        self.apply(model, measured);
-        self.apply(model, estimator.estimated_parameters());
+    ) -> bool {
+        let measured = self.apply(model, measured);
+        let estimated = self.apply(model, estimator.estimated_parameters());
+        measured || estimated
     }
 }

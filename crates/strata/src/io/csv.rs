@@ -1,5 +1,8 @@
 //! `trajectory.csv`: `t`, then `x.NAME`, `y.NAME`, `u.NAME`, `ref.NAME`, then `status`,
-//! `iterations`, `compute_us` and `diag.NAME`. Missing values (an output without reference) are
+//! `iterations`, `compute_us` (the controller's time in the sample), `feedback_us` (the call
+//! that gave the input) and `preparation_us` (the preparation of the next sample after it:
+//! a real-time iteration's first phase; empty when the controller prepares nothing), and
+//! `diag.NAME`. Missing values (an output without reference) are
 //! empty cells.
 
 use std::fmt::Write as _;
@@ -82,6 +85,8 @@ pub fn trajectory_columns(trajectory: &Trajectory) -> Vec<(String, Column)> {
     ));
     columns.push(("iterations".into(), numbers(&|s| s.iterations as f64)));
     columns.push(("compute_us".into(), numbers(&|s| s.compute_time_us)));
+    columns.push(("feedback_us".into(), numbers(&|s| s.feedback_time_us())));
+    columns.push(("preparation_us".into(), numbers(&|s| s.preparation_time_us)));
     for name in diagnostic_names(trajectory) {
         columns.push((
             format!("diag.{name}"),
@@ -102,7 +107,7 @@ fn header(info: &ModelInfo, names: &[&'static str]) -> String {
     for name in signal_columns(info) {
         let _ = write!(out, ",{name}");
     }
-    out.push_str(",status,iterations,compute_us");
+    out.push_str(",status,iterations,compute_us,feedback_us,preparation_us");
     for name in names {
         let _ = write!(out, ",diag.{name}");
     }
@@ -124,11 +129,15 @@ fn row(out: &mut String, step: &StepRecord, diag_names: &[&'static str]) {
     }
     let _ = write!(
         out,
-        ",{},{},{:.3}",
+        ",{},{},{:.3},{:.3},",
         step.status.as_str(),
         step.iterations,
-        step.compute_time_us
+        step.compute_time_us,
+        step.feedback_time_us()
     );
+    if step.preparation_time_us.is_finite() {
+        let _ = write!(out, "{:.3}", step.preparation_time_us);
+    }
     for name in diag_names {
         let v = step
             .diagnostics
@@ -256,6 +265,8 @@ pub fn read_trajectory_csv(
     let status = column("status".into())?;
     let iterations = column("iterations".into())?;
     let compute = column("compute_us".into())?;
+    // Files written before the preparation phase existed have no such column.
+    let preparation = header.iter().position(|h| *h == "preparation_us");
     let mut steps = Vec::new();
     for (k, line) in lines.enumerate() {
         let number = k + 2;
@@ -295,6 +306,7 @@ pub fn read_trajectory_csv(
                 )
             })?,
             compute_time_us: value(compute)?,
+            preparation_time_us: preparation.map_or(Ok(f64::NAN), value)?,
             diagnostics: Vec::new(),
         });
     }

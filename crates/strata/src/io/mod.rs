@@ -52,7 +52,7 @@ mod tests {
         for (row, line) in csv.lines().skip(1).enumerate() {
             for ((name, column), cell) in columns.iter().zip(line.split(',')) {
                 match column {
-                    Column::Numbers(values) if name != "compute_us" => {
+                    Column::Numbers(values) if !name.ends_with("_us") => {
                         let v = values[row];
                         let read = if cell.is_empty() {
                             f64::NAN
@@ -114,7 +114,9 @@ mod tests {
         let mut lines = csv.lines();
         assert_eq!(
             lines.next(),
-            Some("t,x.y1,x.y2,y.y1,y.y2,u.u,ref.y1,ref.y2,status,iterations,compute_us")
+            Some(
+                "t,x.y1,x.y2,y.y1,y.y2,u.u,ref.y1,ref.y2,status,iterations,compute_us,feedback_us,preparation_us"
+            )
         );
         assert!(lines.next().unwrap().starts_with("0,80,0,80,0,20,,30,"));
         assert_eq!(csv.lines().count(), 4);

@@ -57,6 +57,16 @@ fn document(run: &RunSummary<'_>) -> Value {
             "p95": finite(summary.compute_time_us.p95),
             "max": finite(summary.compute_time_us.max),
         },
+        "feedback_time_us": {
+            "median": finite(summary.feedback_time_us.median),
+            "p95": finite(summary.feedback_time_us.p95),
+            "max": finite(summary.feedback_time_us.max),
+        },
+        "preparation_time_us": summary.preparation_time_us.map(|t| json!({
+            "median": finite(t.median),
+            "p95": finite(t.p95),
+            "max": finite(t.max),
+        })),
         "iterations": {
             "median": finite(iter_stats.median),
             "max": finite(iter_stats.max),

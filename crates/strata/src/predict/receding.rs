@@ -51,6 +51,24 @@ impl RecedingPlan {
         self.fallback.copy_from_slice(&self.plan);
     }
 
+    /// Whether a sample has started (the plan holds a plan, not zeros).
+    pub fn is_started(&self) -> bool {
+        self.started
+    }
+
+    /// The plan [`shift`](Self::shift) will start the next sample from, written into `out`
+    /// (a started plan: the shift does not depend on `u(t−1)`).
+    pub fn shifted_into(&self, move_plan: &MovePlan, bounds: &Bounds, out: &mut [f64]) {
+        let m = self.inputs;
+        let n = self.plan.len();
+        out[..n - m].copy_from_slice(&self.plan[m..]);
+        out[n - m..].copy_from_slice(&self.plan[n - m..]);
+        move_plan.hold(out);
+        for (k, v) in out.iter_mut().enumerate() {
+            *v = bounds.input[k % m].clamp(*v);
+        }
+    }
+
     /// Adds the level-form step `α·s_l·Ũ_{q(k),l}` to every sample, each input clipped to its
     /// bounds (the first sample to the inputs reachable from `u(t−1)`).
     pub fn step(

@@ -62,8 +62,14 @@ pub struct Summary {
     pub final_outputs: Vec<(String, f64)>,
     /// Last applied inputs by name.
     pub final_inputs: Vec<(String, f64)>,
-    /// Controller time per step.
+    /// Controller time per step (the feedback plus the preparation after it).
     pub compute_time_us: TimingStats,
+    /// The feedback phase per step: the call that gave the input (the whole controller time
+    /// when the controller prepares nothing).
+    pub feedback_time_us: TimingStats,
+    /// The preparation phase per step, over the steps that prepared (none: the controller
+    /// prepares nothing).
+    pub preparation_time_us: Option<TimingStats>,
     /// Violation counts for every finite bound (zero counts included).
     pub violations: Vec<Violation>,
     /// Steps per status (`solved`, `max_iterations`, …), by name.
@@ -160,7 +166,7 @@ struct Counter {
 }
 
 /// A [`Summary`] built one step at a time, as a run streams its steps (the memory it keeps is
-/// the step times: 8 bytes per step). [`Summary::of`] feeds it a recorded trajectory.
+/// the step times: 16 bytes per step, 24 with a preparation phase). [`Summary::of`] feeds it a recorded trajectory.
 #[derive(Debug, Clone)]
 pub struct SummaryBuilder {
     outputs: Vec<String>,
@@ -171,6 +177,8 @@ pub struct SummaryBuilder {
     last_outputs: Option<Vec<f64>>,
     last_inputs: Option<Vec<f64>>,
     times: Vec<f64>,
+    feedback_times: Vec<f64>,
+    preparation_times: Vec<f64>,
     iterations: BTreeMap<usize, usize>,
     status_counts: BTreeMap<&'static str, usize>,
     unsolved: UnsolvedSteps,
@@ -215,6 +223,8 @@ impl SummaryBuilder {
             last_outputs: None,
             last_inputs: None,
             times: Vec::with_capacity(capacity),
+            feedback_times: Vec::with_capacity(capacity),
+            preparation_times: Vec::new(),
             iterations: BTreeMap::new(),
             status_counts: BTreeMap::new(),
             unsolved: UnsolvedSteps::default(),
@@ -261,6 +271,10 @@ impl SummaryBuilder {
             None => self.last_inputs = Some(step.input.clone()),
         }
         self.times.push(step.compute_time_us);
+        self.feedback_times.push(step.feedback_time_us());
+        if step.preparation_time_us.is_finite() {
+            self.preparation_times.push(step.preparation_time_us);
+        }
         *self.iterations.entry(step.iterations).or_default() += 1;
         *self.status_counts.entry(step.status.as_str()).or_default() += 1;
         self.unsolved.push(self.steps, step.status);
@@ -290,6 +304,14 @@ impl SummaryBuilder {
             compute_time_us: TimingStats::of_sorted({
                 self.times.sort_by(f64::total_cmp);
                 &self.times
+            }),
+            feedback_time_us: TimingStats::of_sorted({
+                self.feedback_times.sort_by(f64::total_cmp);
+                &self.feedback_times
+            }),
+            preparation_time_us: (!self.preparation_times.is_empty()).then(|| {
+                self.preparation_times.sort_by(f64::total_cmp);
+                TimingStats::of_sorted(&self.preparation_times)
             }),
             violations: self
                 .counters

@@ -307,6 +307,7 @@ impl Simulation {
             status: crate::control::ControlStatus::Open,
             iterations: 0,
             compute_time_us: 0.0,
+            preparation_time_us: f64::NAN,
             diagnostics: Vec::new(),
         };
         let mut run = StreamedRun {
@@ -402,6 +403,18 @@ impl Simulation {
                 );
             }
             plant.step(&x, &output.input, &mut x_next);
+            // The preparation of the next sample, while the plant runs (a real-time
+            // iteration's first phase; nothing for most controllers).
+            let started = Instant::now();
+            let prepared = match controller.prepare() {
+                Ok(prepared) => prepared,
+                Err(source) => return fail(run, SimError::Controller { step: k, source }),
+            };
+            let preparation_us = if prepared {
+                started.elapsed().as_secs_f64() * 1e6
+            } else {
+                f64::NAN
+            };
             record.time = t;
             record.state.copy_from_slice(&x);
             record.outputs.copy_from_slice(&y);
@@ -409,7 +422,8 @@ impl Simulation {
             record.reference.copy_from_slice(&reference);
             record.status = output.status;
             record.iterations = output.iterations;
-            record.compute_time_us = elapsed_us;
+            record.compute_time_us = elapsed_us + if prepared { preparation_us } else { 0.0 };
+            record.preparation_time_us = preparation_us;
             record.diagnostics.clone_from(&output.diagnostics);
             let flow = sink.record(&record);
             run.steps = k + 1;

@@ -20,10 +20,25 @@ pub struct StepRecord {
     pub status: ControlStatus,
     /// Controller iterations.
     pub iterations: usize,
-    /// Wall-clock time of the controller call, µs.
+    /// Wall-clock time of the controller in the sample, µs: the call that gave `u(k)` (the
+    /// feedback phase) plus the preparation of the next sample after it, if any.
     pub compute_time_us: f64,
+    /// Wall-clock time of the preparation after `u(k)` was applied, µs (a real-time
+    /// iteration's first phase; NaN: the controller prepares nothing).
+    pub preparation_time_us: f64,
     /// Controller diagnostics.
     pub diagnostics: Vec<(&'static str, f64)>,
+}
+
+impl StepRecord {
+    /// The feedback phase's time, µs: the whole controller time when nothing was prepared.
+    pub fn feedback_time_us(&self) -> f64 {
+        if self.preparation_time_us.is_finite() {
+            self.compute_time_us - self.preparation_time_us
+        } else {
+            self.compute_time_us
+        }
+    }
 }
 
 /// A closed-loop run: model description plus one record per sample.

@@ -51,6 +51,13 @@ pub struct TrackingQp {
     output_rows: Vec<(usize, usize, f64, usize)>,
     /// Soft outputs with a slack variable in the current QP.
     slack_outputs: Vec<usize>,
+    /// The output rows [`assemble`](Self::assemble) chose (compared in
+    /// [`update_outputs`](Self::update_outputs)).
+    assembled_rows: Vec<(usize, usize, f64, usize)>,
+    /// The index of the first output-bound row.
+    first_output_row: usize,
+    /// Per output, whether it had a reference at the last assembly (it decides `H`).
+    tracked: Vec<bool>,
     /// The QP.
     pub qp: QpProblem,
 }
@@ -99,6 +106,9 @@ impl TrackingQp {
             bounded_outputs,
             output_rows: Vec::with_capacity(2 * dims.p * dims.n2),
             slack_outputs: Vec::with_capacity(dims.p),
+            assembled_rows: Vec::with_capacity(2 * dims.p * dims.n2),
+            first_output_row: 0,
+            tracked: Vec::with_capacity(dims.p),
             qp,
         }
     }
@@ -189,19 +199,16 @@ impl TrackingQp {
     /// prediction `n̂` and the previous input.
     pub fn assemble(&mut self, inputs: &QpInputs<'_>) {
         let QpInputs {
-            tracking,
             bounds,
             limits,
-            reference,
             disturbance,
-            previous_input,
-            regularisation,
             plan,
             outputs,
             g: g_input,
+            ..
         } = *inputs;
         let d = self.dims;
-        let (m, p, cols) = (d.m, d.p, d.cols());
+        let (m, cols) = (d.m, d.cols());
         // G̃ = G·D.
         for r in 0..d.rows() {
             for j in 0..d.moves {
@@ -218,12 +225,90 @@ impl TrackingQp {
         let output_rows = self.select_output_rows(plan, outputs, bounds, limits, disturbance);
         let ns = self.slack_outputs.len();
         let nv = cols + ns;
-        let rows = d.moves * (finite_inputs + finite_rates) + output_rows + ns;
+        self.first_output_row = d.moves * (finite_inputs + finite_rates);
+        let rows = self.first_output_row + output_rows + ns;
+        self.qp.reset(nv, rows);
+        self.tracked.clear();
+        self.tracked
+            .extend(inputs.reference.iter().map(|w| w.is_finite()));
+        self.fill_hessian(inputs);
+        self.fill_linear(inputs);
+        self.fill_rows(inputs);
+    }
+
+    /// Refills what depends on the base outputs, the references and the offset — the linear
+    /// term and the output rows' bounds — keeping `H`, `G` and the constraint matrix of the
+    /// last [`assemble`](Self::assemble) (the feedback phase of a real-time iteration: the
+    /// base outputs from the measured state, the linearisation from the predicted one).
+    /// Gives the same QP, bit for bit, as `assemble` with these inputs and the same `G`.
+    /// Returns `false`, changing nothing, where that does not hold: a reference appeared or
+    /// vanished (it changes `H`), or the outputs reach other bound rows (it changes the rows);
+    /// then call `assemble`.
+    pub fn update_outputs(&mut self, inputs: &QpInputs<'_>) -> bool {
+        let same_tracked = self.tracked.len() == inputs.reference.len()
+            && self
+                .tracked
+                .iter()
+                .zip(inputs.reference)
+                .all(|(t, w)| *t == w.is_finite());
+        if !same_tracked {
+            return false;
+        }
+        std::mem::swap(&mut self.output_rows, &mut self.assembled_rows);
+        let slacks = self.slack_outputs.len();
+        self.select_output_rows(
+            inputs.plan,
+            inputs.outputs,
+            inputs.bounds,
+            inputs.limits,
+            inputs.disturbance,
+        );
+        let same_rows =
+            self.output_rows == self.assembled_rows && self.slack_outputs.len() == slacks;
+        if !same_rows {
+            // Back to the assembled selection (the slack list follows the rows).
+            std::mem::swap(&mut self.output_rows, &mut self.assembled_rows);
+            self.slack_outputs.clear();
+            for &(_, i, _, s) in &self.output_rows {
+                if s != HARD && !self.slack_outputs.contains(&i) {
+                    self.slack_outputs.push(i);
+                }
+            }
+            return false;
+        }
+        let nv = self.qp.variables;
+        self.qp.linear[..nv].iter_mut().for_each(|v| *v = 0.0);
+        self.fill_linear(inputs);
+        let d = self.dims;
+        let p = d.p;
+        for (r, &(k, i, side, _)) in self.output_rows.iter().enumerate() {
+            let b = inputs.bounds.output[i];
+            let predicted = inputs.outputs[(k - 1) * p + i] + inputs.disturbance[i];
+            let row = self.first_output_row + r;
+            if side > 0.0 {
+                self.qp.lower[row] = b.low - predicted;
+            } else {
+                self.qp.upper[row] = b.high - predicted;
+            }
+        }
+        true
+    }
+
+    /// `H`: the tracking, move and input terms, the regularisation and the slacks' weights.
+    fn fill_hessian(&mut self, inputs: &QpInputs<'_>) {
+        let QpInputs {
+            tracking,
+            limits,
+            reference,
+            regularisation,
+            ..
+        } = *inputs;
+        let d = self.dims;
+        let (m, p, cols) = (d.m, d.p, d.cols());
         let block = self.block;
         let qp = &mut self.qp;
-        qp.reset(nv, rows);
+        let nv = qp.variables;
         let g = &self.g_scaled;
-        // Tracking term.
         for k in d.n1..=d.n2 {
             for i in 0..p {
                 let w = reference.get(i).copied().unwrap_or(f64::NAN);
@@ -235,14 +320,12 @@ impl TrackingQp {
                     continue;
                 }
                 let row = (k - d.n1) * p + i;
-                let error = w - (outputs[(k - 1) * p + i] + disturbance[i]);
                 let gr = &g[row * cols..(row + 1) * cols];
                 // Row by row of H, over slices (vectorised); G is block lower triangular (a
                 // move acts only on later outputs), so about half its entries are zero and
                 // add nothing.
                 for a in 0..cols {
                     let ga = 2.0 * gamma * gr[a];
-                    qp.linear[a] -= ga * error;
                     if ga == 0.0 {
                         continue;
                     }
@@ -260,26 +343,17 @@ impl TrackingQp {
                 continue;
             }
             for j in 0..d.moves {
-                let at = j * block;
-                let before = if j == 0 {
-                    previous_input[l]
-                } else {
-                    plan[(at - 1) * m + l]
-                };
-                let b = (plan[at * m + l] - before) / self.scales[l];
                 let c = j * m + l;
                 qp.hessian[c * nv + c] += 2.0 * lambda;
-                qp.linear[c] += 2.0 * lambda * b;
                 if j > 0 {
                     let e = c - m;
                     qp.hessian[e * nv + e] += 2.0 * lambda;
                     qp.hessian[c * nv + e] -= 2.0 * lambda;
                     qp.hessian[e * nv + c] -= 2.0 * lambda;
-                    qp.linear[e] -= 2.0 * lambda * b;
                 }
             }
         }
-        // Input term ρ (u(t+k) − u_ref)², u(t+k) = u_base(t+k) + s·Ũ of the move acting there.
+        // Input term ρ (u(t+k) − u_ref)².
         for l in 0..m {
             let rho = tracking.input_weight(l);
             if rho <= 0.0 {
@@ -288,9 +362,7 @@ impl TrackingQp {
             let s = self.scales[l];
             for k in 0..d.n2 {
                 let c = ((k / block).min(d.moves - 1)) * m + l;
-                let e = plan[k * m + l] - tracking.input_reference[l];
                 qp.hessian[c * nv + c] += 2.0 * rho * s * s;
-                qp.linear[c] += 2.0 * rho * s * e;
             }
         }
         let largest = (0..cols)
@@ -301,15 +373,102 @@ impl TrackingQp {
             qp.hessian[c * nv + c] += shift;
         }
         for (s, &i) in self.slack_outputs.iter().enumerate() {
-            let (quadratic, linear) = match limits.get(i).copied().unwrap_or_default() {
-                OutputLimit::Soft { quadratic, linear } => (quadratic, linear),
-                OutputLimit::Hard => unreachable_soft(),
-            };
             let c = cols + s;
-            qp.hessian[c * nv + c] = 2.0 * quadratic;
-            qp.linear[c] = linear;
+            qp.hessian[c * nv + c] = 2.0 * soft_weights(limits, i).0;
         }
-        // Constraint rows.
+    }
+
+    /// `f`, onto a zero linear term: the tracking, move and input terms and the slacks'
+    /// linear weights.
+    fn fill_linear(&mut self, inputs: &QpInputs<'_>) {
+        let QpInputs {
+            tracking,
+            limits,
+            reference,
+            disturbance,
+            previous_input,
+            plan,
+            outputs,
+            ..
+        } = *inputs;
+        let d = self.dims;
+        let (m, p, cols) = (d.m, d.p, d.cols());
+        let block = self.block;
+        let qp = &mut self.qp;
+        let g = &self.g_scaled;
+        for k in d.n1..=d.n2 {
+            for i in 0..p {
+                let w = reference.get(i).copied().unwrap_or(f64::NAN);
+                let mut gamma = tracking.output_weight(i);
+                if k == d.n2 {
+                    gamma += tracking.terminal_weight(i);
+                }
+                if !w.is_finite() || gamma <= 0.0 {
+                    continue;
+                }
+                let row = (k - d.n1) * p + i;
+                let error = w - (outputs[(k - 1) * p + i] + disturbance[i]);
+                let gr = &g[row * cols..(row + 1) * cols];
+                for a in 0..cols {
+                    let ga = 2.0 * gamma * gr[a];
+                    qp.linear[a] -= ga * error;
+                }
+            }
+        }
+        for l in 0..m {
+            let lambda = tracking.move_weight(l) * self.scales[l] * self.scales[l];
+            if lambda <= 0.0 {
+                continue;
+            }
+            for j in 0..d.moves {
+                let at = j * block;
+                let before = if j == 0 {
+                    previous_input[l]
+                } else {
+                    plan[(at - 1) * m + l]
+                };
+                let b = (plan[at * m + l] - before) / self.scales[l];
+                let c = j * m + l;
+                qp.linear[c] += 2.0 * lambda * b;
+                if j > 0 {
+                    qp.linear[c - m] -= 2.0 * lambda * b;
+                }
+            }
+        }
+        for l in 0..m {
+            let rho = tracking.input_weight(l);
+            if rho <= 0.0 {
+                continue;
+            }
+            let s = self.scales[l];
+            for k in 0..d.n2 {
+                let c = ((k / block).min(d.moves - 1)) * m + l;
+                let e = plan[k * m + l] - tracking.input_reference[l];
+                qp.linear[c] += 2.0 * rho * s * e;
+            }
+        }
+        for (s, &i) in self.slack_outputs.iter().enumerate() {
+            qp.linear[cols + s] = soft_weights(limits, i).1;
+        }
+    }
+
+    /// The constraint rows: inputs, rates, output bounds, the slacks' signs.
+    fn fill_rows(&mut self, inputs: &QpInputs<'_>) {
+        let QpInputs {
+            bounds,
+            disturbance,
+            previous_input,
+            plan,
+            outputs,
+            ..
+        } = *inputs;
+        let d = self.dims;
+        let (m, p, cols) = (d.m, d.p, d.cols());
+        let block = self.block;
+        let ns = self.slack_outputs.len();
+        let qp = &mut self.qp;
+        let nv = qp.variables;
+        let g = &self.g_scaled;
         let mut row = 0;
         for l in 0..m {
             let b = bounds.input[l];
@@ -346,6 +505,7 @@ impl TrackingQp {
                 row += 1;
             }
         }
+        debug_assert_eq!(row, self.first_output_row);
         for &(k, i, side, s) in &self.output_rows {
             let b = bounds.output[i];
             let gr = (k - d.n1) * p + i;
@@ -367,7 +527,15 @@ impl TrackingQp {
             qp.lower[row] = 0.0;
             row += 1;
         }
-        debug_assert_eq!(row, rows);
+        debug_assert_eq!(row, qp.rows);
+    }
+}
+
+/// The soft bound's `(quadratic, linear)` weights of output `i`.
+fn soft_weights(limits: &[OutputLimit], i: usize) -> (f64, f64) {
+    match limits.get(i).copied().unwrap_or_default() {
+        OutputLimit::Soft { quadratic, linear } => (quadratic, linear),
+        OutputLimit::Hard => unreachable_soft(),
     }
 }
 

@@ -264,8 +264,9 @@ impl<M: DiscreteModel + ?Sized> PredictiveController<GaSolver<M>, M> {
         let result = self.observe(observation);
         let estimator = std::mem::replace(self.estimator_mut(), saved);
         result?;
+        let revision = self.revision();
         let (problem, solver) = self.problem_and_solver_mut();
-        let context = Self::context(problem, estimator.as_ref(), observation, None);
+        let context = Self::context(problem, estimator.as_ref(), observation, None, revision);
         solver.prepare(&context);
         let solution = solver.run_stages(problem, Optimiser::Grid { points }, None);
         if !solution.feasible {

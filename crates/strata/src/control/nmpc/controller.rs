@@ -9,7 +9,7 @@ use super::settings::{HessianApproximation, NlpSolver, NmpcSettings};
 use super::sqp::SqpSolver;
 use crate::control::PredictiveController;
 use crate::control::levels::PriorityLevels;
-use crate::control::step_solver::{StepContext, StepOutcome, StepSolver};
+use crate::control::step_solver::{PrepareContext, StepContext, StepOutcome, StepSolver};
 use crate::control::tracking_setup::{
     TrackingSetup, default_estimator, tracking_qp_solver, tracking_setup,
 };
@@ -77,6 +77,9 @@ impl StepSolver for NmpcSolver {
     fn solve(&mut self, context: &StepContext<'_>, plan: &mut RecedingPlan) -> StepOutcome {
         self.inner_mut().solve(context, plan)
     }
+    fn prepare(&mut self, context: &PrepareContext<'_>) -> bool {
+        self.inner_mut().prepare(context)
+    }
     fn skip(&mut self) {
         self.inner_mut().skip();
     }
@@ -106,13 +109,23 @@ impl PredictiveController<NmpcSolver> {
             dims,
             limits,
         } = tracking_setup(&problem, "NMPC")?;
+        if settings.nlp_solver == NlpSolver::Rti
+            && settings.hessian != HessianApproximation::GaussNewton
+        {
+            return Err(ControlError::invalid(
+                "hessian",
+                settings.hessian.as_str(),
+                "gauss_newton with nlp_solver = \"rti\" (the real-time iteration is one \
+                 Gauss-Newton QP per sample)",
+            ));
+        }
         if priorities.is_some() {
             if settings.nlp_solver != NlpSolver::Sqp {
                 return Err(ControlError::invalid(
                     "nlp_solver",
                     settings.nlp_solver.as_str(),
                     "sqp with priority levels (the SQP solves them exactly by hierarchical \
-                     Gauss-Newton steps; PANOC has no lexicographic form)",
+                     Gauss-Newton steps; PANOC and the real-time iteration have no lexicographic form)",
                 ));
             }
             if settings.hessian != HessianApproximation::GaussNewton {
@@ -127,7 +140,7 @@ impl PredictiveController<NmpcSolver> {
         let scales = settings.input_scales(&problem.bounds);
         let estimator = default_estimator(&problem, initial_state)?;
         let solver = match settings.nlp_solver {
-            NlpSolver::Sqp => {
+            NlpSolver::Sqp | NlpSolver::Rti => {
                 let tracking_qp = TrackingQp::new(&move_plan, dims, scales, &problem.bounds);
                 let mut qp = tracking_qp_solver(&settings.tracking, dims)?;
                 let levels = PriorityLevels::boxed(

@@ -49,20 +49,26 @@ pub enum NlpSolver {
     /// PANOC of Optimization Engine on the same cost and exact gradient, inside its augmented
     /// Lagrangian when there are rate or output bounds, for cross-checks.
     Panoc,
+    /// The real-time iteration: one Gauss–Newton QP per sample and its full step, from the
+    /// plan of the previous sample shifted, linearised in a preparation phase before the
+    /// measurement arrives ([`Controller::prepare`](crate::control::Controller::prepare)) and
+    /// finished in the feedback phase (`docs/nmpc.md`).
+    Rti,
 }
 
 impl NlpSolver {
-    /// `sqp` or `panoc`.
+    /// `sqp`, `panoc` or `rti`.
     pub fn as_str(self) -> &'static str {
         match self {
             Self::Sqp => "sqp",
             Self::Panoc => "panoc",
+            Self::Rti => "rti",
         }
     }
 
     /// Parses [`as_str`](Self::as_str) names.
     pub fn from_name(name: &str) -> Option<Self> {
-        [Self::Sqp, Self::Panoc]
+        [Self::Sqp, Self::Panoc, Self::Rti]
             .into_iter()
             .find(|s| s.as_str() == name)
     }
@@ -203,6 +209,7 @@ impl NmpcSettings {
                 as_u64(self.max_iterations).saturating_mul(as_u64(decisions).saturating_add(2))
             }
             NlpSolver::Panoc => as_u64(self.panoc_max_iterations).saturating_mul(2),
+            NlpSolver::Rti => as_u64(decisions).saturating_add(2),
         }
     }
 }

@@ -5,14 +5,16 @@ use std::time::Duration;
 
 #[path = "hierarchical.rs"]
 mod hierarchical;
+#[path = "rti.rs"]
+mod rti;
 
 use super::bfgs::Bfgs;
 use super::info::NmpcInfo;
 use super::merit::{MeritTerms, merit};
-use super::settings::{HessianApproximation, NmpcSettings};
+use super::settings::{HessianApproximation, NlpSolver, NmpcSettings};
 use crate::control::ControlStatus;
 use crate::control::levels::PriorityLevels;
-use crate::control::step_solver::{StepContext, StepOutcome, StepSolver};
+use crate::control::step_solver::{PrepareContext, StepContext, StepOutcome, StepSolver};
 use crate::predict::{
     GradientBuffers, GradientMethod, MovePlan, PredictionDims, RecedingPlan, SensitivityBuffers,
     SensitivityMethod, StepJacobians, TrackingTerms, output_sensitivities,
@@ -74,6 +76,8 @@ pub struct SqpSolver {
     trial_costs: Vec<f64>,
     /// The hierarchical Gauss–Newton step in the scaled decisions.
     direction: Vec<f64>,
+    /// The real-time iteration's preparation (`nlp_solver = "rti"`).
+    preparation: rti::Preparation,
 }
 
 impl SqpSolver {
@@ -92,11 +96,17 @@ impl SqpSolver {
         let d = dims;
         let cols = d.cols();
         let merit_entries = levels.as_ref().map_or(0, |l| l.levels() + 1);
-        let name = match settings.hessian {
-            HessianApproximation::GaussNewton => "nmpc_sqp",
-            HessianApproximation::Bfgs => "nmpc_sqp_bfgs",
+        let name = match (settings.nlp_solver, settings.hessian) {
+            (NlpSolver::Rti, _) => "nmpc_rti",
+            (_, HessianApproximation::GaussNewton) => "nmpc_sqp",
+            (_, HessianApproximation::Bfgs) => "nmpc_sqp_bfgs",
         }
         .to_string();
+        let preparation = if settings.nlp_solver == NlpSolver::Rti {
+            rti::Preparation::new(d.n, d.n2 * d.m, d.p)
+        } else {
+            rti::Preparation::default()
+        };
         Self {
             tracking,
             limits,
@@ -127,6 +137,7 @@ impl SqpSolver {
             costs: vec![0.0; merit_entries],
             trial_costs: vec![0.0; merit_entries],
             direction: vec![0.0; if merit_entries > 0 { cols } else { 0 }],
+            preparation,
         }
     }
 
@@ -176,6 +187,10 @@ impl StepSolver for SqpSolver {
         self.qp.reset();
     }
 
+    fn prepare(&mut self, context: &PrepareContext<'_>) -> bool {
+        self.settings.nlp_solver == NlpSolver::Rti && self.prepare_rti(context)
+    }
+
     fn write_info(&self, diagnostics: &mut Vec<(&'static str, f64)>) {
         self.info.write(diagnostics);
         if let Some(levels) = &self.levels {
@@ -186,6 +201,9 @@ impl StepSolver for SqpSolver {
     fn solve(&mut self, context: &StepContext<'_>, receding: &mut RecedingPlan) -> StepOutcome {
         if self.levels.is_some() {
             return self.solve_prioritised(context, receding);
+        }
+        if self.settings.nlp_solver == NlpSolver::Rti {
+            return self.solve_rti(context, receding);
         }
         let d = self.dims;
         let cols = d.cols();

@@ -15,7 +15,7 @@
 //! hessian_regularisation = 1e-9    # relative diagonal shift of the move block of H
 //! input_scaling = { T1 = 40.0 }    # s per input (default: width of the input bounds, else 1)
 //! qp_backend = "automatic"         # automatic | active_set | clarabel
-//! nlp_solver = "sqp"               # sqp | panoc (Optimization Engine; ALM with rate/output bounds)
+//! nlp_solver = "sqp"               # sqp | panoc (Optimization Engine; ALM with rate/output bounds) | rti (one QP per sample)
 //! panoc_max_iterations = 2000      # PANOC's iteration cap per sample (all ALM rounds together)
 //! panoc_constraint_tolerance = 1e-6  # ALM: scaled rate and output rows met to this
 //! panoc_max_outer_iterations = 20  # ALM: penalty and multiplier updates per sample

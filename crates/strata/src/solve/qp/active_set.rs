@@ -62,6 +62,12 @@ pub(crate) struct ActiveSetSolver {
     preferred: Vec<bool>,
     iq: usize,
     r_norm: f64,
+    /// The `H` of the last factorisation, its `J = L⁻ᵀ` before any active-set update, the
+    /// regularisation it had and its size (0: none cached).
+    factor_h: Vec<f64>,
+    factor_j: Vec<f64>,
+    factor_regularisation: f64,
+    factor_n: usize,
 }
 
 impl ActiveSetSolver {
@@ -107,7 +113,13 @@ impl ActiveSetSolver {
     /// that solving them allocates nothing.
     pub(crate) fn reserve(&mut self, variables: usize, rows: usize) {
         let n = variables;
-        for v in [&mut self.j, &mut self.r, &mut self.l] {
+        for v in [
+            &mut self.j,
+            &mut self.r,
+            &mut self.l,
+            &mut self.factor_h,
+            &mut self.factor_j,
+        ] {
             v.reserve(n * n);
         }
         for v in [
@@ -131,6 +143,13 @@ impl ActiveSetSolver {
 
     pub(crate) fn clear_warm_start(&mut self) {
         self.previous.clear();
+    }
+
+    /// Factorises the Hessian of `problem` ahead of its solve (the factor is cached: see
+    /// [`factor_hessian`](Self::factor_hessian)).
+    pub(crate) fn prefactorise(&mut self, problem: &QpProblem, settings: &QpSettings) {
+        self.prepare(problem, settings);
+        let _positive_definite_or_solved_later = self.factor_hessian(problem, settings);
     }
 
     fn prepare(&mut self, problem: &QpProblem, settings: &QpSettings) {
@@ -205,8 +224,25 @@ impl ActiveSetSolver {
 
     /// Cholesky `H + ρI = L·Lᵀ`, `J = L⁻ᵀ`, `x = −H⁻¹f`. False when `H` is not positive
     /// definite.
-    fn factorise(&mut self, problem: &QpProblem, settings: &QpSettings) -> bool {
+    /// `J = L⁻ᵀ` of `H + shift·I` into `self.j`, from the cache when `H` and the shift are
+    /// those of the last factorisation bit for bit (a real-time iteration factorises in its
+    /// preparation phase; the feedback's solve then starts from the cached factor); `false`
+    /// when `H` is not positive definite.
+    fn factor_hessian(&mut self, problem: &QpProblem, settings: &QpSettings) -> bool {
         let n = self.n;
+        let h = &problem.hessian[..n * n];
+        if self.factor_n == n
+            && self.factor_regularisation.to_bits() == settings.regularisation.to_bits()
+            && self
+                .factor_h
+                .iter()
+                .zip(h)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+        {
+            self.j.copy_from_slice(&self.factor_j);
+            return true;
+        }
+        self.factor_n = 0;
         let max_diag = (0..n).map(|i| problem.h(i, i).abs()).fold(0.0, f64::max);
         let shift = settings.regularisation * max_diag.max(f64::MIN_POSITIVE);
         let l = &mut self.l;
@@ -254,6 +290,20 @@ impl ActiveSetSolver {
                 self.j.swap(i * n + k, k * n + i);
             }
         }
+        self.factor_h.clear();
+        self.factor_h.extend_from_slice(&problem.hessian[..n * n]);
+        self.factor_j.clear();
+        self.factor_j.extend_from_slice(&self.j);
+        self.factor_regularisation = settings.regularisation;
+        self.factor_n = n;
+        true
+    }
+
+    fn factorise(&mut self, problem: &QpProblem, settings: &QpSettings) -> bool {
+        if !self.factor_hessian(problem, settings) {
+            return false;
+        }
+        let n = self.n;
         // x = −J·Jᵀ·f
         for i in 0..n {
             self.d[i] = (0..n).map(|k| self.j[k * n + i] * problem.linear[k]).sum();

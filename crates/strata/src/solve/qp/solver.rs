@@ -128,6 +128,16 @@ impl QpSolver {
         self.solution.multipliers.reserve(rows);
     }
 
+    /// Factorises `problem`'s Hessian ahead of its solve (dense backend; Clarabel factorises
+    /// inside its solve): a later solve of a problem with the same `H`, bit for bit, starts
+    /// from this factor. The preparation phase of a real-time iteration.
+    pub fn prepare(&mut self, problem: &QpProblem) {
+        if self.backend_for(problem.variables) != QpBackend::Clarabel && problem.validate().is_ok()
+        {
+            self.dense.prefactorise(problem, &self.settings);
+        }
+    }
+
     /// Forgets warm-start information and the cached Clarabel solver.
     pub fn reset(&mut self) {
         self.dense.clear_warm_start();
