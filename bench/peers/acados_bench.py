@@ -150,9 +150,11 @@ def run_problem(spec, binary, work, quick, repetitions, build_dir, levenberg_mar
     if quick:
         text = strata_runs.with_duration(text, spec["quick_duration"])
         epsac_text = strata_runs.with_duration(epsac_text, spec["quick_duration"])
-    files = {"nmpc": work / "nmpc.toml", "epsac": work / "epsac.toml"}
+    files = {"nmpc": work / "nmpc.toml", "epsac": work / "epsac.toml",
+             "rti": work / "rti.toml"}
     files["nmpc"].write_text(text)
     files["epsac"].write_text(epsac_text)
+    files["rti"].write_text(strata_runs.rti_variant(text))
     prob = problem_file.load(files["nmpc"])
     tolerance, max_iterations = acados_peer.solver_settings(tomllib.loads(text))
     result = {"id": spec["id"], "title": spec["title"], "scenario": spec["nmpc"],
@@ -161,7 +163,8 @@ def run_problem(spec, binary, work, quick, repetitions, build_dir, levenberg_mar
               "tools": [], "checks": {}}
 
     strata_rows = {}
-    for key, label in (("nmpc", "strata NMPC (SQP)"), ("epsac", "strata EPSAC")):
+    for key, label in (("nmpc", "strata NMPC (SQP)"), ("rti", "strata NMPC (RTI)"),
+                       ("epsac", "strata EPSAC")):
         reps, rows = [], None
         for r in range(repetitions):
             log(f"   strata {key} ({r + 1}/{repetitions})")

@@ -36,8 +36,9 @@ def read_trajectory(path):
         inputs = [c[2:] for c in fields if c.startswith("u.")]
         states = [c[2:] for c in fields if c.startswith("x.")]
         rows = []
+        prepared = "preparation_us" in fields
         for r in reader:
-            rows.append({
+            row = {
                 "x": [float(r["x." + n]) for n in states],
                 "y": [float(r["y." + n]) for n in outputs],
                 "u": [float(r["u." + n]) for n in inputs],
@@ -45,7 +46,13 @@ def read_trajectory(path):
                 "status": r["status"],
                 "iterations": int(float(r["iterations"])),
                 "time_us": float(r["compute_us"]),
-            })
+            }
+            # A controller with a preparation phase (NMPC's real-time iteration): the feedback
+            # and the preparation of each step, as acados' RTI reports them.
+            if prepared and r["preparation_us"] != "":
+                row["feedback_us"] = float(r["feedback_us"])
+                row["preparation_us"] = float(r["preparation_us"])
+            rows.append(row)
     return rows
 
 
@@ -75,6 +82,15 @@ def panoc_variant(text):
     if m:
         return text[:m.end()] + '\nnlp_solver = "panoc"' + text[m.end():]
     return text.rstrip("\n") + '\n[controller.nmpc]\nnlp_solver = "panoc"\n'
+
+
+def rti_variant(text):
+    """The same scenario solved by strata's NMPC as a real-time iteration:
+    `nlp_solver = "rti"` under [controller.nmpc] (the section added when missing)."""
+    m = re.search(r"(?m)^\[controller\.nmpc\]\s*$", text)
+    if m:
+        return text[:m.end()] + '\nnlp_solver = "rti"' + text[m.end():]
+    return text.rstrip("\n") + '\n[controller.nmpc]\nnlp_solver = "rti"\n'
 
 
 def with_duration(text, duration):

@@ -1,6 +1,6 @@
 /* Steps a scenario's controller through a recorded run: reads SCENARIO.toml and the run's
  * trajectory.csv (written by `strata run`), feeds each row's measurements and references to
- * strata_controller_step and compares the inputs and statuses with the recorded ones, bit for
+ * strata_controller_step (then strata_controller_prepare while the plant runs) and compares the inputs and statuses with the recorded ones, bit for
  * bit. Exit status 0 when every sample matches.
  *
  *   cc -o replay examples/c/replay.c -Icrates/strata-c/include target/release/libstrata_c.a \
@@ -130,6 +130,13 @@ int main(int argc, char **argv) {
         if (!same) {
             mismatches++;
             fprintf(stderr, "sample %ld differs: status %s\n", samples, strata_status_name(status));
+        }
+        /* While the plant applies u: prepare the next sample (a real-time iteration's
+           preparation phase; nothing for other controllers). */
+        if (strata_controller_prepare(ctl, NULL) != STRATA_OK) {
+            fprintf(stderr, "sample %ld: %s\n", samples, strata_controller_last_error(ctl));
+            strata_controller_free(ctl);
+            return 1;
         }
         samples++;
     }

@@ -644,6 +644,20 @@ impl Controller {
         })
     }
 
+    /// Prepares the next sample once the input of the last step is applied, while waiting
+    /// for the next measurement: the preparation phase of a real-time iteration
+    /// (`nlp_solver = "rti"`; the next `step` is then its feedback phase). Returns whether
+    /// anything was prepared (`False` for controllers with nothing to prepare). Optional:
+    /// without it the next step prepares for itself.
+    fn prepare(&mut self) -> PyResult<bool> {
+        let online = self.online.get_mut().map_err(|_| {
+            StrataError::new_err("the controller failed in an earlier step; reset it")
+        })?;
+        online
+            .prepare()
+            .map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
     /// Starts over as at construction: a fresh controller and estimator, the scenario's
     /// initial input and references; `state` (a dict by state name) replaces
     /// the scenario's initial state the estimator starts from.

@@ -285,6 +285,16 @@ class Controller:
         """
         return self._inner.step(y, reference, measured, state)
 
+    def prepare(self) -> bool:
+        """Prepares the next sample while the plant applies the last input.
+
+        The preparation phase of a real-time iteration (``nlp_solver = "rti"``: the next
+        ``step`` is then its feedback phase, the QP alone). Returns whether anything was
+        prepared (False for controllers with nothing to prepare). Optional: without it the
+        next step prepares for itself.
+        """
+        return self._inner.prepare()
+
     def reset(self, state: Optional[Dict[str, float]] = None) -> None:
         """Starts over as at construction; ``state`` (by name) replaces the initial state."""
         self._inner.reset(state)

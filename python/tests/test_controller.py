@@ -40,6 +40,27 @@ def test_stepping_the_controller_gives_the_inputs_of_the_run(scenario):
     assert ctrl.steps == len(y)
 
 
+def test_a_real_time_iteration_prepared_between_steps_gives_the_inputs_of_the_run(tmp_path):
+    text = (SCENARIOS / "cstr" / "nmpc_setpoint_n20.toml").read_text().replace(
+        "[controller.nmpc]\n", "[controller.nmpc]\nnlp_solver = \"rti\"\n", 1)
+    path = tmp_path / "rti.toml"
+    path.write_text(text)
+    result = strata.run(path)
+    assert result.controller == "nmpc_rti"
+    ctrl = strata.Controller.from_scenario(path)
+    assert ctrl.prepare() is False  # nothing applied yet
+    y = columns(result, "y", ctrl.outputs)
+    u = columns(result, "u", ctrl.inputs)
+    for k in range(len(y)):
+        step = ctrl.step(y[k])
+        assert step.u.tobytes() == u[k].tobytes(), k
+        # The simulator prepares after every step; so does this loop.
+        assert ctrl.prepare() is True
+    sqp = strata.Controller.from_scenario(SCENARIOS / "cstr" / "nmpc_setpoint_n20.toml")
+    sqp.step(y[0])
+    assert sqp.prepare() is False
+
+
 def test_reset_starts_over_and_can_move_the_initial_state():
     path = SCENARIOS / "two_tank" / "fig06.toml"
     ctrl = strata.Controller.from_scenario(path)

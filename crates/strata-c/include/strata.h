@@ -131,6 +131,18 @@ int32_t strata_controller_step(struct StrataController *ctl,
                                enum StrataStatus *status);
 
 /**
+ * Prepares the next sample after the input of the last [`strata_controller_step`] was
+ * applied and before the next measurement arrives: the preparation phase of a real-time
+ * iteration (`nlp_solver = "rti"`; the next step is then its feedback phase). Optional and
+ * harmless for other controllers (nothing to prepare). Writes 1 to `*prepared` when
+ * something was prepared, else 0 (when not NULL). Returns [`STRATA_OK`] or an error code.
+ *
+ * # Safety
+ * `ctl` is NULL or a controller of this library; `prepared` is NULL or valid for a write.
+ */
+int32_t strata_controller_prepare(struct StrataController *ctl, int32_t *prepared);
+
+/**
  * Starts over as at construction (a fresh controller and estimator, the scenario's initial
  * input and references). Returns [`STRATA_OK`] or an error code.
  *

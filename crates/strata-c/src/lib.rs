@@ -265,6 +265,43 @@ pub unsafe extern "C" fn strata_controller_step(
     }
 }
 
+/// Prepares the next sample after the input of the last [`strata_controller_step`] was
+/// applied and before the next measurement arrives: the preparation phase of a real-time
+/// iteration (`nlp_solver = "rti"`; the next step is then its feedback phase). Optional and
+/// harmless for other controllers (nothing to prepare). Writes 1 to `*prepared` when
+/// something was prepared, else 0 (when not NULL). Returns [`STRATA_OK`] or an error code.
+///
+/// # Safety
+/// `ctl` is NULL or a controller of this library; `prepared` is NULL or valid for a write.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn strata_controller_prepare(
+    ctl: *mut StrataController,
+    prepared: *mut i32,
+) -> i32 {
+    if ctl.is_null() {
+        return STRATA_INVALID_ARGUMENT;
+    }
+    // SAFETY: a controller of this library, not used elsewhere during the call.
+    let ctl = unsafe { &mut *ctl };
+    match catch_unwind(AssertUnwindSafe(|| ctl.online.prepare())) {
+        Ok(Ok(done)) => {
+            if !prepared.is_null() {
+                // SAFETY: valid for a write by the caller's contract.
+                unsafe { prepared.write(i32::from(done)) };
+            }
+            STRATA_OK
+        }
+        Ok(Err(e)) => {
+            ctl.last_error = c_string(&e.to_string());
+            STRATA_CONTROLLER_ERROR
+        }
+        Err(_) => {
+            ctl.last_error = c_string("internal error in the preparation; reset the controller");
+            STRATA_INTERNAL_ERROR
+        }
+    }
+}
+
 /// Starts over as at construction (a fresh controller and estimator, the scenario's initial
 /// input and references). Returns [`STRATA_OK`] or an error code.
 ///

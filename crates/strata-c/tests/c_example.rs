@@ -27,11 +27,22 @@ fn static_library() -> PathBuf {
 
 #[test]
 fn the_c_example_replays_a_recorded_nmpc_run_bit_for_bit() {
-    let dir = std::env::temp_dir().join(format!("strata-c-test-{}", std::process::id()));
+    replay("sqp", "");
+}
+
+/// The real-time iteration, prepared through `strata_controller_prepare` after every step as
+/// the simulator prepares it.
+#[test]
+fn the_c_example_replays_a_recorded_real_time_iteration_bit_for_bit() {
+    replay("rti", "\n[controller.nmpc]\nnlp_solver = \"rti\"\n");
+}
+
+fn replay(name: &str, settings: &str) {
+    let dir = std::env::temp_dir().join(format!("strata-c-test-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     // The recorded run: the robot NMPC shortened to 2 s.
     let path = repo().join("scenarios/robot/nmpc_setpoint.toml");
-    let text = std::fs::read_to_string(&path).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap() + settings;
     let text = strata::sweep::with_keys(&text, &[("duration".into(), "2.0".into())]).unwrap();
     let scenario_path = dir.join("nmpc.toml");
     std::fs::write(&scenario_path, &text).unwrap();

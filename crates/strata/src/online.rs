@@ -266,6 +266,17 @@ impl OnlineController {
         self.previous_input.copy_from_slice(&self.result.input);
         Ok(&self.result)
     }
+
+    /// Prepares the next sample once `u(k)` of the last [`step`](Self::step) is applied,
+    /// while waiting for the next measurement: the preparation phase of a real-time iteration
+    /// (`nlp_solver = "rti"`, [`Controller::prepare`]), nothing for other controllers. Returns
+    /// whether anything was prepared. Optional: without it the next step prepares for itself.
+    pub fn prepare(&mut self) -> Result<bool, ControlError> {
+        if self.step == 0 {
+            return Ok(false);
+        }
+        self.controller.prepare()
+    }
 }
 
 #[cfg(test)]

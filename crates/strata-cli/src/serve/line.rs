@@ -371,6 +371,9 @@ fn connection(stream: TcpStream, shared: &Shared) {
         if writer.write_all(answer.as_bytes()).is_err() {
             return;
         }
+        if let Some(mut plant) = super::lock(&shared.plant) {
+            plant.prepare_after_answer();
+        }
     }
 }
 

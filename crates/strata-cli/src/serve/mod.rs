@@ -54,6 +54,8 @@ pub(crate) struct Plant {
     pub(crate) non_finite_samples: u64,
     /// Samples whose status was neither `solved` nor `open` (as `strata run` counts them).
     pub(crate) unsolved_samples: u64,
+    /// A step was answered and the next sample not yet prepared.
+    preparation_due: bool,
 }
 
 /// What one step reports beside `online.last()`.
@@ -72,6 +74,7 @@ impl Plant {
             y: vec![f64::NAN; ny],
             non_finite_samples: 0,
             unsolved_samples: 0,
+            preparation_due: false,
         }
     }
 
@@ -89,6 +92,7 @@ impl Plant {
         let stepped = self.online.step(&self.y, state).map(|_| ());
         let compute_us = started.elapsed().as_secs_f64() * 1e6;
         stepped.map_err(|e| format!("sample {sample} (t = {time} s): {e}"))?;
+        self.preparation_due = true;
         let result = self.online.last();
         if !matches!(result.status, ControlStatus::Solved | ControlStatus::Open) {
             self.unsolved_samples += 1;
@@ -102,6 +106,21 @@ impl Plant {
             ));
         }
         Ok(Stepped { sample, compute_us })
+    }
+
+    /// Once a step's answer is out: prepares the next sample (a real-time iteration's
+    /// preparation phase, outside the latency between measurement and input; nothing for
+    /// other controllers). A failure is logged; the next step prepares for itself.
+    pub(crate) fn prepare_after_answer(&mut self) {
+        if !std::mem::take(&mut self.preparation_due) {
+            return;
+        }
+        if let Err(e) = self.online.prepare() {
+            crate::console::warn(&format!(
+                "strata serve: preparing sample {}: {e}",
+                self.online.steps()
+            ));
+        }
     }
 }
 

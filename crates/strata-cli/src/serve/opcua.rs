@@ -502,6 +502,9 @@ impl Prepared {
                     let answer = compute(&plant, &store);
                     let good = answer.error.is_empty();
                     publish(&store, answer, &tx);
+                    if let Some(mut plant) = super::lock(&plant) {
+                        plant.prepare_after_answer();
+                    }
                     if good {
                         StatusCode::Good
                     } else {
@@ -691,6 +694,9 @@ fn periodic(
             )),
         }
         publish(store, answer, diagnostics);
+        if let Some(mut plant) = super::lock(plant) {
+            plant.prepare_after_answer();
+        }
         let next = (start.elapsed().as_secs_f64() / sample_time).floor() as u64 + 1;
         if next > k + 1 {
             crate::console::warn(&format!(

@@ -50,7 +50,8 @@ fn with_nmpc_setting(text: &str, setting: &str) -> String {
     )
 }
 
-/// The CSTR scenario `text` for `controller` (`epsac`, `nmpc`, `nmpc_forward`, `nmpc_panoc`),
+/// The CSTR scenario `text` for `controller` (`epsac`, `nmpc`, `nmpc_forward`, `nmpc_panoc`,
+/// `nmpc_rti`),
 /// and the change made to the file, as `, key = value` (empty for `nmpc`, the file's own).
 fn cstr_variant(text: &str, controller: &str) -> (String, &'static str) {
     match controller {
@@ -62,6 +63,10 @@ fn cstr_variant(text: &str, controller: &str) -> (String, &'static str) {
         "nmpc_panoc" => (
             with_nmpc_setting(text, "nlp_solver = \"panoc\""),
             ", nlp_solver = \"panoc\"",
+        ),
+        "nmpc_rti" => (
+            with_nmpc_setting(text, "nlp_solver = \"rti\""),
+            ", nlp_solver = \"rti\"",
         ),
         _ => (text.to_string(), ""),
     }
@@ -87,7 +92,8 @@ fn case(
 /// PSMGA (Fig. 15) at the chapter's settings (M = 10, 20 generations); the robot with EPSAC
 /// and NMPC (N2 = 10, Nu = 2, λ = 0.01); the CSTR setpoint change 1.09 → 0.8 with
 /// (a) N2 = 20, Nu = 20 and (b) N2 = 200, Nu = 3, by EPSAC (LTV, iterated), NMPC (SQP, adjoint
-/// and forward gradients) and NMPC with the PANOC backend. `quick` leaves out the PANOC run of
+/// and forward gradients), NMPC with the PANOC backend and NMPC's real-time iteration (also on
+/// the robot). `quick` leaves out the PANOC run of
 /// (b), the slowest case (about 8 s a closed loop). Priority levels solved exactly: Fig. 6 by
 /// lexicographic EPSAC and NMPC over the GA's stair-like plan and predictions (the GA's
 /// estimator), and the CSTR's three levels over two inputs by the LMGA as shipped and by
@@ -152,6 +158,13 @@ pub fn cases(quick: bool) -> Vec<BenchCase> {
             "scenarios/robot/nmpc_setpoint.toml",
             ROBOT_NMPC.into(),
         ),
+        case(
+            "robot",
+            "nmpc_rti",
+            "robot, N2 = 10, Nu = 2, λ = 0.01, 100 samples, real-time iteration",
+            "scenarios/robot/nmpc_setpoint.toml, nlp_solver = \"rti\"",
+            format!("{ROBOT_NMPC}\n[controller.nmpc]\nnlp_solver = \"rti\"\n"),
+        ),
     ];
     let n20 = "scenarios/cstr/nmpc_setpoint_n20.toml";
     let n200 = "scenarios/cstr/nmpc_setpoint_n200.toml";
@@ -161,7 +174,7 @@ pub fn cases(quick: bool) -> Vec<BenchCase> {
     ];
     for (problem, source, text, (n2, nu), with_panoc) in problems {
         let description = format!("CSTR c_B 1.09 → 0.8, N2 = {n2}, Nu = {nu}, λ = 0");
-        for controller in ["epsac", "nmpc", "nmpc_forward", "nmpc_panoc"] {
+        for controller in ["epsac", "nmpc", "nmpc_forward", "nmpc_panoc", "nmpc_rti"] {
             if controller == "nmpc_panoc" && !with_panoc {
                 continue;
             }
@@ -237,6 +250,7 @@ mod tests {
                 "nmpc" | "nmpc_forward" | "nmpc_levels" => "nmpc_sqp",
                 "epsac_levels" => "epsac",
                 "nmpc_panoc" => "nmpc_panoc",
+                "nmpc_rti" => "nmpc_rti",
                 other => other,
             };
             assert!(

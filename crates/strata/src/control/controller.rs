@@ -133,7 +133,8 @@ pub trait Controller: Send {
     /// arrives (the preparation phase of a real-time iteration: `compute_into` is then its
     /// feedback phase). Returns whether the controller prepared anything; the default, for
     /// controllers with nothing to prepare, does nothing. Calling it is optional: without it
-    /// the next `compute_into` prepares too, and gives the same input.
+    /// the next `compute_into` prepares for itself (at the estimate rather than at the
+    /// model's prediction of it).
     fn prepare(&mut self) -> Result<bool, ControlError> {
         Ok(false)
     }

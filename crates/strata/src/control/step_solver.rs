@@ -116,9 +116,10 @@ pub trait StepSolver<M: DiscreteModel + ?Sized = dyn DiscreteModel>: Send {
     fn solve(&mut self, context: &StepContext<'_, M>, plan: &mut RecedingPlan) -> StepOutcome;
     /// Prepares the next sample's solve (real-time iteration: shift, simulate, linearise and
     /// condense before the measurement arrives); the default prepares nothing. Returns
-    /// whether something was prepared. The next [`solve`](Self::solve) must give the same
-    /// answer whether or not this was called: a solver checks there that the preparation
-    /// still holds (the same shifted plan, the same model) and prepares again otherwise.
+    /// whether something was prepared. The next [`solve`](Self::solve) checks that the
+    /// preparation still holds (the same shifted plan, the same model) and prepares again
+    /// otherwise, so that calling this is never required; where the estimate is the
+    /// prepared prediction bit for bit, the answer is the same with or without it.
     fn prepare(&mut self, _context: &PrepareContext<'_, M>) -> bool {
         false
     }
