@@ -1059,12 +1059,13 @@ fn bench_writes_its_table_and_json_and_refuses_an_unknown_case() {
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("| robot/epsac | epsac_lti |"), "{stdout}");
     assert!(stdout.contains("| robot/nmpc | nmpc_sqp |"), "{stdout}");
+    assert!(stdout.contains("| robot/nmpc_rti | nmpc_rti |"), "{stdout}");
     assert!(stdout.contains("robot: EPSAC faster than NMPC per step"));
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap()).unwrap();
     assert!(json["machine"]["cores"].as_u64().unwrap() >= 1);
     let cases = json["cases"].as_array().unwrap();
-    assert_eq!(cases.len(), 2);
+    assert_eq!(cases.len(), 3);
     for case in cases {
         assert_eq!(case["samples"], 100);
         assert!(case["step_time_us"]["median"].as_f64().unwrap() > 0.0);

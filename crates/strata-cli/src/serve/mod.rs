@@ -128,7 +128,6 @@ impl Plant {
 pub(crate) type SharedPlant = Arc<Mutex<Plant>>;
 
 /// The plant behind `shared`, or `None` if a step panicked while holding it (until a reset).
-#[cfg(feature = "opcua")]
 pub(crate) fn lock(shared: &SharedPlant) -> Option<std::sync::MutexGuard<'_, Plant>> {
     shared.lock().ok()
 }
