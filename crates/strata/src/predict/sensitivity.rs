@@ -372,12 +372,19 @@ fn propagate(
         for i in 0..n {
             let row = &ab[i * width..(i + 1) * width];
             let out = &mut s_next[i * cols..(i + 1) * cols];
-            for col in 0..cols {
-                let mut v = 0.0;
-                for q in 0..n {
-                    v += row[q] * s[q * cols + col];
+            // Row i of A_k·S_k, accumulated over q in the same order as a dot product per
+            // column (the same bits), a whole row of S at a time (vectorised); a zero entry of
+            // A adds nothing.
+            out.iter_mut().for_each(|v| *v = 0.0);
+            for q in 0..n {
+                let a = row[q];
+                if a == 0.0 {
+                    continue;
                 }
-                out[col] = v;
+                let sq = &s[q * cols..(q + 1) * cols];
+                for (v, sv) in out.iter_mut().zip(sq) {
+                    *v += a * sv;
+                }
             }
             for q in 0..d.moves {
                 for l in 0..m {

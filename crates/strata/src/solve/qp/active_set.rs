@@ -252,8 +252,11 @@ impl ActiveSetSolver {
                 if i == k {
                     sum += shift;
                 }
-                for p in 0..k {
-                    sum -= l[i * n + p] * l[k * n + p];
+                // Rows i and k of L up to column k, in order (the bits of an indexed loop,
+                // without its bounds checks).
+                let (row_i, row_k) = (&l[i * n..i * n + k], &l[k * n..k * n + k]);
+                for (a, b) in row_i.iter().zip(row_k) {
+                    sum -= a * b;
                 }
                 if i == k {
                     // A pivot below this fraction of the largest diagonal entry means H is
@@ -270,24 +273,19 @@ impl ActiveSetSolver {
                 l[i * n + k] = 0.0;
             }
         }
-        // J = L⁻ᵀ: column c of L⁻¹ by forward substitution, stored as row c of J... J is upper
-        // triangular with J[c][i] = (L⁻¹)[i][c].
+        // J = L⁻ᵀ: column c of L⁻¹ by forward substitution, written straight into row c of J
+        // (J is upper triangular with J[c][i] = (L⁻¹)[i][c]); the substitution reads row i of L
+        // and row c of J, both contiguous.
         self.j.iter_mut().for_each(|v| *v = 0.0);
         for c in 0..n {
             // Solve L·w = e_c; w_i = 0 for i < c.
             for i in c..n {
                 let mut sum = if i == c { 1.0 } else { 0.0 };
-                for p in c..i {
-                    sum -= l[i * n + p] * self.j[p * n + c];
+                let (row_l, row_j) = (&l[i * n + c..i * n + i], &self.j[c * n + c..c * n + i]);
+                for (a, b) in row_l.iter().zip(row_j) {
+                    sum -= a * b;
                 }
-                // store w_i at J[i][c] temporarily (lower), transpose below
-                self.j[i * n + c] = sum / l[i * n + i];
-            }
-        }
-        // transpose in place: J := (L⁻¹)ᵀ
-        for i in 0..n {
-            for k in 0..i {
-                self.j.swap(i * n + k, k * n + i);
+                self.j[c * n + i] = sum / l[i * n + i];
             }
         }
         self.factor_h.clear();

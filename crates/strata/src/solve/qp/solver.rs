@@ -132,7 +132,9 @@ impl QpSolver {
     /// inside its solve): a later solve of a problem with the same `H`, bit for bit, starts
     /// from this factor. The preparation phase of a real-time iteration.
     pub fn prepare(&mut self, problem: &QpProblem) {
-        if self.backend_for(problem.variables) != QpBackend::Clarabel && problem.validate().is_ok()
+        // Not validated here: the solve validates, and a non-finite H fails the factorisation.
+        if self.backend_for(problem.variables) != QpBackend::Clarabel
+            && problem.hessian.len() >= problem.variables * problem.variables
         {
             self.dense.prefactorise(problem, &self.settings);
         }
