@@ -8,6 +8,11 @@ pub struct NmpcInfo {
     /// PANOC the fixed-point residual `γ·‖fpr‖`. Written as the `kkt` column (its name in
     /// earlier output files).
     pub largest_scaled_step: f64,
+    /// The stationarity residual of the last QP, `‖H·Ũ‖∞` in the scaled moves: at the QP's
+    /// solution `H·Ũ + f + Aᵀλ = 0`, so this is `‖∇J + Aᵀλ‖∞`, the Lagrangian's gradient at
+    /// the iterate with the QP's multipliers — the first-order (KKT) optimality measure of the
+    /// NLP (`stationarity`; NaN for PANOC).
+    pub stationarity: f64,
     /// The step length `α` the line search accepted last (`step_length`; NaN for PANOC).
     pub step_length: f64,
     /// Iterations of the QP solver over the sample (`qp_iterations`).
@@ -32,6 +37,7 @@ impl NmpcInfo {
     pub fn not_solved() -> Self {
         Self {
             largest_scaled_step: f64::NAN,
+            stationarity: f64::NAN,
             step_length: f64::NAN,
             qp_iterations: f64::NAN,
             qp_status: f64::NAN,
@@ -57,6 +63,7 @@ impl NmpcInfo {
     pub fn write(&self, diagnostics: &mut Vec<(&'static str, f64)>) {
         diagnostics.extend_from_slice(&[
             ("kkt", self.largest_scaled_step),
+            ("stationarity", self.stationarity),
             ("step_length", self.step_length),
             ("qp_iterations", self.qp_iterations),
             ("qp_status", self.qp_status),

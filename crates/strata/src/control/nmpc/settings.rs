@@ -90,6 +90,13 @@ pub struct NmpcSettings {
     /// zero at a KKT point of the problem; where the optima form a manifold — λ = 0 with more
     /// inputs than tracked outputs — give `hessian_regularisation` a value that removes it).
     pub tolerance: f64,
+    /// The SQP also stops when the QP's stationarity residual `‖H·Ũ‖∞ = ‖∇J + Aᵀλ‖∞` (the
+    /// Lagrangian's gradient in the scaled moves, the KKT measure) is at most this — after
+    /// that iteration's step. Where the Gauss–Newton Hessian is nearly singular (λ = 0 with
+    /// more inputs than tracked outputs) the step along the weak directions converges slowly
+    /// while the gradient is already at rounding level; this test stops there (none: only the
+    /// step test, the default).
+    pub kkt_tolerance: Option<f64>,
     /// Sufficient-decrease constant of the Armijo line search on the merit function.
     pub armijo: f64,
     /// Smallest step length tried by the line search before it gives up.
@@ -123,6 +130,7 @@ impl Default for NmpcSettings {
             hessian: HessianApproximation::GaussNewton,
             max_iterations: 50,
             tolerance: 1e-6,
+            kkt_tolerance: None,
             armijo: 1e-4,
             min_step: 1e-6,
             nlp_solver: NlpSolver::Sqp,
@@ -181,6 +189,15 @@ impl NmpcSettings {
                 "min_step",
                 self.min_step,
                 "a number in (0, 1)",
+            ));
+        }
+        if let Some(t) = self.kkt_tolerance
+            && !(t.is_finite() && t > 0.0)
+        {
+            problems.push(ControlError::invalid(
+                "kkt_tolerance",
+                t,
+                "a finite number > 0 (absent: no stationarity test)",
             ));
         }
         problems.extend(self.priority_tolerance.problems("priority_tolerance"));

@@ -384,6 +384,8 @@ impl StepSolver for SqpSolver {
             self.info.predicted_decrease = -predicted;
             let step_norm = scaled.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             self.info.largest_scaled_step = step_norm;
+            let stationarity = stationarity(&self.tracking_qp.qp, scaled);
+            self.info.stationarity = stationarity;
             // The merit at the current iterate with the (possibly raised) penalty.
             current = merit(
                 &terms,
@@ -464,7 +466,13 @@ impl StepSolver for SqpSolver {
             // the Gauss-Newton step need not vanish along it).
             let tol = termination.tolerance;
             let flat = alpha >= 1.0 && change <= tol * tol * (1.0 + objective.abs());
-            if termination.converged(alpha * step_norm) || flat {
+            // First-order optimal at the iterate the step started from (see
+            // `NmpcSettings::kkt_tolerance`); the accepted step only lowers the merit.
+            let stationary = self
+                .settings
+                .kkt_tolerance
+                .is_some_and(|t| stationarity <= t);
+            if termination.converged(alpha * step_norm) || flat || stationary {
                 return StepOutcome {
                     status: ControlStatus::Solved,
                     iterations: iteration,
@@ -478,4 +486,20 @@ impl StepSolver for SqpSolver {
             usable: true,
         }
     }
+}
+
+/// `‖H·Ũ‖∞` over the moves of the QP's solution `Ũ` (the slacks' block of `H` is apart from
+/// the moves'): the Lagrangian's gradient at `Ũ = 0` with the QP's multipliers.
+fn stationarity(qp: &crate::solve::qp::QpProblem, scaled: &[f64]) -> f64 {
+    let nv = qp.variables;
+    let mut largest = 0.0f64;
+    for row in qp.hessian.chunks_exact(nv).take(scaled.len()) {
+        let r: f64 = row[..scaled.len()]
+            .iter()
+            .zip(scaled)
+            .map(|(h, v)| h * v)
+            .sum();
+        largest = largest.max(r.abs());
+    }
+    largest
 }

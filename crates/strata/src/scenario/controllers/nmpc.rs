@@ -10,6 +10,7 @@
 //! hessian = "gauss_newton"         # gauss_newton | bfgs
 //! max_iterations = 50              # SQP iterations per sample
 //! tolerance = 1e-6                 # stop when the largest scaled step is below it
+//! # kkt_tolerance = 1e-8           # or when the QP's stationarity residual ||H·U||inf is (default: none)
 //! armijo = 1e-4                    # sufficient decrease of the merit line search
 //! min_step = 1e-6                  # smallest step length tried
 //! hessian_regularisation = 1e-9    # relative diagonal shift of the move block of H
