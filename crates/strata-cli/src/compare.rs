@@ -55,13 +55,18 @@ pub fn compare(paths: &[PathBuf], out: &Path, settings: &[String]) -> Result<Exi
     let mut md = String::new();
     md.push_str("# Comparison\n\n");
     md.push_str(&format!(
-        "Closed-loop cost `Σ_k Σ_i γ_i (w_i − y_i(k+1))² + Σ_k Σ_i λ_i Δu_i(k)²` with the weights of the first scenario (γ = {gamma:?}, λ = {lambda:?}); IAE `Σ_k |w_i − y_i(k)|·Ts`; Σ|Δu| the input's total variation `Σ_k |u_i(k) − u_i(k−1)|` from u(−1); levels met: per priority level, the % of samples at which every goal of the level was met; step times are the controller's wall clock in this run (not a benchmark).\n\n"
+        "Closed-loop cost `Σ_k Σ_i γ_i (w_i − y_i(k+1))² + Σ_k Σ_i λ_i Δu_i(k)²` with the weights of the first scenario (γ = {gamma:?}, λ = {lambda:?}); IAE `Σ_k |w_i − y_i(k)|·Ts`; Σ|Δu| the input's total variation `Σ_k |u_i(k) − u_i(k−1)|` from u(−1); levels met: per priority level, the % of samples at which every goal of the level was met; step times are the controller's wall clock in this run (not a benchmark; with a real-time iteration the feedback phase, the call that gave the input, is shown apart).\n\n"
     ));
     md.push_str("| run | file | cost | ");
     for name in &output_names {
         md.push_str(&format!("IAE {name} | "));
     }
     md.push_str("violations | statuses | step µs median / p95 / max | time ratio to the first | iterations median / max | ");
+    // The feedback phase, when a run prepares its samples (a real-time iteration).
+    let with_feedback = runs.iter().any(|r| r.measures.prepared);
+    if with_feedback {
+        md.push_str("feedback µs median / p95 / max | ");
+    }
     for name in &input_names {
         md.push_str(&format!("Σ|Δu| {name} | "));
     }
@@ -71,7 +76,12 @@ pub fn compare(paths: &[PathBuf], out: &Path, settings: &[String]) -> Result<Exi
         md.push_str("levels met % (1 / 2 / …) | ");
     }
     md.push_str("\n|");
-    for _ in 0..(8 + output_names.len() + input_names.len() + usize::from(with_levels)) {
+    let columns = 8
+        + output_names.len()
+        + input_names.len()
+        + usize::from(with_levels)
+        + usize::from(with_feedback);
+    for _ in 0..columns {
         md.push_str("---|");
     }
     md.push('\n');
@@ -106,6 +116,12 @@ pub fn compare(paths: &[PathBuf], out: &Path, settings: &[String]) -> Result<Exi
             m.iterations.0,
             m.iterations.1
         ));
+        if with_feedback {
+            md.push_str(&format!(
+                " {:.1} / {:.1} / {:.1} |",
+                m.feedback_time_us.0, m.feedback_time_us.1, m.feedback_time_us.2
+            ));
+        }
         for v in &m.input_total_variation {
             md.push_str(&format!(" {v:.4e} |"));
         }

@@ -177,3 +177,30 @@ fn what_the_real_time_iteration_cannot_do_is_refused_by_name() {
     );
     // Priority levels with RTI: tests/lexicographic.rs.
 }
+
+#[test]
+fn compare_reports_the_feedback_phase_of_a_prepared_run() {
+    let build = |text: &str| {
+        Scenario::from_toml_str(text, "rti.toml")
+            .and_then(|s| s.build())
+            .expect("builds")
+    };
+    let scenarios = vec![
+        ("sqp.toml".to_string(), build(ROBOT)),
+        ("rti.toml".to_string(), build(&rti(ROBOT))),
+    ];
+    let comparison =
+        strata::scenario::Comparison::run(scenarios, &mut |_, _, _| {}).expect("compares");
+    let json: serde_json::Value = serde_json::from_str(&comparison.json()).expect("json");
+    let runs = json["runs"].as_array().expect("runs");
+    assert_eq!(runs[0]["prepared"], false);
+    assert_eq!(runs[1]["prepared"], true);
+    let feedback = runs[1]["feedback_time_us"]["median"]
+        .as_f64()
+        .expect("feedback");
+    let step = runs[1]["step_time_us"]["median"].as_f64().expect("step");
+    assert!(
+        feedback > 0.0 && feedback < step,
+        "{feedback} against {step}"
+    );
+}

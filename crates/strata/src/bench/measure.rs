@@ -81,6 +81,9 @@ pub struct CaseResult {
     pub runs: usize,
     /// Controller time per step over every timed step, µs.
     pub step_time_us: TimingStats,
+    /// The feedback phase per step, µs, when the controller prepares its samples (a real-time
+    /// iteration: the step is the feedback plus the preparation after it).
+    pub feedback_time_us: Option<TimingStats>,
     /// Steps of the timed loops that did not end `solved` (or `open`).
     pub unsolved_steps: usize,
     /// Whether every timed loop ran to its end.
@@ -135,18 +138,34 @@ fn build(text: &str, file: &str) -> Result<BuiltScenario, ScenarioError> {
     Scenario::from_toml_str(text, file)?.build()
 }
 
-/// Runs one closed loop; the controller's time per step (µs), the unsolved steps, and whether
-/// it completed.
-fn timed_loop(mut built: BuiltScenario) -> (Vec<f64>, usize, bool) {
+/// One timed closed loop: the controller's time per step and the feedback phase's (µs; NaN
+/// where nothing was prepared), the unsolved steps, and whether it completed.
+struct TimedLoop {
+    times: Vec<f64>,
+    feedback: Vec<f64>,
+    unsolved: usize,
+    completed: bool,
+}
+
+/// Runs one closed loop.
+fn timed_loop(mut built: BuiltScenario) -> TimedLoop {
     let outcome = built.run(&mut |_, _| {});
-    let times = outcome
-        .trajectory
-        .steps
-        .iter()
-        .map(|s| s.compute_time_us)
-        .collect();
-    let unsolved = UnsolvedSteps::of(&outcome.trajectory).total();
-    (times, unsolved, outcome.error.is_none())
+    let steps = &outcome.trajectory.steps;
+    TimedLoop {
+        times: steps.iter().map(|s| s.compute_time_us).collect(),
+        feedback: steps
+            .iter()
+            .map(|s| {
+                if s.preparation_time_us.is_finite() {
+                    s.feedback_time_us()
+                } else {
+                    f64::NAN
+                }
+            })
+            .collect(),
+        unsolved: UnsolvedSteps::of(&outcome.trajectory).total(),
+        completed: outcome.error.is_none(),
+    }
 }
 
 /// Seconds per call of `f`: batches of at least [`BATCH_SECONDS`], the median of
@@ -247,18 +266,25 @@ pub fn measure_case(case: &BenchCase, seconds: f64) -> Result<CaseResult, Scenar
     };
     let samples = counted.simulation.steps();
     let before = counts.snapshot();
-    let _ = timed_loop(counted);
+    let _counted = timed_loop(counted);
     let evaluations = EvaluationsPerStep::of(&counts.snapshot().since(&before), samples);
 
     let start = Instant::now();
-    let (mut times, mut unsolved, mut completed) = timed_loop(build(&case.text, &case.source)?);
+    let mut timed = timed_loop(build(&case.text, &case.source)?);
     let runs = repetitions(start.elapsed().as_secs_f64(), seconds);
     for _ in 1..runs {
-        let (t, u, c) = timed_loop(build(&case.text, &case.source)?);
-        times.extend(t);
-        unsolved += u;
-        completed &= c;
+        let next = timed_loop(build(&case.text, &case.source)?);
+        timed.times.extend(next.times);
+        timed.feedback.extend(next.feedback);
+        timed.unsolved += next.unsolved;
+        timed.completed &= next.completed;
     }
+    let prepared: Vec<f64> = timed
+        .feedback
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
 
     let built = build(&case.text, &case.source)?;
     let problem = built.problem.as_ref();
@@ -279,9 +305,10 @@ pub fn measure_case(case: &BenchCase, seconds: f64) -> Result<CaseResult, Scenar
         prediction_horizon: horizon,
         samples,
         runs,
-        step_time_us: TimingStats::of(&times),
-        unsolved_steps: unsolved,
-        completed,
+        step_time_us: TimingStats::of(&timed.times),
+        feedback_time_us: (!prepared.is_empty()).then(|| TimingStats::of(&prepared)),
+        unsolved_steps: timed.unsolved,
+        completed: timed.completed,
         evaluations,
         primitives,
     })
@@ -290,10 +317,10 @@ pub fn measure_case(case: &BenchCase, seconds: f64) -> Result<CaseResult, Scenar
 /// Times the closed loop of one scaling point `runs` times (after one untimed loop).
 pub fn measure_scaling(case: &ScalingCase, runs: usize) -> Result<ScalingPoint, ScenarioError> {
     let file = format!("{} N2 = {}", case.controller, case.prediction_horizon);
-    let _ = timed_loop(build(&case.text, &file)?);
+    let _untimed = timed_loop(build(&case.text, &file)?);
     let mut times = Vec::new();
     for _ in 0..runs.max(1) {
-        times.extend(timed_loop(build(&case.text, &file)?).0);
+        times.extend(timed_loop(build(&case.text, &file)?).times);
     }
     Ok(ScalingPoint {
         controller: case.controller.clone(),

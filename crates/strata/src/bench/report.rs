@@ -158,7 +158,14 @@ impl BenchReport {
                 c.controller,
                 c.samples,
                 c.runs,
-                micros(c.step_time_us.median),
+                match &c.feedback_time_us {
+                    Some(f) => format!(
+                        "{} (feedback {})",
+                        micros(c.step_time_us.median),
+                        micros(f.median)
+                    ),
+                    None => micros(c.step_time_us.median),
+                },
                 micros(c.step_time_us.p95),
                 micros(c.step_time_us.max),
                 c.unsolved_steps,
@@ -253,6 +260,7 @@ impl BenchReport {
                     "samples": c.samples,
                     "loops": c.runs,
                     "step_time_us": timing(&c.step_time_us),
+                    "feedback_time_us": c.feedback_time_us.as_ref().map(timing),
                     "unsolved_steps": c.unsolved_steps,
                     "completed": c.completed,
                     "evaluations_per_step": {

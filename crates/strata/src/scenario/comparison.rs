@@ -150,6 +150,8 @@ impl Comparison {
                     "statuses": m.statuses.iter().map(|(n, c)| ((*n).to_string(), json!(c))).collect::<serde_json::Map<_, _>>(),
                     "unsolved_steps": m.unsolved(),
                     "step_time_us": {"median": number(m.step_time_us.0), "p95": number(m.step_time_us.1), "max": number(m.step_time_us.2)},
+                    "feedback_time_us": {"median": number(m.feedback_time_us.0), "p95": number(m.feedback_time_us.1), "max": number(m.feedback_time_us.2)},
+                    "prepared": m.prepared,
                     "time_ratio_to_first": number(self.time_ratio(i)),
                     "iterations": {"median": m.iterations.0, "max": m.iterations.1},
                     "input_total_variation": input_names.iter().zip(&m.input_total_variation).map(|(n, v)| (n.clone(), number(*v))).collect::<serde_json::Map<_, _>>(),

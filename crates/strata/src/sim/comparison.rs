@@ -20,6 +20,11 @@ pub struct RunComparison {
     /// Controller time per step, µs: median, 95th percentile (nearest rank, as in
     /// [`TimingStats`]), largest.
     pub step_time_us: (f64, f64, f64),
+    /// The feedback phase per step, µs: median, 95th percentile and maximum (the whole step
+    /// when the controller prepares nothing).
+    pub feedback_time_us: (f64, f64, f64),
+    /// Whether the controller prepared its samples (a real-time iteration).
+    pub prepared: bool,
     /// Controller iterations per step: median (nearest rank), largest.
     pub iterations: (usize, usize),
     /// `Σ_k |Δu_i(k)|` per input, from `u(−1)` (as [`Summary::input_total_variation`]).
@@ -95,6 +100,8 @@ impl RunComparison {
         }
         let times: Vec<f64> = t.steps.iter().map(|s| s.compute_time_us).collect();
         let times = TimingStats::of(&times);
+        let feedback: Vec<f64> = t.steps.iter().map(|s| s.feedback_time_us()).collect();
+        let feedback = TimingStats::of(&feedback);
         let mut iterations: Vec<usize> = t.steps.iter().map(|s| s.iterations).collect();
         iterations.sort_unstable();
         let summary = Summary::of(t, bounds);
@@ -104,6 +111,8 @@ impl RunComparison {
             violations: summary.total_violations(),
             statuses,
             step_time_us: (times.median, times.p95, times.max),
+            feedback_time_us: (feedback.median, feedback.p95, feedback.max),
+            prepared: t.steps.iter().any(|s| s.preparation_time_us.is_finite()),
             iterations: (
                 percentile(&iterations, 0.5).unwrap_or(0),
                 iterations.last().copied().unwrap_or(0),
