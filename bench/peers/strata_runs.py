@@ -75,22 +75,22 @@ def epsac_variant(text):
     return text[:start] + new + text[end:]
 
 
-def panoc_variant(text):
-    """The same scenario solved by strata's NMPC with the PANOC backend:
-    `nlp_solver = "panoc"` under [controller.nmpc] (the section added when missing)."""
+def nmpc_setting_variant(text, setting):
+    """`text` with the line `setting` under [controller.nmpc] (the section added when missing)."""
     m = re.search(r"(?m)^\[controller\.nmpc\]\s*$", text)
     if m:
-        return text[:m.end()] + '\nnlp_solver = "panoc"' + text[m.end():]
-    return text.rstrip("\n") + '\n[controller.nmpc]\nnlp_solver = "panoc"\n'
+        return text[:m.end()] + "\n" + setting + text[m.end():]
+    return text.rstrip("\n") + "\n[controller.nmpc]\n" + setting + "\n"
+
+
+def panoc_variant(text):
+    """The same scenario solved by strata's NMPC with the PANOC backend."""
+    return nmpc_setting_variant(text, 'nlp_solver = "panoc"')
 
 
 def rti_variant(text):
-    """The same scenario solved by strata's NMPC as a real-time iteration:
-    `nlp_solver = "rti"` under [controller.nmpc] (the section added when missing)."""
-    m = re.search(r"(?m)^\[controller\.nmpc\]\s*$", text)
-    if m:
-        return text[:m.end()] + '\nnlp_solver = "rti"' + text[m.end():]
-    return text.rstrip("\n") + '\n[controller.nmpc]\nnlp_solver = "rti"\n'
+    """The same scenario solved by strata's NMPC as a real-time iteration."""
+    return nmpc_setting_variant(text, 'nlp_solver = "rti"')
 
 
 def with_duration(text, duration):

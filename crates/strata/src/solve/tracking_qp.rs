@@ -304,35 +304,24 @@ impl TrackingQp {
             ..
         } = *inputs;
         let d = self.dims;
-        let (m, p, cols) = (d.m, d.p, d.cols());
+        let (m, cols) = (d.m, d.cols());
         let block = self.block;
         let qp = &mut self.qp;
         let nv = qp.variables;
         let g = &self.g_scaled;
-        for k in d.n1..=d.n2 {
-            for i in 0..p {
-                let w = reference.get(i).copied().unwrap_or(f64::NAN);
-                let mut gamma = tracking.output_weight(i);
-                if k == d.n2 {
-                    gamma += tracking.terminal_weight(i);
-                }
-                if !w.is_finite() || gamma <= 0.0 {
+        for (_, _, row, gamma, _) in tracked_rows(d, tracking, reference) {
+            let gr = &g[row * cols..(row + 1) * cols];
+            // Row by row of H, over slices (vectorised); G is block lower triangular (a
+            // move acts only on later outputs), so about half its entries are zero and
+            // add nothing.
+            for a in 0..cols {
+                let ga = 2.0 * gamma * gr[a];
+                if ga == 0.0 {
                     continue;
                 }
-                let row = (k - d.n1) * p + i;
-                let gr = &g[row * cols..(row + 1) * cols];
-                // Row by row of H, over slices (vectorised); G is block lower triangular (a
-                // move acts only on later outputs), so about half its entries are zero and
-                // add nothing.
-                for a in 0..cols {
-                    let ga = 2.0 * gamma * gr[a];
-                    if ga == 0.0 {
-                        continue;
-                    }
-                    let h = &mut qp.hessian[a * nv..a * nv + cols];
-                    for (hb, gb) in h.iter_mut().zip(gr) {
-                        *hb += ga * gb;
-                    }
+                let h = &mut qp.hessian[a * nv..a * nv + cols];
+                for (hb, gb) in h.iter_mut().zip(gr) {
+                    *hb += ga * gb;
                 }
             }
         }
@@ -396,23 +385,12 @@ impl TrackingQp {
         let block = self.block;
         let qp = &mut self.qp;
         let g = &self.g_scaled;
-        for k in d.n1..=d.n2 {
-            for i in 0..p {
-                let w = reference.get(i).copied().unwrap_or(f64::NAN);
-                let mut gamma = tracking.output_weight(i);
-                if k == d.n2 {
-                    gamma += tracking.terminal_weight(i);
-                }
-                if !w.is_finite() || gamma <= 0.0 {
-                    continue;
-                }
-                let row = (k - d.n1) * p + i;
-                let error = w - (outputs[(k - 1) * p + i] + disturbance[i]);
-                let gr = &g[row * cols..(row + 1) * cols];
-                for a in 0..cols {
-                    let ga = 2.0 * gamma * gr[a];
-                    qp.linear[a] -= ga * error;
-                }
+        for (k, i, row, gamma, w) in tracked_rows(d, tracking, reference) {
+            let error = w - (outputs[(k - 1) * p + i] + disturbance[i]);
+            let gr = &g[row * cols..(row + 1) * cols];
+            for a in 0..cols {
+                let ga = 2.0 * gamma * gr[a];
+                qp.linear[a] -= ga * error;
             }
         }
         for l in 0..m {
@@ -529,6 +507,26 @@ impl TrackingQp {
         }
         debug_assert_eq!(row, qp.rows);
     }
+}
+
+/// The tracked rows of `G`: `(k, output i, row, γ (with the terminal weight at N2), w)` for
+/// every sample of the cost and every output with a reference and a positive weight, in the
+/// order the objective sums them.
+fn tracked_rows<'a>(
+    d: PredictionDims,
+    tracking: &'a Tracking,
+    reference: &'a [f64],
+) -> impl Iterator<Item = (usize, usize, usize, f64, f64)> + 'a {
+    (d.n1..=d.n2).flat_map(move |k| {
+        (0..d.p).filter_map(move |i| {
+            let w = reference.get(i).copied().unwrap_or(f64::NAN);
+            let mut gamma = tracking.output_weight(i);
+            if k == d.n2 {
+                gamma += tracking.terminal_weight(i);
+            }
+            (w.is_finite() && gamma > 0.0).then_some((k, i, (k - d.n1) * d.p + i, gamma, w))
+        })
+    })
 }
 
 /// The soft bound's `(quadratic, linear)` weights of output `i`.
