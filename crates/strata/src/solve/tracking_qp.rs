@@ -209,13 +209,14 @@ impl TrackingQp {
         } = *inputs;
         let d = self.dims;
         let (m, cols) = (d.m, d.cols());
-        // G̃ = G·D.
-        for r in 0..d.rows() {
-            for j in 0..d.moves {
-                for l in 0..m {
-                    let c = r * cols + j * m + l;
-                    self.g_scaled[c] = g_input[c] * self.scales[l];
-                }
+        // G̃ = G·D, a move (m inputs) at a time.
+        let n = d.rows() * cols;
+        for (to, from) in self.g_scaled[..n]
+            .chunks_exact_mut(m)
+            .zip(g_input[..n].chunks_exact(m))
+        {
+            for ((t, g), s) in to.iter_mut().zip(from).zip(&self.scales) {
+                *t = g * s;
             }
         }
         let finite_inputs = (0..m).filter(|l| !bounds.input[*l].is_unbounded()).count();

@@ -73,8 +73,8 @@ impl QpProblem {
     pub fn objective(&self, point: &[f64]) -> f64 {
         let n = self.variables;
         let mut value = 0.0;
-        for i in 0..n {
-            let hx: f64 = (0..n).map(|j| self.hessian[i * n + j] * point[j]).sum();
+        for (i, row) in self.hessian.chunks_exact(n).take(n).enumerate() {
+            let hx: f64 = row.iter().zip(point).map(|(h, x)| h * x).sum();
             value += point[i] * (0.5 * hx + self.linear[i]);
         }
         value
@@ -115,7 +115,11 @@ impl QpProblem {
             ("constraints", &self.constraints),
         ];
         for (what, values) in finite {
-            if let Some(index) = values.iter().position(|v| !v.is_finite()) {
+            // Blocks without an early exit (vectorised); the position only on a failure.
+            let all_finite = values
+                .chunks(64)
+                .all(|block| block.iter().fold(true, |ok, v| ok & v.is_finite()));
+            if !all_finite && let Some(index) = values.iter().position(|v| !v.is_finite()) {
                 return Err(QpError::NonFinite { what, index });
             }
         }
