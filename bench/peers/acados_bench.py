@@ -1,6 +1,6 @@
 """The acados peer benchmark: strata's NMPC (and EPSAC) against acados SQP and SQP-RTI with
 partial and full condensing HPIPM, on the peers' problems, in one run; writes
-bench/results/<YYYY-MM-DD>-acados.md and .json.
+bench/results/<YYYY-MM-DD>-acados.md and .json (-2, -3, … for a later run of the same day).
 
 Run through ``bench/peers/acados_run`` (it builds strata and the environment first):
 
@@ -346,6 +346,12 @@ def main():
     results = Path(args.results)
     results.mkdir(parents=True, exist_ok=True)
     stem = datetime.date.today().isoformat() + "-acados" + ("-quick" if args.quick else "")
+    # A second run on the same day keeps the first: -2, -3, … (the results are the record).
+    base, run = stem, 1
+    while (results / f"{stem}.md").exists() or (results / f"{stem}.json").exists():
+        run += 1
+        stem = f"{base}-{run}"
+
     text = markdown(doc)
     (results / f"{stem}.json").write_text(
         json.dumps(report.finite(doc), indent=1, default=report.jsonable, allow_nan=False)
