@@ -204,3 +204,47 @@ fn compare_reports_the_feedback_phase_of_a_prepared_run() {
         "{feedback} against {step}"
     );
 }
+
+#[test]
+fn a_non_finite_measurement_between_two_samples_outdates_the_preparation() {
+    // Sample 2's measurement is NaN: the input is held (status numerical_failure) and the
+    // preparation made after sample 1 is not used for sample 3; with or without the
+    // preparation the inputs are the same bits.
+    let text = rti(CSTR_N20);
+    let online = |prepare: bool| {
+        let scenario = Scenario::from_toml_str(&text, "rti.toml").expect("parses");
+        let mut online = strata::online::OnlineController::from_scenario(scenario).expect("builds");
+        let good = [
+            2.140210530131945,
+            1.0903043613295518,
+            114.1910844205971,
+            112.90659291081488,
+        ];
+        let mut inputs = Vec::new();
+        for k in 0..6 {
+            let y = if k == 2 { [f64::NAN; 4] } else { good };
+            let out = online.step(&y, None).expect("steps");
+            inputs.push((out.status, out.input.clone()));
+            if prepare {
+                online.prepare().expect("prepares");
+            }
+        }
+        inputs
+    };
+    let (prepared, unprepared) = (online(true), online(false));
+    assert_eq!(
+        prepared[2].0,
+        strata::control::ControlStatus::NumericalFailure
+    );
+    for (k, (a, b)) in prepared.iter().zip(&unprepared).enumerate() {
+        assert_eq!(a.0, b.0, "status at {k}");
+        assert!(
+            a.1.iter()
+                .zip(&b.1)
+                .all(|(x, y)| x.to_bits() == y.to_bits()),
+            "input at {k}: {:?} against {:?}",
+            a.1,
+            b.1
+        );
+    }
+}

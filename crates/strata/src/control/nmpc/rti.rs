@@ -56,6 +56,13 @@ impl Preparation {
     }
 }
 
+impl Preparation {
+    /// Marks the preparation as used up (a skipped or failed sample outdates it).
+    pub(super) fn discard(&mut self) {
+        self.ready = false;
+    }
+}
+
 /// Bitwise equality of two vectors (a prediction is reused only when it is exact).
 fn same_bits(a: &[f64], b: &[f64]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())

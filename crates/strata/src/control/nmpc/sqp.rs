@@ -178,6 +178,9 @@ impl StepSolver for SqpSolver {
 
     fn skip(&mut self) {
         self.info = NmpcInfo::not_solved();
+        // A preparation is for the sample after the one it followed: a skipped sample
+        // outdates it.
+        self.preparation.discard();
         if let Some(levels) = &mut self.levels {
             levels.outcomes.clear();
         }
@@ -185,6 +188,7 @@ impl StepSolver for SqpSolver {
 
     fn reset(&mut self) {
         self.qp.reset();
+        self.preparation.discard();
     }
 
     fn prepare(&mut self, context: &PrepareContext<'_>) -> bool {
