@@ -50,6 +50,7 @@ fn bad_settings_name_the_field() {
         ("gradient = \"reverse\"", "controller.gradient"),
         ("hessian = \"newton\"", "controller.hessian"),
         ("tolerance = 0.0", "controller.tolerance"),
+        ("kkt_tolerance = -1.0", "controller.kkt_tolerance"),
         ("armijo = 0.7", "controller.armijo"),
         ("max_iterations = 0", "controller.max_iterations"),
         ("max_duration = -1.0", "controller.max_duration"),
@@ -262,4 +263,33 @@ fn nmpc_solves_every_step_of_the_rank_deficient_do_mpc_example_through_the_qp_re
         .map(|s| s.outputs[1])
         .unwrap_or(f64::NAN);
     assert!((final_c_b - 0.6).abs() < 1e-3, "c_B ends at {final_c_b}");
+}
+
+/// The stationarity residual `‖H·Ũ‖∞` is reported at every SQP step, and `kkt_tolerance`
+/// stops on it: on CSTR (b) (N2 = 200, Nu = 3, λ = 0) the run takes fewer SQP iterations
+/// with it.
+#[test]
+fn the_sqp_reports_its_stationarity_and_can_stop_on_it() {
+    let text = include_str!("../../../scenarios/cstr/nmpc_setpoint_n200.toml");
+    let iterations = |t: &Trajectory| t.steps.iter().map(|s| s.iterations).sum::<usize>();
+    let plain = run(text);
+    let stopped = run(&text.replacen(
+        "[controller.nmpc]\n",
+        "[controller.nmpc]\nkkt_tolerance = 1e-6\n",
+        1,
+    ));
+    let stationarity = |t: &Trajectory, k: usize| {
+        t.steps[k]
+            .diagnostics
+            .iter()
+            .find(|(n, _)| *n == "stationarity")
+            .map_or(f64::NAN, |(_, v)| *v)
+    };
+    assert!((0..plain.len()).all(|k| stationarity(&plain, k).is_finite()));
+    assert!(
+        iterations(&stopped) < iterations(&plain),
+        "{} against {}",
+        iterations(&stopped),
+        iterations(&plain)
+    );
 }
