@@ -12,7 +12,7 @@ ROBOT = [SCENARIOS / "robot" / "epsac_setpoint.toml", SCENARIOS / "robot" / "nmp
 
 
 def without_times(rows):
-    drop = {"step_time_us", "time_ratio_to_first"}
+    drop = {"step_time_us", "feedback_time_us", "time_ratio_to_first"}
     return [{k: v for k, v in row.items() if k not in drop} for row in rows]
 
 
