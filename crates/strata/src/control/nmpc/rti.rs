@@ -162,8 +162,8 @@ impl SqpSolver {
             g: &self.g,
         };
         if !(prepared && self.tracking_qp.update_outputs(&inputs)) {
+            // Assembled here: the solve below factorises it (no separate preparation).
             self.tracking_qp.assemble(&inputs);
-            self.qp.prepare(&self.tracking_qp.qp);
         }
         let qp = &self.tracking_qp.qp;
         let (solution, rescue) = match self.qp.solve_with_rescue(qp, context.deadline) {
