@@ -35,7 +35,7 @@ macro_rules! choice_by_name {
 
 choice_by_name!(SensitivityMethod, "lti, ltv, ltv_directional, perturbation");
 choice_by_name!(GradientMethod, "adjoint, forward");
-choice_by_name!(HessianApproximation, "gauss_newton, bfgs");
+choice_by_name!(HessianApproximation, "hybrid, gauss_newton, bfgs");
 choice_by_name!(NlpSolver, "sqp, panoc, rti");
 choice_by_name!(QpBackend, "automatic, active_set, clarabel");
 

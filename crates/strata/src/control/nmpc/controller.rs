@@ -109,14 +109,14 @@ impl PredictiveController<NmpcSolver> {
             dims,
             limits,
         } = tracking_setup(&problem, "NMPC")?;
-        if settings.nlp_solver == NlpSolver::Rti
-            && settings.hessian != HessianApproximation::GaussNewton
-        {
+        // `hybrid` is Gauss-Newton for the real-time iteration (one iterate per sample) and
+        // the hierarchical steps (one objective per level).
+        if settings.nlp_solver == NlpSolver::Rti && settings.hessian == HessianApproximation::Bfgs {
             return Err(ControlError::invalid(
                 "hessian",
                 settings.hessian.as_str(),
-                "gauss_newton with nlp_solver = \"rti\" (the real-time iteration is one \
-                 Gauss-Newton QP per sample)",
+                "gauss_newton or hybrid with nlp_solver = \"rti\" (the real-time \
+                 iteration is one Gauss-Newton QP per sample)",
             ));
         }
         if priorities.is_some() {
@@ -128,12 +128,12 @@ impl PredictiveController<NmpcSolver> {
                      Gauss-Newton steps; PANOC and the real-time iteration have no lexicographic form)",
                 ));
             }
-            if settings.hessian != HessianApproximation::GaussNewton {
+            if settings.hessian == HessianApproximation::Bfgs {
                 return Err(ControlError::invalid(
                     "hessian",
                     settings.hessian.as_str(),
-                    "gauss_newton with priority levels (each level's QP is the Gauss-Newton \
-                     model of its residuals)",
+                    "gauss_newton or hybrid with priority levels (each level's QP is the \
+                     Gauss-Newton model of its residuals)",
                 ));
             }
         }

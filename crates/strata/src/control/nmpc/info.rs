@@ -27,6 +27,9 @@ pub struct NmpcInfo {
     pub objective: f64,
     /// The merit function at the applied iterate (`merit`).
     pub merit: f64,
+    /// The sample's QPs whose Hessian was the hybrid's BFGS matrix (`bfgs_iterations`; 0 for
+    /// the other Hessians, NaN for PANOC).
+    pub bfgs_iterations: f64,
     /// The largest [`QpRescue::code`](crate::solve::qp::QpRescue::code) of the sample's QPs
     /// (`qp_rescue`).
     pub qp_rescue: f64,
@@ -45,6 +48,7 @@ impl NmpcInfo {
             predicted_decrease: f64::NAN,
             objective: f64::NAN,
             merit: f64::NAN,
+            bfgs_iterations: f64::NAN,
             qp_rescue: f64::NAN,
         }
     }
@@ -54,6 +58,7 @@ impl NmpcInfo {
         Self {
             qp_iterations: 0.0,
             active_constraints: 0.0,
+            bfgs_iterations: 0.0,
             qp_rescue: 0.0,
             ..Self::not_solved()
         }
@@ -72,6 +77,7 @@ impl NmpcInfo {
             ("objective", self.objective),
             ("merit", self.merit),
             ("qp_rescue", self.qp_rescue),
+            ("bfgs_iterations", self.bfgs_iterations),
         ]);
     }
 }

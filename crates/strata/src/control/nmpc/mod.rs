@@ -9,6 +9,7 @@ mod info;
 mod merit;
 mod panoc;
 mod panoc_solver;
+mod proximal;
 mod settings;
 mod sqp;
 

@@ -14,9 +14,17 @@ use crate::problem::Bounds;
 /// The Hessian of the SQP subproblems.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum HessianApproximation {
-    /// `2·GᵀΓG` (+ the move and input terms) from the output sensitivities: exact for the
-    /// quadratic objective up to the second derivatives of the model.
+    /// Fletcher and Xu's hybrid: Gauss–Newton while it makes fast progress; after an
+    /// accepted step that lowered the merit by less than
+    /// [`hybrid_switch`](NmpcSettings::hybrid_switch) of it (the residuals do not vanish at
+    /// the optimum: model mismatch, disturbances, an unreachable reference, where Gauss–Newton
+    /// converges only linearly or zigzags), damped BFGS updates from the exact gradients,
+    /// started from that iterate's Gauss–Newton Hessian; back to Gauss–Newton after a fast
+    /// step, or when the line search had to shorten a BFGS step.
     #[default]
+    Hybrid,
+    /// `2·GᵀΓG` (+ the move and input terms) from the output sensitivities: exact for the
+    /// quadratic objective up to the second derivatives of the model (the study's).
     GaussNewton,
     /// Damped (Powell) BFGS updates from the exact gradients, started from the Gauss–Newton
     /// Hessian at each sample.
@@ -24,9 +32,10 @@ pub enum HessianApproximation {
 }
 
 impl HessianApproximation {
-    /// `gauss_newton` or `bfgs`.
+    /// `hybrid`, `gauss_newton` or `bfgs`.
     pub fn as_str(self) -> &'static str {
         match self {
+            Self::Hybrid => "hybrid",
             Self::GaussNewton => "gauss_newton",
             Self::Bfgs => "bfgs",
         }
@@ -34,7 +43,7 @@ impl HessianApproximation {
 
     /// Parses [`as_str`](Self::as_str) names.
     pub fn from_name(name: &str) -> Option<Self> {
-        [Self::GaussNewton, Self::Bfgs]
+        [Self::Hybrid, Self::GaussNewton, Self::Bfgs]
             .into_iter()
             .find(|h| h.as_str() == name)
     }
@@ -82,13 +91,27 @@ impl NlpSolver {
 pub struct NmpcSettings {
     /// How the gradient is computed (default the discrete adjoint).
     pub gradient: GradientMethod,
-    /// The Hessian of the QP subproblems (default Gauss–Newton).
+    /// The Hessian of the QP subproblems (default the hybrid: Gauss–Newton, BFGS from it
+    /// where Gauss–Newton is slow).
     pub hessian: HessianApproximation,
+    /// With `hessian = "hybrid"`: BFGS after an accepted step that lowered the merit by less
+    /// than this fraction of it (Fletcher and Xu's `ε`; default 0.2; in (0, 1)).
+    pub hybrid_switch: f64,
+    /// The proximal term `½ρ·Σ_q Σ_l ((u_l(k_q) − a_l(k_q))/s_l)²` added to each sample's
+    /// objective, with `a` the plan the sample starts from (the previous plan, shifted) and
+    /// `ρ` this weight times the largest diagonal entry of the moves' block of the first QP's
+    /// Hessian. Where the tracking objective barely tells plans apart (λ = 0 with more
+    /// inputs than tracked outputs: a valley of near-optimal plans), the SQP then returns the
+    /// plan nearest the previous one instead of sliding along the valley; the price is a bias
+    /// of the optimum of the order of this weight. Absent (the default): `1e-6` when some
+    /// input's move weight is 0, else 0. 0 turns it off (the study's objective).
+    pub proximal_weight: Option<f64>,
     /// Cap on SQP iterations per sample.
     pub max_iterations: usize,
     /// The SQP stops when the largest scaled step `|δu_l/s_l|` is below this (the QP step is
     /// zero at a KKT point of the problem; where the optima form a manifold — λ = 0 with more
-    /// inputs than tracked outputs — give `hessian_regularisation` a value that removes it).
+    /// inputs than tracked outputs — the proximal term of
+    /// [`proximal_weight`](Self::proximal_weight) makes the optimum unique).
     pub tolerance: f64,
     /// The SQP also stops when the QP's stationarity residual `‖H·Ũ‖∞ = ‖∇J + Aᵀλ‖∞` (the
     /// Lagrangian's gradient in the scaled moves, the KKT measure) is at most this — after
@@ -127,7 +150,9 @@ impl Default for NmpcSettings {
     fn default() -> Self {
         Self {
             gradient: GradientMethod::Adjoint,
-            hessian: HessianApproximation::GaussNewton,
+            hessian: HessianApproximation::Hybrid,
+            hybrid_switch: 0.2,
+            proximal_weight: None,
             max_iterations: 50,
             tolerance: 1e-6,
             kkt_tolerance: None,
@@ -191,6 +216,24 @@ impl NmpcSettings {
                 "a number in (0, 1)",
             ));
         }
+        if !(self.hybrid_switch.is_finite() && self.hybrid_switch > 0.0 && self.hybrid_switch < 1.0)
+        {
+            problems.push(ControlError::invalid(
+                "hybrid_switch",
+                self.hybrid_switch,
+                "a number in (0, 1)",
+            ));
+        }
+        if let Some(w) = self.proximal_weight
+            && !(w.is_finite() && w >= 0.0)
+        {
+            problems.push(ControlError::invalid(
+                "proximal_weight",
+                w,
+                "a finite number ≥ 0 (0: no proximal term; absent: 1e-6 when some input's \
+                 move weight is 0, else 0)",
+            ));
+        }
         if let Some(t) = self.kkt_tolerance
             && !(t.is_finite() && t > 0.0)
         {
@@ -208,6 +251,16 @@ impl NmpcSettings {
     /// Checks every field against the model's dimensions; the error holds every problem.
     pub fn validate(&self, info: &ModelInfo) -> Result<(), ControlError> {
         ControlError::from_problems(self.problems(info))
+    }
+
+    /// The proximal weight in use with these move weights (`proximal_weight`, or its default).
+    pub fn proximal_weight_for(&self, move_weights: &[f64]) -> f64 {
+        self.proximal_weight
+            .unwrap_or(if move_weights.contains(&0.0) {
+                1e-6
+            } else {
+                0.0
+            })
     }
 
     /// The input scales `s_i` in use with these bounds.

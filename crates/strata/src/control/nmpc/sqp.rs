@@ -11,6 +11,7 @@ mod rti;
 use super::bfgs::Bfgs;
 use super::info::NmpcInfo;
 use super::merit::{MeritTerms, merit};
+use super::proximal::Proximal;
 use super::settings::{HessianApproximation, NlpSolver, NmpcSettings};
 use crate::control::ControlStatus;
 use crate::control::levels::PriorityLevels;
@@ -31,12 +32,14 @@ use crate::solve::{QpInputs, TrackingQp};
 ///    through the integrator);
 /// 2. the exact gradient by a discrete adjoint (or forward sensitivities), from the same step
 ///    Jacobians as `G` (one pass through the integrator per iterate);
-/// 3. the QP of the tracking objective with a Gauss–Newton or damped BFGS Hessian and the
-///    `u`, `Δu` and linearised `y` bounds (hard rows or softened by slacks), with the QP
-///    rescue (more regularisation, then the interior-point backend) when the dense solve
-///    breaks down;
-/// 4. an Armijo backtracking line search on the merit function (objective + soft-bound cost
-///    + ℓ1 penalty on hard-bound violations beyond the QP's feasibility tolerance);
+/// 3. the QP of the tracking objective with a Gauss–Newton Hessian (BFGS from it while
+///    Gauss–Newton is slow, [`HessianApproximation::Hybrid`]) or a damped BFGS one, plus the proximal term around the sample's starting plan
+///    ([`NmpcSettings::proximal_weight`]), and the `u`, `Δu` and linearised `y` bounds (hard
+///    rows or softened by slacks), with the QP rescue (more regularisation, then the
+///    interior-point backend) when the dense solve breaks down;
+/// 4. an Armijo backtracking line search on the merit function (objective + proximal term +
+///    soft-bound cost + ℓ1 penalty on hard-bound violations beyond the QP's feasibility
+///    tolerance);
 ///
 /// until the largest scaled step is below the tolerance, the iteration cap or the time budget.
 #[derive(Debug, Clone)]
@@ -78,6 +81,10 @@ pub struct SqpSolver {
     direction: Vec<f64>,
     /// The real-time iteration's preparation (`nlp_solver = "rti"`).
     preparation: rti::Preparation,
+    /// The proximal term around the sample's starting plan.
+    proximal: Proximal,
+    /// Its weight relative to the first QP's largest move diagonal (`proximal_weight`).
+    proximal_weight: f64,
 }
 
 impl SqpSolver {
@@ -98,10 +105,13 @@ impl SqpSolver {
         let merit_entries = levels.as_ref().map_or(0, |l| l.levels() + 1);
         let name = match (settings.nlp_solver, settings.hessian) {
             (NlpSolver::Rti, _) => "nmpc_rti",
-            (_, HessianApproximation::GaussNewton) => "nmpc_sqp",
+            (_, HessianApproximation::Hybrid) => "nmpc_sqp",
+            (_, HessianApproximation::GaussNewton) => "nmpc_sqp_gn",
             (_, HessianApproximation::Bfgs) => "nmpc_sqp_bfgs",
         }
         .to_string();
+        let proximal = Proximal::new(&move_plan, d.n2, d.m);
+        let proximal_weight = settings.proximal_weight_for(&tracking.move_weights);
         let preparation = if settings.nlp_solver == NlpSolver::Rti {
             rti::Preparation::new(d.n, d.n2 * d.m, d.p)
         } else {
@@ -138,6 +148,8 @@ impl SqpSolver {
             trial_costs: vec![0.0; merit_entries],
             direction: vec![0.0; if merit_entries > 0 { cols } else { 0 }],
             preparation,
+            proximal,
+            proximal_weight,
         }
     }
 
@@ -244,6 +256,12 @@ impl StepSolver for SqpSolver {
         ) {
             return StepOutcome::failed(ControlStatus::NumericalFailure, 0);
         }
+        self.proximal.start(&receding.plan);
+        let hybrid = self.settings.hessian == HessianApproximation::Hybrid;
+        // Fletcher and Xu's switch: BFGS after a step that lowered the merit little, from the
+        // Gauss-Newton Hessian of the iterate where it starts.
+        let mut use_bfgs = false;
+        let mut bfgs_started = false;
         let mut objective = merit(
             &terms,
             &self.outputs,
@@ -352,6 +370,41 @@ impl StepSolver for SqpSolver {
                 }
                 self.previous_gradient.copy_from_slice(&self.gradient);
             }
+            if iteration == 1 && self.proximal_weight > 0.0 {
+                self.proximal
+                    .set_weight(self.proximal_weight, &qp.hessian, nv, cols);
+            }
+            self.proximal.add_to_qp(
+                &receding.plan,
+                &self.tracking_qp.scales,
+                &mut qp.hessian,
+                &mut qp.linear,
+                nv,
+            );
+            if hybrid {
+                // The secant pair of the last accepted step is of the sample's objective with
+                // its proximal term (the Hessian BFGS starts from has it): the gradient change
+                // gains the proximal term's `ρ·s`.
+                if iteration > 1 && use_bfgs {
+                    for c in 0..cols {
+                        self.gradient_change[c] = self.gradient[c] - self.previous_gradient[c]
+                            + self.proximal.weight * self.step[c];
+                    }
+                    if !bfgs_started {
+                        self.bfgs.start(&qp.hessian, nv);
+                        bfgs_started = true;
+                    }
+                    self.bfgs.update(&self.step, &self.gradient_change);
+                    for a in 0..cols {
+                        qp.hessian[a * nv..a * nv + cols]
+                            .copy_from_slice(&self.bfgs.matrix[a * cols..(a + 1) * cols]);
+                    }
+                    self.info.bfgs_iterations += 1.0;
+                } else {
+                    bfgs_started = false;
+                }
+                self.previous_gradient.copy_from_slice(&self.gradient);
+            }
             let (solution, rescue) = match self.qp.solve_with_rescue(qp, context.deadline) {
                 Ok(solved) => solved,
                 Err(_) => return Self::failed(ControlStatus::NumericalFailure, iteration),
@@ -398,9 +451,16 @@ impl StepSolver for SqpSolver {
                 &mut self.shifted,
                 self.penalty,
             )
-            .1;
+            .1 + self
+                .proximal
+                .cost(&receding.plan, self.tracking_qp.scales());
+            let before = current;
             let mut alpha = 1.0;
             let mut accepted = false;
+            // The merit's change at the last (shortest) trial: where the step is that short,
+            // what remains is the merit's evaluation noise (a soft bound's slack cost at the
+            // rounding level of an output near it, say).
+            let mut shortest_change = f64::NAN;
             while alpha >= self.settings.min_step {
                 self.trial.copy_from_slice(&receding.plan);
                 RecedingPlan::step_plan(
@@ -427,6 +487,8 @@ impl StepSolver for SqpSolver {
                         &mut self.shifted,
                         self.penalty,
                     );
+                    let phi = phi + self.proximal.cost(&self.trial, self.tracking_qp.scales());
+                    shortest_change = phi - current;
                     if phi <= current + self.settings.armijo * alpha * predicted {
                         objective = j;
                         current = phi;
@@ -439,10 +501,14 @@ impl StepSolver for SqpSolver {
             if !accepted {
                 // Stationary if the step vanishes, or if the QP itself predicts no decrease
                 // beyond the flatness scale below (a step along a manifold of optima, which
-                // rounding alone keeps the merit from accepting).
+                // rounding alone keeps the merit from accepting), or below the merit's noise:
+                // a trial `min_step` of the step away changed the merit by more than the whole
+                // step is predicted to gain (along a direction of real ascent that change
+                // would be about `min_step` times the prediction, far below it).
                 let tol = termination.tolerance;
                 let stationary = termination.converged(step_norm)
-                    || -predicted <= tol * tol * (1.0 + current.abs());
+                    || -predicted <= tol * tol * (1.0 + current.abs())
+                    || -predicted <= shortest_change.abs();
                 self.info.objective = objective;
                 self.info.merit = current;
                 return StepOutcome {
@@ -462,6 +528,11 @@ impl StepSolver for SqpSolver {
             std::mem::swap(&mut self.states, &mut self.trial_states);
             std::mem::swap(&mut self.outputs, &mut self.trial_outputs);
             self.info.step_length = alpha;
+            // A BFGS step the line search had to shorten: its model is off, so Gauss-Newton
+            // again (BFGS restarts from it at the next slow step).
+            let bfgs_step = bfgs_started;
+            use_bfgs = !(bfgs_step && alpha < 1.0)
+                && current > before - self.settings.hybrid_switch * before.abs();
             let change = (self.info.objective - objective).abs();
             self.info.objective = objective;
             self.info.merit = current;

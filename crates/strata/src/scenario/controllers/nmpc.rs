@@ -7,7 +7,9 @@
 //! [controller]
 //! kind = "nmpc"
 //! gradient = "adjoint"             # adjoint | forward
-//! hessian = "gauss_newton"         # gauss_newton | bfgs
+//! hessian = "hybrid"               # hybrid (Gauss-Newton, BFGS from it where it is slow) | gauss_newton | bfgs
+//! hybrid_switch = 0.2              # hybrid: BFGS after a step lowering the merit by less than this fraction
+//! # proximal_weight = 1e-6         # pull towards the previous plan (default: 1e-6 if some move weight is 0, else 0)
 //! max_iterations = 50              # SQP iterations per sample
 //! tolerance = 1e-6                 # stop when the largest scaled step is below it
 //! # kkt_tolerance = 1e-8           # or when the QP's stationarity residual ||H·U||inf is (default: none)
