@@ -5,7 +5,7 @@
 
 use super::epsac_study::segment_checks;
 use super::scenario_runs::{
-    Run, diagnostic, median_time, planned_samples, run, unsolved_only_stalled, variant,
+    Run, diagnostic, median_time, nmpc_every_step_solved, planned_samples, run, variant,
 };
 use super::{Check, Experiment, ExperimentResult};
 use crate::analysis::reduce::{max_of, max_of_complete};
@@ -47,8 +47,16 @@ const EPSAC_EKF_FLOOR: f64 = 59.0 / 64.0;
 const EPSAC_STATE_FEEDBACK_FLOOR: f64 = 33.0 / 64.0;
 /// EPSAC's own disturbance model (the study's setting).
 const EPSAC_OUTPUT_DISTURBANCE_FLOOR: f64 = 61.0 / 64.0;
-const NMPC_EKF_FLOOR: f64 = 32.0 / 64.0;
-const NMPC_STATE_FEEDBACK_FLOOR: f64 = 24.0 / 64.0;
+/// NMPC's floors, raised on 2026-12-24 to the fractions measured with the hybrid Hessian and
+/// the proximal term (32 and 24 of 64 before, with Gauss–Newton alone).
+const NMPC_EKF_FLOOR: f64 = 33.0 / 64.0;
+const NMPC_STATE_FEEDBACK_FLOOR: f64 = 28.0 / 64.0;
+
+/// The unsolved steps a campaign may have: none, except EPSAC's with the EKF, whose full-step
+/// iteration (SPEC B.3: no line search) oscillates to its 10-iteration cap in 3 of the 11520
+/// steps (one step of each of three plants, measured 2026-12-24): pinned, so that more or fewer
+/// is a change to look at.
+const EPSAC_EKF_UNSOLVED: usize = 3;
 
 /// The EKF's c_B estimate within 0.01 mol/l of the plant's over the last 100 s before each
 /// event (half the control tolerance; chosen).
@@ -98,11 +106,6 @@ fn estimate_errors(run: &Run) -> Vec<(f64, f64, usize, usize)> {
         })
         .collect()
 }
-
-/// The largest predicted decrease of the SQP's last iteration at which a step may end unsolved
-/// on the EKF's estimate: below it the next iterate would change the cost by nothing
-/// measurable, so the last iterate applied is as good as the converged one.
-const STALL_DECREASE: f64 = 1e-9;
 
 fn fig2_checks(result: &mut ExperimentResult, run: &Run, label: &str) {
     let name = run.built.name.clone();
@@ -162,11 +165,9 @@ fn run_ekf() -> Result<ExperimentResult, StrataError> {
         &nmpc,
         "NMPC, N2 = 200, Nu = 3, blocks of 2 (Chen et al.)",
     );
-    result.checks.push(unsolved_only_stalled(
+    result.checks.push(nmpc_every_step_solved(
         &nmpc.built.name,
         &nmpc.outcome.trajectory,
-        STALL_DECREASE,
-        "a step may end unsolved on the EKF's estimate only where the SQP stalls with nothing left to gain (predicted decrease ≤ 1e-9); the stall itself is a finding, not fixed",
     ));
 
     // c_A0 after an unmeasured feed step on a nominal plant.
@@ -257,6 +258,7 @@ fn campaign(
     text: &str,
     label: &str,
     floor: f64,
+    allowed_unsolved: usize,
 ) -> Result<(), StrataError> {
     let sweep = crate::sweep::Sweep::from_toml_str(text, "cstr campaign")?;
     let indices: Vec<usize> = (0..sweep.len()).collect();
@@ -284,6 +286,55 @@ fn campaign(
         })
         .collect();
     let worst = max_of(runs.iter().map(|r| r.worst_offset("c_B")));
+    // Every step of every run converges: a step at the iteration cap (or any other unsolved
+    // status) in a campaign is counted, not averaged away.
+    let unsolved: Vec<(String, usize)> = runs
+        .iter()
+        .map(|r| {
+            let n: usize = r
+                .statuses
+                .iter()
+                .filter(|(status, _)| !matches!(*status, "solved" | "open"))
+                .map(|(_, n)| n)
+                .sum();
+            (crate::sweep::describe_values(&r.values), n)
+        })
+        .filter(|(_, n)| *n > 0)
+        .collect();
+    let steps: usize = runs.iter().map(|r| r.trajectory.len()).sum();
+    let total: usize = unsolved.iter().map(|(_, n)| n).sum();
+    result.checks.push(
+        Check::at_most(
+            &format!("{experiment}/{label}-unsolved-steps"),
+            allowed_unsolved as f64,
+            if runs.len() == sweep.len() && steps > 0 {
+                total as f64
+            } else {
+                f64::NAN
+            },
+        )
+        .with_detail(format!(
+            "steps that did not end solved or open over the {} runs ({steps} steps){}",
+            runs.len(),
+            if unsolved.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    ": {}",
+                    unsolved
+                        .iter()
+                        .map(|(v, n)| format!("[{v}] {n}"))
+                        .collect::<Vec<_>>()
+                        .join("; ")
+                )
+            }
+        ))
+        .chosen(if allowed_unsolved == 0 {
+            "every step of every plant of a campaign converges (no iteration cap)"
+        } else {
+            "the measured count (EPSAC's full-step iteration with the EKF oscillates to its cap in one step of three plants): more is a regression"
+        }),
+    );
     result.checks.push(
         Check::at_least(
             &format!("{experiment}/{label}-fraction-within-tolerance"),
@@ -322,7 +373,14 @@ fn with_estimator(text: &str, kind: &str) -> Result<String, StrataError> {
 fn run_campaign() -> Result<ExperimentResult, StrataError> {
     let mut result = ExperimentResult::default();
     let id = CSTR_CAMPAIGN.id;
-    campaign(&mut result, id, EPSAC_SWEEP, "epsac-ekf", EPSAC_EKF_FLOOR)?;
+    campaign(
+        &mut result,
+        id,
+        EPSAC_SWEEP,
+        "epsac-ekf",
+        EPSAC_EKF_FLOOR,
+        EPSAC_EKF_UNSOLVED,
+    )?;
     for (kind, label, floor) in [
         (
             "state_feedback",
@@ -341,6 +399,7 @@ fn run_campaign() -> Result<ExperimentResult, StrataError> {
             &with_estimator(EPSAC_SWEEP, kind)?,
             label,
             floor,
+            0,
         )?;
     }
     Ok(result)
@@ -349,13 +408,14 @@ fn run_campaign() -> Result<ExperimentResult, StrataError> {
 fn run_campaign_nmpc() -> Result<ExperimentResult, StrataError> {
     let mut result = ExperimentResult::default();
     let id = CSTR_CAMPAIGN_NMPC.id;
-    campaign(&mut result, id, NMPC_SWEEP, "nmpc-ekf", NMPC_EKF_FLOOR)?;
+    campaign(&mut result, id, NMPC_SWEEP, "nmpc-ekf", NMPC_EKF_FLOOR, 0)?;
     campaign(
         &mut result,
         id,
         &with_estimator(NMPC_SWEEP, "state_feedback")?,
         "nmpc-state-feedback",
         NMPC_STATE_FEEDBACK_FLOOR,
+        0,
     )?;
     result.notes.push("ekf-cstr-campaign-nmpc: most NMPC failures are in the last segment, where the 600 s after the ϑ0 step to 115 °C are short for N2 = 200 (see nmpc-cstr-fig2, which judges that segment on a run extended to 7200 s), and before 400 s, while the estimate and the long horizon settle.".into());
     Ok(result)

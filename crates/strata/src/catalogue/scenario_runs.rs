@@ -65,20 +65,25 @@ pub(super) fn diagnostic(step: &StepRecord, name: &str) -> f64 {
         .map_or(f64::NAN, |(_, v)| *v)
 }
 
-/// The check `NAME/nmpc-unsolved-only-stalled` that explains the NMPC steps of `t` that did
-/// not end `solved`: each stopped with a QP-predicted decrease of its last SQP iteration of at
-/// most `limit` (NaN when one records none; 0 when every step ended `solved`), `reason` saying
-/// why that limit.
-pub(super) fn unsolved_only_stalled(name: &str, t: &Trajectory, limit: f64, reason: &str) -> Check {
+/// The check `NAME/nmpc-every-step-solved`: the number of NMPC steps of `t` that did not end
+/// `solved` (the iteration cap, a stall, a failure), at most 0; NaN for a run without steps.
+/// The detail gives the SQP iterations per step and, for those steps, their last iteration's
+/// state.
+pub(super) fn nmpc_every_step_solved(name: &str, t: &Trajectory) -> Check {
     let unsolved: Vec<_> = t
         .steps
         .iter()
         .filter(|s| s.status != ControlStatus::Solved)
         .collect();
-    let largest = unsolved
+    let iterations: Vec<f64> = t.steps.iter().map(|s| s.iterations as f64).collect();
+    let median = percentile(&iterations, 50.0).unwrap_or(f64::NAN);
+    let largest = iterations.iter().fold(0.0f64, |m, v| m.max(*v));
+    let bfgs: f64 = t
+        .steps
         .iter()
-        .map(|s| diagnostic(s, "predicted_decrease").abs())
-        .fold(0.0f64, |m, v| if v.is_nan() { f64::NAN } else { m.max(v) });
+        .map(|s| diagnostic(s, "bfgs_iterations"))
+        .filter(|v| v.is_finite())
+        .sum();
     let steps: Vec<String> = unsolved
         .iter()
         .map(|s| {
@@ -93,16 +98,21 @@ pub(super) fn unsolved_only_stalled(name: &str, t: &Trajectory, limit: f64, reas
             )
         })
         .collect();
-    Check::at_most(&format!("{name}/nmpc-unsolved-only-stalled"), limit, largest)
+    let measured = if t.steps.is_empty() {
+        f64::NAN
+    } else {
+        unsolved.len() as f64
+    };
+    Check::at_most(&format!("{name}/nmpc-every-step-solved"), 0.0, measured)
         .with_detail(format!(
-            "largest |predicted decrease| of the last SQP iteration over the {} of {} steps that did not end `solved`{}",
-            unsolved.len(),
+            "{} of {} steps ended `solved`; SQP iterations per step median {median} and at most {largest}, {bfgs} of them with the hybrid's BFGS Hessian{}",
+            t.len() - unsolved.len(),
             t.len(),
             if steps.is_empty() {
                 String::new()
             } else {
-                format!(": {}", steps.join("; "))
+                format!("; unsolved: {}", steps.join("; "))
             }
         ))
-        .chosen(reason)
+        .chosen("every NMPC step converges, none at the iteration cap: the hybrid Gauss-Newton/BFGS Hessian where Gauss-Newton is slow and the proximal term where λ = 0 leaves a valley of optima (docs/nmpc.md)")
 }

@@ -34,31 +34,8 @@ const CAMPAIGNS: [(&str, &str); 2] = [
 /// Scenarios with steps that end unsolved, each explained by a check of an experiment: the
 /// number measured when that check was written (pinned: more or fewer is a change to look
 /// at), the check that explains them, and why.
-const EXPECTED_UNSOLVED: [(&str, usize, &str); 3] = [
-    (
-        "cstr/nmpc_setpoint_n200.toml",
-        3,
-        "measured count, explained by nmpc-cstr-setpoint/n2-200-nu-3/nmpc-unsolved-only-at-the-optimum: \
-         NMPC with λ = 0, N2 = 200; on the setpoint the optima form a manifold (two inputs, one \
-         tracked output) and the SQP reaches its 50-iteration cap walking along it at a \
-         predicted cost of at most 1e-8",
-    ),
-    (
-        "cstr/nmpc_fig2.toml",
-        3,
-        "measured count, explained by cstr_nmpc_fig2/nmpc-unsolved-only-stalled: NMPC with \
-         λ = 0, N2 = 200; the SQP reaches its 50-iteration cap in three transients (after the \
-         θ0 and setpoint steps, cost up to 2.5e-2, not a flat optimum) with a predicted \
-         decrease of at most 1e-8 left (every predicted c_B within 1e-4 mol/l of the QP's optimum)",
-    ),
-    (
-        "cstr/nmpc_ekf_fig2.toml",
-        1,
-        "measured count, explained by cstr_nmpc_ekf_fig2/nmpc-unsolved-only-stalled: NMPC with \
-         λ = 0, N2 = 200 on the EKF's estimate; the SQP stalls at its 50-iteration cap with a \
-         predicted decrease of at most 1e-9 (a real stall of the solver, not an optimum reached)",
-    ),
-];
+/// None today: every shipped scenario solves every step.
+const EXPECTED_UNSOLVED: [(&str, usize, &str); 0] = [];
 
 /// The `description` of the shipped scenario whose `name` is `name` (a human title for its
 /// figures), `None` when no shipped scenario has that name.

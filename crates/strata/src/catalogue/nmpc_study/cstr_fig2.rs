@@ -3,7 +3,7 @@
 
 use super::common::unsolved;
 use crate::catalogue::epsac_study::segment_checks;
-use crate::catalogue::scenario_runs::{median_time, run, unsolved_only_stalled, variant};
+use crate::catalogue::scenario_runs::{median_time, nmpc_every_step_solved, run, variant};
 use crate::catalogue::{Check, Experiment, ExperimentResult};
 use crate::sim::Summary;
 use crate::strata_error::StrataError;
@@ -14,10 +14,6 @@ pub(in crate::catalogue) const CSTR_FIG2: Experiment = Experiment {
     title: "NMPC with Chen et al.'s settings (N2 = 200, Nu = 3, blocks of 2, λ = 0) on the CSTR Fig. 2 scenario",
     run: run_fig2,
 };
-
-/// The largest predicted decrease of the last SQP iteration at which a Fig. 2 step may end at
-/// the iteration cap (see the check's reason).
-const FIG2_STALL_DECREASE: f64 = 1e-8;
 
 const FIG2: &str = include_str!("../../../../../scenarios/cstr/nmpc_fig2.toml");
 
@@ -76,17 +72,9 @@ fn run_fig2() -> Result<ExperimentResult, StrataError> {
         ))
         .published("SPEC B.6 input constraints"),
     );
-    // The steps that end unsolved are explained by a check, not by a note: they reach the
-    // iteration cap in the transients after θ0 and setpoint steps, not on a flat optimum (their
-    // cost is up to 2.5e-2), with little left to gain.
-    result.checks.push(unsolved_only_stalled(
-        &name,
-        t,
-        FIG2_STALL_DECREASE,
-        "a step may end at the iteration cap only with at most 1e-8 left to gain in the QP's prediction: with λ = 0 the cost is Σ e² of c_B, and a decrease δ moves no predicted c_B by more than √δ = 1e-4 mol/l, 200× inside the study's 0.02 mol/l",
-    ));
+    result.checks.push(nmpc_every_step_solved(&name, t));
     result.notes.push(format!(
-        "{name}: {} of {} NMPC steps ended `solved` (see {name}/nmpc-unsolved-only-stalled for the others); median step {:.0} µs; the estimator is the model in parallel (the EKF run is experiment ekf-cstr)",
+        "{name}: {} of {} NMPC steps ended `solved` (checked by {name}/nmpc-every-step-solved); median step {:.0} µs; the estimator is the model in parallel (the EKF run is experiment ekf-cstr)",
         t.len() - unsolved(t),
         t.len(),
         median_time(t)

@@ -1,8 +1,9 @@
 //! CSTR setpoint change 1.09 → 0.8 (SPEC B.6) with N2 = 20, Nu = 20 and N2 = 200, Nu = 3:
 //! NMPC against EPSAC, the SQP against PANOC, and the two local minima of the long horizon.
 
-use super::common::{FIRST_MOVE_TOLERANCE, closed_loop_cost, unsolved_only_at_the_optimum};
+use super::common::{FIRST_MOVE_TOLERANCE, closed_loop_cost};
 use crate::analysis::reduce::{max_of, max_of_complete};
+use crate::catalogue::scenario_runs::nmpc_every_step_solved;
 use crate::catalogue::scenario_runs::{median_time, run, variant};
 use crate::catalogue::{Check, Experiment, ExperimentResult};
 use crate::sim::Trajectory;
@@ -52,9 +53,9 @@ fn run_setpoint() -> Result<ExperimentResult, StrataError> {
         let (be, de) = branch(te);
         let name = format!("nmpc-cstr-setpoint/{label}");
         // With λ = 0 two inputs track one output: once c_B sits on its setpoint the optima
-        // form a manifold, and the SQP may reach its iteration cap walking along it. Such a
-        // step is acceptable only at a negligible predicted cost.
-        result.checks.push(unsolved_only_at_the_optimum(&name, tn));
+        // form a valley; the proximal term keeps the plan nearest the previous one there, so
+        // every step converges.
+        result.checks.push(nmpc_every_step_solved(&name, tn));
         if label == "n2-20-nu-20" {
             // The second NLP solver on the same problem and gradient.
             let panoc = run(
