@@ -51,6 +51,10 @@ fn bad_settings_name_the_field() {
         ("hessian = \"newton\"", "controller.hessian"),
         ("tolerance = 0.0", "controller.tolerance"),
         ("kkt_tolerance = -1.0", "controller.kkt_tolerance"),
+        ("hybrid_switch = 1.0", "controller.hybrid_switch"),
+        ("hybrid_switch = 0.0", "controller.hybrid_switch"),
+        ("proximal_weight = -1e-6", "controller.proximal_weight"),
+        ("proximal_weight = nan", "controller.proximal_weight"),
         ("armijo = 0.7", "controller.armijo"),
         ("max_iterations = 0", "controller.max_iterations"),
         ("max_duration = -1.0", "controller.max_duration"),
@@ -217,19 +221,25 @@ fn a_non_finite_measurement_holds_the_input() {
     assert_eq!(out.input, vec![3.0, -2.0]);
 }
 
-/// do-mpc's CSTR example with no move weights (λ = 0) and no Hessian regularisation: 40 free
+/// do-mpc's CSTR example with no move weights (λ = 0) and no Hessian regularisation.
+fn rank_deficient_do_mpc(keys: &str) -> String {
+    let text = include_str!("../../../bench/peers/dompc_cstr.toml")
+        .replace("move_weights = { dilution = 1e-5, Q_K = 2.5e-10 }", "")
+        .replace(
+            "[controller.nmpc]\ntolerance = 1e-8",
+            &format!("[controller.nmpc]\ntolerance = 1e-8\nhessian_regularisation = 0.0\n{keys}"),
+        );
+    assert!(!text.contains("move_weights") && text.contains("hessian_regularisation = 0.0"));
+    text
+}
+
+/// do-mpc's CSTR example with λ = 0, no Hessian regularisation and no proximal term: 40 free
 /// moves for one tracked output make the Gauss–Newton Hessian `GᵀG` singular, and the dense
 /// QP stops with `not_convex` (without the rescue every step failed, c_B stuck at 0.31). The
 /// QP rescue (more regularisation, then the interior-point backend) must carry every step.
 #[test]
 fn nmpc_solves_every_step_of_the_rank_deficient_do_mpc_example_through_the_qp_rescue() {
-    let text = include_str!("../../../bench/peers/dompc_cstr.toml")
-        .replace("move_weights = { dilution = 1e-5, Q_K = 2.5e-10 }", "")
-        .replace(
-            "[controller.nmpc]\ntolerance = 1e-8",
-            "[controller.nmpc]\ntolerance = 1e-8\nhessian_regularisation = 0.0",
-        );
-    assert!(!text.contains("move_weights") && text.contains("hessian_regularisation = 0.0"));
+    let text = rank_deficient_do_mpc("proximal_weight = 0.0");
     let trajectory = run(&text);
     assert_eq!(trajectory.len(), 50);
     let not_numerical: Vec<_> = trajectory
@@ -263,6 +273,115 @@ fn nmpc_solves_every_step_of_the_rank_deficient_do_mpc_example_through_the_qp_re
         .map(|s| s.outputs[1])
         .unwrap_or(f64::NAN);
     assert!((final_c_b - 0.6).abs() < 1e-3, "c_B ends at {final_c_b}");
+}
+
+/// The rank-deficient cases with the default settings (λ = 0, N2 = Nu = 20, two inputs for one
+/// tracked output, no Hessian regularisation): the proximal term makes each sample's optimum
+/// unique, and every step ends `solved` — CSTR (a) and do-mpc's example.
+#[test]
+fn nmpc_solves_every_step_of_the_rank_deficient_cases_with_its_defaults() {
+    let cstr_a = replaced(
+        include_str!("../../../scenarios/cstr/nmpc_setpoint_n20.toml"),
+        "[controller.nmpc]\n",
+        "[controller.nmpc]\nhessian_regularisation = 0.0\n",
+    );
+    for (label, text) in [
+        ("CSTR (a)", cstr_a),
+        ("do-mpc's example", rank_deficient_do_mpc("")),
+    ] {
+        let trajectory = run(&text);
+        let unsolved: Vec<_> = trajectory
+            .steps
+            .iter()
+            .filter(|s| s.status != ControlStatus::Solved)
+            .map(|s| (s.time, s.status, s.iterations))
+            .collect();
+        assert!(unsolved.is_empty(), "{label}: {unsolved:?}");
+        assert!(
+            trajectory.len() >= 30,
+            "{label}: {} steps",
+            trajectory.len()
+        );
+    }
+}
+
+/// The NMPC + EKF campaign's plant with every uncertain parameter at its "+" extreme: Gauss–
+/// Newton alone zigzags to the 50-iteration cap in some steps (nonzero residuals: the plant is
+/// not the model); the default hybrid Hessian (BFGS from Gauss–Newton once it is slow) ends
+/// every step `solved`, and its BFGS is what did it.
+#[test]
+fn the_hybrid_hessian_solves_the_steps_gauss_newton_leaves_at_the_cap() {
+    let sweep = strata::sweep::Sweep::from_toml_str(
+        include_str!("../../../scenarios/cstr/nmpc_ekf_sweep.toml"),
+        "nmpc_ekf_sweep.toml",
+    )
+    .expect("the campaign reads");
+    let plant = sweep.variant(0).expect("variant 0");
+    assert!(
+        plant.values.iter().all(|(_, v)| v == "+"),
+        "{:?}",
+        plant.values
+    );
+    let gauss_newton = strata::sweep::with_keys(
+        &plant.text,
+        &[("controller.hessian".into(), "gauss_newton".into())],
+    )
+    .expect("the key sets");
+    let at_cap = |t: &Trajectory| {
+        t.steps
+            .iter()
+            .filter(|s| s.status == ControlStatus::MaxIterations)
+            .count()
+    };
+    let plain = run(&gauss_newton);
+    let hybrid = run(&plant.text);
+    assert!(at_cap(&plain) > 0, "Gauss-Newton alone reached no cap here");
+    let unsolved: Vec<_> = hybrid
+        .steps
+        .iter()
+        .filter(|s| s.status != ControlStatus::Solved)
+        .map(|s| (s.time, s.status))
+        .collect();
+    assert!(unsolved.is_empty(), "hybrid: {unsolved:?}");
+    let bfgs: f64 = hybrid
+        .steps
+        .iter()
+        .flat_map(|s| s.diagnostics.iter())
+        .filter(|(n, _)| *n == "bfgs_iterations")
+        .map(|(_, v)| v)
+        .sum();
+    assert!(bfgs > 0.0, "the hybrid never switched to BFGS");
+}
+
+/// With λ = 0 on the EKF's estimate (the study's Fig. 2 events), Gauss–Newton's plan slides
+/// along the valley of near-optimal plans and Q̇_K swings between its bounds from sample to
+/// sample; the default proximal term keeps each sample's plan near the previous one: the input's
+/// total variation Σ|ΔQ̇_K| at least halves, at about the same tracking (IAE of c_B within 10 %).
+#[test]
+fn the_proximal_term_keeps_the_plan_near_the_previous_one() {
+    let text = include_str!("../../../scenarios/cstr/nmpc_ekf_fig2.toml");
+    let without = run(&replaced(
+        text,
+        "[controller]\n",
+        "[controller]\nproximal_weight = 0.0\n",
+    ));
+    let with = run(text);
+    let variation = |t: &Trajectory| {
+        t.steps
+            .windows(2)
+            .map(|w| (w[1].input[1] - w[0].input[1]).abs())
+            .sum::<f64>()
+    };
+    let iae = |t: &Trajectory| {
+        t.steps
+            .iter()
+            .map(|s| (s.outputs[1] - s.reference[1]).abs())
+            .sum::<f64>()
+    };
+    let (tv0, tv1) = (variation(&without), variation(&with));
+    assert!(tv1 < 0.5 * tv0, "Σ|ΔQ_K| {tv1} with against {tv0} without");
+    let (e0, e1) = (iae(&without), iae(&with));
+    assert!(e1 < 1.1 * e0, "IAE {e1} with against {e0} without");
 }
 
 /// The stationarity residual `‖H·Ũ‖∞` is reported at every SQP step, and `kkt_tolerance`
