@@ -53,6 +53,7 @@ fn bad_settings_name_the_field() {
         ("kkt_tolerance = -1.0", "controller.kkt_tolerance"),
         ("hybrid_switch = 1.0", "controller.hybrid_switch"),
         ("hybrid_switch = 0.0", "controller.hybrid_switch"),
+        ("hybrid_rate = 1.0", "controller.hybrid_rate"),
         ("proximal_weight = -1e-6", "controller.proximal_weight"),
         ("proximal_weight = nan", "controller.proximal_weight"),
         ("armijo = 0.7", "controller.armijo"),

@@ -16,9 +16,10 @@ use crate::problem::Bounds;
 pub enum HessianApproximation {
     /// Fletcher and Xu's hybrid: Gauss–Newton while it makes fast progress; after an
     /// accepted step that lowered the merit by less than
-    /// [`hybrid_switch`](NmpcSettings::hybrid_switch) of it (the residuals do not vanish at
-    /// the optimum: model mismatch, disturbances, an unreachable reference, where Gauss–Newton
-    /// converges only linearly or zigzags), damped BFGS updates from the exact gradients,
+    /// [`hybrid_switch`](NmpcSettings::hybrid_switch) of it and was longer than
+    /// [`hybrid_rate`](NmpcSettings::hybrid_rate) of the step before (the residuals do not
+    /// vanish at the optimum: model mismatch, disturbances, an unreachable reference, where
+    /// Gauss–Newton converges only linearly or zigzags), damped BFGS updates from the exact gradients,
     /// started from that iterate's Gauss–Newton Hessian; back to Gauss–Newton after a fast
     /// step, or when the line search had to shorten a BFGS step.
     #[default]
@@ -95,8 +96,12 @@ pub struct NmpcSettings {
     /// where Gauss–Newton is slow).
     pub hessian: HessianApproximation,
     /// With `hessian = "hybrid"`: BFGS after an accepted step that lowered the merit by less
-    /// than this fraction of it (Fletcher and Xu's `ε`; default 0.2; in (0, 1)).
+    /// than this fraction of it (Fletcher and Xu's `ε`; default 0.2; in (0, 1)) …
     pub hybrid_switch: f64,
+    /// … and was longer than this fraction of the step before (Gauss–Newton whose steps
+    /// shrink faster is converging well, and keeps them; default 0.5; in [0, 1), 0: the
+    /// reduction test alone).
+    pub hybrid_rate: f64,
     /// The proximal term `½ρ·Σ_q Σ_l ((u_l(k_q) − a_l(k_q))/s_l)²` added to each sample's
     /// objective, with `a` the plan the sample starts from (the previous plan, shifted) and
     /// `ρ` this weight times the largest diagonal entry of the moves' block of the first QP's
@@ -152,6 +157,7 @@ impl Default for NmpcSettings {
             gradient: GradientMethod::Adjoint,
             hessian: HessianApproximation::Hybrid,
             hybrid_switch: 0.2,
+            hybrid_rate: 0.5,
             proximal_weight: None,
             max_iterations: 50,
             tolerance: 1e-6,
@@ -222,6 +228,13 @@ impl NmpcSettings {
                 "hybrid_switch",
                 self.hybrid_switch,
                 "a number in (0, 1)",
+            ));
+        }
+        if !(self.hybrid_rate.is_finite() && self.hybrid_rate >= 0.0 && self.hybrid_rate < 1.0) {
+            problems.push(ControlError::invalid(
+                "hybrid_rate",
+                self.hybrid_rate,
+                "a number in [0, 1)",
             ));
         }
         if let Some(w) = self.proximal_weight

@@ -262,6 +262,7 @@ impl StepSolver for SqpSolver {
         // Gauss-Newton Hessian of the iterate where it starts.
         let mut use_bfgs = false;
         let mut bfgs_started = false;
+        let mut previous_step = f64::INFINITY;
         let mut objective = merit(
             &terms,
             &self.outputs,
@@ -528,11 +529,15 @@ impl StepSolver for SqpSolver {
             std::mem::swap(&mut self.states, &mut self.trial_states);
             std::mem::swap(&mut self.outputs, &mut self.trial_outputs);
             self.info.step_length = alpha;
+            // Slow: the step lowered the merit by less than `hybrid_switch` of it and was not
+            // much shorter than the one before (Gauss-Newton converging fast keeps its steps).
             // A BFGS step the line search had to shorten: its model is off, so Gauss-Newton
             // again (BFGS restarts from it at the next slow step).
-            let bfgs_step = bfgs_started;
-            use_bfgs = !(bfgs_step && alpha < 1.0)
-                && current > before - self.settings.hybrid_switch * before.abs();
+            let taken = alpha * step_norm;
+            use_bfgs = !(bfgs_started && alpha < 1.0)
+                && current > before - self.settings.hybrid_switch * before.abs()
+                && taken > self.settings.hybrid_rate * previous_step;
+            previous_step = taken;
             let change = (self.info.objective - objective).abs();
             self.info.objective = objective;
             self.info.merit = current;

@@ -9,6 +9,7 @@
 //! gradient = "adjoint"             # adjoint | forward
 //! hessian = "hybrid"               # hybrid (Gauss-Newton, BFGS from it where it is slow) | gauss_newton | bfgs
 //! hybrid_switch = 0.2              # hybrid: BFGS after a step lowering the merit by less than this fraction
+//! hybrid_rate = 0.5                # hybrid: ... and longer than this fraction of the step before
 //! # proximal_weight = 1e-6         # pull towards the previous plan (default: 1e-6 if some move weight is 0, else 0)
 //! max_iterations = 50              # SQP iterations per sample
 //! tolerance = 1e-6                 # stop when the largest scaled step is below it
