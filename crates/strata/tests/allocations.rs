@@ -164,6 +164,20 @@ fn optimising_controllers_do_not_allocate_after_the_first_step() {
             15,
         ),
         (
+            "epsac cstr fig2, one iteration (prepared)",
+            include_str!("../../../scenarios/cstr/epsac_fig2.toml").replacen(
+                "max_iterations = 10",
+                "max_iterations = 1",
+                1,
+            ),
+            40,
+        ),
+        (
+            "nmpc cstr N2 = 20, gauss_newton without the proximal term",
+            with_nmpc_setting(n20, "hessian = \"gauss_newton\"\nproximal_weight = 0.0"),
+            15,
+        ),
+        (
             "epsac cstr N2 = 20, ltv iterated",
             n20.replacen("kind = \"nmpc\"", "kind = \"epsac\"", 1),
             15,

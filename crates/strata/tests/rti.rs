@@ -1,5 +1,5 @@
-//! The real-time iteration of NMPC (`nlp_solver = "rti"`): the preparation changes when the
-//! work is done, not the answer; the model's runtime parameters changing in between discard
+//! The real-time iteration of NMPC (`nlp_solver = "rti"`) and EPSAC with one iteration per
+//! sample: the preparation changes when the work is done, not the answer; the model's runtime parameters changing in between discard
 //! it; the closed-loop cost is the converged SQP's on the benchmarks of the peers' report; the
 //! run records both phases; what it cannot do is refused by name.
 
@@ -247,4 +247,77 @@ fn a_non_finite_measurement_between_two_samples_outdates_the_preparation() {
             b.1
         );
     }
+}
+
+/// `text` (a scenario whose `[controller]` is EPSAC or has an `[controller.epsac]` table run
+/// as EPSAC) with one EPSAC iteration per sample.
+fn epsac_once(text: &str) -> String {
+    let text = text.replacen("kind = \"nmpc\"", "kind = \"epsac\"", 1);
+    let text = replace_in_epsac(&text, "max_iterations = ", "max_iterations = 1 #");
+    assert!(text.contains("kind = \"epsac\""), "an EPSAC scenario");
+    text
+}
+
+/// Replaces the first `from` after `[controller.epsac]` (or in the file when it has none).
+fn replace_in_epsac(text: &str, from: &str, to: &str) -> String {
+    let start = text.find("[controller.epsac]").unwrap_or(0);
+    let at = text[start..].find(from).map(|i| start + i);
+    match at {
+        Some(i) => format!("{}{}{}", &text[..i], to, &text[i + from.len()..]),
+        None => panic!("`{from}` not in the EPSAC settings"),
+    }
+}
+
+#[test]
+fn epsac_with_one_iteration_prepares_and_gives_the_same_inputs() {
+    // EPSAC with max_iterations = 1 splits its sample as RTI does: the base response, G and
+    // the QP's Hessian before the measurement, the QP after it. With the default estimator
+    // (EPSAC's model in parallel) the estimate is the prediction bit for bit: the same run.
+    for (name, text) in [
+        (
+            "robot, LTI",
+            include_str!("../../../scenarios/robot/epsac_setpoint.toml"),
+        ),
+        (
+            "cstr Fig. 2, LTV",
+            include_str!("../../../scenarios/cstr/epsac_fig2.toml"),
+        ),
+    ] {
+        let text = epsac_once(text);
+        let prepared = run(&text, true);
+        let unprepared = run(&text, false);
+        assert!(prepared.same_run(&unprepared), "{name}");
+        assert!(
+            prepared.steps.iter().all(|s| s.iterations == 1),
+            "{name}: one iteration"
+        );
+        assert!(
+            prepared
+                .steps
+                .iter()
+                .skip(1)
+                .all(|s| s.preparation_time_us.is_finite()),
+            "{name}: every step after the first records its preparation"
+        );
+        assert!(
+            unprepared
+                .steps
+                .iter()
+                .all(|s| s.preparation_time_us.is_nan()),
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn epsac_iterated_to_convergence_prepares_nothing() {
+    let text = include_str!("../../../scenarios/robot/epsac_setpoint.toml");
+    let prepared = run(text, true);
+    assert!(
+        prepared
+            .steps
+            .iter()
+            .all(|s| s.preparation_time_us.is_nan()),
+        "the iterated EPSAC has no preparation phase"
+    );
 }

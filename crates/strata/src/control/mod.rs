@@ -9,6 +9,7 @@ mod levels;
 pub mod lmga;
 pub mod nmpc;
 mod predictive;
+pub(crate) mod preparation;
 mod schedule;
 pub(crate) mod settings_data;
 pub mod step_solver;

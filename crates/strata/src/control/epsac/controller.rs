@@ -7,6 +7,7 @@ use super::solver::EpsacSolver;
 use super::workspace::EpsacWorkspace;
 use crate::control::PredictiveController;
 use crate::control::levels::PriorityLevels;
+use crate::control::preparation::Preparation;
 use crate::control::tracking_setup::{
     TrackingSetup, default_estimator, tracking_qp_solver, tracking_setup,
 };
@@ -60,6 +61,11 @@ impl PredictiveController<EpsacSolver> {
         )?;
         let estimator = default_estimator(&problem, initial_state)?;
         let name = format!("epsac_{}", settings.sensitivity.as_str());
+        let preparation = if settings.max_iterations == 1 {
+            Preparation::new(dims.n, dims.n2 * dims.m, dims.p)
+        } else {
+            Preparation::default()
+        };
         let solver = EpsacSolver {
             tracking,
             limits,
@@ -70,6 +76,7 @@ impl PredictiveController<EpsacSolver> {
             name,
             info: EpsacInfo::not_solved(),
             levels,
+            preparation,
         };
         Ok(Self::from_parts(problem, solver, estimator))
     }

@@ -11,7 +11,8 @@ use super::settings::EpsacSettings;
 use super::workspace::EpsacWorkspace;
 use crate::control::ControlStatus;
 use crate::control::levels::{PriorityLevels, step_plan};
-use crate::control::step_solver::{StepContext, StepOutcome, StepSolver};
+use crate::control::preparation::{Preparation, Prepared};
+use crate::control::step_solver::{PrepareContext, StepContext, StepOutcome, StepSolver};
 use crate::model::DiscreteModel;
 use crate::predict::{
     MovePlan, RecedingPlan, SensitivityMethod, output_sensitivities, perturbation_steps, rollout,
@@ -29,6 +30,13 @@ use crate::solve::{LexicographicStatus, QpInputs};
 ///    `u_base ← u_base + δu*`;
 ///
 /// until `Σ(δu/s)² < ε`, the iteration cap or the time budget.
+///
+/// With `max_iterations = 1` on a tracking objective the sample splits around the
+/// measurement as NMPC's real-time iteration does
+/// ([`Controller::prepare`](crate::control::Controller::prepare)): steps 1 and 2 and the QP's
+/// Hessian and rows (and its factor, dense backend) about the predicted state and the shifted
+/// plan before the measurement, the QP's linear term and output rows and the QP itself after
+/// it — the same iterate, bit for bit, as without the preparation.
 #[derive(Debug, Clone)]
 pub struct EpsacSolver {
     pub(crate) tracking: Tracking,
@@ -41,6 +49,8 @@ pub struct EpsacSolver {
     pub(crate) info: EpsacInfo,
     /// The prioritised objective (none: the tracking objective).
     pub(crate) levels: Option<Box<PriorityLevels>>,
+    /// The preparation of the next sample (one iteration per sample, tracking objective).
+    pub(crate) preparation: Preparation,
 }
 
 impl EpsacSolver {
@@ -76,6 +86,8 @@ impl StepSolver for EpsacSolver {
 
     fn skip(&mut self) {
         self.info = EpsacInfo::not_solved();
+        // A preparation is for the sample after the one it followed.
+        self.preparation.discard();
         if let Some(levels) = &mut self.levels {
             levels.outcomes.clear();
         }
@@ -83,6 +95,44 @@ impl StepSolver for EpsacSolver {
 
     fn reset(&mut self) {
         self.qp.reset();
+        self.preparation.discard();
+    }
+
+    fn prepare(&mut self, context: &PrepareContext<'_>) -> bool {
+        if !self.splits() {
+            return false;
+        }
+        let problem = context.problem;
+        let mut preparation = std::mem::take(&mut self.preparation);
+        let ws = &mut self.workspace;
+        let finite = preparation.begin(context, &self.move_plan)
+            && linearise(
+                problem.model.as_ref(),
+                &preparation.state,
+                &preparation.plan,
+                &self.settings,
+                &self.move_plan,
+                ws,
+                1,
+            );
+        if finite {
+            ws.tracking.assemble(&QpInputs {
+                tracking: &self.tracking,
+                bounds: &problem.bounds,
+                limits: &self.limits,
+                reference: &preparation.reference,
+                disturbance: context.offset,
+                previous_input: context.applied,
+                regularisation: self.settings.tracking.hessian_regularisation,
+                plan: &preparation.plan,
+                outputs: &ws.outputs,
+                g: &ws.g,
+            });
+            self.qp.prepare(&ws.tracking.qp);
+            preparation.finish(context.revision);
+        }
+        self.preparation = preparation;
+        finite
     }
 
     fn write_info(&self, diagnostics: &mut Vec<(&'static str, f64)>) {
@@ -102,29 +152,50 @@ impl StepSolver for EpsacSolver {
         let termination =
             context.termination(self.settings.tolerance, self.settings.max_iterations);
         let mut status = ControlStatus::MaxIterations;
+        // A preparation holds only for the first (and only) iteration.
+        let mut prepared = if self.splits() {
+            self.preparation.take(context, receding)
+        } else {
+            Prepared::No
+        };
         for iteration in termination.iterations() {
             if termination.out_of_time(iteration) {
                 status = ControlStatus::OutOfTime;
                 break;
             }
             self.info.iterations = iteration;
-            if !linearise(
-                problem.model.as_ref(),
-                context.state,
-                &receding.plan,
-                &self.settings,
-                &self.move_plan,
-                &mut self.workspace,
-                iteration,
-            ) {
+            let ws = &mut self.workspace;
+            let model = problem.model.as_ref();
+            let finite = match prepared {
+                Prepared::No => linearise(
+                    model,
+                    context.state,
+                    &receding.plan,
+                    &self.settings,
+                    &self.move_plan,
+                    ws,
+                    iteration,
+                ),
+                Prepared::AtTheEstimate => true,
+                // The base response from the estimate, `G` the prediction's.
+                Prepared::OtherState => rollout(
+                    model,
+                    context.state,
+                    &receding.plan,
+                    &mut ws.states,
+                    &mut ws.outputs,
+                ),
+            };
+            if !finite {
                 status = ControlStatus::NumericalFailure;
                 break;
             }
             let step = if self.levels.is_some() {
                 self.prioritised_step(context, receding)
             } else {
-                self.tracking_step(context, receding)
+                self.tracking_step(context, receding, prepared != Prepared::No)
             };
+            prepared = Prepared::No;
             match step {
                 Ok(du2) => {
                     self.info.final_du2 = du2;
@@ -156,18 +227,26 @@ impl StepSolver for EpsacSolver {
 }
 
 impl EpsacSolver {
+    /// Whether a sample splits around the measurement: one iteration on a tracking objective.
+    fn splits(&self) -> bool {
+        self.settings.max_iterations == 1 && self.levels.is_none()
+    }
+
     /// Step 3 of an iteration on the tracking objective: the tracking QP about the base
-    /// response, its step applied to the plan; `Σ(δu/s)²`, or the status that ends the sample.
+    /// response (from the preparation's QP when `prepared`, refilling only what the
+    /// measurement changes), its step applied to the plan; `Σ(δu/s)²`, or the status that
+    /// ends the sample.
     fn tracking_step(
         &mut self,
         context: &StepContext<'_>,
         receding: &mut RecedingPlan,
+        prepared: bool,
     ) -> Result<f64, ControlStatus> {
         let cols = self.workspace.dims.cols();
         let problem = context.problem;
         let obs = context.observation;
         let ws = &mut self.workspace;
-        ws.tracking.assemble(&QpInputs {
+        let inputs = QpInputs {
             tracking: &self.tracking,
             bounds: &problem.bounds,
             limits: &self.limits,
@@ -178,7 +257,10 @@ impl EpsacSolver {
             plan: &receding.plan,
             outputs: &ws.outputs,
             g: &ws.g,
-        });
+        };
+        if !(prepared && ws.tracking.update_outputs(&inputs)) {
+            ws.tracking.assemble(&inputs);
+        }
         let (solution, rescue) = self
             .qp
             .solve_with_rescue(&ws.tracking.qp, context.deadline)

@@ -21,52 +21,12 @@
 
 use super::SqpSolver;
 use crate::control::ControlStatus;
+use crate::control::preparation::Prepared;
 use crate::control::step_solver::{PrepareContext, StepContext, StepOutcome};
 use crate::model::DiscreteModel;
 use crate::predict::{RecedingPlan, output_sensitivities_from_jacobians, rollout};
 use crate::solve::QpInputs;
 use crate::solve::qp::{QpRescue, QpStatus};
-
-/// What a preparation left for the next feedback.
-#[derive(Debug, Clone, Default)]
-pub(super) struct Preparation {
-    /// Whether the QP holds a preparation not yet used.
-    ready: bool,
-    /// The predicted state `x̂(k+1|k)` the QP is linearised about.
-    state: Vec<f64>,
-    /// The shifted plan the QP is linearised about.
-    plan: Vec<f64>,
-    /// The model's revision at the preparation.
-    revision: u64,
-    /// The references of the last feedback (they assemble the prepared QP; the feedback
-    /// refills the terms they enter).
-    reference: Vec<f64>,
-}
-
-impl Preparation {
-    /// Buffers for `n` states, a plan of `len` values and `p` outputs.
-    pub(super) fn new(n: usize, len: usize, p: usize) -> Self {
-        Self {
-            ready: false,
-            state: vec![0.0; n],
-            plan: vec![0.0; len],
-            revision: 0,
-            reference: vec![f64::NAN; p],
-        }
-    }
-}
-
-impl Preparation {
-    /// Marks the preparation as used up (a skipped or failed sample outdates it).
-    pub(super) fn discard(&mut self) {
-        self.ready = false;
-    }
-}
-
-/// Bitwise equality of two vectors (a prediction is reused only when it is exact).
-fn same_bits(a: &[f64], b: &[f64]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
-}
 
 impl SqpSolver {
     /// The rollout from `x0` along `plan` and `G` about it (the step Jacobians' forward
@@ -88,12 +48,7 @@ impl SqpSolver {
         let problem = context.problem;
         let model = problem.model.as_ref();
         let mut preparation = std::mem::take(&mut self.preparation);
-        preparation.ready = false;
-        model.step(context.state, context.applied, &mut preparation.state);
-        context
-            .plan
-            .shifted_into(&self.move_plan, &problem.bounds, &mut preparation.plan);
-        let finite = preparation.state.iter().all(|v| v.is_finite())
+        let finite = preparation.begin(context, &self.move_plan)
             && self.linearise(model, &preparation.state, &preparation.plan);
         if finite {
             self.tracking_qp.assemble(&QpInputs {
@@ -109,8 +64,7 @@ impl SqpSolver {
                 g: &self.g,
             });
             self.qp.prepare(&self.tracking_qp.qp);
-            preparation.revision = context.revision;
-            preparation.ready = true;
+            preparation.finish(context.revision);
         }
         self.preparation = preparation;
         finite
@@ -128,24 +82,18 @@ impl SqpSolver {
         let obs = context.observation;
         let model = problem.model.as_ref();
         let x0 = context.state;
-        let prepared = self.preparation.ready
-            && self.preparation.revision == context.revision
-            && same_bits(&self.preparation.plan, &receding.plan);
-        self.preparation.ready = false;
-        self.preparation.reference.clear();
-        self.preparation.reference.extend_from_slice(obs.reference);
-        let mut finite = true;
-        if !prepared {
-            finite = self.linearise(model, x0, &receding.plan);
-        } else if !same_bits(&self.preparation.state, x0) {
-            finite = rollout(
+        let prepared = self.preparation.take(context, receding);
+        let finite = match prepared {
+            Prepared::No => self.linearise(model, x0, &receding.plan),
+            Prepared::AtTheEstimate => true,
+            Prepared::OtherState => rollout(
                 model,
                 x0,
                 &receding.plan,
                 &mut self.states,
                 &mut self.outputs,
-            );
-        }
+            ),
+        };
         if !finite {
             return StepOutcome::failed(ControlStatus::NumericalFailure, 0);
         }
@@ -161,7 +109,7 @@ impl SqpSolver {
             outputs: &self.outputs,
             g: &self.g,
         };
-        if !(prepared && self.tracking_qp.update_outputs(&inputs)) {
+        if !(prepared != Prepared::No && self.tracking_qp.update_outputs(&inputs)) {
             // Assembled here: the solve below factorises it (no separate preparation).
             self.tracking_qp.assemble(&inputs);
         }

@@ -15,6 +15,7 @@ use super::proximal::Proximal;
 use super::settings::{HessianApproximation, NlpSolver, NmpcSettings};
 use crate::control::ControlStatus;
 use crate::control::levels::PriorityLevels;
+use crate::control::preparation::Preparation;
 use crate::control::step_solver::{PrepareContext, StepContext, StepOutcome, StepSolver};
 use crate::predict::{
     GradientBuffers, GradientMethod, MovePlan, PredictionDims, RecedingPlan, SensitivityBuffers,
@@ -80,7 +81,7 @@ pub struct SqpSolver {
     /// The hierarchical Gauss–Newton step in the scaled decisions.
     direction: Vec<f64>,
     /// The real-time iteration's preparation (`nlp_solver = "rti"`).
-    preparation: rti::Preparation,
+    preparation: Preparation,
     /// The proximal term around the sample's starting plan.
     proximal: Proximal,
     /// Its weight relative to the first QP's largest move diagonal (`proximal_weight`).
@@ -113,9 +114,9 @@ impl SqpSolver {
         let proximal = Proximal::new(&move_plan, d.n2, d.m);
         let proximal_weight = settings.proximal_weight_for(&tracking.move_weights);
         let preparation = if settings.nlp_solver == NlpSolver::Rti {
-            rti::Preparation::new(d.n, d.n2 * d.m, d.p)
+            Preparation::new(d.n, d.n2 * d.m, d.p)
         } else {
-            rti::Preparation::default()
+            Preparation::default()
         };
         Self {
             tracking,
