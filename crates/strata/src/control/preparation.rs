@@ -4,6 +4,21 @@
 
 use super::step_solver::{PrepareContext, StepContext};
 use crate::predict::{MovePlan, RecedingPlan};
+use crate::problem::{OutputLimit, Tracking};
+use crate::solve::qp::QpSolver;
+use crate::solve::{QpInputs, TrackingQp};
+
+/// The parts of the next sample's QP a preparation assembles besides its own state and plan.
+pub(crate) struct QpParts<'a> {
+    pub tracking: &'a Tracking,
+    pub limits: &'a [OutputLimit],
+    /// Relative diagonal shift of the move block of `H`.
+    pub regularisation: f64,
+    /// The base outputs along the prepared plan, from the predicted state.
+    pub outputs: &'a [f64],
+    /// `G` about them.
+    pub g: &'a [f64],
+}
 
 /// What a preparation left for the next feedback.
 #[derive(Debug, Clone, Default)]
@@ -69,9 +84,31 @@ impl Preparation {
         self.state.iter().all(|v| v.is_finite())
     }
 
-    /// Ends a preparation that succeeded, at the model's `revision`.
-    pub fn finish(&mut self, revision: u64) {
-        self.revision = revision;
+    /// Ends a preparation whose linearisation succeeded: the next sample's QP assembled about
+    /// the prediction (with the last references and this sample's offset: the feedback
+    /// refills the terms they enter) and, with the dense backend, factorised; ready at the
+    /// model's revision now.
+    pub fn finish(
+        &mut self,
+        context: &PrepareContext<'_>,
+        parts: QpParts<'_>,
+        tracking_qp: &mut TrackingQp,
+        qp: &mut QpSolver,
+    ) {
+        tracking_qp.assemble(&QpInputs {
+            tracking: parts.tracking,
+            bounds: &context.problem.bounds,
+            limits: parts.limits,
+            reference: &self.reference,
+            disturbance: context.offset,
+            previous_input: context.applied,
+            regularisation: parts.regularisation,
+            plan: &self.plan,
+            outputs: parts.outputs,
+            g: parts.g,
+        });
+        qp.prepare(&tracking_qp.qp);
+        self.revision = context.revision;
         self.ready = true;
     }
 

@@ -11,7 +11,7 @@ use super::settings::EpsacSettings;
 use super::workspace::EpsacWorkspace;
 use crate::control::ControlStatus;
 use crate::control::levels::{PriorityLevels, step_plan};
-use crate::control::preparation::{Preparation, Prepared};
+use crate::control::preparation::{Preparation, Prepared, QpParts};
 use crate::control::step_solver::{PrepareContext, StepContext, StepOutcome, StepSolver};
 use crate::model::DiscreteModel;
 use crate::predict::{
@@ -116,20 +116,14 @@ impl StepSolver for EpsacSolver {
                 1,
             );
         if finite {
-            ws.tracking.assemble(&QpInputs {
+            let parts = QpParts {
                 tracking: &self.tracking,
-                bounds: &problem.bounds,
                 limits: &self.limits,
-                reference: &preparation.reference,
-                disturbance: context.offset,
-                previous_input: context.applied,
                 regularisation: self.settings.tracking.hessian_regularisation,
-                plan: &preparation.plan,
                 outputs: &ws.outputs,
                 g: &ws.g,
-            });
-            self.qp.prepare(&ws.tracking.qp);
-            preparation.finish(context.revision);
+            };
+            preparation.finish(context, parts, &mut ws.tracking, &mut self.qp);
         }
         self.preparation = preparation;
         finite

@@ -21,7 +21,7 @@
 
 use super::SqpSolver;
 use crate::control::ControlStatus;
-use crate::control::preparation::Prepared;
+use crate::control::preparation::{Prepared, QpParts};
 use crate::control::step_solver::{PrepareContext, StepContext, StepOutcome};
 use crate::model::DiscreteModel;
 use crate::predict::{RecedingPlan, output_sensitivities_from_jacobians, rollout};
@@ -51,20 +51,14 @@ impl SqpSolver {
         let finite = preparation.begin(context, &self.move_plan)
             && self.linearise(model, &preparation.state, &preparation.plan);
         if finite {
-            self.tracking_qp.assemble(&QpInputs {
+            let parts = QpParts {
                 tracking: &self.tracking,
-                bounds: &problem.bounds,
                 limits: &self.limits,
-                reference: &preparation.reference,
-                disturbance: context.offset,
-                previous_input: context.applied,
                 regularisation: self.settings.tracking.hessian_regularisation,
-                plan: &preparation.plan,
                 outputs: &self.outputs,
                 g: &self.g,
-            });
-            self.qp.prepare(&self.tracking_qp.qp);
-            preparation.finish(context.revision);
+            };
+            preparation.finish(context, parts, &mut self.tracking_qp, &mut self.qp);
         }
         self.preparation = preparation;
         finite
