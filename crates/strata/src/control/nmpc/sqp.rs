@@ -34,10 +34,11 @@ use crate::solve::{QpInputs, TrackingQp};
 /// 2. the exact gradient by a discrete adjoint (or forward sensitivities), from the same step
 ///    Jacobians as `G` (one pass through the integrator per iterate);
 /// 3. the QP of the tracking objective with a Gauss–Newton Hessian (BFGS from it while
-///    Gauss–Newton is slow, [`HessianApproximation::Hybrid`]) or a damped BFGS one, plus the proximal term around the sample's starting plan
-///    ([`NmpcSettings::proximal_weight`]), and the `u`, `Δu` and linearised `y` bounds (hard
-///    rows or softened by slacks), with the QP rescue (more regularisation, then the
-///    interior-point backend) when the dense solve breaks down;
+///    Gauss–Newton is slow, [`HessianApproximation::Hybrid`]) or a damped BFGS one, plus the
+///    proximal term around the sample's starting plan ([`NmpcSettings::proximal_weight`]),
+///    and the `u`, `Δu` and linearised `y` bounds (hard rows or softened by slacks), with the
+///    QP rescue (more regularisation, then the interior-point backend) when the dense solve
+///    breaks down;
 /// 4. an Armijo backtracking line search on the merit function (objective + proximal term +
 ///    soft-bound cost + ℓ1 penalty on hard-bound violations beyond the QP's feasibility
 ///    tolerance);
