@@ -49,6 +49,7 @@ fn bad_settings_name_the_field() {
     for (keys, expected) in [
         ("gradient = \"reverse\"", "controller.gradient"),
         ("hessian = \"newton\"", "controller.hessian"),
+        ("step_test = \"residual\"", "controller.step_test"),
         ("tolerance = 0.0", "controller.tolerance"),
         ("kkt_tolerance = -1.0", "controller.kkt_tolerance"),
         ("hybrid_switch = 1.0", "controller.hybrid_switch"),
@@ -412,4 +413,44 @@ fn the_sqp_reports_its_stationarity_and_can_stop_on_it() {
         iterations(&stopped),
         iterations(&plain)
     );
+}
+
+/// The contraction step test (the default) stops once two full steps foretell that the new
+/// iterate is within the tolerance of the solution: on CSTR (b) (N2 = 200, Nu = 3, λ = 0,
+/// tolerance 1e-8), where Gauss–Newton converges linearly, the run takes fewer SQP iterations
+/// than with the step test alone, every step still `solved`, the inputs the same to 1e-6 of
+/// their ranges.
+#[test]
+fn the_contraction_test_saves_the_confirming_iteration() {
+    let text = include_str!("../../../scenarios/cstr/nmpc_setpoint_n200.toml");
+    let iterations = |t: &Trajectory| t.steps.iter().map(|s| s.iterations).sum::<usize>();
+    let contraction = run(text);
+    let step = run(&text.replacen(
+        "[controller.nmpc]\n",
+        "[controller.nmpc]\nstep_test = \"step\"\n",
+        1,
+    ));
+    for t in [&contraction, &step] {
+        assert!(t.steps.iter().all(|s| s.status == ControlStatus::Solved));
+    }
+    assert!(
+        iterations(&contraction) < iterations(&step),
+        "{} against {}",
+        iterations(&contraction),
+        iterations(&step)
+    );
+    let ranges = [32.0, 9000.0];
+    let largest = contraction
+        .steps
+        .iter()
+        .zip(&step.steps)
+        .flat_map(|(a, b)| {
+            a.input
+                .iter()
+                .zip(&b.input)
+                .zip(ranges)
+                .map(|((x, y), r)| (x - y).abs() / r)
+        })
+        .fold(0.0f64, f64::max);
+    assert!(largest < 1e-6, "inputs differ by {largest} of the range");
 }

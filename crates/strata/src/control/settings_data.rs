@@ -7,7 +7,7 @@ use std::time::Duration;
 use serde::de::{Deserialize, Deserializer, Error};
 
 use super::lmga::{InputPriority, Optimiser};
-use super::nmpc::{HessianApproximation, NlpSolver};
+use super::nmpc::{HessianApproximation, NlpSolver, StepTest};
 use crate::predict::{GradientMethod, SensitivityMethod};
 use crate::solve::qp::QpBackend;
 
@@ -37,6 +37,7 @@ choice_by_name!(SensitivityMethod, "lti, ltv, ltv_directional, perturbation");
 choice_by_name!(GradientMethod, "adjoint, forward");
 choice_by_name!(HessianApproximation, "hybrid, gauss_newton, bfgs");
 choice_by_name!(NlpSolver, "sqp, panoc, rti");
+choice_by_name!(StepTest, "contraction, step");
 choice_by_name!(QpBackend, "automatic, active_set, clarabel");
 
 impl<'de> Deserialize<'de> for Optimiser {

@@ -16,5 +16,5 @@ mod sqp;
 pub use controller::{NmpcController, NmpcSolver};
 pub use info::NmpcInfo;
 pub use panoc_solver::PanocSolver;
-pub use settings::{HessianApproximation, NlpSolver, NmpcSettings};
+pub use settings::{HessianApproximation, NlpSolver, NmpcSettings, StepTest};
 pub use sqp::SqpSolver;

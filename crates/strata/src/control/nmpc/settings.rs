@@ -50,6 +50,40 @@ impl HessianApproximation {
     }
 }
 
+/// When the SQP's step counts as converged.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum StepTest {
+    /// The step just taken, or the estimated distance of the new iterate to the solution,
+    /// is below the tolerance. The estimate is `θ/(1−θ)·‖Δ_k‖` with the contraction
+    /// `θ = ‖Δ_k‖/‖Δ_{k−1}‖ < 1` of two successive full steps: the stopping test of the
+    /// simplified Newton iteration (Hairer and Wanner, *Solving ODEs II*, IV.8), which holds
+    /// for a linearly converging iteration such as Gauss–Newton at an optimum of nonzero
+    /// residual. It saves the last QP, whose step only confirms what the two before it
+    /// foretold.
+    #[default]
+    Contraction,
+    /// The step just taken is below the tolerance (the new iterate is then about `θ` times
+    /// the tolerance from the solution).
+    Step,
+}
+
+impl StepTest {
+    /// `contraction` or `step`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Contraction => "contraction",
+            Self::Step => "step",
+        }
+    }
+
+    /// Parses [`as_str`](Self::as_str) names.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Self::Contraction, Self::Step]
+            .into_iter()
+            .find(|t| t.as_str() == name)
+    }
+}
+
 /// The solver of the single-shooting problem.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum NlpSolver {
@@ -118,6 +152,10 @@ pub struct NmpcSettings {
     /// inputs than tracked outputs — the proximal term of
     /// [`proximal_weight`](Self::proximal_weight) makes the optimum unique).
     pub tolerance: f64,
+    /// What is held to [`tolerance`](Self::tolerance): the step just taken, or the
+    /// estimated distance of the new iterate to the solution from the contraction of the
+    /// last two full steps (the default, [`StepTest::Contraction`]).
+    pub step_test: StepTest,
     /// The SQP also stops when the QP's stationarity residual `‖H·Ũ‖∞ = ‖∇J + Aᵀλ‖∞` (the
     /// Lagrangian's gradient in the scaled moves, the KKT measure) is at most this — after
     /// that iteration's step. Where the Gauss–Newton Hessian is nearly singular (λ = 0 with
@@ -161,6 +199,7 @@ impl Default for NmpcSettings {
             proximal_weight: None,
             max_iterations: 50,
             tolerance: 1e-6,
+            step_test: StepTest::Contraction,
             kkt_tolerance: None,
             armijo: 1e-4,
             min_step: 1e-6,

@@ -12,7 +12,7 @@ use super::bfgs::Bfgs;
 use super::info::NmpcInfo;
 use super::merit::{MeritTerms, merit};
 use super::proximal::Proximal;
-use super::settings::{HessianApproximation, NlpSolver, NmpcSettings};
+use super::settings::{HessianApproximation, NlpSolver, NmpcSettings, StepTest};
 use crate::control::ControlStatus;
 use crate::control::levels::PriorityLevels;
 use crate::control::preparation::Preparation;
@@ -265,6 +265,7 @@ impl StepSolver for SqpSolver {
         let mut use_bfgs = false;
         let mut bfgs_started = false;
         let mut previous_step = f64::INFINITY;
+        let mut previous_full_step = f64::INFINITY;
         let mut objective = merit(
             &terms,
             &self.outputs,
@@ -539,6 +540,20 @@ impl StepSolver for SqpSolver {
             use_bfgs = !(bfgs_started && alpha < 1.0)
                 && current > before - self.settings.hybrid_switch * before.abs()
                 && taken > self.settings.hybrid_rate * previous_step;
+            // The distance of the new iterate to the solution, estimated from the contraction
+            // of two successive full steps (`StepTest::Contraction`).
+            let full = alpha >= 1.0;
+            let contraction = taken / previous_full_step;
+            let remaining = if self.settings.step_test == StepTest::Contraction
+                && full
+                && previous_full_step.is_finite()
+                && contraction < 1.0
+            {
+                contraction / (1.0 - contraction) * taken
+            } else {
+                f64::INFINITY
+            };
+            previous_full_step = if full { taken } else { f64::INFINITY };
             previous_step = taken;
             let change = (self.info.objective - objective).abs();
             self.info.objective = objective;
@@ -554,7 +569,11 @@ impl StepSolver for SqpSolver {
                 .settings
                 .kkt_tolerance
                 .is_some_and(|t| stationarity <= t);
-            if termination.converged(alpha * step_norm) || flat || stationary {
+            if termination.converged(taken)
+                || termination.converged(remaining)
+                || flat
+                || stationary
+            {
                 return StepOutcome {
                     status: ControlStatus::Solved,
                     iterations: iteration,

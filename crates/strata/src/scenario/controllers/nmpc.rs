@@ -12,7 +12,8 @@
 //! hybrid_rate = 0.5                # hybrid: ... and longer than this fraction of the step before
 //! # proximal_weight = 1e-6         # pull towards the previous plan (default: 1e-6 if some move weight is 0, else 0)
 //! max_iterations = 50              # SQP iterations per sample
-//! tolerance = 1e-6                 # stop when the largest scaled step is below it
+//! tolerance = 1e-6                 # stop when the largest scaled step is below it ...
+//! step_test = "contraction"        # ... or the distance to the solution estimated from two full steps | step
 //! # kkt_tolerance = 1e-8           # or when the QP's stationarity residual ||H·U||inf is (default: none)
 //! armijo = 1e-4                    # sufficient decrease of the merit line search
 //! min_step = 1e-6                  # smallest step length tried
