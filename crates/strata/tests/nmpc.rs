@@ -454,3 +454,21 @@ fn the_contraction_test_saves_the_confirming_iteration() {
         .fold(0.0f64, f64::max);
     assert!(largest < 1e-6, "inputs differ by {largest} of the range");
 }
+
+/// do-mpc's CSTR example as the peers run it: T_R ≤ 140 is soft with the linear weight 100,
+/// and T_R rides on it. The QP's slack may end a rounding step below zero (its sign row holds
+/// to the feasibility tolerance); counted at its linear weight that slack once predicted a
+/// decrease of 4.7e-8 that no plan gives, and the line search failed the step
+/// (`not_converged` at 594 s). The prediction counts a negative slack as zero: every step
+/// ends `solved`.
+#[test]
+fn a_slack_below_zero_predicts_no_decrease() {
+    let trajectory = run(include_str!("../../../bench/peers/dompc_cstr.toml"));
+    let unsolved: Vec<_> = trajectory
+        .steps
+        .iter()
+        .filter(|s| s.status != ControlStatus::Solved)
+        .map(|s| (s.time, s.status))
+        .collect();
+    assert!(unsolved.is_empty(), "{unsolved:?}");
+}

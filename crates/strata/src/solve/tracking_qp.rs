@@ -127,6 +127,25 @@ impl TrackingQp {
         &self.scales
     }
 
+    /// The QP's objective at `point` (whose objective is `objective`) with every slack below
+    /// zero counted as zero. The slacks' sign rows hold to the QP's feasibility tolerance
+    /// only, and a slack just below zero would count its linear weight as a decrease that no
+    /// plan gives (do-mpc's example: a slack of −4.7e-10 at the linear weight 100 predicted
+    /// −4.7e-8 where the moves gave −5e-13, and the line search failed on it).
+    pub fn objective_with_nonnegative_slacks(&self, point: &[f64], objective: f64) -> f64 {
+        let qp = &self.qp;
+        let (cols, nv) = (self.moves(), qp.variables);
+        let mut value = objective;
+        for c in cols..nv {
+            let s = point[c];
+            if s < 0.0 {
+                // The slacks' block of H is diagonal and apart from the moves'.
+                value -= s * (0.5 * qp.hessian[c * nv + c] * s + qp.linear[c]);
+            }
+        }
+        value
+    }
+
     /// Number of move variables (the slacks follow them).
     pub fn moves(&self) -> usize {
         self.dims.cols()

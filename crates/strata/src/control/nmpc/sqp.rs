@@ -441,7 +441,10 @@ impl StepSolver for SqpSolver {
             self.info.active_constraints =
                 solution.multipliers.iter().filter(|v| **v != 0.0).count() as f64;
             let scaled = &solution.point[..cols];
-            let predicted = solution.objective.min(0.0);
+            let predicted = self
+                .tracking_qp
+                .objective_with_nonnegative_slacks(&solution.point, solution.objective)
+                .min(0.0);
             self.info.predicted_decrease = -predicted;
             let step_norm = scaled.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             self.info.largest_scaled_step = step_norm;
