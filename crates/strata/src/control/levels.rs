@@ -409,7 +409,10 @@ pub(crate) fn step_plan(
 }
 
 /// Puts a shifted stair-like plan back into the GA's decision space: `u(t+k) = u(t−1) +
-/// (Σ_{j≤k} β^j)·Δ` with `Δ = u(t) − u(t−1)` of the shifted plan (eq. (9)).
+/// (Σ_{j≤k} β^j)·Δ` with `Δ = u(t) − u(t−1)` of the shifted plan (eq. (9)), within the `Δu`
+/// bounds: where the applied `u(t−1)` was not the last answer (an operator, a clipping
+/// actuator, a shadow run beside the controller in charge), the shifted plan's first move may
+/// exceed them, and the plan would then start outside the reachable inputs.
 pub(crate) fn rebase_stair(
     plan: &mut [f64],
     move_plan: &MovePlan,
@@ -418,10 +421,55 @@ pub(crate) fn rebase_stair(
 ) {
     let m = previous_input.len();
     for l in 0..m {
-        let delta = plan[l] - previous_input[l];
+        let delta = bounds.input_rate[l].clamp(plan[l] - previous_input[l]);
         for k in 0..plan.len() / m {
             let v = previous_input[l] + move_plan.level_weight(l, k, 0) * delta;
             plan[k * m + l] = bounds.input[l].clamp(v);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bounds::Interval;
+    use crate::parametrize::StairLike;
+    use crate::problem::Horizon;
+
+    /// Where the applied `u(t−1)` was not the last answer, the shifted stair-like plan's first
+    /// move can exceed the `Δu` bounds: the plan is rebuilt with the largest move allowed, so
+    /// that it starts at a reachable input and keeps the stair's shape from there.
+    #[test]
+    fn a_rebased_stair_starts_at_a_reachable_input() {
+        let bounds = Bounds {
+            input: vec![Interval {
+                low: 20.0,
+                high: 80.0,
+            }],
+            input_rate: vec![Interval {
+                low: -5.0,
+                high: 5.0,
+            }],
+            output: vec![],
+        };
+        let move_plan = MovePlan::new(
+            &Parametrization::StairLike(StairLike::default()),
+            &Horizon::new(20, 1),
+            1,
+        );
+        // The controller's own plan shifted (it answered 44.9); the plant got 37.0.
+        let mut plan: Vec<f64> = (0..20).map(|k| 49.0 + 0.5 * k as f64).collect();
+        rebase_stair(&mut plan, &move_plan, &bounds, &[37.0]);
+        assert!((plan[0] - 42.0).abs() < 1e-12, "{}", plan[0]);
+        let mut sum = 0.0;
+        for (k, u) in plan.iter().enumerate() {
+            sum += 0.85f64.powi(k as i32);
+            let expected = (37.0 + 5.0 * sum).min(80.0);
+            assert!((u - expected).abs() < 1e-12, "u({k}) = {u}, not {expected}");
+        }
+        // A first move inside the bounds is kept as it is.
+        let mut inside: Vec<f64> = vec![40.0; 20];
+        rebase_stair(&mut inside, &move_plan, &bounds, &[37.0]);
+        assert!((inside[0] - 40.0).abs() < 1e-12, "{}", inside[0]);
     }
 }
