@@ -644,6 +644,22 @@ impl Controller {
         })
     }
 
+    /// Sets the input actually applied at the last sample where it was not the answer of
+    /// `step` (an operator in manual mode, a clipping actuator, another controller in charge):
+    /// the next step's `u(k−1)`, seen by the estimator and the move penalty. `u` is a sequence
+    /// in the order of `inputs`.
+    fn set_applied_input(&mut self, u: &Bound<'_, PyAny>) -> PyResult<()> {
+        let Self { online, buffer, .. } = self;
+        let online = online.get_mut().map_err(|_| {
+            StrataError::new_err("the controller failed in an earlier step; reset it")
+        })?;
+        let nu = online.inputs().len();
+        vector(u, "u", nu, buffer)?;
+        online
+            .set_applied_input(buffer)
+            .map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
     /// Prepares the next sample once the input of the last step is applied, while waiting
     /// for the next measurement: the preparation phase of a real-time iteration
     /// (`nlp_solver = "rti"`; the next `step` is then its feedback phase). Returns whether

@@ -295,6 +295,13 @@ class Controller:
         """
         return self._inner.prepare()
 
+    def set_applied_input(self, u) -> None:
+        """Sets the input actually applied at the last sample where it was not the answer of
+        ``step`` (an operator in manual mode, a clipping actuator, another controller in
+        charge): the next step's u(k−1), seen by the estimator and the move penalty. ``u`` is
+        a sequence in the order of ``inputs``."""
+        self._inner.set_applied_input(u)
+
     def reset(self, state: Optional[Dict[str, float]] = None) -> None:
         """Starts over as at construction; ``state`` (by name) replaces the initial state."""
         self._inner.reset(state)

@@ -163,3 +163,25 @@ def test_per_call_overhead_is_reported():
     samples.sort()
     print(f"\nper-call time of Controller.step on a schedule controller: median "
           f"{samples[len(samples) // 2]:.2f} µs (min {samples[0]:.2f})")
+
+
+def test_an_input_applied_in_place_of_the_answer_is_the_next_previous_input():
+    path = SCENARIOS / "two_tank" / "fig06.toml"
+    text = path.read_text()
+    exact = (
+        text.split("[controller]")[0]
+        + '[controller]\nkind = "epsac"\n\n[estimator]\nkind = "one_step_compensation"\n'
+    )
+    manual = strata.Controller.from_scenario(exact)
+    answered = strata.Controller.from_scenario(exact)
+    first = manual.step([80.0, 0.0]).u
+    answered.step([80.0, 0.0])
+    # The operator opens the valve to 37 % instead: the next answer is a move of at most the
+    # rate bound (5 %) from 37, not from the controller's own answer.
+    manual.set_applied_input([37.0])
+    nxt = manual.step([80.0, 0.0]).u
+    assert abs(nxt[0] - 37.0) <= 5.0 + 1e-9, nxt
+    assert nxt[0] != answered.step([80.0, 0.0]).u[0]
+    with pytest.raises(ValueError):
+        manual.set_applied_input([1.0, 2.0])
+    assert first[0] >= 20.0

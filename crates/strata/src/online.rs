@@ -161,6 +161,17 @@ impl OnlineController {
         &self.previous_input
     }
 
+    /// Sets the input actually applied at the last sample, `u(k−1)` of the next step, where it
+    /// was not this controller's answer: an operator in manual mode, an actuator that clipped
+    /// it, another controller in charge (bumpless transfer), or a shadow run beside a
+    /// controller that drives the plant. The estimator and the move penalty of the next step
+    /// see this input.
+    pub fn set_applied_input(&mut self, input: &[f64]) -> Result<(), ControlError> {
+        check_len("applied input", input, self.input_names.len())?;
+        self.previous_input.copy_from_slice(input);
+        Ok(())
+    }
+
     /// The result of the last step (status `open` and no input before the first).
     pub fn last(&self) -> &ControlOutput {
         &self.result
@@ -323,6 +334,24 @@ mod tests {
         assert!(e.starts_with("`measured` names `nope`; accepted: one of the plant parameters"));
         assert!(online.step(&[0.0, 0.5], Some(&[1.0])).is_err());
         assert_eq!(online.steps(), 0);
+    }
+
+    /// An input applied in place of the answer (manual mode, a clipped actuator) is the next
+    /// step's `u(k−1)`: the estimator and the move penalty see it, so the next answer differs
+    /// from that of a controller whose answer was applied.
+    #[test]
+    fn an_applied_input_other_than_the_answer_is_the_next_steps_previous_input() {
+        let (mut applied, mut answered) = (controller(), controller());
+        let first = applied.step(&[0.0, 0.5], None).unwrap().input.clone();
+        answered.step(&[0.0, 0.5], None).unwrap();
+        let other: Vec<f64> = first.iter().map(|u| u + 1.0).collect();
+        applied.set_applied_input(&other).unwrap();
+        assert_eq!(applied.previous_input(), &other[..]);
+        let a = applied.step(&[0.01, 0.5], None).unwrap().input.clone();
+        let b = answered.step(&[0.01, 0.5], None).unwrap().input.clone();
+        assert_ne!(a, b);
+        let e = applied.set_applied_input(&[1.0]).unwrap_err().to_string();
+        assert_eq!(e, "`applied input` has 1 entries, expected 2");
     }
 
     #[test]
