@@ -321,3 +321,29 @@ fn epsac_iterated_to_convergence_prepares_nothing() {
         "the iterated EPSAC has no preparation phase"
     );
 }
+
+/// A preparation assumes that the answer is applied. Where another input was applied
+/// (`set_applied_input`: manual mode, a clipping actuator), its rate rows and its predicted
+/// state start from the wrong `u(t−1)`: the feedback does not use it, and answers as a
+/// controller that never prepared.
+#[test]
+fn a_preparation_for_another_applied_input_is_not_used() {
+    use strata::online::OnlineController;
+    let text = rti(CSTR_N20);
+    let build = || {
+        OnlineController::from_scenario(Scenario::from_toml_str(&text, "rti.toml").unwrap())
+            .unwrap()
+    };
+    let (mut prepared, mut unprepared) = (build(), build());
+    let y = [2.14, 1.09, 114.2, 112.9];
+    let first = prepared.step(&y, None).unwrap().input.clone();
+    assert_eq!(unprepared.step(&y, None).unwrap().input, first);
+    assert!(prepared.prepare().unwrap());
+    let other = [first[0] - 3.0, first[1] + 500.0];
+    prepared.set_applied_input(&other).unwrap();
+    unprepared.set_applied_input(&other).unwrap();
+    let a = prepared.step(&y, None).unwrap().input.clone();
+    let b = unprepared.step(&y, None).unwrap().input.clone();
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&a), bits(&b));
+}

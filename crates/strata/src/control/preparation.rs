@@ -31,6 +31,9 @@ pub(crate) struct Preparation {
     pub plan: Vec<f64>,
     /// The model's revision at the preparation.
     revision: u64,
+    /// The input the preparation took as applied, `u(t−1)` of the next sample (its rate rows
+    /// and its predicted state start from it).
+    applied: Vec<f64>,
     /// The references of the last feedback (they assemble the prepared QP; the feedback
     /// refills the terms they enter).
     pub reference: Vec<f64>,
@@ -54,13 +57,14 @@ pub(crate) fn same_bits(a: &[f64], b: &[f64]) -> bool {
 }
 
 impl Preparation {
-    /// Buffers for `n` states, a plan of `len` values and `p` outputs.
-    pub fn new(n: usize, len: usize, p: usize) -> Self {
+    /// Buffers for `n` states, a plan of `len` values, `p` outputs and `m` inputs.
+    pub fn new(n: usize, len: usize, p: usize, m: usize) -> Self {
         Self {
             ready: false,
             state: vec![0.0; n],
             plan: vec![0.0; len],
             revision: 0,
+            applied: Vec::with_capacity(m),
             reference: vec![f64::NAN; p],
         }
     }
@@ -78,6 +82,8 @@ impl Preparation {
         problem
             .model
             .step(context.state, context.applied, &mut self.state);
+        self.applied.clear();
+        self.applied.extend_from_slice(context.applied);
         context
             .plan
             .shifted_into(move_plan, &problem.bounds, &mut self.plan);
@@ -113,11 +119,14 @@ impl Preparation {
     }
 
     /// At the feedback: whether the preparation holds for this sample (the same shifted plan
-    /// bit for bit, the model's runtime parameters unchanged) and how; it is used up either
-    /// way, and this sample's references are kept for the next preparation.
+    /// and applied input bit for bit — another input than the answer may have been applied,
+    /// and the rate rows start from it —, the model's runtime parameters unchanged) and how;
+    /// it is used up either way, and this sample's references are kept for the next
+    /// preparation.
     pub fn take(&mut self, context: &StepContext<'_>, receding: &RecedingPlan) -> Prepared {
         let holds = self.ready
             && self.revision == context.revision
+            && same_bits(&self.applied, context.observation.previous_input)
             && same_bits(&self.plan, &receding.plan);
         self.ready = false;
         self.reference.clear();

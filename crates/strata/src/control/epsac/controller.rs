@@ -62,7 +62,7 @@ impl PredictiveController<EpsacSolver> {
         let estimator = default_estimator(&problem, initial_state)?;
         let name = format!("epsac_{}", settings.sensitivity.as_str());
         let preparation = if settings.max_iterations == 1 {
-            Preparation::new(dims.n, dims.n2 * dims.m, dims.p)
+            Preparation::new(dims.n, dims.n2 * dims.m, dims.p, dims.m)
         } else {
             Preparation::default()
         };

@@ -115,7 +115,7 @@ impl SqpSolver {
         let proximal = Proximal::new(&move_plan, d.n2, d.m);
         let proximal_weight = settings.proximal_weight_for(&tracking.move_weights);
         let preparation = if settings.nlp_solver == NlpSolver::Rti {
-            Preparation::new(d.n, d.n2 * d.m, d.p)
+            Preparation::new(d.n, d.n2 * d.m, d.p, d.m)
         } else {
             Preparation::default()
         };
