@@ -131,6 +131,20 @@ int32_t strata_controller_step(struct StrataController *ctl,
                                enum StrataStatus *status);
 
 /**
+ * Sets the `nu` inputs actually applied at the last sample where they were not the answer of
+ * [`strata_controller_step`] (an operator in manual mode, a clipping actuator, another
+ * controller in charge): the next step's `u(k−1)`, seen by the estimator, the move penalty
+ * and the rate bounds. Returns [`STRATA_OK`], or an error code with the message in
+ * [`strata_controller_last_error`] (nothing is changed then).
+ *
+ * # Safety
+ * `ctl` is NULL or a controller of this library; `u` is valid for `nu` values.
+ */
+int32_t strata_controller_set_applied_input(struct StrataController *ctl,
+                                            const double *u,
+                                            size_t nu);
+
+/**
  * Prepares the next sample after the input of the last [`strata_controller_step`] was
  * applied and before the next measurement arrives: the preparation phase of a real-time
  * iteration (`nlp_solver = "rti"`; the next step is then its feedback phase). Optional and

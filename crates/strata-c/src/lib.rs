@@ -265,6 +265,46 @@ pub unsafe extern "C" fn strata_controller_step(
     }
 }
 
+/// Sets the `nu` inputs actually applied at the last sample where they were not the answer of
+/// [`strata_controller_step`] (an operator in manual mode, a clipping actuator, another
+/// controller in charge): the next step's `u(k−1)`, seen by the estimator, the move penalty
+/// and the rate bounds. Returns [`STRATA_OK`], or an error code with the message in
+/// [`strata_controller_last_error`] (nothing is changed then).
+///
+/// # Safety
+/// `ctl` is NULL or a controller of this library; `u` is valid for `nu` values.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn strata_controller_set_applied_input(
+    ctl: *mut StrataController,
+    u: *const f64,
+    nu: usize,
+) -> i32 {
+    if ctl.is_null() {
+        return STRATA_INVALID_ARGUMENT;
+    }
+    // SAFETY: a controller of this library, not used elsewhere during the call.
+    let ctl = unsafe { &mut *ctl };
+    let outcome = catch_unwind(AssertUnwindSafe(|| {
+        let inputs = ctl.online.inputs().len();
+        if nu != inputs {
+            return Err(format!("`u` has {nu} values; accepted: {inputs}"));
+        }
+        // SAFETY: `u` is valid for `nu` values by the caller's contract.
+        let Some(u) = (unsafe { slice(u, nu) }) else {
+            return Err("a NULL pointer with a nonzero count".into());
+        };
+        ctl.online.set_applied_input(u).map_err(|e| e.to_string())
+    }));
+    match outcome {
+        Ok(Ok(())) => STRATA_OK,
+        Ok(Err(message)) => {
+            ctl.last_error = c_string(&message);
+            STRATA_INVALID_ARGUMENT
+        }
+        Err(_) => STRATA_INTERNAL_ERROR,
+    }
+}
+
 /// Prepares the next sample after the input of the last [`strata_controller_step`] was
 /// applied and before the next measurement arrives: the preparation phase of a real-time
 /// iteration (`nlp_solver = "rti"`; the next step is then its feedback phase). Optional and
@@ -591,6 +631,30 @@ mod tests {
         assert!(u.iter().all(|v| v.is_finite()));
         assert_eq!(step(&[f64::NAN, 0.5], &mut u, &mut status), STRATA_OK);
         assert!(u.iter().all(|v| v.is_finite()));
+        // An input applied in place of the answer: its size is checked, and it is the next
+        // step's u(k−1).
+        let applied = [u[0] + 1.0, u[1]];
+        // SAFETY: `applied` is valid for 1 and for 2 values.
+        unsafe {
+            assert_eq!(
+                strata_controller_set_applied_input(ctl, applied.as_ptr(), 1),
+                STRATA_INVALID_ARGUMENT
+            );
+            assert_eq!(last_error(ctl), "`u` has 1 values; accepted: 2");
+            assert_eq!(
+                strata_controller_set_applied_input(ctl, std::ptr::null(), 2),
+                STRATA_INVALID_ARGUMENT
+            );
+            assert_eq!(
+                strata_controller_set_applied_input(ctl, applied.as_ptr(), 2),
+                STRATA_OK
+            );
+            assert_eq!(
+                (*ctl).online.previous_input(),
+                &applied[..],
+                "the applied input is u(k−1)"
+            );
+        }
         // SAFETY: a controller of this library.
         assert_eq!(unsafe { strata_controller_reset(ctl) }, STRATA_OK);
         let mut name = [0 as c_char; 8];

@@ -241,6 +241,35 @@ fn garbage_unknown_names_and_oversized_lines_are_answered_and_the_connection_kep
     assert_eq!(answer["sample"], 1);
 }
 
+/// `applied` names the inputs actually applied at the last sample where they were not the
+/// answer (manual mode, a clipping actuator): the next step starts from them. Every input must
+/// be given, each a finite number; a refused request changes nothing.
+#[test]
+fn an_applied_input_other_than_the_answer_is_the_next_steps_previous_input() {
+    let server = serve(ROBOT, &[]);
+    let mut client = Client::connect(&server.address);
+    let second = |client: &mut Client, applied: Option<Value>| {
+        assert_eq!(client.send(&json!({"reset": true}))["reset"], true);
+        let first = client.send(&step_request());
+        assert_eq!(first["status"], "solved", "{first}");
+        let mut request = json!({"y": {"phi": 0.01, "r": 0.5}});
+        if let Some(applied) = applied {
+            request["applied"] = applied;
+        }
+        client.send(&request)
+    };
+    let answered = second(&mut client, None);
+    let manual = second(&mut client, Some(json!({"T1": 3.0, "T2": -2.0})));
+    assert_eq!(manual["status"], "solved", "{manual}");
+    assert_ne!(manual["u"], answered["u"]);
+    let missing = second(&mut client, Some(json!({"T1": 3.0})));
+    assert_eq!(error_code(&missing), "bad_request", "{missing}");
+    let unknown = second(&mut client, Some(json!({"T1": 3.0, "T3": 1.0})));
+    assert_eq!(error_code(&unknown), "unknown_name", "{unknown}");
+    let alone = client.send(&json!({"applied": {"T1": 3.0, "T2": -2.0}}));
+    assert_eq!(error_code(&alone), "bad_request", "{alone}");
+}
+
 #[test]
 fn a_client_that_disconnects_mid_message_does_not_stop_the_others() {
     let server = serve(ROBOT, &[]);

@@ -238,6 +238,8 @@ struct Request {
     reference: Option<BTreeMap<String, Option<f64>>>,
     measured: Option<BTreeMap<String, f64>>,
     state: Option<BTreeMap<String, f64>>,
+    /// The inputs actually applied at the last sample, where they were not the answer.
+    applied: Option<BTreeMap<String, f64>>,
 }
 
 /// An error answer.
@@ -422,10 +424,14 @@ fn answer(line: &[u8], shared: &Shared, authenticated: &mut bool) -> Result<Stri
         return Ok(json!({"reset": true, "sample": 0}).to_string());
     }
     if request.y.is_none() {
-        if request.reference.is_some() || request.measured.is_some() || request.state.is_some() {
+        if request.reference.is_some()
+            || request.measured.is_some()
+            || request.state.is_some()
+            || request.applied.is_some()
+        {
             return Err(failure(
                 "bad_request",
-                "references, measured disturbances and a state come with the measurements `y` of a sample; accepted: {\"y\": {…}, \"reference\": {…}, \"measured\": {…}}",
+                "references, measured disturbances, a state and applied inputs come with the measurements `y` of a sample; accepted: {\"y\": {…}, \"reference\": {…}, \"measured\": {…}, \"applied\": {…}}",
             ));
         }
         return match (request.ping, request.token) {
@@ -489,6 +495,34 @@ fn step(plant: &mut Plant, request: &Request) -> Result<String, Failure> {
             ));
         }
     }
+    let applied = match &request.applied {
+        None => None,
+        Some(by_name) => {
+            check_names("applied", by_name.keys(), online.inputs(), "inputs")?;
+            let mut applied = Vec::with_capacity(online.inputs().len());
+            for name in online.inputs() {
+                match by_name.get(name) {
+                    Some(v) if v.is_finite() => applied.push(*v),
+                    Some(_) => {
+                        return Err(failure(
+                            "bad_request",
+                            format!("`applied.{name}` is not a finite number; accepted: a number"),
+                        ));
+                    }
+                    None => {
+                        return Err(failure(
+                            "bad_request",
+                            format!(
+                                "`applied` has no `{name}`; accepted: every input ({})",
+                                online.inputs().join(", ")
+                            ),
+                        ));
+                    }
+                }
+            }
+            Some(applied)
+        }
+    };
     let state = match &request.state {
         None => None,
         Some(by_name) => {
@@ -510,6 +544,11 @@ fn step(plant: &mut Plant, request: &Request) -> Result<String, Failure> {
     }
     for (name, value) in request.measured.iter().flatten() {
         let _ = online.set_measured(name, *value);
+    }
+    if let Some(applied) = &applied {
+        online
+            .set_applied_input(applied)
+            .map_err(|e| failure("bad_request", e.to_string()))?;
     }
     let super::Stepped { sample, compute_us } = plant
         .step(state.as_deref())
