@@ -44,6 +44,15 @@ fn cost(t: &Trajectory) -> f64 {
     RunComparison::of(t, &bounds, &gamma, &[0.01, 0.01]).cost
 }
 
+/// `(time, status, iterations)` of the steps that did not end `solved`.
+fn unsolved(t: &Trajectory) -> Vec<(f64, ControlStatus, usize)> {
+    t.steps
+        .iter()
+        .filter(|s| s.status != ControlStatus::Solved)
+        .map(|s| (s.time, s.status, s.iterations))
+        .collect()
+}
+
 #[test]
 fn bad_settings_name_the_field() {
     for (keys, expected) in [
@@ -127,13 +136,8 @@ fn the_sqp_solves_every_step_on_an_active_hard_output_bound() {
     // At the bound the QP leaves its linearised row within its feasibility tolerance; the
     // merit does not count that, so the line search accepts the QP's steps there.
     let sqp = run(&with_hard_bound(ROBOT));
-    let unsolved: Vec<f64> = sqp
-        .steps
-        .iter()
-        .filter(|s| s.status != ControlStatus::Solved)
-        .map(|s| s.time)
-        .collect();
-    assert!(unsolved.is_empty(), "unsolved at t = {unsolved:?}");
+    let unsolved = unsolved(&sqp);
+    assert!(unsolved.is_empty(), "unsolved: {unsolved:?}");
     let highest = sqp
         .steps
         .iter()
@@ -292,12 +296,7 @@ fn nmpc_solves_every_step_of_the_rank_deficient_cases_with_its_defaults() {
         ("do-mpc's example", rank_deficient_do_mpc("")),
     ] {
         let trajectory = run(&text);
-        let unsolved: Vec<_> = trajectory
-            .steps
-            .iter()
-            .filter(|s| s.status != ControlStatus::Solved)
-            .map(|s| (s.time, s.status, s.iterations))
-            .collect();
+        let unsolved = unsolved(&trajectory);
         assert!(unsolved.is_empty(), "{label}: {unsolved:?}");
         assert!(
             trajectory.len() >= 30,
@@ -338,12 +337,7 @@ fn the_hybrid_hessian_solves_the_steps_gauss_newton_leaves_at_the_cap() {
     let plain = run(&gauss_newton);
     let hybrid = run(&plant.text);
     assert!(at_cap(&plain) > 0, "Gauss-Newton alone reached no cap here");
-    let unsolved: Vec<_> = hybrid
-        .steps
-        .iter()
-        .filter(|s| s.status != ControlStatus::Solved)
-        .map(|s| (s.time, s.status))
-        .collect();
+    let unsolved = unsolved(&hybrid);
     assert!(unsolved.is_empty(), "hybrid: {unsolved:?}");
     let bfgs: f64 = hybrid
         .steps
@@ -431,7 +425,7 @@ fn the_contraction_test_saves_the_confirming_iteration() {
         1,
     ));
     for t in [&contraction, &step] {
-        assert!(t.steps.iter().all(|s| s.status == ControlStatus::Solved));
+        assert!(unsolved(t).is_empty(), "{:?}", unsolved(t));
     }
     assert!(
         iterations(&contraction) < iterations(&step),
@@ -464,11 +458,6 @@ fn the_contraction_test_saves_the_confirming_iteration() {
 #[test]
 fn a_slack_below_zero_predicts_no_decrease() {
     let trajectory = run(include_str!("../../../bench/peers/dompc_cstr.toml"));
-    let unsolved: Vec<_> = trajectory
-        .steps
-        .iter()
-        .filter(|s| s.status != ControlStatus::Solved)
-        .map(|s| (s.time, s.status))
-        .collect();
+    let unsolved = unsolved(&trajectory);
     assert!(unsolved.is_empty(), "{unsolved:?}");
 }
