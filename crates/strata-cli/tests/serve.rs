@@ -383,9 +383,14 @@ fn a_step_past_its_budget_answers_near_its_deadline_with_out_of_time() {
         "c_A": 2.140210530131945, "c_B": 1.0903043613295518,
         "theta": 114.1910844205971, "theta_K": 112.90659291081488,
     }});
-    // Past the budget, in ms: the client's round trip and the server's compute time.
+    // Past the budget, in ms: the client's round trip and the server's compute time. Each
+    // sample starts over (`reset`) from the setpoint change, which takes several iterations:
+    // a step that converges in its first iteration is `solved` even past the budget (the
+    // budget is checked between iterations), as the inputs pinned at their bounds after some
+    // samples of this request do.
     let (mut round_trip, mut compute) = (Vec::new(), Vec::new());
     for _ in 0..8 {
+        assert_eq!(client.send(&json!({"reset": true}))["sample"], 0);
         let started = std::time::Instant::now();
         let answer = client.send(&request);
         let elapsed = started.elapsed().as_secs_f64();
