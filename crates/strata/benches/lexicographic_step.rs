@@ -6,6 +6,8 @@
 //!   one-step compensation), the lexicographic QP of the goals' residuals in each iteration;
 //! - `nmpc/fig06`: lexicographic NMPC (hierarchical Gauss–Newton steps, lexicographic line
 //!   search) on the same problem;
+//! - `epsac_fig06_qp`, `nmpc_fig06_qp`: the same with `level_solver = "qp"`, every level by its
+//!   QP instead of exactly over the plan's one decision;
 //!
 //! and the CSTR's three levels over two inputs (`scenarios/cstr/lmga_two_inputs_prioritised.toml`,
 //! 90 samples) by the LMGA as shipped and by lexicographic NMPC over the same stair-like plan
@@ -46,6 +48,24 @@ fn cases() -> Vec<(&'static str, String, usize)> {
         (
             "nmpc_fig06",
             with_controller(FIG06, "kind = \"nmpc\"", ga_estimator),
+            150,
+        ),
+        (
+            "epsac_fig06_qp",
+            with_controller(
+                FIG06,
+                "kind = \"epsac\"\nlevel_solver = \"qp\"",
+                ga_estimator,
+            ),
+            150,
+        ),
+        (
+            "nmpc_fig06_qp",
+            with_controller(
+                FIG06,
+                "kind = \"nmpc\"\nlevel_solver = \"qp\"",
+                ga_estimator,
+            ),
             150,
         ),
         ("lmga_cstr", CSTR.to_string(), 90),
@@ -103,7 +123,7 @@ fn main() {
     criterion.final_summary();
     let per_step = |name: &str, steps: usize| median_ns(name).map(|ns| ns / steps as f64 / 1e3);
     for (name, _, steps) in cases() {
-        let reference = if name.ends_with("fig06") {
+        let reference = if name.contains("fig06") {
             "lmga_fig06"
         } else {
             "lmga_cstr"

@@ -13,9 +13,10 @@ use strata::control::ControlStatus;
 use strata::problem::{
     ExtremumSense, Goal, GoalKind, GoalSignal, HorizonView, ResidualBand, ResidualOrder, Setpoint,
 };
+use strata::sim::Trajectory;
 use strata::solve::qp::{QpBackend, QpSettings, QpSolver};
 use strata::solve::{
-    LexicographicProblem, LexicographicSolver, LexicographicStatus, PriorityTolerance,
+    LevelSolver, LexicographicProblem, LexicographicSolver, LexicographicStatus, PriorityTolerance,
 };
 
 /// A random goal of kind `kind` (0 range, 1 setpoint, 2 setpoint with tolerance, 3 minimise,
@@ -204,6 +205,107 @@ proptest! {
                     break;
                 }
             }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 300,
+        rng_seed: RngSeed::Fixed(0x1e5_0002),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
+
+    /// Over one decision with squared goals only, the exact path (the edges of each level's
+    /// piecewise linear derivative) and the QPs with one slack per term give every level the
+    /// same `J` and the same point; critical terms and hard bounds narrow the interval alike.
+    #[test]
+    fn one_decision_levels_are_minimised_exactly_as_their_qps(
+        seed in 0u64..1_000_000,
+        levels in 1usize..5,
+        bound in 0.2f64..3.0,
+        critical in proptest::bool::ANY,
+    ) {
+        let mut terms = random_problem(seed, 1, levels);
+        for term in &mut terms {
+            if term.4 == ResidualOrder::Linear {
+                // An upper bound of the same edge, squared.
+                term.4 = ResidualOrder::Squared;
+            }
+        }
+        let mut problem = build(1, levels, &terms, bound);
+        if critical {
+            // A critical band the bounds may or may not meet.
+            problem.push_term(0, 0.3, ResidualBand { sample: 0, low: -0.5, high: 0.5 }, 1.0,
+                ResidualOrder::Squared, true)[0] = 1.0;
+        }
+        let tolerance = PriorityTolerance { relative: 1e-6, absolute: 1e-6 };
+        let mut exact = LexicographicSolver::new(tolerance);
+        let mut by_qp = LexicographicSolver::new(tolerance).with_level_solver(LevelSolver::Qp);
+        let (mut qp_a, mut qp_b) = (qp(), qp());
+        let a = exact.solve(&problem, &mut qp_a, None).clone();
+        let b = by_qp.solve(&problem, &mut qp_b, None).clone();
+        prop_assert_eq!(a.status, b.status, "{:?} {:?}", a, b);
+        prop_assert_eq!(b.exact_levels, 0);
+        prop_assert_eq!(a.qps + a.exact_levels, b.qps, "{:?} {:?}", a, b);
+        if a.status != LexicographicStatus::Solved {
+            return Ok(());
+        }
+        for (l, (x, y)) in a.levels.iter().zip(&b.levels).enumerate() {
+            prop_assert!(
+                (x.violation - y.violation).abs() <= 1e-7 * (1.0 + y.violation),
+                "level {}: exact {:?}, QP {:?}", l + 1, a, b
+            );
+            prop_assert_eq!(x.met, y.met, "level {}: {:?} {:?}", l + 1, a, b);
+        }
+        prop_assert!((a.point[0] - b.point[0]).abs() <= 1e-5, "{:?} {:?}", a.point, b.point);
+        prop_assert!(a.point[0].abs() <= bound * (1.0 + 1e-12), "{:?}", a.point);
+    }
+}
+
+/// The exact path is taken where it applies: the stair-like plan of Fig. 6 (one decision,
+/// squared goals) minimises its levels without a QP, and its closed loop is the QPs' to
+/// rounding; `level_solver = "qp"` keeps the QPs.
+#[test]
+fn fig06_by_the_exact_one_decision_path_is_the_qps_closed_loop() {
+    let run = |controller: &str| {
+        let text = fig06_with(controller);
+        let scenario = strata::scenario::Scenario::from_toml_str(&text, "fig06.toml")
+            .expect("the scenario parses");
+        let mut built = scenario.build().expect("it builds");
+        let outcome = built.run(&mut |_, _| {});
+        assert!(outcome.error.is_none(), "{:?}", outcome.error);
+        outcome.trajectory
+    };
+    for kind in ["epsac", "nmpc"] {
+        let exact = run(&format!("kind = \"{kind}\""));
+        let qps = run(&format!("kind = \"{kind}\"\nlevel_solver = \"qp\""));
+        assert_eq!(exact.len(), qps.len());
+        let mut worst = 0.0f64;
+        for (a, b) in exact.steps.iter().zip(&qps.steps) {
+            assert_eq!(a.status, b.status, "{kind} at {} s", a.time);
+            for (x, y) in a.outputs.iter().zip(&b.outputs) {
+                worst = worst.max((x - y).abs());
+            }
+        }
+        // Measured: 7e-15 (EPSAC) and 1.4e-14 (NMPC), the rounding of the two minimisers.
+        assert!(worst < 1e-9, "{kind}: outputs differ by {worst:e} %");
+        let qp_iterations = |t: &Trajectory| {
+            t.diagnostic("qp_iterations")
+                .expect("qp_iterations")
+                .iter()
+                .sum::<f64>()
+        };
+        assert_eq!(
+            qp_iterations(&exact),
+            0.0,
+            "{kind}: a level fell back to its QP"
+        );
+        assert!(qp_iterations(&qps) > 0.0, "{kind}");
+        for t in [&exact, &qps] {
+            let met = t.diagnostic("level.2.met").expect("level 2");
+            assert_eq!(met.last().copied(), Some(1.0), "{kind}");
         }
     }
 }
@@ -501,6 +603,10 @@ fn bad_priority_settings_are_refused_naming_the_field() {
                 "range = [40.0, 60.0], order = 3 }",
             ),
             "problem.levels[0].goals[0].order",
+        ),
+        (
+            fig06_with("kind = \"nmpc\"\nlevel_solver = \"simplex\""),
+            "level_solver",
         ),
         (
             fig06_with("kind = \"epsac\"")

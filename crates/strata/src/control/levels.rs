@@ -16,7 +16,9 @@ use crate::problem::{
     Bounds, ControlProblem, Goal, GoalSignal, InLevelRule, OutputLimit, Priorities, ResidualBand,
 };
 use crate::solve::qp::QpSolver;
-use crate::solve::{LevelOutcome, LexicographicProblem, LexicographicSolver, PriorityTolerance};
+use crate::solve::{
+    LevelOutcome, LevelSolver, LexicographicProblem, LexicographicSolver, PriorityTolerance,
+};
 
 /// Levels reported as `diag.level.N.violation` / `diag.level.N.met` columns (the first ones;
 /// a problem with more levels is solved in full, its deeper levels are not reported).
@@ -73,6 +75,7 @@ impl PriorityLevels {
         bounds: &Bounds,
         dims: PredictionDims,
         tolerance: PriorityTolerance,
+        method: LevelSolver,
     ) -> Result<Self, ControlError> {
         if priorities.rule != InLevelRule::WeightedObjective
             && priorities.levels.iter().any(|l| l.goals.len() > 1)
@@ -124,7 +127,7 @@ impl PriorityLevels {
             levels,
             hard_outputs,
             problem: LexicographicProblem::new(dims.cols(), levels),
-            solver: LexicographicSolver::new(tolerance),
+            solver: LexicographicSolver::new(tolerance).with_level_solver(method),
             outcomes: Vec::with_capacity(levels),
         })
     }
@@ -161,12 +164,13 @@ impl PriorityLevels {
         bounds: &Bounds,
         dims: PredictionDims,
         tolerance: PriorityTolerance,
+        method: LevelSolver,
         qp: &mut QpSolver,
     ) -> Result<Option<Box<Self>>, ControlError> {
         let Some(priorities) = priorities else {
             return Ok(None);
         };
-        let levels = Self::new(priorities, limits, bounds, dims, tolerance)?;
+        let levels = Self::new(priorities, limits, bounds, dims, tolerance, method)?;
         let (variables, rows) = levels.largest(dims, bounds);
         qp.reserve(variables, rows);
         Ok(Some(Box::new(levels)))

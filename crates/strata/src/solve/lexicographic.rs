@@ -43,6 +43,33 @@ use crate::error::ControlError;
 use crate::problem::{ResidualBand, ResidualOrder};
 use crate::solve::qp::{QpBackend, QpProblem, QpRescue, QpSolver, QpStatus};
 
+mod one_decision;
+
+/// How each level of a lexicographic solve is minimised (`level_solver`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LevelSolver {
+    /// A plan of one decision (the stair-like plan of one input) whose goals are all squared
+    /// (ranges, setpoints): each level minimised exactly over the interval the hard rows and
+    /// the higher levels leave, from the edges of its piecewise linear derivative, the same
+    /// minimiser as the level's QP without its slacks; any other problem, or a level that
+    /// arithmetic leaves undecided, by the QP.
+    #[default]
+    Automatic,
+    /// Every level by its QP (one slack per goal sample).
+    Qp,
+}
+
+impl LevelSolver {
+    /// The setting's name in a scenario file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Automatic => "automatic",
+            Self::Qp => "qp",
+        }
+    }
+}
+
 /// How much a lower level may cost a higher one: after level `k`, each of its residuals may
 /// grow to `|r*|·(1 + relative) + absolute` (the sum of its linear terms likewise), and a
 /// level counts as met when every residual is within `absolute`.
@@ -135,6 +162,8 @@ pub struct LexicographicProblem {
     decisions: usize,
     levels: usize,
     terms: Vec<Term>,
+    /// Per level, its terms in the order they were added.
+    by_level: Vec<Vec<usize>>,
     gradients: Vec<f64>,
     hard: Vec<f64>,
     hard_lower: Vec<f64>,
@@ -154,6 +183,8 @@ impl LexicographicProblem {
         self.decisions = decisions;
         self.levels = levels;
         self.terms.clear();
+        self.by_level.iter_mut().for_each(Vec::clear);
+        self.by_level.resize_with(levels, Vec::new);
         self.gradients.clear();
         self.hard.clear();
         self.hard_lower.clear();
@@ -188,6 +219,11 @@ impl LexicographicProblem {
         order: ResidualOrder,
         critical: bool,
     ) -> &mut [f64] {
+        if level >= self.by_level.len() {
+            // A level beyond `levels` is never solved; kept so that the indices stay valid.
+            self.by_level.resize_with(level + 1, Vec::new);
+        }
+        self.by_level[level].push(self.terms.len());
         self.terms.push(Term {
             level,
             constant,
@@ -241,8 +277,9 @@ impl LexicographicProblem {
     /// The objective `J` of `level` at `x` (critical terms excluded) and the largest `|r|`.
     pub fn level_objective(&self, level: usize, x: &[f64]) -> (f64, f64) {
         let (mut j, mut worst) = (0.0, 0.0f64);
-        for (t, term) in self.terms.iter().enumerate() {
-            if term.level == level && !term.critical {
+        for &t in &self.by_level[level] {
+            let term = &self.terms[t];
+            if !term.critical {
                 let r = self.residual(t, x);
                 j += term.weight * term.order.cost(r);
                 worst = worst.max(r.abs());
@@ -308,6 +345,8 @@ pub struct LexicographicSolution {
     pub levels: Vec<LevelOutcome>,
     /// QPs solved.
     pub qps: usize,
+    /// Levels minimised exactly over one decision, without a QP ([`LevelSolver::Automatic`]).
+    pub exact_levels: usize,
     /// QP iterations over the solve.
     pub qp_iterations: usize,
     /// The last QP's status code ([`QpStatus::code`]; NaN when no QP ran).
@@ -321,7 +360,10 @@ pub struct LexicographicSolution {
 pub struct LexicographicSolver {
     tolerance: PriorityTolerance,
     regularisation: f64,
+    method: LevelSolver,
     qp: QpProblem,
+    /// The buffers of the one-decision path.
+    line: one_decision::LineBuffers,
     /// Per term: the widening of its band once its level is fixed (NaN: not fixed).
     fixed: Vec<f64>,
     /// Per level: the bound on the total of its linear terms once fixed (NaN: not fixed).
@@ -343,12 +385,15 @@ const NONE: usize = usize::MAX;
 const VACUOUS: usize = usize::MAX - 1;
 
 impl LexicographicSolver {
-    /// A solver with `tolerance` (validate it first) and [`LEXICOGRAPHIC_REGULARISATION`].
+    /// A solver with `tolerance` (validate it first), [`LEXICOGRAPHIC_REGULARISATION`] and
+    /// [`LevelSolver::Automatic`].
     pub fn new(tolerance: PriorityTolerance) -> Self {
         Self {
             tolerance,
             regularisation: LEXICOGRAPHIC_REGULARISATION,
+            method: LevelSolver::Automatic,
             qp: QpProblem::new(0, 0),
+            line: one_decision::LineBuffers::default(),
             fixed: Vec::new(),
             linear_total: Vec::new(),
             slack: Vec::new(),
@@ -359,9 +404,20 @@ impl LexicographicSolver {
         }
     }
 
+    /// The solver with its levels minimised by `method`.
+    pub fn with_level_solver(mut self, method: LevelSolver) -> Self {
+        self.method = method;
+        self
+    }
+
     /// The tolerance in use.
     pub fn tolerance(&self) -> PriorityTolerance {
         self.tolerance
+    }
+
+    /// How the levels are minimised.
+    pub fn level_solver(&self) -> LevelSolver {
+        self.method
     }
 
     /// The size `(variables, rows)` of the largest level QP of `problem`.
@@ -393,6 +449,7 @@ impl LexicographicSolver {
             point: Vec::new(),
             levels: Vec::new(),
             qps: 0,
+            exact_levels: 0,
             qp_iterations: 0,
             qp_status: f64::NAN,
             qp_rescue: 0,
@@ -402,18 +459,24 @@ impl LexicographicSolver {
         solution.point.resize(n, 0.0);
         solution.levels.clear();
         solution.qps = 0;
+        solution.exact_levels = 0;
         solution.qp_iterations = 0;
         solution.qp_status = f64::NAN;
         solution.qp_rescue = 0;
         // x = 0 (the base plan) is the starting point; a level already met there is skipped
         // only once the hard rows and the critical terms are known to hold.
         let mut feasible = problem.hard_violation(&solution.point) <= FEASIBILITY;
+        // The one-decision path: the interval the hard rows, the critical terms and the levels
+        // fixed so far leave (`None`: empty, or another path; the QP decides).
+        let mut interval = (self.method == LevelSolver::Automatic
+            && one_decision::applies(problem))
+        .then(|| one_decision::hard_interval(problem))
+        .flatten();
         for level in 0..problem.levels {
             let (before, _) = problem.level_objective(level, &solution.point);
-            let has_terms = problem
-                .terms
+            let has_terms = problem.by_level[level]
                 .iter()
-                .any(|t| t.level == level && !t.critical);
+                .any(|t| !problem.terms[*t].critical);
             let stopped = !matches!(solution.status, LexicographicStatus::Solved);
             // Already optimal (J = 0 is the least J), or nothing to optimise once a feasible
             // point is known.
@@ -422,6 +485,14 @@ impl LexicographicSolver {
             } else if !stopped {
                 if deadline.is_some_and(|t| Instant::now() >= t) {
                     solution.status = LexicographicStatus::MaxTime;
+                } else if let Some(x) = interval.and_then(|interval| {
+                    let mu = self.regularisation;
+                    one_decision::minimise(problem, level, mu, interval, &mut self.line)
+                }) {
+                    // Inside the hard rows and the critical bands: feasible.
+                    solution.point[0] = x;
+                    solution.exact_levels += 1;
+                    feasible = true;
                 } else {
                     self.assemble(problem, level);
                     solution.qps += 1;
@@ -462,9 +533,9 @@ impl LexicographicSolver {
             let met = worst <= self.tolerance.absolute;
             let mut linear = 0.0;
             let mut linear_weights = 0.0;
-            for t in 0..nt {
+            for &t in &problem.by_level[level] {
                 let term = problem.terms[t];
-                if term.level != level || term.critical {
+                if term.critical {
                     continue;
                 }
                 let r = problem.residual(t, x);
@@ -483,6 +554,7 @@ impl LexicographicSolver {
                 linear * (1.0 + self.tolerance.relative)
                     + self.tolerance.absolute * linear_weights.max(1.0)
             };
+            interval = interval.and_then(|i| one_decision::narrow(problem, &self.fixed, level, i));
             solution.levels.push(LevelOutcome {
                 violation,
                 met: met && feasible,

@@ -7,8 +7,8 @@ mod termination;
 mod tracking_qp;
 
 pub use lexicographic::{
-    LEXICOGRAPHIC_REGULARISATION, LevelOutcome, LexicographicProblem, LexicographicSolution,
-    LexicographicSolver, LexicographicStatus, PriorityTolerance,
+    LEXICOGRAPHIC_REGULARISATION, LevelOutcome, LevelSolver, LexicographicProblem,
+    LexicographicSolution, LexicographicSolver, LexicographicStatus, PriorityTolerance,
 };
 pub use termination::Termination;
 pub use tracking_qp::{QpInputs, TrackingQp, input_scales};

@@ -57,6 +57,7 @@ impl PredictiveController<EpsacSolver> {
             &problem.bounds,
             dims,
             settings.priority_tolerance,
+            settings.level_solver,
             &mut qp,
         )?;
         let estimator = default_estimator(&problem, initial_state)?;

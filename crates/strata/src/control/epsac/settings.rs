@@ -9,7 +9,7 @@ use crate::control::settings_data::as_u64;
 use crate::error::ControlError;
 use crate::model::ModelInfo;
 use crate::problem::Bounds;
-use crate::solve::PriorityTolerance;
+use crate::solve::{LevelSolver, PriorityTolerance};
 
 pub use crate::predict::SensitivityMethod;
 
@@ -35,6 +35,10 @@ pub struct EpsacSettings {
     /// (`priority_tolerance = { relative = 1e-6, absolute = 1e-6 }`), see
     /// [`PriorityTolerance`].
     pub priority_tolerance: PriorityTolerance,
+    /// With prioritised goals: how each level is minimised (`level_solver = "automatic"`:
+    /// exactly over one decision where the plan has one, by its QP otherwise; `"qp"`: always
+    /// the QP), see [`LevelSolver`].
+    pub level_solver: LevelSolver,
     /// The tracking QP's regularisation, input scales, backend and time budget (shared with
     /// NMPC).
     #[serde(skip)]
@@ -49,6 +53,7 @@ impl Default for EpsacSettings {
             tolerance: 1e-8,
             perturbation_step: 1e-6,
             priority_tolerance: PriorityTolerance::default(),
+            level_solver: LevelSolver::Automatic,
             tracking: TrackingQpSettings::default(),
         }
     }

@@ -149,6 +149,7 @@ impl PredictiveController<NmpcSolver> {
                     &problem.bounds,
                     dims,
                     settings.priority_tolerance,
+                    settings.level_solver,
                     &mut qp,
                 )?;
                 NmpcSolver::Sqp(SqpSolver::new(

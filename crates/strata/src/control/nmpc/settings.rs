@@ -2,7 +2,7 @@
 
 use serde::Deserialize;
 
-use crate::solve::PriorityTolerance;
+use crate::solve::{LevelSolver, PriorityTolerance};
 
 use crate::control::TrackingQpSettings;
 use crate::control::settings_data::as_u64;
@@ -183,6 +183,10 @@ pub struct NmpcSettings {
     /// change (`priority_tolerance = { relative = 1e-6, absolute = 1e-6 }`), see
     /// [`PriorityTolerance`].
     pub priority_tolerance: PriorityTolerance,
+    /// With prioritised goals: how each level of a Gauss–Newton step is minimised
+    /// (`level_solver = "automatic"`: exactly over one decision where the plan has one, by its
+    /// QP otherwise; `"qp"`: always the QP), see [`LevelSolver`].
+    pub level_solver: LevelSolver,
     /// The tracking QP's regularisation, input scales, backend and time budget (shared with
     /// EPSAC; the QP is the SQP's subproblem).
     #[serde(skip)]
@@ -208,6 +212,7 @@ impl Default for NmpcSettings {
             panoc_constraint_tolerance: 1e-6,
             panoc_max_outer_iterations: 20,
             priority_tolerance: PriorityTolerance::default(),
+            level_solver: LevelSolver::Automatic,
             tracking: TrackingQpSettings::default(),
         }
     }

@@ -15,6 +15,7 @@
 //! # max_duration = 0.01            # time budget per step, seconds (default: none)
 //! # with [[problem.levels]]: how much a lower level may cost a higher one's optimum
 //! # priority_tolerance = { relative = 1e-6, absolute = 1e-6 }
+//! # level_solver = "automatic"     # automatic (exact over one decision) | qp
 //! ```
 
 use super::super::error::Problems;
