@@ -298,8 +298,8 @@ fn fig06_by_the_exact_one_decision_path_is_the_qps_closed_loop() {
                 .sum::<f64>()
         };
         assert_eq!(
-            qp_iterations(&exact),
-            0.0,
+            qp_iterations(&exact).to_bits(),
+            0.0f64.to_bits(),
             "{kind}: a level fell back to its QP"
         );
         assert!(qp_iterations(&qps) > 0.0, "{kind}");
