@@ -1079,6 +1079,12 @@ fn bench_writes_its_table_and_json_and_refuses_an_unknown_case() {
     assert!(out.join("bench.md").exists());
     // No scaling curve was asked for, so no figure.
     assert!(!out.join("bench.svg").exists());
+    // Tracking problems have no level account.
+    assert!(
+        cases
+            .iter()
+            .all(|c| c["levels"].as_array().unwrap().is_empty())
+    );
 
     let none = dir.join("none");
     let o = strata(&[
@@ -1095,6 +1101,40 @@ fn bench_writes_its_table_and_json_and_refuses_an_unknown_case() {
         "{stderr}"
     );
     assert!(!none.exists());
+}
+
+/// The prioritised cases report, beside their speed, what each level got: the CSTR's three
+/// levels by the LMGA and by exact NMPC, level 1 (θ in its band) met at every sample by both.
+#[test]
+fn bench_reports_the_levels_of_the_prioritised_cases() {
+    let dir = temp_dir("bench-levels");
+    let out = dir.join("b");
+    let o = strata(&[
+        "bench",
+        "--quick",
+        "--only",
+        "cstr_levels/",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap()).unwrap();
+    let cases = json["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    for case in cases {
+        let levels = case["levels"].as_array().unwrap();
+        assert_eq!(levels.len(), 3, "{case}");
+        assert_eq!(levels[0]["level"], 1);
+        assert_eq!(levels[0]["met"], 90, "{case}");
+        assert_eq!(levels[0]["samples"], 90, "{case}");
+        for l in levels {
+            assert!(l["met"].as_u64().unwrap() <= l["samples"].as_u64().unwrap());
+        }
+    }
+    let md = std::fs::read_to_string(out.join("bench.md")).unwrap();
+    assert!(md.contains("## Priority levels"), "{md}");
+    assert!(md.contains("| cstr_levels/nmpc_levels | 3 |"), "{md}");
 }
 
 /// The CSV without its time columns (`*_us`: wall-clock times differ between two runs).

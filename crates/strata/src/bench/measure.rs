@@ -11,7 +11,7 @@ use super::{BenchCase, ScalingCase};
 use crate::catalogue::UnsolvedSteps;
 use crate::model::{Counted, DiscreteModel, Evaluations, ModelCounts};
 use crate::scenario::{BuiltScenario, Scenario, ScenarioError};
-use crate::sim::TimingStats;
+use crate::sim::{LevelAccount, Summary, TimingStats};
 
 /// Batches of a primitive's timing (the median batch is kept).
 const BATCHES: usize = 15;
@@ -92,6 +92,9 @@ pub struct CaseResult {
     pub evaluations: EvaluationsPerStep,
     /// The model primitives.
     pub primitives: PrimitiveTimes,
+    /// With priority levels: what each level got over the first timed loop (the speed is
+    /// worth only as much as the levels' costs at it; empty without levels).
+    pub levels: Vec<LevelAccount>,
 }
 
 impl CaseResult {
@@ -145,6 +148,7 @@ struct TimedLoop {
     feedback: Vec<f64>,
     unsolved: usize,
     completed: bool,
+    levels: Vec<LevelAccount>,
 }
 
 /// Runs one closed loop.
@@ -165,6 +169,7 @@ fn timed_loop(mut built: BuiltScenario) -> TimedLoop {
             .collect(),
         unsolved: UnsolvedSteps::of(&outcome.trajectory).total(),
         completed: outcome.error.is_none(),
+        levels: Summary::levels_of(&outcome.trajectory),
     }
 }
 
@@ -311,6 +316,7 @@ pub fn measure_case(case: &BenchCase, seconds: f64) -> Result<CaseResult, Scenar
         completed: timed.completed,
         evaluations,
         primitives,
+        levels: timed.levels,
     })
 }
 

@@ -209,6 +209,34 @@ impl BenchReport {
                 s.push('\n');
             }
         }
+        let with_levels: Vec<&CaseResult> =
+            self.cases.iter().filter(|c| !c.levels.is_empty()).collect();
+        if !with_levels.is_empty() {
+            s.push_str(
+                "\n## Priority levels: what each level got (first timed loop)\n\n\
+                 Per level (1 = highest): the samples at which it was met, those at which it gave \
+                 way (unmet below met levels) and its largest violation `J` with its time. The GA \
+                 accounts only for the levels its fitness looked at.\n\n\
+                 | case | level | met | gave way | worst J (time) |\n|---|---|---|---|---|\n",
+            );
+            for c in with_levels {
+                for l in &c.levels {
+                    s.push_str(&format!(
+                        "| {} | {} | {} of {} | {} | {} |\n",
+                        c.case.id,
+                        l.level,
+                        l.met,
+                        l.samples,
+                        l.gave_way,
+                        if l.worst_violation.is_finite() {
+                            format!("{:.3e} ({} s)", l.worst_violation, l.worst_time)
+                        } else {
+                            "–".into()
+                        },
+                    ));
+                }
+            }
+        }
         let targets = self.targets();
         if !targets.is_empty() {
             s.push_str(
@@ -281,6 +309,14 @@ impl BenchReport {
                     "step_over_bare_cost": number(c.step_time_us.median / c.bare_cost_us()),
                     "model_work_us": number(c.model_work_us()),
                     "step_over_model_work": number(c.step_time_us.median / c.model_work_us()),
+                    "levels": c.levels.iter().map(|l| json!({
+                        "level": l.level,
+                        "samples": l.samples,
+                        "met": l.met,
+                        "gave_way": l.gave_way,
+                        "worst_violation": number(l.worst_violation),
+                        "worst_time_s": number(l.worst_time),
+                    })).collect::<Vec<Value>>(),
                 })
             })
             .collect();
