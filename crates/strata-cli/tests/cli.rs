@@ -1043,26 +1043,33 @@ fn an_interrupted_reproduce_leaves_the_previous_report() {
     assert!(!out.join(".strata.lock").exists());
 }
 
-#[test]
-fn bench_writes_its_table_and_json_and_refuses_an_unknown_case() {
-    let dir = temp_dir("bench");
-    let out = dir.join("b");
+/// `strata bench --quick --only ONLY --out OUT`: its stdout and `bench.json`.
+fn quick_bench(only: &str, out: &Path) -> (String, serde_json::Value) {
     let o = strata(&[
         "bench",
         "--quick",
         "--only",
-        "robot/",
+        only,
         "--out",
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let stdout = String::from_utf8_lossy(&o.stdout);
+    let json = std::fs::read_to_string(out.join("bench.json")).unwrap();
+    (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        serde_json::from_str(&json).unwrap(),
+    )
+}
+
+#[test]
+fn bench_writes_its_table_and_json_and_refuses_an_unknown_case() {
+    let dir = temp_dir("bench");
+    let out = dir.join("b");
+    let (stdout, json) = quick_bench("robot/", &out);
     assert!(stdout.contains("| robot/epsac | epsac_lti |"), "{stdout}");
     assert!(stdout.contains("| robot/nmpc | nmpc_sqp |"), "{stdout}");
     assert!(stdout.contains("| robot/nmpc_rti | nmpc_rti |"), "{stdout}");
     assert!(stdout.contains("robot: EPSAC faster than NMPC per step"));
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap()).unwrap();
     assert!(json["machine"]["cores"].as_u64().unwrap() >= 1);
     let cases = json["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 3);
@@ -1107,19 +1114,8 @@ fn bench_writes_its_table_and_json_and_refuses_an_unknown_case() {
 /// levels by the LMGA and by exact NMPC, level 1 (θ in its band) met at every sample by both.
 #[test]
 fn bench_reports_the_levels_of_the_prioritised_cases() {
-    let dir = temp_dir("bench-levels");
-    let out = dir.join("b");
-    let o = strata(&[
-        "bench",
-        "--quick",
-        "--only",
-        "cstr_levels/",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap()).unwrap();
+    let out = temp_dir("bench-levels").join("b");
+    let (_, json) = quick_bench("cstr_levels/", &out);
     let cases = json["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 2);
     for case in cases {
