@@ -4,6 +4,7 @@ import json
 import subprocess
 import threading
 import time
+import tomllib
 
 import numpy as np
 import pytest
@@ -101,8 +102,14 @@ def test_the_interpreter_is_released_during_a_run():
     ticks = 0
     done = threading.Event()
 
+    # The CSTR's N2 = 200 NMPC over 300 samples (its file has 30): long enough that the loop
+    # below would stall for a visible time if the run held the interpreter.
+    with open(SCENARIOS / "cstr" / "nmpc_setpoint_n200.toml", "rb") as f:
+        scenario = tomllib.load(f)
+    scenario["duration"] = 6000.0
+
     def work():
-        strata.run(SCENARIOS / "cstr" / "nmpc_setpoint_n200.toml")
+        strata.run(scenario)
         done.set()
 
     worker = threading.Thread(target=work)
