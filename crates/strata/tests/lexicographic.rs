@@ -264,6 +264,42 @@ proptest! {
     }
 }
 
+/// A term that is not a number leaves the exact path to the QP: both paths end alike, and
+/// neither panics.
+#[test]
+fn a_non_finite_term_goes_to_the_qp_as_on_the_qp_path() {
+    for bad in [f64::NAN, f64::INFINITY] {
+        let mut problem = LexicographicProblem::new(1, 2);
+        problem.push_hard_row(-1.0, 1.0)[0] = 1.0;
+        let band = ResidualBand {
+            sample: 0,
+            low: 0.5,
+            high: f64::INFINITY,
+        };
+        problem.push_term(0, 0.0, band, 1.0, ResidualOrder::Squared, false)[0] = 1.0;
+        let band = ResidualBand {
+            sample: 0,
+            low: 0.0,
+            high: 0.0,
+        };
+        problem.push_term(1, bad, band, 1.0, ResidualOrder::Squared, false)[0] = 1.0;
+        let tolerance = PriorityTolerance::default();
+        let a = LexicographicSolver::new(tolerance)
+            .solve(&problem, &mut qp(), None)
+            .clone();
+        let b = LexicographicSolver::new(tolerance)
+            .with_level_solver(LevelSolver::Qp)
+            .solve(&problem, &mut qp(), None)
+            .clone();
+        assert_eq!(a.status, b.status, "{bad}: {a:?} {b:?}");
+        assert_eq!(
+            a.exact_levels, 1,
+            "{bad}: level 1 is finite, level 2 is the QP's"
+        );
+        assert!((a.point[0] - b.point[0]).abs() < 1e-9, "{bad}: {a:?} {b:?}");
+    }
+}
+
 /// The exact path is taken where it applies: the stair-like plan of Fig. 6 (one decision,
 /// squared goals) minimises its levels without a QP, and its closed loop is the QPs' to
 /// rounding; `level_solver = "qp"` keeps the QPs.

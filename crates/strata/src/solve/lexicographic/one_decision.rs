@@ -33,9 +33,12 @@ pub(super) fn applies(problem: &LexicographicProblem) -> bool {
 }
 
 /// `[lo, hi]` narrowed to `constant + slope·x ∈ [low, high]`; `false` when a constant row
-/// lies outside its band.
+/// lies outside its band, or a number is not a number (the QP reports that).
 #[inline]
 fn clip(interval: &mut (f64, f64), constant: f64, slope: f64, low: f64, high: f64) -> bool {
+    if !(constant.is_finite() && slope.is_finite()) || low.is_nan() || high.is_nan() {
+        return false;
+    }
     if slope == 0.0 {
         return constant >= low - FEASIBILITY && constant <= high + FEASIBILITY;
     }
@@ -144,6 +147,9 @@ pub(super) fn minimise(
             continue;
         }
         let g = problem.gradients[t];
+        if !(term.constant.is_finite() && g.is_finite()) {
+            return None;
+        }
         let weight = if is_equality(term) {
             term.weight
         } else {
