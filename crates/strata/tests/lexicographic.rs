@@ -305,15 +305,7 @@ fn a_non_finite_term_goes_to_the_qp_as_on_the_qp_path() {
 /// rounding; `level_solver = "qp"` keeps the QPs.
 #[test]
 fn fig06_by_the_exact_one_decision_path_is_the_qps_closed_loop() {
-    let run = |controller: &str| {
-        let text = fig06_with(controller);
-        let scenario = strata::scenario::Scenario::from_toml_str(&text, "fig06.toml")
-            .expect("the scenario parses");
-        let mut built = scenario.build().expect("it builds");
-        let outcome = built.run(&mut |_, _| {});
-        assert!(outcome.error.is_none(), "{:?}", outcome.error);
-        outcome.trajectory
-    };
+    let run = |controller: &str| run_text(&fig06_with(controller));
     for kind in ["epsac", "nmpc"] {
         let exact = run(&format!("kind = \"{kind}\""));
         let qps = run(&format!("kind = \"{kind}\"\nlevel_solver = \"qp\""));
@@ -452,6 +444,16 @@ fn a_negative_or_zero_tolerance_is_refused_naming_the_field() {
 const FIG06: &str = include_str!("../../../scenarios/two_tank/fig06.toml");
 
 /// Fig. 6 with its `[controller]` replaced by `controller` and the GA's estimator.
+/// The closed loop of the scenario `text`, run to its end.
+fn run_text(text: &str) -> Trajectory {
+    let scenario =
+        strata::scenario::Scenario::from_toml_str(text, "case.toml").expect("the scenario parses");
+    let mut built = scenario.build().expect("it builds");
+    let outcome = built.run(&mut |_, _| {});
+    assert!(outcome.error.is_none(), "{:?}", outcome.error);
+    outcome.trajectory
+}
+
 fn fig06_with(controller: &str) -> String {
     let head = FIG06.split("[controller]").next().expect("a [controller]");
     format!("{head}[controller]\n{controller}\n\n[estimator]\nkind = \"one_step_compensation\"\n")
@@ -489,15 +491,7 @@ fn epsac_solves_the_fig06_levels_exactly() {
 /// the two exact controllers' outputs agree along the run.
 #[test]
 fn nmpc_solves_the_fig06_levels_exactly_as_epsac_does() {
-    let run = |controller: &str| {
-        let text = fig06_with(controller);
-        let scenario = strata::scenario::Scenario::from_toml_str(&text, "fig06.toml")
-            .expect("the scenario parses");
-        let mut built = scenario.build().expect("it builds");
-        let outcome = built.run(&mut |_, _| {});
-        assert!(outcome.error.is_none(), "{:?}", outcome.error);
-        outcome.trajectory
-    };
+    let run = |controller: &str| run_text(&fig06_with(controller));
     let nmpc = run("kind = \"nmpc\"");
     let epsac = run("kind = \"epsac\"");
     let unsolved: Vec<_> = nmpc
@@ -743,15 +737,7 @@ fn every_shipped_scenario_with_levels_runs_with_epsac_and_nmpc() {
 fn the_l1_form_of_a_goal_is_solved_exactly() {
     let l1 = |text: &str| text.replace("smoothing = 0.95 }", "smoothing = 0.95, order = 1 }");
     assert_ne!(l1(FIG06), FIG06, "g3 is in the file");
-    let run = |controller: &str| {
-        let text = l1(&fig06_with(controller));
-        let scenario = strata::scenario::Scenario::from_toml_str(&text, "fig06_l1.toml")
-            .expect("the scenario parses");
-        let mut built = scenario.build().expect("it builds");
-        let outcome = built.run(&mut |_, _| {});
-        assert!(outcome.error.is_none(), "{:?}", outcome.error);
-        outcome.trajectory
-    };
+    let run = |controller: &str| run_text(&l1(&fig06_with(controller)));
     let (epsac, nmpc) = (run("kind = \"epsac\""), run("kind = \"nmpc\""));
     for t in [&epsac, &nmpc] {
         assert!(t.steps.iter().all(|s| s.status == ControlStatus::Solved));

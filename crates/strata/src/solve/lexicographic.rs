@@ -60,16 +60,6 @@ pub enum LevelSolver {
     Qp,
 }
 
-impl LevelSolver {
-    /// The setting's name in a scenario file.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Automatic => "automatic",
-            Self::Qp => "qp",
-        }
-    }
-}
-
 /// How much a lower level may cost a higher one: after level `k`, each of its residuals may
 /// grow to `|r*|·(1 + relative) + absolute` (the sum of its linear terms likewise), and a
 /// level counts as met when every residual is within `absolute`.
@@ -277,7 +267,8 @@ impl LexicographicProblem {
     /// The objective `J` of `level` at `x` (critical terms excluded) and the largest `|r|`.
     pub fn level_objective(&self, level: usize, x: &[f64]) -> (f64, f64) {
         let (mut j, mut worst) = (0.0, 0.0f64);
-        for &t in &self.by_level[level] {
+        let of_level = self.by_level.get(level).map_or(&[][..], Vec::as_slice);
+        for &t in of_level {
             let term = &self.terms[t];
             if !term.critical {
                 let r = self.residual(t, x);
@@ -413,11 +404,6 @@ impl LexicographicSolver {
     /// The tolerance in use.
     pub fn tolerance(&self) -> PriorityTolerance {
         self.tolerance
-    }
-
-    /// How the levels are minimised.
-    pub fn level_solver(&self) -> LevelSolver {
-        self.method
     }
 
     /// The size `(variables, rows)` of the largest level QP of `problem`.
