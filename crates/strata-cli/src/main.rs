@@ -111,6 +111,11 @@ enum Command {
         /// Seconds a connection may stay silent before it is closed.
         #[arg(long, default_value_t = 300.0)]
         idle_timeout: f64,
+        /// Pin the server (the controller, every connection and the OPC UA runtime) to this
+        /// CPU, as real-time deployments do; a local client pinned to the same CPU gets the
+        /// shortest round trip (docs/online.md, "Latency").
+        #[arg(long, value_name = "N")]
+        cpu: Option<usize>,
     },
     /// Rerun every published experiment, compare with the papers, write report.md and
     /// checks.json; exit status 1 if any check fails, 2 if `--only` matches no experiment id.
@@ -221,6 +226,7 @@ fn main() -> ExitCode {
             max_connections,
             max_rate,
             idle_timeout,
+            cpu,
         } => run::parse_settings(&set).and_then(|set| {
             serve::serve(
                 &scenario,
@@ -243,6 +249,7 @@ fn main() -> ExitCode {
                         deadline: opcua_deadline,
                     }),
                     allow_remote,
+                    cpu,
                 },
             )
         }),

@@ -513,3 +513,21 @@ fn without_the_opcua_feature_opcua_is_refused_with_how_to_get_it() {
         "{stderr}"
     );
 }
+
+#[test]
+fn a_server_pinned_to_a_cpu_answers_and_an_unknown_cpu_is_refused() {
+    let server = serve(ROBOT, &["--cpu", "0"]);
+    let answer = Client::connect(&server.address).send(&step_request());
+    assert_eq!(answer["status"], "solved", "{answer}");
+    let output = Command::new(env!("CARGO_BIN_EXE_strata"))
+        .args(["serve", &repo_file(ROBOT), "--listen", "127.0.0.1:0"])
+        .args(["--cpu", "100000"])
+        .output()
+        .expect("strata runs");
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("--cpu 100000: no such CPU; accepted: one of 0"),
+        "{stderr}"
+    );
+}

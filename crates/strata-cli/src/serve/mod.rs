@@ -43,6 +43,8 @@ pub struct Settings {
     /// `--allow-remote`: bind to addresses other than loopback (each transport then needs
     /// its credentials: `--token-file`, `--opcua-users`).
     pub allow_remote: bool,
+    /// `--cpu N`: the CPU the whole server runs on; `None`: wherever the system schedules it.
+    pub cpu: Option<usize>,
 }
 
 /// The controller of the plant and what the server counts of it.
@@ -144,6 +146,9 @@ pub fn serve(
     if serve_settings.line.listen.is_some() {
         serve_settings.line.validate(serve_settings.allow_remote)?;
     }
+    if let Some(cpu) = serve_settings.cpu {
+        pin_to(cpu)?;
+    }
     let online = load(scenario, settings)?;
     let opcua = match &serve_settings.opcua {
         Some(opcua_settings) => Some(opcua::Prepared::new(
@@ -173,6 +178,36 @@ pub fn serve(
         opcua.wait()?;
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Pins the calling thread, and so every thread it starts after (the connections, the OPC UA
+/// runtime), to CPU `cpu`.
+fn pin_to(cpu: usize) -> Result<(), CliError> {
+    let cores = core_affinity::get_core_ids().unwrap_or_default();
+    let refused = |why: &str| CliError::Serve {
+        message: format!("--cpu {cpu}: {why}"),
+    };
+    let Some(core) = cores.iter().find(|core| core.id == cpu) else {
+        return Err(if cores.is_empty() {
+            refused("this system does not let a process choose its CPUs; accepted: no --cpu")
+        } else {
+            refused(&format!(
+                "no such CPU; accepted: one of {} (the CPUs this process may run on)",
+                cores
+                    .iter()
+                    .map(|core| core.id.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))
+        });
+    };
+    if core_affinity::set_for_current(*core) {
+        Ok(())
+    } else {
+        Err(refused(
+            "the system refused to pin the server to it; accepted: a CPU this process may use",
+        ))
+    }
 }
 
 /// The scenario `path` with the `--set` keys applied, as an online controller.
