@@ -25,6 +25,10 @@ pub struct MovePlan {
     stair_sums: Option<Vec<f64>>,
     /// The level-form weights `w_iq(k)`, `[(i·N2 + k)·moves + q]`.
     level_weights: Vec<f64>,
+    /// The nonzero weights of each sample as `(q·m + i, w_iq(k))`, q then i ascending:
+    /// sample k's are `acting[acting_starts[k]..acting_starts[k + 1]]`.
+    acting: Vec<(usize, f64)>,
+    acting_starts: Vec<usize>,
 }
 
 impl MovePlan {
@@ -61,6 +65,19 @@ impl MovePlan {
                 }
             }
         }
+        let mut acting = Vec::new();
+        let mut acting_starts = vec![0];
+        for k in 0..n2 {
+            for q in 0..moves {
+                for i in 0..inputs {
+                    let w = level_weights[(i * n2 + k) * moves + q];
+                    if w != 0.0 {
+                        acting.push((q * inputs + i, w));
+                    }
+                }
+            }
+            acting_starts.push(acting.len());
+        }
         Self {
             moves,
             parametrization: parametrization.clone(),
@@ -68,7 +85,16 @@ impl MovePlan {
             inputs,
             stair_sums,
             level_weights,
+            acting,
+            acting_starts,
         }
+    }
+
+    /// The decisions that act at sample `k` with their level-form weights: `(q·m + i,
+    /// w_iq(k))` for every nonzero [`level_weight`](Self::level_weight), `q` then `i`
+    /// ascending.
+    pub fn acting(&self, k: usize) -> &[(usize, f64)] {
+        &self.acting[self.acting_starts[k]..self.acting_starts[k + 1]]
     }
 
     /// The input plan of `problem`: its parametrisation over its horizons for its model's

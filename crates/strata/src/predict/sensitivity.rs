@@ -367,8 +367,16 @@ fn propagate(
     let cols = d.cols();
     let width = n + m;
     s.iter_mut().for_each(|v| *v = 0.0);
+    // The columns of S_k that may be nonzero: those of the moves that acted before sample k
+    // (a move acts only on later states); beyond them S_k is exactly zero, and its products
+    // would add nothing.
+    let mut live = 0;
     for k in 0..d.n2 {
         let ab = jacobians.state_and_input(k);
+        let acting = plan.acting(k);
+        let next_live = acting
+            .iter()
+            .fold(live, |live, &(column, _)| live.max((column / m + 1) * m));
         for i in 0..n {
             let row = &ab[i * width..(i + 1) * width];
             let out = &mut s_next[i * cols..(i + 1) * cols];
@@ -381,27 +389,30 @@ fn propagate(
                 if a == 0.0 {
                     continue;
                 }
-                let sq = &s[q * cols..(q + 1) * cols];
-                for (v, sv) in out.iter_mut().zip(sq) {
+                let sq = &s[q * cols..q * cols + live];
+                for (v, sv) in out[..live].iter_mut().zip(sq) {
                     *v += a * sv;
                 }
             }
-            for q in 0..d.moves {
-                for l in 0..m {
-                    let w = plan.level_weight(l, k, q);
-                    if w != 0.0 {
-                        out[q * m + l] += row[n + l] * w;
-                    }
-                }
+            for &(column, w) in acting {
+                out[column] += row[n + column % m] * w;
             }
         }
         std::mem::swap(s, s_next);
+        live = next_live;
         let sample = k + 1;
         if sample >= d.n1 {
             output_rows(d, sample, jacobians.output(sample), s, g);
         }
     }
-    g.iter().all(|v| v.is_finite())
+    all_finite(g)
+}
+
+/// Whether every value is finite, in blocks without an early exit (vectorised).
+fn all_finite(values: &[f64]) -> bool {
+    values
+        .chunks(64)
+        .all(|block| block.iter().fold(true, |ok, v| ok & v.is_finite()))
 }
 
 /// `G` of the LTV model with `S_{k+1}·e_c = (F(x_k + h·S_k·e_c, u_k + h·E_k·e_c) − x_{k+1})/h`

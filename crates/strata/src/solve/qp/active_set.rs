@@ -42,7 +42,7 @@ pub(crate) struct ActiveSetSolver {
     j: Vec<f64>,
     /// `R` (n×n upper triangular, row-major; columns `0..iq` used).
     r: Vec<f64>,
-    /// Cholesky factor `L` of `H` (row-major, lower).
+    /// Cholesky factor `L` of `H`, held as `Lᵀ` (row-major, upper).
     l: Vec<f64>,
     d: Vec<f64>,
     z: Vec<f64>,
@@ -245,48 +245,16 @@ impl ActiveSetSolver {
         self.factor_n = 0;
         let max_diag = (0..n).map(|i| problem.h(i, i).abs()).fold(0.0, f64::max);
         let shift = settings.regularisation * max_diag.max(f64::MIN_POSITIVE);
-        let l = &mut self.l;
-        for i in 0..n {
-            for k in 0..=i {
-                let mut sum = problem.h(i, k);
-                if i == k {
-                    sum += shift;
-                }
-                // Rows i and k of L up to column k, in order (the bits of an indexed loop,
-                // without its bounds checks).
-                let (row_i, row_k) = (&l[i * n..i * n + k], &l[k * n..k * n + k]);
-                for (a, b) in row_i.iter().zip(row_k) {
-                    sum -= a * b;
-                }
-                if i == k {
-                    // A pivot below this fraction of the largest diagonal entry means H is
-                    // singular to working precision.
-                    if !sum.is_finite() || sum <= PIVOT_TOLERANCE * max_diag {
-                        return false;
-                    }
-                    l[i * n + i] = sum.sqrt();
-                } else {
-                    l[i * n + k] = sum / l[k * n + k];
-                }
-            }
-            for k in i + 1..n {
-                l[i * n + k] = 0.0;
-            }
-        }
-        // J = L⁻ᵀ: column c of L⁻¹ by forward substitution, written straight into row c of J
-        // (J is upper triangular with J[c][i] = (L⁻¹)[i][c]); the substitution reads row i of L
-        // and row c of J, both contiguous.
-        self.j.iter_mut().for_each(|v| *v = 0.0);
-        for c in 0..n {
-            // Solve L·w = e_c; w_i = 0 for i < c.
-            for i in c..n {
-                let mut sum = if i == c { 1.0 } else { 0.0 };
-                let (row_l, row_j) = (&l[i * n + c..i * n + i], &self.j[c * n + c..c * n + i]);
-                for (a, b) in row_l.iter().zip(row_j) {
-                    sum -= a * b;
-                }
-                self.j[c * n + i] = sum / l[i * n + i];
-            }
+        if !factor_and_invert(
+            &problem.hessian[..n * n],
+            n,
+            shift,
+            max_diag,
+            &mut self.l,
+            &mut self.r,
+            &mut self.j,
+        ) {
+            return false;
         }
         self.factor_h.clear();
         self.factor_h.extend_from_slice(&problem.hessian[..n * n]);
@@ -616,4 +584,74 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// Smallest accepted Cholesky pivot relative to the largest diagonal entry of `H`.
+/// `H + shift·I = L·Lᵀ` into `u` (as `Lᵀ`) and `J = L⁻ᵀ` into `j` (`h` row-major n×n; `w` of
+/// n×n is scratch); `false` where a pivot is not above `PIVOT_TOLERANCE·max_diag`.
+#[allow(clippy::too_many_arguments)]
+fn factor_and_invert(
+    h: &[f64],
+    n: usize,
+    shift: f64,
+    max_diag: f64,
+    u: &mut [f64],
+    w: &mut [f64],
+    j: &mut [f64],
+) -> bool {
+    // The Cholesky factor `H + shift·I = L·Lᵀ`, held as `U = Lᵀ` (row-major, upper) and formed
+    // right-looking: once row k of U (column k of L) is known, every entry right of and below
+    // it loses `L_ik·L_jk`. Each entry so receives the subtractions of the dot-product
+    // (left-looking) form in the same order, t = 0, 1, …, and the same divisions, giving the
+    // same bits; but the division of a row and the update of a row are each independent per
+    // entry and contiguous, so they vectorise.
+    for k in 0..n {
+        u[k * n..k * n + k].iter_mut().for_each(|v| *v = 0.0);
+        for i in k..n {
+            u[k * n + i] = h[i * n + k];
+        }
+        u[k * n + k] += shift;
+    }
+    for k in 0..n {
+        let pivot = u[k * n + k];
+        // A pivot below this fraction of the largest diagonal entry means H is singular to
+        // working precision.
+        if !pivot.is_finite() || pivot <= PIVOT_TOLERANCE * max_diag {
+            return false;
+        }
+        let diagonal = pivot.sqrt();
+        u[k * n + k] = diagonal;
+        let (top, below) = u.split_at_mut((k + 1) * n);
+        let row_k = &mut top[k * n..];
+        row_k[k + 1..].iter_mut().for_each(|v| *v /= diagonal);
+        for i in k + 1..n {
+            let factor = row_k[i];
+            let row = &mut below[(i - k - 1) * n + i..(i - k) * n];
+            for (a, c) in row.iter_mut().zip(&row_k[i..]) {
+                *a -= factor * c;
+            }
+        }
+    }
+    // W = L⁻¹ row by row into `w`: row i is `(e_i − Σ_{t<i} L_it·W_t)/L_ii`, the rows t < i
+    // final, each entry subtracting in the order t = c, c + 1, … of the forward substitution
+    // of column c; then J = L⁻ᵀ = Wᵀ.
+    for i in 0..n {
+        let (done, rest) = w.split_at_mut(i * n);
+        let row = &mut rest[..=i];
+        row.iter_mut().for_each(|v| *v = 0.0);
+        row[i] = 1.0;
+        for t in 0..i {
+            let factor = u[t * n + i];
+            for (a, b) in row[..=t].iter_mut().zip(&done[t * n..=t * n + t]) {
+                *a -= factor * b;
+            }
+        }
+        let diagonal = u[i * n + i];
+        row.iter_mut().for_each(|v| *v /= diagonal);
+    }
+    for c in 0..n {
+        for i in 0..n {
+            j[c * n + i] = if i < c { 0.0 } else { w[i * n + c] };
+        }
+    }
+    true
+}
+
 const PIVOT_TOLERANCE: f64 = 1e-14;
