@@ -150,21 +150,26 @@ def run_problem(spec, binary, work, quick, repetitions, build_dir, levenberg_mar
     if quick:
         text = strata_runs.with_duration(text, spec["quick_duration"])
         epsac_text = strata_runs.with_duration(epsac_text, spec["quick_duration"])
-    files = {"nmpc": work / "nmpc.toml", "epsac": work / "epsac.toml",
-             "rti": work / "rti.toml"}
+    tolerance, max_iterations = acados_peer.solver_settings(tomllib.loads(text))
+    files = {"nmpc": work / "nmpc.toml", "nmpc_kkt": work / "nmpc_kkt.toml",
+             "epsac": work / "epsac.toml", "rti": work / "rti.toml"}
     files["nmpc"].write_text(text)
+    # The SQP with acados' own stopping test beside its step test: the KKT residual at the
+    # SQP's tolerance, evaluated before the QP as acados evaluates it.
+    files["nmpc_kkt"].write_text(
+        strata_runs.nmpc_setting_variant(text, f"kkt_tolerance = {tolerance!r}"))
     files["epsac"].write_text(epsac_text)
     files["rti"].write_text(strata_runs.rti_variant(text))
     prob = problem_file.load(files["nmpc"])
-    tolerance, max_iterations = acados_peer.solver_settings(tomllib.loads(text))
     result = {"id": spec["id"], "title": spec["title"], "scenario": spec["nmpc"],
               "steps": prob.steps, "n2": prob.n2, "nu": prob.nu,
               "tolerance": tolerance, "max_iterations": max_iterations,
               "tools": [], "checks": {}}
 
     strata_rows = {}
-    for key, label in (("nmpc", "strata NMPC (SQP)"), ("rti", "strata NMPC (RTI)"),
-                       ("epsac", "strata EPSAC")):
+    for key, label in (("nmpc", "strata NMPC (SQP)"),
+                       ("nmpc_kkt", "strata NMPC (SQP, KKT test)"),
+                       ("rti", "strata NMPC (RTI)"), ("epsac", "strata EPSAC")):
         reps, rows = [], None
         for r in range(repetitions):
             log(f"   strata {key} ({r + 1}/{repetitions})")

@@ -461,3 +461,130 @@ fn a_slack_below_zero_predicts_no_decrease() {
     let unsolved = unsolved(&trajectory);
     assert!(unsolved.is_empty(), "{unsolved:?}");
 }
+
+/// Two first-order lags in series, linear: the SQP's QP is the problem itself (Gauss–Newton is
+/// exact for linear residuals), so one full step reaches the optimum.
+const LINEAR_LAGS: &str = r#"
+name = "linear_lags"
+duration = 30.0
+
+[plant]
+kind = "equations"
+name = "linear_lags"
+sample_time = 1.0
+substeps = 4
+states = [{ name = "x1" }, { name = "x2" }]
+inputs = [{ name = "u1" }, { name = "u2" }]
+outputs = [{ name = "y1" }, { name = "y2" }]
+[plant.der]
+x1 = "-x1 + u1"
+x2 = "0.5*x1 - 0.5*x2 + u2"
+[plant.output]
+y1 = "x1"
+y2 = "x2"
+
+[initial]
+state = { x1 = 0.0, x2 = 0.0 }
+input = { u1 = 0.0, u2 = 0.0 }
+reference = { y1 = 1.0, y2 = 2.5 }
+
+[bounds.input]
+u1 = [-2.0, 2.0]
+u2 = [-0.8, 0.8]
+
+[problem]
+prediction_horizon = 10
+control_horizon = 3
+[problem.tracking]
+output_weights = { y1 = 1.0, y2 = 1.0 }
+move_weights = { u1 = 0.1, u2 = 0.1 }
+
+[controller]
+kind = "nmpc"
+[controller.nmpc]
+tolerance = 1e-10
+hessian_regularisation = 0.0     # the QP's Hessian exact: its step is the Newton step
+"#;
+
+/// The KKT test before the QP (`kkt_tolerance`): after a full step of a QP whose rows are the
+/// moves' own (input bounds), the last QP's multipliers certify the new iterate without a new
+/// QP. On a linear problem the first step is the solution, so every sample ends after one QP
+/// (the step test alone needs the second, confirming one), with the same inputs, the input
+/// bounds active in some samples.
+#[test]
+fn the_kkt_test_before_the_qp_ends_a_linear_problem_after_one_qp() {
+    let plain = run(LINEAR_LAGS);
+    let kkt = run(&replaced(
+        LINEAR_LAGS,
+        "tolerance = 1e-10",
+        "tolerance = 1e-10\nkkt_tolerance = 1e-10",
+    ));
+    for t in [&plain, &kkt] {
+        assert!(unsolved(t).is_empty(), "{:?}", unsolved(t));
+    }
+    assert!(kkt.steps.iter().all(|s| s.iterations == 1), "{:?}", {
+        kkt.steps.iter().map(|s| s.iterations).collect::<Vec<_>>()
+    });
+    let confirmed = plain.steps.iter().filter(|s| s.iterations >= 2).count();
+    assert!(confirmed >= 10, "{confirmed} samples took a confirming QP");
+    assert!(
+        plain.steps.iter().any(|s| (s.input[1] - 0.8).abs() < 1e-12),
+        "an input bound is active"
+    );
+    let largest = plain
+        .steps
+        .iter()
+        .zip(&kkt.steps)
+        .flat_map(|(a, b)| a.input.iter().zip(&b.input).map(|(x, y)| (x - y).abs()))
+        .fold(0.0f64, f64::max);
+    assert!(largest < 1e-9, "inputs differ by {largest}");
+}
+
+/// The same test on CSTR (a) (N2 = Nu = 20, λ = 0, tolerance 1e-8 on the step): with
+/// `kkt_tolerance = 1e-8` the SQP stops where acados stops, before the QP that would confirm
+/// the iterate: fewer QPs, every step `solved`, the same closed loop to rounding.
+#[test]
+fn the_kkt_test_before_the_qp_saves_the_confirming_qp_on_the_cstr() {
+    let text = include_str!("../../../scenarios/cstr/nmpc_setpoint_n20.toml");
+    let iterations = |t: &Trajectory| t.steps.iter().map(|s| s.iterations).sum::<usize>();
+    let plain = run(text);
+    let kkt = run(&replaced(
+        text,
+        "[controller.nmpc]\n",
+        "[controller.nmpc]\nkkt_tolerance = 1e-8\n",
+    ));
+    for t in [&plain, &kkt] {
+        assert!(unsolved(t).is_empty(), "{:?}", unsolved(t));
+    }
+    assert!(
+        10 * iterations(&kkt) <= 7 * iterations(&plain),
+        "{} QPs against {}",
+        iterations(&kkt),
+        iterations(&plain)
+    );
+    let ranges = [32.0, 9000.0];
+    let largest = plain
+        .steps
+        .iter()
+        .zip(&kkt.steps)
+        .flat_map(|(a, b)| {
+            a.input
+                .iter()
+                .zip(&b.input)
+                .zip(ranges)
+                .map(|((x, y), r)| (x - y).abs() / r)
+        })
+        .fold(0.0f64, f64::max);
+    // The stop leaves the plan a few 1e-6 (scaled) along the weak directions of λ = 0.
+    assert!(largest < 1e-4, "inputs differ by {largest} of the range");
+    let c_b = |t: &Trajectory| t.steps.iter().map(|s| s.outputs[1]).collect::<Vec<_>>();
+    let output_difference = c_b(&plain)
+        .iter()
+        .zip(c_b(&kkt))
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f64, f64::max);
+    assert!(
+        output_difference < 1e-7,
+        "c_B differs by {output_difference}"
+    );
+}

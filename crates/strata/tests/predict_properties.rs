@@ -2,7 +2,8 @@
 //! gradients of the tracking objective, against central finite differences of the rollout
 //! (relative 1e-6) for all three plants and every parametrisation; the two exact forms of `G`
 //! (tangents through the integrator, products of the step Jacobians) against each other; the
-//! projection onto the bounds always feasible and idempotent.
+//! projection onto the bounds always feasible and idempotent; the rollout taken with the step
+//! Jacobians in one pass the rollout itself.
 
 use proptest::prelude::*;
 use strata::model::DiscreteModel;
@@ -540,6 +541,72 @@ fn level_weights_are_the_derivatives_of_the_move_plan() {
                     "{name}: sample {k}, decision {q}: plan {derivative} vs weight {weight}"
                 );
             }
+        }
+    }
+}
+
+/// The rollout and step Jacobians of one pass (`StepJacobians::rollout_and_compute`) against
+/// `rollout` and `compute`: the states and the Jacobians bit for bit on the CSTR and the two
+/// tanks, whose equations divide by plain numbers only; on the robot, which divides by a
+/// function of the state (num-dual forms that quotient as `a·(1/b)`), the states to rounding.
+#[test]
+fn one_pass_rollout_is_the_rollout() {
+    let cases: [(PlantKind, &[f64], &[f64], bool); 3] = [
+        (
+            PlantKind::Cstr,
+            &[2.14, 1.09, 114.2, 112.9],
+            &[14.19, -1113.5],
+            true,
+        ),
+        (PlantKind::TwoTank, &[60.0, 30.0], &[50.0], true),
+        (
+            PlantKind::Robot,
+            &[0.3, 0.6, 0.2, -0.1],
+            &[5.0, -2.0],
+            false,
+        ),
+    ];
+    for (kind, x0, u0, bitwise) in cases {
+        let model = PlantSpec::new(kind).build().expect("plant");
+        let m = u0.len();
+        let plan = MovePlan::new(&Parametrization::default(), &Horizon::new(8, 8), m);
+        let base: Vec<f64> = (0..8)
+            .flat_map(|k| (0..m).map(move |l| u0[l] * (1.0 + 0.05 * k as f64)))
+            .collect();
+        let (d, states, outputs) = base_rollout(model.as_ref(), &plan, x0, &base);
+        let mut separate = StepJacobians::new(d);
+        assert!(separate.compute(model.as_ref(), &states, &base));
+        let mut fused = StepJacobians::new(d);
+        let mut fused_states = vec![f64::NAN; states.len()];
+        let mut fused_outputs = vec![f64::NAN; outputs.len()];
+        assert_eq!(
+            fused.rollout_and_compute(
+                model.as_ref(),
+                x0,
+                &base,
+                &mut fused_states,
+                &mut fused_outputs
+            ),
+            (true, true)
+        );
+        if bitwise {
+            assert_eq!(states, fused_states, "{kind:?}");
+            assert_eq!(outputs, fused_outputs, "{kind:?}");
+            for k in 0..d.n2 {
+                assert_eq!(
+                    separate.state_and_input(k),
+                    fused.state_and_input(k),
+                    "{kind:?} k = {k}"
+                );
+            }
+        } else {
+            let largest = states
+                .iter()
+                .zip(&fused_states)
+                .chain(outputs.iter().zip(&fused_outputs))
+                .map(|(a, b)| (a - b).abs() / a.abs().max(1.0))
+                .fold(f64::NAN, f64::max);
+            assert!(largest < 1e-14, "{kind:?}: {largest}");
         }
     }
 }

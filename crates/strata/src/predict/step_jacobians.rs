@@ -72,6 +72,56 @@ impl StepJacobians {
                 &mut self.ab[k * block..(k + 1) * block],
             );
         }
+        self.output_jacobians(model, states)
+    }
+
+    /// The rollout of `plan` from `x0` and the Jacobians along it in one pass through the
+    /// integrator: the states `x(t+k|t)`, `k = 0..N2`, are the values of the tangent
+    /// integration (the real parts of the dual numbers), the outputs those of each state.
+    /// They are [`rollout`](super::rollout)'s to rounding: bit for bit where the model's
+    /// operations on dual numbers compute their values as on plain numbers (the CSTR), not
+    /// quite where it divides by a dual number, whose value `num-dual` forms as `a·(1/b)`
+    /// (the robot's last bit). Returns whether the states and outputs are finite, then whether
+    /// the Jacobians are.
+    pub fn rollout_and_compute<M: DiscreteModel + ?Sized>(
+        &mut self,
+        model: &M,
+        x0: &[f64],
+        plan: &[f64],
+        states: &mut [f64],
+        outputs: &mut [f64],
+    ) -> (bool, bool) {
+        let d = self.dims;
+        let (n, m, p) = (d.n, d.m, d.p);
+        let directions = n + m;
+        let block = n * directions;
+        self.identity = p == n && model.outputs_are_states();
+        states[..n].copy_from_slice(x0);
+        for k in 0..d.n2 {
+            let (done, rest) = states.split_at_mut((k + 1) * n);
+            model.step_tangents(
+                &done[k * n..],
+                &plan[k * m..(k + 1) * m],
+                &self.state_seeds,
+                &self.input_seeds,
+                directions,
+                &mut rest[..n],
+                &mut self.ab[k * block..(k + 1) * block],
+            );
+            model.output(&rest[..n], &mut outputs[k * p..(k + 1) * p]);
+        }
+        let trajectory = states[..(d.n2 + 1) * n]
+            .iter()
+            .chain(&outputs[..d.n2 * p])
+            .all(|v| v.is_finite());
+        (trajectory, self.output_jacobians(model, states))
+    }
+
+    /// `C_k` along `states` (unless the outputs are the states); whether every Jacobian is
+    /// finite.
+    fn output_jacobians<M: DiscreteModel + ?Sized>(&mut self, model: &M, states: &[f64]) -> bool {
+        let d = self.dims;
+        let (n, p) = (d.n, d.p);
         if !self.identity {
             for sample in d.n1.max(1)..=d.n2 {
                 model.output_jacobian(
@@ -82,7 +132,13 @@ impl StepJacobians {
                     .copy_from_slice(self.output_jacobian.as_slice());
             }
         }
-        self.ab.iter().all(|v| v.is_finite()) && self.c.iter().all(|v| v.is_finite())
+        // In blocks without an early exit (vectorised); `C` only where it is not `I`.
+        let finite = |values: &[f64]| {
+            values
+                .chunks(64)
+                .all(|block| block.iter().fold(true, |ok, v| ok & v.is_finite()))
+        };
+        finite(&self.ab) && (self.identity || finite(&self.c))
     }
 
     /// The dimensions.

@@ -127,6 +127,38 @@ impl TrackingQp {
         &self.scales
     }
 
+    /// The stationarity residual `‖f + Mᵀλ‖∞` over the moves at a new iterate, where `f`
+    /// (`linear`, one entry per move column) is the gradient of the QP's objective there (the
+    /// exact gradient in the scaled moves, with any proximal term) and `λ` (`multipliers`)
+    /// the multipliers of the last assembled QP's solution: the Lagrangian's gradient, the
+    /// measure of [`QpProblem`]'s stationarity, evaluated without assembling the next QP.
+    ///
+    /// It is the residual of the next QP's own measure only where the last QP's rows are the
+    /// same at every iterate — input and rate rows, rows of the moves alone — and it had no
+    /// slack variables; `None` otherwise (output rows are linearised at the iterate).
+    pub fn stationarity_with(&self, linear: &[f64], multipliers: &[f64]) -> Option<f64> {
+        let qp = &self.qp;
+        let cols = self.dims.cols();
+        if qp.rows != self.first_output_row
+            || qp.variables != cols
+            || linear.len() != cols
+            || multipliers.len() != qp.rows
+        {
+            return None;
+        }
+        let mut largest = 0.0f64;
+        for c in 0..cols {
+            let mut r = linear[c];
+            for (row, lambda) in multipliers.iter().enumerate() {
+                if *lambda != 0.0 {
+                    r += lambda * qp.constraints[row * cols + c];
+                }
+            }
+            largest = largest.max(r.abs());
+        }
+        Some(largest)
+    }
+
     /// The QP's objective at `point` (whose objective is `objective`) with every slack below
     /// zero counted as zero. The slacks' sign rows hold to the QP's feasibility tolerance
     /// only, and a slack just below zero would count its linear weight as a decrease that no
@@ -333,14 +365,18 @@ impl TrackingQp {
             let gr = &g[row * cols..(row + 1) * cols];
             // Row by row of H, over slices (vectorised); G is block lower triangular (a
             // move acts only on later outputs), so about half its entries are zero and
-            // add nothing.
-            for a in 0..cols {
+            // add nothing: only the row's columns up to its last nonzero one are visited.
+            let live = gr
+                .iter()
+                .rposition(|v| *v != 0.0)
+                .map_or(0, |last| last + 1);
+            for a in 0..live {
                 let ga = 2.0 * gamma * gr[a];
                 if ga == 0.0 {
                     continue;
                 }
-                let h = &mut qp.hessian[a * nv..a * nv + cols];
-                for (hb, gb) in h.iter_mut().zip(gr) {
+                let h = &mut qp.hessian[a * nv..a * nv + live];
+                for (hb, gb) in h.iter_mut().zip(&gr[..live]) {
                     *hb += ga * gb;
                 }
             }

@@ -76,11 +76,24 @@ impl Proximal {
             return;
         }
         let m = scales.len();
-        for (q, &k) in self.move_starts.iter().enumerate() {
-            for (l, s) in scales.iter().enumerate() {
+        for q in 0..self.move_starts.len() {
+            for l in 0..m {
                 let c = q * m + l;
                 hessian[c * nv + c] += self.weight;
-                linear[c] += self.weight * (plan[k * m + l] - self.anchor[k * m + l]) / s;
+            }
+        }
+        self.add_gradient(plan, scales, linear);
+    }
+
+    /// Adds the term's gradient in the scaled moves, `ρ·(u(k_q) − a(k_q))/s`, to `linear`.
+    pub fn add_gradient(&self, plan: &[f64], scales: &[f64], linear: &mut [f64]) {
+        if self.weight == 0.0 {
+            return;
+        }
+        let m = scales.len();
+        for (q, &k) in self.move_starts.iter().enumerate() {
+            for (l, s) in scales.iter().enumerate() {
+                linear[q * m + l] += self.weight * (plan[k * m + l] - self.anchor[k * m + l]) / s;
             }
         }
     }

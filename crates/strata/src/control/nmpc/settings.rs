@@ -156,12 +156,15 @@ pub struct NmpcSettings {
     /// estimated distance of the new iterate to the solution from the contraction of the
     /// last two full steps (the default, [`StepTest::Contraction`]).
     pub step_test: StepTest,
-    /// The SQP also stops when the QP's stationarity residual `‖H·Ũ‖∞ = ‖∇J + Aᵀλ‖∞` (the
-    /// Lagrangian's gradient in the scaled moves, the KKT measure) is at most this — after
-    /// that iteration's step. Where the Gauss–Newton Hessian is nearly singular (λ = 0 with
-    /// more inputs than tracked outputs) the step along the weak directions converges slowly
-    /// while the gradient is already at rounding level; this test stops there (none: only the
-    /// step test, the default).
+    /// The SQP also stops when the KKT residual `‖∇J + Aᵀλ‖∞` (the Lagrangian's gradient in
+    /// the scaled moves) is at most this. Where the last QP took a full step and its rows are
+    /// all rows of the moves alone (input and rate bounds), the new iterate is feasible and
+    /// complementary with that QP's multipliers `λ`, and the residual is evaluated before the
+    /// iterate's QP, which is then not solved (acados' order); otherwise it is the residual
+    /// `‖H·Ũ‖∞` the iterate's QP reports, after that iteration's step. Where the Gauss–Newton
+    /// Hessian is nearly singular (λ = 0 with more inputs than tracked outputs) the step along
+    /// the weak directions converges slowly while the gradient is already at rounding level;
+    /// this test stops there (none: only the step test, the default).
     pub kkt_tolerance: Option<f64>,
     /// Sufficient-decrease constant of the Armijo line search on the merit function.
     pub armijo: f64,

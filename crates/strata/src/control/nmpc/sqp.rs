@@ -43,7 +43,12 @@ use crate::solve::{QpInputs, TrackingQp};
 ///    soft-bound cost + ℓ1 penalty on hard-bound violations beyond the QP's feasibility
 ///    tolerance);
 ///
-/// until the largest scaled step is below the tolerance, the iteration cap or the time budget.
+/// until the largest scaled step is below the tolerance, the KKT residual is
+/// ([`NmpcSettings::kkt_tolerance`]; before the iterate's QP where the last QP's multipliers
+/// certify the iterate), the iteration cap or the time budget. With the adjoint gradient the
+/// sample's first rollout and each full-step trial of the line search also take the step
+/// Jacobians along their trajectory ([`StepJacobians::rollout_and_compute`]), so that an
+/// accepted full step's iterate needs no second pass through the integrator.
 #[derive(Debug, Clone)]
 pub struct SqpSolver {
     tracking: Tracking,
@@ -60,11 +65,17 @@ pub struct SqpSolver {
     g: Vec<f64>,
     sensitivities: SensitivityBuffers,
     jacobians: StepJacobians,
+    /// The step Jacobians along the line search's full-step trial.
+    trial_jacobians: StepJacobians,
     gradient_buffers: GradientBuffers,
     gradient: Vec<f64>,
     previous_gradient: Vec<f64>,
     step: Vec<f64>,
     gradient_change: Vec<f64>,
+    /// The Lagrangian's gradient at the iterate with the last QP's multipliers (the KKT
+    /// test before the QP), and those multipliers.
+    residual: Vec<f64>,
+    multipliers: Vec<f64>,
     bfgs: Bfgs,
     tracking_qp: TrackingQp,
     qp: QpSolver,
@@ -134,11 +145,14 @@ impl SqpSolver {
             g: vec![0.0; d.rows() * cols],
             sensitivities: SensitivityBuffers::new(d),
             jacobians: StepJacobians::new(d),
+            trial_jacobians: StepJacobians::new(d),
             gradient_buffers: GradientBuffers::new(d),
             gradient: vec![0.0; cols],
             previous_gradient: vec![0.0; cols],
             step: vec![0.0; cols],
             gradient_change: vec![0.0; cols],
+            residual: vec![0.0; cols],
+            multipliers: Vec::with_capacity(TrackingQp::largest(d).1),
             bfgs: Bfgs::new(cols),
             tracking_qp,
             qp,
@@ -249,13 +263,32 @@ impl StepSolver for SqpSolver {
             offset,
             previous: obs.previous_input,
         };
-        if !rollout(
-            model,
-            x0,
-            &receding.plan,
-            &mut self.states,
-            &mut self.outputs,
-        ) {
+        // With the adjoint gradient every rollout at a full step also takes the step Jacobians
+        // along it (one pass through the integrator: the states are the tangent pass's
+        // values), since a full step is usually accepted and its iterate then needs them;
+        // `jacobians_ok` says they are those of the iterate (and whether finite).
+        let fused = self.settings.gradient == GradientMethod::Adjoint;
+        let mut jacobians_ok = None;
+        let finite = if fused {
+            let (trajectory, jacobians) = self.jacobians.rollout_and_compute(
+                model,
+                x0,
+                &receding.plan,
+                &mut self.states,
+                &mut self.outputs,
+            );
+            jacobians_ok = Some(jacobians);
+            trajectory
+        } else {
+            rollout(
+                model,
+                x0,
+                &receding.plan,
+                &mut self.states,
+                &mut self.outputs,
+            )
+        };
+        if !finite {
             return StepOutcome::failed(ControlStatus::NumericalFailure, 0);
         }
         self.proximal.start(&receding.plan);
@@ -276,6 +309,9 @@ impl StepSolver for SqpSolver {
         .0;
         let mut current;
         let mut iterations = 0;
+        // The last QP's multipliers certify the iterate its full step reached (the KKT test
+        // before the QP).
+        let mut certified = false;
         for iteration in termination.iterations() {
             if termination.out_of_time(iteration) {
                 return StepOutcome {
@@ -288,10 +324,10 @@ impl StepSolver for SqpSolver {
             let plan = &receding.plan;
             // One pass through the integrator per iterate gives both G and the gradient: the
             // forward gradient is Gᵀ·∂J/∂Y of the G just computed; the adjoint sweep reuses the
-            // step Jacobians G was formed from.
-            let (sensitivities_ok, gradient_ok) = match self.settings.gradient {
+            // step Jacobians G is formed from (after the KKT test below, which needs no G).
+            let gradient_ok = match self.settings.gradient {
                 GradientMethod::Forward => {
-                    let ok = output_sensitivities(
+                    output_sensitivities(
                         model,
                         &self.move_plan,
                         SensitivityMethod::Ltv,
@@ -301,29 +337,23 @@ impl StepSolver for SqpSolver {
                         &[],
                         &mut self.sensitivities,
                         &mut self.g,
-                    );
-                    let gradient_ok = ok
-                        && tracking_gradient_from_sensitivities(
-                            model,
-                            &self.move_plan,
-                            &gradient_terms,
-                            plan,
-                            &self.outputs,
-                            &self.g,
-                            &mut self.gradient_buffers,
-                            &mut self.gradient,
-                        );
-                    (ok, gradient_ok)
+                    ) && tracking_gradient_from_sensitivities(
+                        model,
+                        &self.move_plan,
+                        &gradient_terms,
+                        plan,
+                        &self.outputs,
+                        &self.g,
+                        &mut self.gradient_buffers,
+                        &mut self.gradient,
+                    )
                 }
                 GradientMethod::Adjoint => {
-                    let ok = self.jacobians.compute(model, &self.states, plan)
-                        && output_sensitivities_from_jacobians(
-                            &self.move_plan,
-                            &self.jacobians,
-                            &mut self.sensitivities,
-                            &mut self.g,
-                        );
-                    let gradient_ok = ok
+                    let jacobians = match jacobians_ok.take() {
+                        Some(ok) => ok,
+                        None => self.jacobians.compute(model, &self.states, plan),
+                    };
+                    jacobians
                         && tracking_gradient_from_jacobians(
                             &self.move_plan,
                             &gradient_terms,
@@ -332,11 +362,46 @@ impl StepSolver for SqpSolver {
                             &self.jacobians,
                             &mut self.gradient_buffers,
                             &mut self.gradient,
-                        );
-                    (ok, gradient_ok)
+                        )
                 }
             };
-            if !(sensitivities_ok && gradient_ok) {
+            if !gradient_ok {
+                return Self::failed(ControlStatus::NumericalFailure, iteration);
+            }
+            // The exact gradient in the scaled moves, ∂J/∂Ũ = s·∂J/∂δ.
+            let scales = self.tracking_qp.scales();
+            for c in 0..cols {
+                self.gradient[c] *= scales[c % d.m];
+            }
+            // The KKT test before the QP (`kkt_tolerance`): after a full step of a QP whose rows
+            // are all of the moves alone, the new iterate is feasible and complementary with that
+            // QP's multipliers, so the Lagrangian's gradient with them is its KKT residual.
+            if certified && let Some(tolerance) = self.settings.kkt_tolerance {
+                self.residual.copy_from_slice(&self.gradient);
+                self.proximal
+                    .add_gradient(plan, self.tracking_qp.scales(), &mut self.residual);
+                if let Some(residual) = self
+                    .tracking_qp
+                    .stationarity_with(&self.residual, &self.multipliers)
+                {
+                    self.info.stationarity = residual;
+                    if residual <= tolerance {
+                        return StepOutcome {
+                            status: ControlStatus::Solved,
+                            iterations: iteration - 1,
+                            usable: true,
+                        };
+                    }
+                }
+            }
+            if self.settings.gradient == GradientMethod::Adjoint
+                && !output_sensitivities_from_jacobians(
+                    &self.move_plan,
+                    &self.jacobians,
+                    &mut self.sensitivities,
+                    &mut self.g,
+                )
+            {
                 return Self::failed(ControlStatus::NumericalFailure, iteration);
             }
             self.tracking_qp.assemble(&QpInputs {
@@ -351,11 +416,6 @@ impl StepSolver for SqpSolver {
                 outputs: &self.outputs,
                 g: &self.g,
             });
-            // The exact gradient in the scaled moves, ∂J/∂Ũ = s·∂J/∂δ.
-            let scales = self.tracking_qp.scales();
-            for c in 0..cols {
-                self.gradient[c] *= scales[c % d.m];
-            }
             let qp = &mut self.tracking_qp.qp;
             qp.linear[..cols].copy_from_slice(&self.gradient);
             let nv = qp.variables;
@@ -433,6 +493,8 @@ impl StepSolver for SqpSolver {
                 }
                 _ => return Self::failed(ControlStatus::NumericalFailure, iteration),
             }
+            self.multipliers.clear();
+            self.multipliers.extend_from_slice(&solution.multipliers);
             let largest_multiplier = solution
                 .multipliers
                 .iter()
@@ -468,6 +530,7 @@ impl StepSolver for SqpSolver {
             // what remains is the merit's evaluation noise (a soft bound's slack cost at the
             // rounding level of an output near it, say).
             let mut shortest_change = f64::NAN;
+            let mut trial_jacobians_ok = None;
             while alpha >= self.settings.min_step {
                 self.trial.copy_from_slice(&receding.plan);
                 RecedingPlan::step_plan(
@@ -479,13 +542,26 @@ impl StepSolver for SqpSolver {
                     self.tracking_qp.scales(),
                     alpha,
                 );
-                let finite = rollout(
-                    model,
-                    x0,
-                    &self.trial,
-                    &mut self.trial_states,
-                    &mut self.trial_outputs,
-                );
+                let finite = if fused && alpha >= 1.0 {
+                    let (trajectory, jacobians) = self.trial_jacobians.rollout_and_compute(
+                        model,
+                        x0,
+                        &self.trial,
+                        &mut self.trial_states,
+                        &mut self.trial_outputs,
+                    );
+                    trial_jacobians_ok = Some(jacobians);
+                    trajectory
+                } else {
+                    trial_jacobians_ok = None;
+                    rollout(
+                        model,
+                        x0,
+                        &self.trial,
+                        &mut self.trial_states,
+                        &mut self.trial_outputs,
+                    )
+                };
                 if finite {
                     let (j, phi) = merit(
                         &terms,
@@ -530,6 +606,11 @@ impl StepSolver for SqpSolver {
             }
             for (s, v) in self.step.iter_mut().zip(scaled) {
                 *s = alpha * v;
+            }
+            certified = alpha >= 1.0;
+            if let Some(ok) = trial_jacobians_ok {
+                std::mem::swap(&mut self.jacobians, &mut self.trial_jacobians);
+                jacobians_ok = Some(ok);
             }
             std::mem::swap(&mut receding.plan, &mut self.trial);
             std::mem::swap(&mut self.states, &mut self.trial_states);
