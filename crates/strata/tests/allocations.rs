@@ -146,6 +146,11 @@ fn optimising_controllers_do_not_allocate_after_the_first_step() {
             15,
         ),
         (
+            "nmpc cstr N2 = 20, the KKT test before the QP",
+            with_nmpc_setting(n20, "kkt_tolerance = 1e-8"),
+            15,
+        ),
+        (
             "nmpc cstr N2 = 20, rti",
             with_nmpc_setting(n20, "nlp_solver = \"rti\""),
             15,
