@@ -44,6 +44,23 @@ fn cost(t: &Trajectory) -> f64 {
     RunComparison::of(t, &bounds, &gamma, &[0.01, 0.01]).cost
 }
 
+/// The largest difference of two CSTR runs' inputs, as a fraction of each input's range
+/// (V̇/V_R 32 1/h, Q̇_K 9000 kJ/h).
+fn cstr_input_difference(a: &Trajectory, b: &Trajectory) -> f64 {
+    let ranges = [32.0, 9000.0];
+    a.steps
+        .iter()
+        .zip(&b.steps)
+        .flat_map(|(a, b)| {
+            a.input
+                .iter()
+                .zip(&b.input)
+                .zip(ranges)
+                .map(|((x, y), r)| (x - y).abs() / r)
+        })
+        .fold(0.0f64, f64::max)
+}
+
 /// `(time, status, iterations)` of the steps that did not end `solved`.
 fn unsolved(t: &Trajectory) -> Vec<(f64, ControlStatus, usize)> {
     t.steps
@@ -433,19 +450,7 @@ fn the_contraction_test_saves_the_confirming_iteration() {
         iterations(&contraction),
         iterations(&step)
     );
-    let ranges = [32.0, 9000.0];
-    let largest = contraction
-        .steps
-        .iter()
-        .zip(&step.steps)
-        .flat_map(|(a, b)| {
-            a.input
-                .iter()
-                .zip(&b.input)
-                .zip(ranges)
-                .map(|((x, y), r)| (x - y).abs() / r)
-        })
-        .fold(0.0f64, f64::max);
+    let largest = cstr_input_difference(&contraction, &step);
     assert!(largest < 1e-6, "inputs differ by {largest} of the range");
 }
 
@@ -562,19 +567,7 @@ fn the_kkt_test_before_the_qp_saves_the_confirming_qp_on_the_cstr() {
         iterations(&kkt),
         iterations(&plain)
     );
-    let ranges = [32.0, 9000.0];
-    let largest = plain
-        .steps
-        .iter()
-        .zip(&kkt.steps)
-        .flat_map(|(a, b)| {
-            a.input
-                .iter()
-                .zip(&b.input)
-                .zip(ranges)
-                .map(|((x, y), r)| (x - y).abs() / r)
-        })
-        .fold(0.0f64, f64::max);
+    let largest = cstr_input_difference(&plain, &kkt);
     // The stop leaves the plan a few 1e-6 (scaled) along the weak directions of λ = 0.
     assert!(largest < 1e-4, "inputs differ by {largest} of the range");
     let c_b = |t: &Trajectory| t.steps.iter().map(|s| s.outputs[1]).collect::<Vec<_>>();
