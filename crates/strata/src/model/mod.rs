@@ -5,6 +5,7 @@ mod discrete;
 mod discretized;
 mod dynamics;
 mod exact;
+mod finite;
 mod generic;
 mod info;
 mod integrator;
@@ -18,6 +19,7 @@ pub use discrete::DiscreteModel;
 pub use discretized::Discretized;
 pub use dynamics::{ContinuousDynamics, DiscreteDynamics};
 pub use exact::ExactDiscrete;
+pub(crate) use finite::all_finite;
 pub use info::{ModelInfo, Parameter, Signal};
 pub use integrator::Integrator;
 pub use jacobian::{

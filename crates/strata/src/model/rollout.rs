@@ -2,7 +2,7 @@
 //! It needs the discrete model only, so it sits on the model's floor, where the model analysis
 //! uses it too; the prediction layer re-exports it (`strata::predict::rollout`).
 
-use super::DiscreteModel;
+use super::{DiscreteModel, all_finite};
 
 /// Simulates the model from `x0` with the planned inputs `plan[k·m..]`, `k = 0..N−1`, writing
 /// the states `states[k·n..]`, `k = 0..N`, and the outputs `outputs[(k−1)·p..]` of
@@ -23,10 +23,7 @@ pub fn rollout<M: DiscreteModel + ?Sized>(
         model.step(&done[k * n..], &plan[k * m..(k + 1) * m], &mut rest[..n]);
         model.output(&rest[..n], &mut outputs[k * p..(k + 1) * p]);
     }
-    states[..(samples + 1) * n]
-        .iter()
-        .chain(&outputs[..samples * p])
-        .all(|v| v.is_finite())
+    all_finite(&states[..(samples + 1) * n]) && all_finite(&outputs[..samples * p])
 }
 
 /// Advances `count` independent predictions of `samples` samples in lockstep: state `j+1` of

@@ -14,7 +14,7 @@ use nalgebra::DMatrix;
 
 use super::{MovePlan, StepJacobians, rollout};
 use crate::error::ControlError;
-use crate::model::DiscreteModel;
+use crate::model::{DiscreteModel, all_finite};
 use crate::parametrize::Parametrization;
 use crate::problem::Horizon;
 
@@ -406,13 +406,6 @@ fn propagate(
         }
     }
     all_finite(g)
-}
-
-/// Whether every value is finite, in blocks without an early exit (vectorised).
-fn all_finite(values: &[f64]) -> bool {
-    values
-        .chunks(64)
-        .all(|block| block.iter().fold(true, |ok, v| ok & v.is_finite()))
 }
 
 /// `G` of the LTV model with `S_{k+1}·e_c = (F(x_k + h·S_k·e_c, u_k + h·E_k·e_c) − x_{k+1})/h`

@@ -14,7 +14,7 @@ use nalgebra::DMatrix;
 
 use super::PredictionDims;
 use super::sensitivity::unit_seeds;
-use crate::model::DiscreteModel;
+use crate::model::{DiscreteModel, all_finite};
 
 /// `[A_k | B_k]` and `C_k` along one base trajectory, in buffers allocated once.
 #[derive(Debug, Clone)]
@@ -110,10 +110,7 @@ impl StepJacobians {
             );
             model.output(&rest[..n], &mut outputs[k * p..(k + 1) * p]);
         }
-        let trajectory = states[..(d.n2 + 1) * n]
-            .iter()
-            .chain(&outputs[..d.n2 * p])
-            .all(|v| v.is_finite());
+        let trajectory = all_finite(&states[..(d.n2 + 1) * n]) && all_finite(&outputs[..d.n2 * p]);
         (trajectory, self.output_jacobians(model, states))
     }
 
@@ -132,13 +129,8 @@ impl StepJacobians {
                     .copy_from_slice(self.output_jacobian.as_slice());
             }
         }
-        // In blocks without an early exit (vectorised); `C` only where it is not `I`.
-        let finite = |values: &[f64]| {
-            values
-                .chunks(64)
-                .all(|block| block.iter().fold(true, |ok, v| ok & v.is_finite()))
-        };
-        finite(&self.ab) && (self.identity || finite(&self.c))
+        // `C` only where it is not `I`.
+        all_finite(&self.ab) && (self.identity || all_finite(&self.c))
     }
 
     /// The dimensions.

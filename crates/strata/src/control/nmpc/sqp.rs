@@ -17,6 +17,7 @@ use crate::control::ControlStatus;
 use crate::control::levels::PriorityLevels;
 use crate::control::preparation::Preparation;
 use crate::control::step_solver::{PrepareContext, StepContext, StepOutcome, StepSolver};
+use crate::model::DiscreteModel;
 use crate::predict::{
     GradientBuffers, GradientMethod, MovePlan, PredictionDims, RecedingPlan, SensitivityBuffers,
     SensitivityMethod, StepJacobians, TrackingTerms, output_sensitivities,
@@ -268,26 +269,14 @@ impl StepSolver for SqpSolver {
         // values), since a full step is usually accepted and its iterate then needs them;
         // `jacobians_ok` says they are those of the iterate (and whether finite).
         let fused = self.settings.gradient == GradientMethod::Adjoint;
-        let mut jacobians_ok = None;
-        let finite = if fused {
-            let (trajectory, jacobians) = self.jacobians.rollout_and_compute(
-                model,
-                x0,
-                &receding.plan,
-                &mut self.states,
-                &mut self.outputs,
-            );
-            jacobians_ok = Some(jacobians);
-            trajectory
-        } else {
-            rollout(
-                model,
-                x0,
-                &receding.plan,
-                &mut self.states,
-                &mut self.outputs,
-            )
-        };
+        let (finite, mut jacobians_ok) = rollout_with(
+            model,
+            x0,
+            &receding.plan,
+            &mut self.states,
+            &mut self.outputs,
+            fused.then_some(&mut self.jacobians),
+        );
         if !finite {
             return StepOutcome::failed(ControlStatus::NumericalFailure, 0);
         }
@@ -542,26 +531,15 @@ impl StepSolver for SqpSolver {
                     self.tracking_qp.scales(),
                     alpha,
                 );
-                let finite = if fused && alpha >= 1.0 {
-                    let (trajectory, jacobians) = self.trial_jacobians.rollout_and_compute(
-                        model,
-                        x0,
-                        &self.trial,
-                        &mut self.trial_states,
-                        &mut self.trial_outputs,
-                    );
-                    trial_jacobians_ok = Some(jacobians);
-                    trajectory
-                } else {
-                    trial_jacobians_ok = None;
-                    rollout(
-                        model,
-                        x0,
-                        &self.trial,
-                        &mut self.trial_states,
-                        &mut self.trial_outputs,
-                    )
-                };
+                let (finite, trial_ok) = rollout_with(
+                    model,
+                    x0,
+                    &self.trial,
+                    &mut self.trial_states,
+                    &mut self.trial_outputs,
+                    (fused && alpha >= 1.0).then_some(&mut self.trial_jacobians),
+                );
+                trial_jacobians_ok = trial_ok;
                 if finite {
                     let (j, phi) = merit(
                         &terms,
@@ -670,6 +648,27 @@ impl StepSolver for SqpSolver {
             iterations,
             usable: true,
         }
+    }
+}
+
+/// The rollout of `plan` from `x0` into `states` and `outputs`, taking the step Jacobians along
+/// it in the same pass when `jacobians` is given: whether the trajectory is finite, and (with
+/// the Jacobians) whether they are.
+fn rollout_with(
+    model: &dyn DiscreteModel,
+    x0: &[f64],
+    plan: &[f64],
+    states: &mut [f64],
+    outputs: &mut [f64],
+    jacobians: Option<&mut StepJacobians>,
+) -> (bool, Option<bool>) {
+    match jacobians {
+        Some(jacobians) => {
+            let (trajectory, finite) =
+                jacobians.rollout_and_compute(model, x0, plan, states, outputs);
+            (trajectory, Some(finite))
+        }
+        None => (rollout(model, x0, plan, states, outputs), None),
     }
 }
 

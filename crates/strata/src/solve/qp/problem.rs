@@ -2,6 +2,8 @@
 
 use thiserror::Error;
 
+use crate::model::all_finite;
+
 /// A convex quadratic program in `n` variables with `m` two-sided linear constraint rows:
 ///
 /// ```text
@@ -115,11 +117,10 @@ impl QpProblem {
             ("constraints", &self.constraints),
         ];
         for (what, values) in finite {
-            // Blocks without an early exit (vectorised); the position only on a failure.
-            let all_finite = values
-                .chunks(64)
-                .all(|block| block.iter().fold(true, |ok, v| ok & v.is_finite()));
-            if !all_finite && let Some(index) = values.iter().position(|v| !v.is_finite()) {
+            // The position only on a failure.
+            if !all_finite(values)
+                && let Some(index) = values.iter().position(|v| !v.is_finite())
+            {
                 return Err(QpError::NonFinite { what, index });
             }
         }
